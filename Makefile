@@ -1,0 +1,134 @@
+# Top-level build. Every library through pkg-config; out of tree into build/ (build/san/ for the
+# sanitizer build of the tests). Each folder adds its libraries, programs and tests in its module.mk.
+#   make            build everything       make test    unit tests (plain + ASan/UBSan) and integration
+#   make run        the simulated stack learns to stand up (over LCM, in a private network)
+#   make bench      benchmarks that print figures         make install PREFIX=/usr/local DESTDIR=
+.DEFAULT_GOAL := all
+SHELL := /bin/bash
+
+PREFIX  ?= /usr/local
+DESTDIR ?=
+SAN     ?= 0
+ifeq ($(SAN),1)
+B := build/san
+SANFLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+else
+B := build
+SANFLAGS :=
+endif
+GEN := build/gen
+
+# Dependencies are checked once, with a clear message, before anything is compiled.
+PKGS := lcm ode eigen3 check inih
+HAVE_PKGS := $(shell pkg-config --exists $(PKGS) 2>/dev/null && echo yes)
+ifneq ($(HAVE_PKGS),yes)
+ifeq ($(filter deps clean help,$(MAKECMDGOALS)),)
+$(info Missing libraries (pkg-config: $(PKGS)); run: scripts/install-deps.sh  (make run does it for you))
+endif
+endif
+
+OPT      ?= -O2
+WARN     := -Wall -Wextra -Werror
+CPPFLAGS := -I. -I$(GEN) $(shell pkg-config --cflags lcm ode inih 2>/dev/null) -MMD -MP
+CFLAGS   := -std=gnu11 $(OPT) -g $(WARN) $(SANFLAGS) -fno-strict-aliasing
+CXXFLAGS := -std=c++17 $(OPT) -g $(WARN) $(SANFLAGS) -fno-exceptions -fno-rtti \
+            $(shell pkg-config --cflags eigen3 2>/dev/null)
+LDFLAGS  := $(SANFLAGS) -pthread
+LDLIBS   := $(shell pkg-config --libs lcm ode inih 2>/dev/null) -lstdc++ -lm -lrt
+CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null)
+
+# ---- registries filled by the module.mk files -------------------------------------------------
+#   LIBS += name          name_SRCS := a.c b.cpp             -> $(B)/lib/libhrl_name.a
+#   BINS += prog          prog_SRCS := main.c  prog_DEPS := libs, highest first   -> $(B)/bin/prog
+#   UNIT_TESTS += t       t_SRCS, t_DEPS (linked with Check)  -> $(B)/tests/t, run by make test
+#   BENCHES += b          b_SRCS, b_DEPS                      -> $(B)/bench/b, run by make bench
+LIBS :=
+BINS :=
+UNIT_TESTS :=
+BENCHES :=
+INTEGRATION_TESTS :=   # scripts run by make test after the unit tests (in the private network)
+BENCH_SCRIPTS :=       # scripts run by make bench after the bench programs
+
+obj = $(patsubst %.cpp,$(B)/obj/%.o,$(patsubst %.c,$(B)/obj/%.o,$(1)))
+libfile = $(B)/lib/libhrl_$(1).a
+libfiles = $(foreach l,$(1),$(call libfile,$(l)))
+
+include lcmtypes/module.mk
+include $(sort $(filter-out lcmtypes/module.mk,$(wildcard */module.mk)))
+
+
+define LIB_RULE
+$(call libfile,$(1)): $(call obj,$($(1)_SRCS))
+	@mkdir -p $$(@D)
+	$$(AR) rcs $$@ $$^
+endef
+define PROG_RULE
+$(2)/$(1): $(call obj,$($(1)_SRCS)) $(call libfiles,$($(1)_DEPS))
+	@mkdir -p $$(@D)
+	$$(CC) $$(LDFLAGS) -o $$@ $$^ $(3) $$(LDLIBS)
+endef
+$(foreach l,$(LIBS),$(eval $(call LIB_RULE,$(l))))
+$(foreach p,$(BINS),$(eval $(call PROG_RULE,$(p),$(B)/bin,)))
+$(foreach t,$(UNIT_TESTS),$(eval $(call PROG_RULE,$(t),$(B)/tests,$(CHECK_LIBS))))
+$(foreach t,$(BENCHES),$(eval $(call PROG_RULE,$(t),$(B)/bench,)))
+
+ALL_SRCS := $(foreach x,$(LIBS) $(BINS) $(UNIT_TESTS) $(BENCHES),$($(x)_SRCS))
+ALL_OBJS := $(call obj,$(ALL_SRCS))
+# every object waits for the generated message headers
+$(ALL_OBJS): | $(GEN)/.stamp
+
+$(B)/obj/%.o: %.c
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
+$(B)/obj/%.o: %.cpp
+	@mkdir -p $(@D)
+	$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c -o $@ $<
+-include $(ALL_OBJS:.o=.d)
+
+BIN_FILES   := $(addprefix $(B)/bin/,$(BINS))
+TEST_FILES  := $(addprefix $(B)/tests/,$(UNIT_TESTS))
+BENCH_FILES := $(addprefix $(B)/bench/,$(BENCHES))
+
+.PHONY: all bins unit-tests run-unit-tests test test-unit test-san test-integration bench run \
+        clean install deps help paper
+all: bins $(JAR) unit-tests
+bins: $(BIN_FILES)
+unit-tests: $(TEST_FILES)
+
+deps:
+	scripts/install-deps.sh
+
+# CK_FORK=yes: each test in its own process, so one crash is one failure, not the suite
+run-unit-tests: $(TEST_FILES)
+	@fail=0; for t in $(TEST_FILES); do \
+	  CK_FORK=yes CK_VERBOSITY=$${CK_VERBOSITY:-normal} $$t || fail=1; done; exit $$fail
+
+test-unit: all
+	$(MAKE) --no-print-directory run-unit-tests
+test-san:
+	$(MAKE) --no-print-directory SAN=1 OPT=-O1 run-unit-tests
+test-integration: all
+	@fail=0; for s in $(INTEGRATION_TESTS); do echo "== $$s"; scripts/netns-run.sh $$s || fail=1; done; exit $$fail
+test: test-unit test-san test-integration
+	@echo "make test: all suites passed"
+
+bench: all $(BENCH_FILES)
+	@for b in $(BENCH_FILES); do echo "== $$b"; $$b || exit 1; done
+	@for s in $(BENCH_SCRIPTS); do echo "== $$s"; scripts/netns-run.sh $$s || exit 1; done
+
+run:
+	@scripts/install-deps.sh
+	@$(MAKE) --no-print-directory all
+	scripts/netns-run.sh scripts/run-sim.sh
+
+install: bins $(JAR)
+	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/hrl/config $(DESTDIR)$(PREFIX)/share/java
+	install -m 755 $(BIN_FILES) $(DESTDIR)$(PREFIX)/bin
+	cp -r config/. $(DESTDIR)$(PREFIX)/share/hrl/config/
+	install -m 644 $(JAR) $(DESTDIR)$(PREFIX)/share/java/
+
+clean:
+	rm -rf build
+
+help:
+	@sed -n '1,6p' Makefile

@@ -1,0 +1,64 @@
+/* INI configuration shared by every process: files read with inih, then `--set section.key=value`
+ * overrides, then typed getters with a default and a range. Every error names where the value came
+ * from (file:line or --set) and the key. Keys nobody asked for in the sections a process owns, and
+ * sections no part of the stack knows, are errors too (hrl_cfg_finish). */
+#ifndef HRL_COMMON_CONFIG_H
+#define HRL_COMMON_CONFIG_H
+
+#include <stdbool.h>
+#include <stddef.h>
+
+#define HRL_DEG (3.14159265358979323846 / 180.0)
+
+typedef struct hrl_cfg hrl_cfg_t;
+
+hrl_cfg_t *hrl_cfg_new(void);
+void hrl_cfg_free(hrl_cfg_t *cfg);
+
+/* Reads an INI file; later files and --set override earlier values. 0 on success, else -1 with the
+ * message in hrl_cfg_error(). A file may `include = other.ini` (relative to itself) in [config]. */
+int hrl_cfg_load_file(hrl_cfg_t *cfg, const char *path);
+/* One override "section.key=value". */
+int hrl_cfg_set(hrl_cfg_t *cfg, const char *assignment);
+
+/* Typed getters. An absent key gives `def`. A malformed or out-of-range value records the first
+ * error (see hrl_cfg_error) and returns `def`, so a caller may read all keys then check once. */
+double hrl_cfg_double(hrl_cfg_t *cfg, const char *sec, const char *key, double def, double min,
+                      double max);
+/* A value written in degrees (or deg/s) in the file, returned in radians (rad/s). min, max in deg. */
+double hrl_cfg_deg(hrl_cfg_t *cfg, const char *sec, const char *key, double def_deg, double min_deg,
+                   double max_deg);
+long hrl_cfg_int(hrl_cfg_t *cfg, const char *sec, const char *key, long def, long min, long max);
+bool hrl_cfg_bool(hrl_cfg_t *cfg, const char *sec, const char *key, bool def);
+/* Returned string lives as long as cfg. */
+const char *hrl_cfg_string(hrl_cfg_t *cfg, const char *sec, const char *key, const char *def);
+/* One of `choices` (NULL-terminated); returns its index, or def_index when absent. */
+int hrl_cfg_choice(hrl_cfg_t *cfg, const char *sec, const char *key, const char *const *choices,
+                   int def_index);
+/* A comma-separated list of up to n doubles; returns how many were read (def used when absent). */
+int hrl_cfg_doubles(hrl_cfg_t *cfg, const char *sec, const char *key, double *out, int n,
+                    const double *def, int ndef);
+
+bool hrl_cfg_has(const hrl_cfg_t *cfg, const char *sec, const char *key);
+
+/* After all getters: fails on a key, in one of `owned` sections (NULL-terminated), that no getter
+ * read, or on a section that is not in the stack's list of known sections. Returns 0 or -1. */
+int hrl_cfg_finish(hrl_cfg_t *cfg, const char *const *owned);
+
+/* The first error, or NULL. */
+const char *hrl_cfg_error(const hrl_cfg_t *cfg);
+
+/* Writes every value that was read, as INI, in the order read (for run folders). */
+int hrl_cfg_dump(const hrl_cfg_t *cfg, const char *path);
+
+/* Handles the common options of every process: -c FILE / --config FILE, --set KEY=VALUE.
+ * Returns 1 if `opt` was one of them (and applied), 0 if not, -1 on error. */
+int hrl_cfg_option(hrl_cfg_t *cfg, int opt, const char *arg);
+#define HRL_CFG_OPT_SET 1000 /* getopt_long value for --set */
+#define HRL_CFG_LONG_OPTIONS                                                                      \
+    {"config", required_argument, NULL, 'c'}, { "set", required_argument, NULL, HRL_CFG_OPT_SET }
+#define HRL_CFG_USAGE                                                                             \
+    "  -c, --config FILE      INI file (repeatable; later files override earlier)\n"              \
+    "      --set SEC.KEY=VAL  override one config value (repeatable)\n"
+
+#endif

@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# Installs every Debian package the project needs, idempotently, and says what it installed.
+# Usage: scripts/install-deps.sh [--check] [--with-vm]
+#   --check    only report what is missing (exit 1 if anything is)
+#   --with-vm  also the packages for the SocketCAN VM test (qemu, busybox, cpio); default on
+set -euo pipefail
+
+BUILD_PKGS=(
+  build-essential pkg-config
+  liblcm-dev liblcm-bin liblcm-java libglib2.0-dev
+  libode-dev libeigen3-dev check libsubunit-dev libinih-dev
+  default-jdk-headless
+  gnuplot-nox can-utils iproute2 util-linux
+)
+VM_PKGS=(qemu-system-x86 busybox-static cpio)
+BENCH_PKGS=(rt-tests stress-ng valgrind)
+
+check_only=0
+want=("${BUILD_PKGS[@]}" "${VM_PKGS[@]}" "${BENCH_PKGS[@]}")
+for a in "$@"; do
+  case "$a" in
+    --check) check_only=1 ;;
+    --no-vm) want=("${BUILD_PKGS[@]}" "${BENCH_PKGS[@]}") ;;
+    -h|--help) sed -n '2,6p' "$0"; exit 0 ;;
+    *) echo "install-deps: unknown option '$a'" >&2; exit 2 ;;
+  esac
+done
+
+missing=()
+for p in "${want[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed'; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#want[@]} packages present"
+  exit 0
+fi
+if [ $check_only -eq 1 ]; then
+  echo "install-deps: missing: ${missing[*]}"
+  exit 1
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "install-deps: not root and no sudo; install: ${missing[*]}" >&2; exit 1; }
+  SUDO=sudo
+fi
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "install-deps: installed ${missing[*]}"
