@@ -1,0 +1,25 @@
+/* What every process main shares: the SIGINT/SIGTERM flag, the one-line fatal error, the LCM URL,
+ * the microsecond clocks. */
+#ifndef HRL_COMMON_PROC_H
+#define HRL_COMMON_PROC_H
+
+#include <signal.h>
+#include <stdint.h>
+
+/* Set to 0 by SIGINT/SIGTERM once hrl_proc_signals() was called; loops check it. */
+extern volatile sig_atomic_t hrl_running;
+/* Installs the handlers (without SA_RESTART, so a blocking poll() returns EINTR). */
+void hrl_proc_signals(void);
+
+/* Prints "prog: message" to stderr and exits with status 1 (bad input) or the given code. */
+void hrl_die(const char *prog, const char *fmt, ...) __attribute__((format(printf, 2, 3), noreturn));
+void hrl_warn(const char *prog, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* The LCM URL: --lcm URL, else [lcm] url in config, else $LCM_DEFAULT_URL, else
+ * "udpm://239.255.76.67:7667?ttl=0" (this host only). */
+#define HRL_LCM_DEFAULT_URL "udpm://239.255.76.67:7667?ttl=0"
+
+int64_t hrl_now_us(void);      /* CLOCK_MONOTONIC, us */
+int64_t hrl_wall_us(void);     /* CLOCK_REALTIME, us */
+
+#endif
