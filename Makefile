@@ -54,7 +54,7 @@ libfile = $(B)/lib/libhrl_$(1).a
 libfiles = $(foreach l,$(1),$(call libfile,$(l)))
 
 include lcmtypes/module.mk
-include $(sort $(filter-out lcmtypes/module.mk,$(wildcard */module.mk)))
+include $(sort $(filter-out lcmtypes/module.mk,$(wildcard */module.mk */*/module.mk)))
 
 
 define LIB_RULE
