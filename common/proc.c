@@ -56,3 +56,12 @@ static int64_t clock_us(clockid_t id)
 
 int64_t hrl_now_us(void) { return clock_us(CLOCK_MONOTONIC); }
 int64_t hrl_wall_us(void) { return clock_us(CLOCK_REALTIME); }
+
+const char *hrl_lcm_url(const char *cli, const char *from_config)
+{
+    if (cli && *cli) return cli;
+    if (from_config && *from_config) return from_config;
+    const char *env = getenv("LCM_DEFAULT_URL");
+    if (env && *env) return env;
+    return HRL_LCM_DEFAULT_URL;
+}

@@ -19,6 +19,9 @@ void hrl_warn(const char *prog, const char *fmt, ...) __attribute__((format(prin
  * "udpm://239.255.76.67:7667?ttl=0" (this host only). */
 #define HRL_LCM_DEFAULT_URL "udpm://239.255.76.67:7667?ttl=0"
 
+/* Picks the URL as described above; `cli` may be NULL. */
+const char *hrl_lcm_url(const char *cli, const char *from_config);
+
 int64_t hrl_now_us(void);      /* CLOCK_MONOTONIC, us */
 int64_t hrl_wall_us(void);     /* CLOCK_REALTIME, us */
 
