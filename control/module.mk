@@ -1,0 +1,4 @@
+# control/: the servo law and its node logic (library), hrl-servo (process), their tests and bench.
+UNIT_TESTS += test_rt
+test_rt_SRCS := tests/unit/test_rt.c
+test_rt_DEPS := common
