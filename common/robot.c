@@ -1,4 +1,5 @@
-/* Robot model (Table 3) and planar kinematics. */
+/* Robot model (Table 3 of the paper plus the contact geometry chosen in docs/model.md) and its planar
+ * kinematics as pure functions. */
 #include "common/robot.h"
 
 #include <math.h>
@@ -6,13 +7,15 @@
 
 void hrl_robot_default(hrl_robot_t *r)
 {
-    /* Table 3. Centres of mass at mid-link; inertias read as about the centre of mass. */
+    /* Table 3. Centres of mass at mid-link; inertias read as about the centre of mass. One capsule
+     * radius for all links and a heel as long as that radius: lying (90, 0, 0) deg then rests on
+     * every link and the heel at once, an exact equilibrium (docs/model.md). */
     r->link[HRL_TRUNK] = (hrl_link_t){0.40, 0.85, 0.064, 0.20, 0.03};
-    r->link[HRL_THIGH] = (hrl_link_t){0.15, 3.5, 0.11, 0.075, 0.04};
+    r->link[HRL_THIGH] = (hrl_link_t){0.15, 3.5, 0.11, 0.075, 0.03};
     r->link[HRL_SHANK] = (hrl_link_t){0.15, 0.46, 0.011, 0.075, 0.03};
     r->foot_toe = 0.10;
     r->foot_heel = 0.03;
-    r->foot_thick = 0.02;
+    r->foot_thick = 0.03; /* not thinner than the shank radius, or the capsule pokes through the sole */
     r->foot_mass = 0.0;
     r->friction = 1.0;
     r->restitution = 0.0;
@@ -31,7 +34,8 @@ static void read_link(hrl_cfg_t *cfg, const char *name, hrl_link_t *l)
     l->length = hrl_cfg_double(cfg, "robot", KEY("length"), l->length, 0.01, 5.0);
     l->mass = hrl_cfg_double(cfg, "robot", KEY("mass"), l->mass, 0.001, 100.0);
     l->inertia = hrl_cfg_double(cfg, "robot", KEY("inertia"), l->inertia, 1e-6, 10.0);
-    l->com = hrl_cfg_double(cfg, "robot", KEY("com"), l->com, 0.0, 5.0);
+    /* the centre of mass lies on the link: its range is the link just read */
+    l->com = hrl_cfg_double(cfg, "robot", KEY("com"), l->com, 0.0, l->length);
     l->radius = hrl_cfg_double(cfg, "robot", KEY("radius"), l->radius, 0.001, 0.5);
 #undef KEY
 }
@@ -49,16 +53,11 @@ int hrl_robot_from_config(hrl_robot_t *r, hrl_cfg_t *cfg)
     r->friction = hrl_cfg_double(cfg, "robot", "friction", r->friction, 0.0, 10.0);
     r->restitution = hrl_cfg_double(cfg, "robot", "restitution", r->restitution, 0.0, 1.0);
     r->joint_damping = hrl_cfg_double(cfg, "robot", "joint_damping", r->joint_damping, 0.0, 10.0);
-    r->joint_min[0] = hrl_cfg_deg(cfg, "robot", "hip_min_deg", -160, -180, 0);
-    r->joint_max[0] = hrl_cfg_deg(cfg, "robot", "hip_max_deg", 160, 0, 180);
-    r->joint_min[1] = hrl_cfg_deg(cfg, "robot", "knee_min_deg", -160, -180, 0);
-    r->joint_max[1] = hrl_cfg_deg(cfg, "robot", "knee_max_deg", 160, 0, 180);
+    r->joint_min[0] = hrl_cfg_deg(cfg, "robot", "hip_min_deg", r->joint_min[0] / HRL_DEG, -180, 0);
+    r->joint_max[0] = hrl_cfg_deg(cfg, "robot", "hip_max_deg", r->joint_max[0] / HRL_DEG, 0, 180);
+    r->joint_min[1] = hrl_cfg_deg(cfg, "robot", "knee_min_deg", r->joint_min[1] / HRL_DEG, -180, 0);
+    r->joint_max[1] = hrl_cfg_deg(cfg, "robot", "knee_max_deg", r->joint_max[1] / HRL_DEG, 0, 180);
     r->gravity = hrl_cfg_double(cfg, "robot", "gravity", r->gravity, 0.0, 100.0);
-    for (int i = 0; i < 3; i++)
-        if (r->link[i].com > r->link[i].length) {
-            hrl_cfg_set(cfg, "robot.__invalid=1"); /* keeps the first error path simple */
-            return -1;
-        }
     return hrl_cfg_error(cfg) ? -1 : 0;
 }
 
@@ -123,17 +122,39 @@ void hrl_kin_posture(const hrl_robot_t *r, const double theta[3], double X[3])
     X[2] = theta[2];
 }
 
-double hrl_kin_ankle_height(const hrl_robot_t *r, double theta0)
+void hrl_kin_foot_corners(const hrl_robot_t *r, double theta0, double c[4][2])
 {
-    /* Lowest point of the foot plate (a segment through the ankle, normal to the shank, thickness
-     * below) and of the shank capsule, relative to the ankle. The ankle sits that far above ground. */
-    double s = sin(theta0), c = cos(theta0);
-    /* foot direction toward the toes: the shank's axis rotated -90 deg: (-c, s) */
-    double toe_z = s * r->foot_toe, heel_z = -s * r->foot_heel;
-    double low_foot = fmin(toe_z, heel_z) - r->foot_thick * fabs(c);
-    double rs = r->link[HRL_SHANK].radius;
-    double low_shank = fmin(0.0, r->link[HRL_SHANK].length * c) - rs;
-    return -fmin(low_foot, low_shank);
+    double ax = sin(theta0), az = cos(theta0); /* shank axis, ankle to knee */
+    double tx = -az, tz = ax;                  /* toward the toes */
+    const double u[4] = {-r->foot_heel, r->foot_toe, r->foot_toe, -r->foot_heel};
+    const double w[4] = {-r->foot_thick, -r->foot_thick, 0.0, 0.0};
+    for (int i = 0; i < 4; i++) {
+        c[i][0] = u[i] * tx + w[i] * ax;
+        c[i][1] = u[i] * tz + w[i] * az;
+    }
+}
+
+double hrl_kin_ankle_height(const hrl_robot_t *r, const double theta[3])
+{
+    /* The lowest point, relative to the ankle, of every contact shape the simulator has. */
+    hrl_pose_t p;
+    hrl_kin_pose(r, theta, &p);
+    const double *base[3] = {p.hip, p.knee, p.ankle}, *tip[3] = {p.head, p.hip, p.knee};
+    double low = INFINITY;
+    for (int i = 0; i < 3; i++)
+        low = fmin(low, fmin(base[i][1], tip[i][1]) - r->link[i].radius);
+    double c[4][2];
+    hrl_kin_foot_corners(r, theta[0], c);
+    for (int i = 0; i < 4; i++) low = fmin(low, c[i][1]);
+    return -low;
+}
+
+void hrl_kin_theta_from_posture(const hrl_robot_t *r, const double X[3], double theta[3])
+{
+    double t0[3] = {0.0, X[1], X[2]};
+    theta[0] = X[0] - hrl_kin_theta_m(r, t0);
+    theta[1] = X[1];
+    theta[2] = X[2];
 }
 
 double hrl_kin_head_height(const hrl_robot_t *r, const double theta[3], double ankle_z)

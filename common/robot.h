@@ -26,7 +26,8 @@ typedef struct {
     double foot_toe;    /* m, foot plate length from the ankle toward the toes (-x when upright) */
     double foot_heel;   /* m, foot plate length from the ankle toward the heel (+x when upright) */
     double foot_thick;  /* m, foot plate thickness */
-    double foot_mass;   /* kg, included in the shank's mass for the model */
+    double foot_mass;   /* kg, point mass at the ankle, added to the shank (default 0: Table 3's
+                           shank mass is read as including the foot) */
     double friction;    /* Coulomb friction coefficient with the ground */
     double restitution; /* ground bounce, 0..1 */
     double joint_damping; /* N m s/rad, viscous friction in each joint */
@@ -59,9 +60,17 @@ void hrl_kin_posture(const hrl_robot_t *r, const double theta[3], double X[3]);
 /* Heights above the ground of the head and hip, m, given the ankle's height above the ground. */
 double hrl_kin_head_height(const hrl_robot_t *r, const double theta[3], double ankle_z);
 double hrl_kin_hip_height(const hrl_robot_t *r, const double theta[3], double ankle_z);
-/* Height of the ankle above the ground when the robot rests on its foot plate or its shank: the
- * lower of the two, whichever touches. With theta0 = 90 deg (lying) it is the shank radius. */
-double hrl_kin_ankle_height(const hrl_robot_t *r, double theta0);
+/* Height of the ankle above the ground when the robot, in posture theta, rests with its lowest point
+ * (any link capsule or a corner of the foot plate) on z = 0. Lying with the default geometry it is
+ * the capsule radius (shank, thigh, trunk and heel all touch); upright it is the foot thickness. */
+double hrl_kin_ankle_height(const hrl_robot_t *r, const double theta[3]);
+/* theta0 that gives the upper-level posture X = (theta_m, theta1, theta2): rotating the whole robot
+ * about the ankle turns theta_m by the same angle, so theta0 = theta_m - theta_m(0, theta1, theta2).
+ * Fills theta = (theta0, X[1], X[2]). */
+void hrl_kin_theta_from_posture(const hrl_robot_t *r, const double X[3], double theta[3]);
+/* The foot plate's corners relative to the ankle, (x, z): heel-sole, toe-sole, toe-top, heel-top.
+ * Sole = the face away from the shank. Toe direction: the shank axis turned +90 deg, -x upright. */
+void hrl_kin_foot_corners(const hrl_robot_t *r, double theta0, double c[4][2]);
 /* Gravity torques at hip and knee (N m) that hold `theta` still with the foot fixed: the joint
  * torques a static posture needs, from the model's own kinematics. Sign: torque on the distal link. */
 void hrl_kin_gravity_torques(const hrl_robot_t *r, const double theta[3], double tau[2]);

@@ -1,0 +1,5 @@
+# sim/: the ODE model of the robot (library), hrl-sim (process), the robot model's and config's
+# tests, the simulator's validation tests and its benchmark. sim/vcan/ has its own module.mk.
+UNIT_TESTS += test_robot
+test_robot_SRCS := tests/unit/test_robot.c
+test_robot_DEPS := common
