@@ -1,0 +1,466 @@
+/* hrl-can's driver logic: start-up, motor mode, commands to frames, replies to ROBOT_STATE, the
+ * watchdog's zero -> damp -> disabled sequence, e-stop and faults. Pure: the caller owns the clock
+ * and the bus. */
+#include "drivers/can_driver.h"
+
+#include <linux/can/error.h>
+#include <math.h>
+#include <string.h>
+
+#define ST(x) HRL_CAN_STATUS_T_STATE_##x
+#define WD(x) HRL_CAN_STATUS_T_WD_##x
+
+const char *hrl_can_state_name(int s)
+{
+    static const char *const n[] = {"init", "wait-devices", "running", "safe", "fault", "estop",
+                                    "bus-off"};
+    return s >= 0 && s < (int)(sizeof n / sizeof n[0]) ? n[s] : "?";
+}
+
+const char *hrl_can_wd_name(int w)
+{
+    static const char *const n[] = {"ok", "zero", "damp", "disabled"};
+    return w >= 0 && w < 4 ? n[w] : "?";
+}
+
+/* ---- transmit queue ---------------------------------------------------------------------------- */
+
+static void push(hrl_can_t *d, int id, const uint8_t data[8])
+{
+    if (d->tx_n >= HRL_CAN_TXQ) {
+        d->tx_dropped++;
+        return;
+    }
+    struct can_frame *f = &d->txq[(d->tx_head + d->tx_n) % HRL_CAN_TXQ];
+    memset(f, 0, sizeof *f);
+    f->can_id = (canid_t)id;
+    f->can_dlc = 8;
+    memcpy(f->data, data, 8);
+    d->tx_n++;
+    d->sent_this_period = true;
+}
+
+int hrl_can_take_frame(hrl_can_t *d, struct can_frame *f)
+{
+    if (d->tx_n == 0) return 0;
+    *f = d->txq[d->tx_head];
+    d->tx_head = (d->tx_head + 1) % HRL_CAN_TXQ;
+    d->tx_n--;
+    return 1;
+}
+
+void hrl_can_sent(hrl_can_t *d, bool ok)
+{
+    if (ok) d->frames_tx++;
+    else d->tx_dropped++;
+}
+
+/* A frame that asks a motor for an answer (every frame does: the firmware replies to all). */
+static void ask(hrl_can_t *d, int j)
+{
+    hrl_can_motor_t *m = &d->m[j];
+    if (!m->pending) {
+        m->pending = true;
+        m->pending_since = d->period;
+    }
+    m->asked++;
+}
+
+static void send_special(hrl_can_t *d, int j, hrl_mit_special_t s)
+{
+    uint8_t b[8];
+    hrl_mit_encode_special(s, b);
+    push(d, d->c.motor[j].id, b);
+    ask(d, j);
+}
+
+/* Joint-side command for motor j: torque tau_j (N m) and damping kd_j (N m s/rad) about zero
+ * velocity; kp is never used by this driver. */
+static void send_cmd(hrl_can_t *d, int j, double tau_j, double kd_j)
+{
+    const hrl_can_motor_cfg_t *mc = &d->c.motor[j];
+    hrl_mit_cmd_t c = {.p = 0.0, .v = 0.0, .kp = 0.0,
+                       /* tau_joint = gear * tau_motor, v_motor = gear * v_joint */
+                       .kd = kd_j / (mc->gear * mc->gear),
+                       .t = mc->sign * tau_j / mc->gear};
+    uint8_t b[8];
+    hrl_mit_encode_cmd(&mc->range, &c, b);
+    /* an all-ones command would read as a special frame: nudge the lowest torque bit */
+    if (hrl_mit_decode_special(b, 8) != HRL_MIT_NONE) b[7] ^= 1;
+    push(d, mc->id, b);
+    ask(d, j);
+}
+
+static void send_all_zero(hrl_can_t *d)
+{
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) send_cmd(d, j, 0.0, 0.0);
+}
+
+static void send_all_damp(hrl_can_t *d)
+{
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) send_cmd(d, j, 0.0, d->c.damp_kd);
+}
+
+static void send_all_special(hrl_can_t *d, hrl_mit_special_t s)
+{
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) send_special(d, j, s);
+}
+
+/* ---- state changes ------------------------------------------------------------------------------ */
+
+static void clear_pending(hrl_can_t *d)
+{
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        d->m[j].pending = false;
+        d->m[j].asked = 0;
+    }
+}
+
+static void begin_startup(hrl_can_t *d)
+{
+    d->state = ST(WAIT_DEVICES);
+    d->wd = WD(DISABLED);
+    d->pitch_seen = false;
+    d->fault_cause = HRL_CAN_FAULT_NONE;
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        d->m[j].answered = false;
+        d->m[j].error = 0;
+        d->m[j].have_pos = false;
+    }
+    clear_pending(d);
+    /* the first probe goes out now; FD is harmless in any motor state and every motor answers it */
+    send_all_special(d, HRL_MIT_EXIT);
+}
+
+static void enter_motor_mode(hrl_can_t *d)
+{
+    clear_pending(d);
+    /* the robot may have moved while the motors were off: rates start again from these replies */
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        d->m[j].have_pos = false;
+        d->m[j].rate = 0.0;
+    }
+    send_all_special(d, HRL_MIT_ENTER);
+    d->state = ST(RUNNING);
+    d->wd = WD(ZERO);
+    d->first_cmd_seen = false;
+    d->safe_since = d->period;
+}
+
+/* Starts the zero -> damp -> disabled sequence now (e-stop, faults) with `state` shown; a sequence
+ * already under way goes on from where it is. */
+static void go_safe(hrl_can_t *d, int8_t state)
+{
+    bool was_waiting = d->state == ST(RUNNING) && !d->first_cmd_seen;
+    d->state = state;
+    if (d->wd == WD(DISABLED)) return;
+    if (d->wd == WD(OK) || was_waiting) {
+        d->wd = WD(ZERO);
+        d->safe_since = d->period;
+        send_all_zero(d);
+    }
+}
+
+static void fault(hrl_can_t *d, int cause)
+{
+    if (d->state == ST(FAULT) || d->state == ST(WAIT_DEVICES) || d->state == ST(BUS_OFF)) return;
+    d->fault_cause = (int8_t)cause;
+    go_safe(d, ST(FAULT));
+}
+
+void hrl_can_init(hrl_can_t *d, const hrl_can_cfg_t *c, int64_t now_us)
+{
+    memset(d, 0, sizeof *d);
+    d->c = *c;
+    d->last_cmd_tick = -1;
+    d->last_cmd_us = now_us;
+    d->out.theta[0] = NAN;
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) d->m[j].temp_c = NAN;
+    begin_startup(d);
+}
+
+/* ---- received frames ---------------------------------------------------------------------------- */
+
+static double lowpass(const hrl_can_t *d, double prev, double x, double dt)
+{
+    if (d->c.rate_cutoff_hz <= 0.0 || !isfinite(prev)) return x;
+    double rc = 1.0 / (2.0 * M_PI * d->c.rate_cutoff_hz);
+    return prev + dt / (dt + rc) * (x - prev);
+}
+
+static void publish_state(hrl_can_t *d, int64_t now_us)
+{
+    hrl_robot_state_t *s = &d->out;
+    s->utime = now_us;
+    s->tick = ++d->tick;
+    s->trial = d->trial;
+    s->theta[0] = d->pitch;
+    s->theta_dot[0] = d->pitch_rate;
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        s->theta[1 + j] = d->m[j].pos;
+        s->theta_dot[1 + j] = d->m[j].rate;
+        s->tau[j] = d->m[j].torque;
+        d->m[j].fresh = false;
+    }
+    s->contacts = 0;
+    s->source = HRL_ROBOT_STATE_T_SOURCE_CAN;
+    s->fault = d->state == ST(RUNNING) ? 0 : d->state;
+    d->state_ready = true;
+}
+
+static void on_reply(hrl_can_t *d, const struct can_frame *f, int64_t now_us)
+{
+    int j = -1;
+    for (int k = 0; k < HRL_CAN_MOTORS && f->can_dlc >= 1; k++)
+        if (f->data[0] == d->c.motor[k].id) j = k;
+    hrl_mit_reply_t r;
+    if (j < 0 || hrl_mit_decode_reply(&d->c.motor[j].range, f->data, f->can_dlc, &r) < 0) {
+        d->frames_bad++;
+        return;
+    }
+    const hrl_can_motor_cfg_t *mc = &d->c.motor[j];
+    hrl_can_motor_t *m = &d->m[j];
+    double dt = (m->asked > 0 ? m->asked : 1) * d->c.period_us * 1e-6;
+    double motor_p = hrl_mit_unwrap(&m->uw, &mc->range, r.p);
+    double pos = mc->sign * (motor_p / mc->gear - mc->offset);
+    double rate;
+    if (d->c.rate_source == HRL_CAN_RATE_MOTOR || !m->have_pos)
+        rate = d->c.rate_source == HRL_CAN_RATE_MOTOR ? mc->sign * r.v / mc->gear : 0.0;
+    else
+        rate = lowpass(d, m->rate, (pos - m->pos) / dt, dt);
+    m->rate = rate;
+    m->pos = pos;
+    m->have_pos = true;
+    m->torque = mc->sign * r.t * mc->gear;
+    m->answered = true;
+    m->pending = false;
+    m->asked = 0;
+    m->fresh = true;
+    if (r.extended) {
+        m->temp_c = r.temp_c;
+        m->error = r.error;
+        if (r.error != HRL_MIT_ERR_NONE) fault(d, HRL_CAN_FAULT_MOTOR_ERROR);
+        else if (r.temp_c > d->c.temp_max_c) fault(d, HRL_CAN_FAULT_OVER_TEMP);
+    }
+    if (d->state == ST(WAIT_DEVICES)) return;
+    bool all = d->pitch_seen;
+    for (int k = 0; k < HRL_CAN_MOTORS; k++) all = all && d->m[k].fresh;
+    if (all) publish_state(d, now_us);
+}
+
+static void on_pitch(hrl_can_t *d, const struct can_frame *f)
+{
+    const hrl_can_pitch_cfg_t *p = &d->c.pitch;
+    if (f->can_dlc != p->dlc) {
+        d->frames_bad++;
+        return;
+    }
+    double k = p->deg ? M_PI / 180.0 : 1.0;
+    double pitch = hrl_can_signal_decode(&p->pitch, f->data) * k;
+    double dt = (double)(d->period - d->pitch_period) * d->c.period_us * 1e-6;
+    if (p->rate.length > 0)
+        d->pitch_rate = hrl_can_signal_decode(&p->rate, f->data) * k;
+    else if (d->have_pitch_prev && dt > 0)
+        d->pitch_rate = lowpass(d, d->pitch_rate, (pitch - d->pitch_prev) / dt, dt);
+    else if (!d->have_pitch_prev)
+        d->pitch_rate = 0.0;
+    d->pitch_prev = pitch;
+    d->have_pitch_prev = true;
+    d->pitch = pitch;
+    d->pitch_seen = true;
+    d->pitch_period = d->period;
+}
+
+static void on_error_frame(hrl_can_t *d, const struct can_frame *f)
+{
+    d->error_frames++;
+    if (f->can_id & CAN_ERR_BUSOFF) {
+        if (d->state != ST(BUS_OFF)) d->bus_off_count++;
+        d->state = ST(BUS_OFF);
+        d->wd = WD(DISABLED);
+        d->fault_cause = HRL_CAN_FAULT_BUS_OFF;
+        clear_pending(d);
+        d->tx_n = 0; /* nothing reaches the bus now; the motors' own timeouts zero them */
+    } else if ((f->can_id & CAN_ERR_RESTARTED) && d->state == ST(BUS_OFF)) {
+        begin_startup(d);
+    }
+}
+
+void hrl_can_on_frame(hrl_can_t *d, const struct can_frame *f, int64_t now_us)
+{
+    d->frames_rx++;
+    if (f->can_id & CAN_ERR_FLAG) {
+        on_error_frame(d, f);
+        return;
+    }
+    if ((f->can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG)) || f->can_dlc > 8) {
+        d->frames_bad++;
+        return;
+    }
+    int id = (int)(f->can_id & CAN_SFF_MASK);
+    if (id == d->c.master_id) on_reply(d, f, now_us);
+    else if (id == d->c.pitch.id) on_pitch(d, f);
+    else d->frames_bad++;
+    if (d->state == ST(WAIT_DEVICES)) {
+        bool all = d->pitch_seen;
+        for (int j = 0; j < HRL_CAN_MOTORS; j++) all = all && d->m[j].answered;
+        if (all && d->estop) {
+            d->state = ST(ESTOP); /* answered, but motor mode waits for CLEAR */
+            d->wd = WD(DISABLED);
+        } else if (all) {
+            enter_motor_mode(d);
+        }
+    }
+}
+
+/* ---- commands ------------------------------------------------------------------------------------ */
+
+static bool finite2(const double *x) { return isfinite(x[0]) && isfinite(x[1]); }
+
+static double clamp(double x, double lo, double hi) { return x < lo ? lo : x > hi ? hi : x; }
+
+int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *c, int64_t now_us)
+{
+    /* Fresh means: answers one of the last cmd_window states this driver published, is newer than
+     * the last command taken, and belongs to the current trial or a later one. A second publisher
+     * answering the same states is a duplicate and loses to the first. */
+    bool ok = d->state == ST(RUNNING) && !d->shutting_down && d->wd != WD(DISABLED) &&
+              c->tick <= d->tick && c->tick > d->tick - d->c.cmd_window &&
+              c->tick > d->last_cmd_tick && c->trial >= d->trial;
+    if (ok && c->mode == HRL_JOINT_COMMAND_T_MODE_TORQUE) ok = finite2(c->tau);
+    else if (ok && c->mode == HRL_JOINT_COMMAND_T_MODE_DAMP) ok = finite2(c->kd) && c->kd[0] >= 0 && c->kd[1] >= 0;
+    else if (ok && c->mode != HRL_JOINT_COMMAND_T_MODE_ZERO) ok = false;
+    if (!ok) {
+        d->rejected++;
+        return 0;
+    }
+    d->last_cmd_tick = c->tick;
+    d->last_cmd_period = d->period;
+    d->last_cmd_us = now_us;
+    d->trial = c->trial;
+    d->first_cmd_seen = true;
+    d->wd = WD(OK);
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        if (c->mode == HRL_JOINT_COMMAND_T_MODE_TORQUE)
+            send_cmd(d, j, clamp(c->tau[j], -d->c.tau_max, d->c.tau_max), 0.0);
+        else if (c->mode == HRL_JOINT_COMMAND_T_MODE_DAMP)
+            send_cmd(d, j, 0.0, clamp(c->kd[j], 0.0, d->c.kd_max));
+        else
+            send_cmd(d, j, 0.0, 0.0);
+    }
+    return 1;
+}
+
+void hrl_can_on_operator(hrl_can_t *d, const hrl_operator_t *op, int64_t now_us)
+{
+    (void)now_us;
+    if (op->command == HRL_OPERATOR_T_CMD_ESTOP) {
+        d->estop = true;
+        /* a fault keeps its name (CLEAR must re-probe); start-up and bus-off check the flag later */
+        if (d->state == ST(RUNNING) || d->state == ST(SAFE)) go_safe(d, ST(ESTOP));
+        return;
+    }
+    bool lift = op->command == HRL_OPERATOR_T_CMD_CLEAR ||
+                (!d->estop && (op->command == HRL_OPERATOR_T_CMD_RESUME ||
+                               op->command == HRL_OPERATOR_T_CMD_START));
+    if (!lift || d->shutting_down) return;
+    d->estop = false;
+    if (d->state == ST(FAULT)) begin_startup(d); /* every device must answer again */
+    else if (d->state == ST(ESTOP) || d->state == ST(SAFE)) {
+        if (d->wd == WD(DISABLED)) enter_motor_mode(d);
+        else {
+            d->state = ST(RUNNING);
+            d->first_cmd_seen = false; /* zero torque until the servo answers again */
+            d->wd = WD(ZERO);
+            d->safe_since = d->period;
+        }
+    }
+}
+
+void hrl_can_shutdown(hrl_can_t *d)
+{
+    d->shutting_down = true;
+    if (d->state == ST(BUS_OFF)) return;
+    send_all_zero(d);
+    send_all_special(d, HRL_MIT_EXIT);
+    d->state = ST(SAFE);
+    d->wd = WD(DISABLED);
+}
+
+/* ---- the period clock ---------------------------------------------------------------------------- */
+
+void hrl_can_tick(hrl_can_t *d, int64_t now_us)
+{
+    (void)now_us;
+    d->period++;
+    bool sent = d->sent_this_period;
+    d->sent_this_period = false;
+    if (d->shutting_down || d->state == ST(BUS_OFF)) return;
+
+    if (d->state == ST(WAIT_DEVICES)) {
+        if (d->period % d->c.probe_periods == 0)
+            for (int j = 0; j < HRL_CAN_MOTORS; j++)
+                if (!d->m[j].answered) send_special(d, j, HRL_MIT_EXIT);
+        return;
+    }
+
+    /* faults first: they start the safe sequence whatever else holds */
+    for (int j = 0; j < HRL_CAN_MOTORS; j++)
+        if (d->m[j].pending && d->period - d->m[j].pending_since >= d->c.reply_timeout_periods)
+            fault(d, HRL_CAN_FAULT_SILENT);
+    if (d->wd != WD(DISABLED) && d->period - d->pitch_period >= d->c.pitch.timeout_periods)
+        fault(d, HRL_CAN_FAULT_PITCH);
+
+    int64_t zero = d->c.wd_zero_periods, damp = d->c.wd_damp_periods, off = d->c.wd_disable_periods;
+    if (d->state == ST(RUNNING) && d->wd == WD(OK) && d->period - d->last_cmd_period >= zero) {
+        d->wd = WD(ZERO);
+        d->safe_since = d->period;
+    }
+    /* before the first command after motor mode, zero torque holds (it also polls the state) */
+    bool waiting = d->state == ST(RUNNING) && !d->first_cmd_seen;
+    if (!waiting && d->wd == WD(ZERO) && d->period - d->safe_since >= damp) {
+        d->wd = WD(DAMP);
+        d->safe_since = d->period;
+    }
+    if (d->wd == WD(DAMP) && d->period - d->safe_since >= off) {
+        d->wd = WD(DISABLED);
+        send_all_special(d, HRL_MIT_EXIT);
+        clear_pending(d); /* nothing is asked of a disabled motor; its answers to FD still count */
+        if (d->state == ST(RUNNING)) d->state = ST(SAFE);
+        return;
+    }
+    if (sent) return; /* this period's frames already went out (a command) */
+    if (d->wd == WD(ZERO)) send_all_zero(d);
+    else if (d->wd == WD(DAMP)) send_all_damp(d);
+}
+
+int hrl_can_take_state(hrl_can_t *d, hrl_robot_state_t *s)
+{
+    if (!d->state_ready) return 0;
+    *s = d->out;
+    d->state_ready = false;
+    return 1;
+}
+
+void hrl_can_status(const hrl_can_t *d, hrl_can_status_t *s, int64_t now_us)
+{
+    memset(s, 0, sizeof *s);
+    s->utime = now_us;
+    s->state = d->state;
+    s->watchdog = d->wd;
+    s->frames_tx = d->frames_tx;
+    s->frames_rx = d->frames_rx;
+    s->frames_bad = d->frames_bad;
+    s->error_frames = d->error_frames;
+    s->bus_off_count = d->bus_off_count;
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        const hrl_can_motor_t *m = &d->m[j];
+        bool late = m->pending && d->period - m->pending_since >= d->c.reply_timeout_periods;
+        s->motor_ok[j] = m->answered && !late && m->error == 0;
+        s->motor_error[j] = (int8_t)m->error;
+        s->motor_temp[j] = m->temp_c;
+    }
+    int64_t age = now_us - d->last_cmd_us;
+    s->cmd_age_us = age > INT32_MAX ? INT32_MAX : (int32_t)age;
+    s->rejected = d->rejected;
+}

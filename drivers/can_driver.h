@@ -1,0 +1,150 @@
+/* The hrl-can driver logic as a pure state machine: frames, commands, operator messages and the
+ * period clock go in; frames to send, ROBOT_STATE and CAN_STATUS come out. No I/O, no allocation
+ * after init, so the same code runs in hrl-can, in the tests over a socketpair and in the benches.
+ *   start-up: probe every device (FD frames) until each motor and the pitch sensor has answered,
+ *             then FC (motor mode), then zero torque each period until the first fresh command;
+ *   running:  each fresh JOINT_COMMAND -> one frame per motor; each complete set of replies and the
+ *             latest pitch -> one ROBOT_STATE;
+ *   safe:     watchdog (no fresh command), e-stop or a fault -> zero torque, then damping, then
+ *             motors disabled (FD), each step shown in CAN_STATUS. */
+#ifndef HRL_DRIVERS_CAN_DRIVER_H
+#define HRL_DRIVERS_CAN_DRIVER_H
+
+#include <linux/can.h>
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "common/config.h"
+#include "drivers/can_mit.h"
+#include "drivers/can_signal.h"
+#include "hrl_can_status_t.h"
+#include "hrl_joint_command_t.h"
+#include "hrl_operator_t.h"
+#include "hrl_robot_state_t.h"
+
+#define HRL_CAN_MOTORS 2 /* motor0 = hip (theta1), motor1 = knee (theta2) */
+
+typedef struct {
+    int id;                /* 11-bit CAN id the motor listens on */
+    hrl_mit_range_t range; /* the motor model's encoding ranges */
+    double gear;           /* motor radians per joint radian */
+    double sign;           /* +1 or -1 */
+    double offset;         /* rad: joint = sign * (motor / gear - offset) */
+} hrl_can_motor_cfg_t;
+
+typedef struct {
+    int id;                 /* 11-bit CAN id of the sensor's frame */
+    int dlc;                /* its expected length */
+    hrl_can_signal_t pitch; /* link3's pitch from vertical */
+    hrl_can_signal_t rate;  /* its rate; length 0: differentiated from the pitch */
+    bool deg;               /* signals in deg and deg/s (else rad, rad/s) */
+    int timeout_periods;    /* no frame for this long -> fault */
+} hrl_can_pitch_cfg_t;
+
+enum { HRL_CAN_RATE_DIFF = 0, HRL_CAN_RATE_MOTOR = 1 };
+
+typedef struct {
+    char ifname[32];
+    int master_id;          /* id the motors reply on (byte 0 names the motor) */
+    int period_us;          /* the driver's period */
+    hrl_can_motor_cfg_t motor[HRL_CAN_MOTORS];
+    hrl_can_pitch_cfg_t pitch;
+    double tau_max;         /* N m at the joint, clamp */
+    double damp_kd;         /* N m s/rad at the joint, watchdog and e-stop damping */
+    double kd_max;          /* N m s/rad at the joint, clamp of MODE_DAMP commands */
+    double temp_max_c;      /* motor temperature fault */
+    int wd_zero_periods;    /* no fresh command this long -> zero torque */
+    int wd_damp_periods;    /* then this long at zero -> damping */
+    int wd_disable_periods; /* then this long damping -> motors disabled */
+    int reply_timeout_periods; /* a motor silent this long while asked -> fault */
+    int probe_periods;      /* start-up: probe unanswered devices this often */
+    int cmd_window;         /* a command must answer one of the last this many states */
+    int rate_source;        /* HRL_CAN_RATE_* */
+    double rate_cutoff_hz;  /* first-order low-pass on the joint rates; 0 = none */
+} hrl_can_cfg_t;
+
+void hrl_can_cfg_default(hrl_can_cfg_t *c);
+/* Reads [can], [motor0], [motor1], [pitch] over the defaults. 0, or -1 with a one-line reason in
+ * err (a config error names its origin, file:line or --set). */
+int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen);
+
+#define HRL_CAN_TXQ 64
+
+typedef struct {
+    bool answered;   /* since the last start-up began */
+    bool fresh;      /* replied since the last published state */
+    bool pending;    /* asked and not yet answered */
+    int64_t pending_since;  /* period of the oldest unanswered request */
+    int asked;       /* requests since the last reply: the reply covers that many periods */
+    hrl_mit_unwrap_t uw;
+    bool have_pos;
+    double pos, rate, torque; /* joint side: rad, rad/s, N m */
+    int error;
+    double temp_c;
+} hrl_can_motor_t;
+
+typedef struct {
+    hrl_can_cfg_t c;
+    int8_t state;    /* HRL_CAN_STATUS_T_STATE_* */
+    int8_t wd;       /* HRL_CAN_STATUS_T_WD_* */
+    int64_t period;  /* periods since init */
+    int64_t safe_since;   /* period the current safe sequence (zero/damp/disable) began */
+    bool first_cmd_seen;  /* since motor mode was entered */
+    bool estop;
+    bool shutting_down;
+    bool sent_this_period;
+    int8_t fault_cause;   /* HRL_CAN_FAULT_* */
+
+    hrl_can_motor_t m[HRL_CAN_MOTORS];
+    bool pitch_seen;
+    int64_t pitch_period;
+    double pitch, pitch_rate, pitch_prev;
+    bool have_pitch_prev;
+    int pitch_since_state;
+
+    /* commands */
+    int64_t last_cmd_period, last_cmd_us;
+    int64_t last_cmd_tick;
+    int32_t trial;
+    int64_t tick;    /* ticks of published states: the next state has tick + 1 */
+
+    /* outputs */
+    struct can_frame txq[HRL_CAN_TXQ];
+    int tx_head, tx_n;
+    bool state_ready;
+    hrl_robot_state_t out;
+
+    /* counters (CAN_STATUS) */
+    int64_t frames_tx, frames_rx, frames_bad, error_frames, rejected, tx_dropped;
+    int32_t bus_off_count;
+} hrl_can_t;
+
+enum { HRL_CAN_FAULT_NONE = 0, HRL_CAN_FAULT_SILENT = 1, HRL_CAN_FAULT_MOTOR_ERROR = 2,
+       HRL_CAN_FAULT_OVER_TEMP = 3, HRL_CAN_FAULT_PITCH = 4, HRL_CAN_FAULT_BUS_OFF = 5 };
+
+/* Starts in WAIT_DEVICES and queues the first probes. */
+void hrl_can_init(hrl_can_t *d, const hrl_can_cfg_t *c, int64_t now_us);
+/* One received frame (data, error or remote). */
+void hrl_can_on_frame(hrl_can_t *d, const struct can_frame *f, int64_t now_us);
+/* Returns 1 when the command was taken as fresh, 0 when rejected (stale, duplicate, foreign,
+ * NaN/Inf, or not running). */
+int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *cmd, int64_t now_us);
+void hrl_can_on_operator(hrl_can_t *d, const hrl_operator_t *op, int64_t now_us);
+/* The period clock: call once per period. Watchdog, start-up probes, reply and pitch timeouts. */
+void hrl_can_tick(hrl_can_t *d, int64_t now_us);
+/* Queues zero torque then exit motor mode for every motor; further commands are rejected. */
+void hrl_can_shutdown(hrl_can_t *d);
+
+/* Outputs. take_frame pops the next frame to send (1) or says there is none (0); the caller counts
+ * a frame as sent with hrl_can_sent(d, ok) so the driver's counters match the bus. */
+int hrl_can_take_frame(hrl_can_t *d, struct can_frame *f);
+void hrl_can_sent(hrl_can_t *d, bool ok);
+/* 1 and the state when a new ROBOT_STATE is ready (once per complete set of replies). */
+int hrl_can_take_state(hrl_can_t *d, hrl_robot_state_t *s);
+void hrl_can_status(const hrl_can_t *d, hrl_can_status_t *s, int64_t now_us);
+
+const char *hrl_can_state_name(int state);
+const char *hrl_can_wd_name(int wd);
+
+#endif

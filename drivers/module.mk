@@ -1,0 +1,5 @@
+# drivers/: the MIT actuator and pitch-sensor codecs, the CAN transport, the driver state machine;
+# hrl-can. The VM test of the real SocketCAN path: make test-can-vm.
+LIBS += drivers
+drivers_SRCS := drivers/can_mit.c drivers/can_signal.c drivers/can_transport.c \
+                drivers/can_config.c drivers/can_driver.c
