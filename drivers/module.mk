@@ -3,3 +3,7 @@
 LIBS += drivers
 drivers_SRCS := drivers/can_mit.c drivers/can_signal.c drivers/can_transport.c \
                 drivers/can_config.c drivers/can_driver.c
+
+UNIT_TESTS += test_can_codec
+test_can_codec_SRCS := tests/unit/test_can_codec.c
+test_can_codec_DEPS := drivers common lcmtypes
