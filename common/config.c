@@ -53,6 +53,15 @@ static void set_error(hrl_cfg_t *cfg, const char *fmt, ...)
     va_end(ap);
 }
 
+void hrl_cfg_fail(hrl_cfg_t *cfg, const char *fmt, ...)
+{
+    if (cfg->err[0]) return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(cfg->err, sizeof cfg->err, fmt, ap);
+    va_end(ap);
+}
+
 hrl_cfg_t *hrl_cfg_new(void) { return calloc(1, sizeof(hrl_cfg_t)); }
 
 void hrl_cfg_free(hrl_cfg_t *cfg)

@@ -45,6 +45,9 @@ bool hrl_cfg_has(const hrl_cfg_t *cfg, const char *sec, const char *key);
  * read, or on a section that is not in the stack's list of known sections. Returns 0 or -1. */
 int hrl_cfg_finish(hrl_cfg_t *cfg, const char *const *owned);
 
+/* Records an error of the caller's own (a rule between keys, say), unless one is recorded already. */
+void hrl_cfg_fail(hrl_cfg_t *cfg, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
 /* The first error, or NULL. */
 const char *hrl_cfg_error(const hrl_cfg_t *cfg);
 

@@ -1,0 +1,14 @@
+/* Files that are either the old version or the new one, never half written: write a temporary file
+ * beside the target, fsync it, rename it over the target, fsync the folder. Used for checkpoints. */
+#ifndef HRL_COMMON_ATOMIC_FILE_H
+#define HRL_COMMON_ATOMIC_FILE_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+/* Calls write(f, ctx) on a temporary file, then commits it as `path`. 0, or -1 with a one-line
+ * reason in err (the target is untouched then, and the temporary file removed). */
+int hrl_atomic_write(const char *path, int (*write)(FILE *f, void *ctx), void *ctx, char *err,
+                     size_t errlen);
+
+#endif
