@@ -2,3 +2,10 @@
 UNIT_TESTS += test_rt
 test_rt_SRCS := tests/unit/test_rt.c
 test_rt_DEPS := common
+
+LIBS += control
+control_SRCS := control/servo.c
+
+UNIT_TESTS += test_servo
+test_servo_SRCS := tests/unit/test_servo.c
+test_servo_DEPS := control common lcmtypes

@@ -1,0 +1,598 @@
+/* Unit tests of control/servo: eq. 18 against values computed by hand (k = 0.26 N m/deg,
+ * b = 0.017 N m s/deg, u_max = 24 N m), the hold mode, sign and clamp; the lockstep protocol (right
+ * tick, waits on 10th ticks, new trials drop what was pending, stale outputs ignored); every safety
+ * rule gives MODE_ZERO with its SAFE_ reason; ESTOP latches until CLEAR. */
+#include <check.h>
+#include <math.h>
+#include <string.h>
+
+#include "control/servo.h"
+
+#define D (3.14159265358979323846 / 180.0)
+#define TOL 1e-9
+
+static hrl_servo_params_t P;
+
+static void setup(void) { hrl_servo_params_default(&P); }
+
+/* ---- the law ---------------------------------------------------------------------------------- */
+START_TEST(gains_in_si)
+{
+    ck_assert_double_eq_tol(P.k, 14.896902673401405, 1e-12); /* 0.26 N m/deg */
+    ck_assert_double_eq_tol(P.b, 0.9740282517223996, 1e-12); /* 0.017 N m s/deg */
+    ck_assert_double_eq(P.u_max, 24.0);
+    ck_assert_double_eq(P.tau_limit, 24.0);
+}
+END_TEST
+
+START_TEST(h_shape)
+{
+    ck_assert_double_eq(hrl_servo_h(0.0), 0.0);
+    double slope = (hrl_servo_h(1e-6) - hrl_servo_h(-1e-6)) / 2e-6;
+    ck_assert_double_eq_tol(slope, 1.0, 1e-9);
+    ck_assert_double_eq_tol(hrl_servo_h(1e9), 1.0, 1e-8);
+    ck_assert_double_eq_tol(hrl_servo_h(-1e9), -1.0, 1e-8);
+    ck_assert_double_eq_tol(hrl_servo_h(0.3), -hrl_servo_h(-0.3), 1e-15);
+    /* (2/pi) atan(pi/2): the value at 1 */
+    ck_assert_double_eq_tol(hrl_servo_h(1.0), 0.6390929268, 1e-9);
+}
+END_TEST
+
+START_TEST(law_hand_values)
+{
+    /* 10 deg error, at rest: 24 (2/pi) atan((pi/2)(2.6/24)) */
+    ck_assert_double_eq_tol(hrl_servo_law1(&P, 10 * D, 0, 0, 0), 2.575330556548, TOL);
+    /* the sign follows the error */
+    ck_assert_double_eq_tol(hrl_servo_law1(&P, 0, 10 * D, 0, 0), -2.575330556548, TOL);
+    /* damping alone: 100 deg/s gives -1.7 N m inside h */
+    ck_assert_double_eq_tol(hrl_servo_law1(&P, 0, 0, 100 * D, 0), -1.693036408193, TOL);
+    /* learned term alone, inside h: u = 0.5 -> 24 (2/pi) atan(pi/4) */
+    ck_assert_double_eq_tol(hrl_servo_law1(&P, 0, 0, 0, 0.5), 10.172273596593, TOL);
+    /* all three together */
+    ck_assert_double_eq_tol(hrl_servo_law1(&P, 20 * D, 5 * D, -50 * D, 0.2), 8.535274671170, TOL);
+}
+END_TEST
+
+START_TEST(law_saturates)
+{
+    ck_assert_double_eq_tol(hrl_servo_law1(&P, 1000 * D, 0, 0, 0), 23.103169830539, TOL);
+    double big = hrl_servo_law1(&P, 0, 0, 0, 1e7);
+    ck_assert(big < 24.0 && big > 23.9999);
+    ck_assert(hrl_servo_law1(&P, 0, 0, 0, -1e7) > -24.0);
+    for (double u = -50; u <= 50; u += 0.25) ck_assert(fabs(hrl_servo_law1(&P, 0, 0, 0, u)) < 24.0);
+}
+END_TEST
+
+START_TEST(law_clamp_and_sign)
+{
+    double th[2] = {0, 0}, q[2] = {0, 0}, qd[2] = {0, 0}, tau[2];
+    double u[2] = {0.5, -0.5};
+    hrl_servo_law(&P, th, u, q, qd, tau);
+    ck_assert_double_eq_tol(tau[0], 10.172273596593, TOL);
+    ck_assert_double_eq_tol(tau[1], -10.172273596593, TOL);
+    P.tau_limit = 5.0;
+    hrl_servo_law(&P, th, u, q, qd, tau);
+    ck_assert_double_eq(tau[0], 5.0);
+    ck_assert_double_eq(tau[1], -5.0);
+    P.tau_limit = 24.0;
+    P.tau_sign[1] = -1.0; /* a motor mounted the other way round */
+    hrl_servo_law(&P, th, u, q, qd, tau);
+    ck_assert_double_eq_tol(tau[0], 10.172273596593, TOL);
+    ck_assert_double_eq_tol(tau[1], 10.172273596593, TOL);
+}
+END_TEST
+
+START_TEST(law_hold_joint)
+{
+    /* the paper's one-joint robot: theta2 held at 0 by servo, its learned term ignored */
+    P.hold_joint = HRL_SERVO_HOLD_KNEE;
+    P.hold_angle = 0.0;
+    double th[2] = {20 * D, 40 * D}, u[2] = {0.2, 0.9};
+    double q[2] = {5 * D, 10 * D}, qd[2] = {-50 * D, 0}, tau[2];
+    hrl_servo_law(&P, th, u, q, qd, tau);
+    ck_assert_double_eq_tol(tau[0], 8.535274671170, TOL); /* hip as usual */
+    ck_assert_double_eq_tol(tau[1], -2.575330556548, TOL); /* knee back to 0 from 10 deg */
+    P.hold_joint = HRL_SERVO_HOLD_HIP;
+    P.hold_angle = 10 * D;
+    q[0] = 0;
+    hrl_servo_law(&P, th, u, q, qd, tau);
+    /* hip: PD to 10 deg with its rate -50 deg/s: 24 h((2.6 + 0.85) / 24) */
+    ck_assert_double_eq_tol(tau[0], 24.0 * hrl_servo_h((10 * 0.26 + 50 * 0.017) / 24.0), TOL);
+}
+END_TEST
+
+START_TEST(params_from_config)
+{
+    hrl_cfg_t *cfg = hrl_cfg_new();
+    ck_assert_int_eq(hrl_cfg_set(cfg, "servo.k_deg=0.5"), 0);
+    ck_assert_int_eq(hrl_cfg_set(cfg, "servo.hold_joint=knee"), 0);
+    ck_assert_int_eq(hrl_cfg_set(cfg, "servo.hold_angle_deg=5"), 0);
+    ck_assert_int_eq(hrl_cfg_set(cfg, "servo.mode=clocked"), 0);
+    ck_assert_int_eq(hrl_cfg_set(cfg, "servo.hip_tau_sign=-1"), 0);
+    hrl_servo_params_t p;
+    ck_assert_int_eq(hrl_servo_params_from_config(&p, cfg), 0);
+    ck_assert_double_eq_tol(p.k, 0.5 / D, 1e-12);
+    ck_assert_double_eq_tol(p.b, 0.017 / D, 1e-12);
+    ck_assert_int_eq(p.hold_joint, HRL_SERVO_HOLD_KNEE);
+    ck_assert_double_eq_tol(p.hold_angle, 5 * D, 1e-15);
+    ck_assert_int_eq(p.clocked, 1);
+    ck_assert_double_eq(p.tau_sign[0], -1.0);
+    ck_assert_double_eq(p.tau_sign[1], 1.0);
+    const char *owned[] = {"servo", NULL};
+    ck_assert_int_eq(hrl_cfg_finish(cfg, owned), 0);
+    hrl_cfg_free(cfg);
+
+    const char *bad[] = {"servo.hold_joint=ankle", "servo.hip_tau_sign=2", "servo.tau_limit=-1",
+                         "servo.mode=fast"};
+    for (unsigned i = 0; i < sizeof bad / sizeof *bad; i++) {
+        cfg = hrl_cfg_new();
+        hrl_cfg_set(cfg, bad[i]);
+        ck_assert_int_eq(hrl_servo_params_from_config(&p, cfg), -1);
+        hrl_cfg_free(cfg);
+    }
+    cfg = hrl_cfg_new();
+    hrl_cfg_set(cfg, "servo.kp=3"); /* a typo is caught by finish */
+    ck_assert_int_eq(hrl_servo_params_from_config(&p, cfg), 0);
+    ck_assert_int_eq(hrl_cfg_finish(cfg, owned), -1);
+    hrl_cfg_free(cfg);
+}
+END_TEST
+
+/* ---- node helpers ----------------------------------------------------------------------------- */
+static hrl_robot_state_t state(int32_t trial, int64_t tick, double hip_deg, double knee_deg)
+{
+    hrl_robot_state_t st;
+    memset(&st, 0, sizeof st);
+    st.utime = 1000 * tick + 7;
+    st.trial = trial;
+    st.tick = tick;
+    st.theta[0] = 90 * D;
+    st.theta[1] = hip_deg * D;
+    st.theta[2] = knee_deg * D;
+    return st;
+}
+
+static hrl_actor_output_t output(int32_t trial, int64_t tick, double hip_hat_deg, double u0)
+{
+    hrl_actor_output_t a;
+    memset(&a, 0, sizeof a);
+    a.trial = trial;
+    a.tick = tick;
+    a.active = 1;
+    a.theta_hat[0] = hip_hat_deg * D;
+    a.theta_hat[1] = 0;
+    a.u[0] = u0;
+    return a;
+}
+
+static hrl_servo_t S;
+static hrl_joint_command_t C;
+
+static void init_node(int clocked)
+{
+    P.clocked = clocked;
+    hrl_servo_init(&S, &P);
+    memset(&C, 0x5a, sizeof C);
+}
+
+static int on_state(int32_t trial, int64_t tick, double hip, double knee)
+{
+    hrl_robot_state_t st = state(trial, tick, hip, knee);
+    return hrl_servo_on_state(&S, &st, &C);
+}
+static int on_actor(int32_t trial, int64_t tick, double hip_hat, double u0)
+{
+    hrl_actor_output_t a = output(trial, tick, hip_hat, u0);
+    return hrl_servo_on_actor(&S, &a, &C);
+}
+static void op(int8_t command)
+{
+    hrl_operator_t o;
+    memset(&o, 0, sizeof o);
+    o.command = command;
+    o.origin = (char *)"test";
+    hrl_servo_on_operator(&S, &o);
+}
+static void trial_msg(int32_t trial, int8_t phase)
+{
+    hrl_trial_t t;
+    memset(&t, 0, sizeof t);
+    t.trial = trial;
+    t.phase = phase;
+    hrl_servo_on_trial(&S, &t);
+}
+
+static void assert_zero(int safe)
+{
+    ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_ZERO);
+    ck_assert_double_eq(C.tau[0], 0.0);
+    ck_assert_double_eq(C.tau[1], 0.0);
+    ck_assert_int_eq(S.safety, safe);
+    hrl_servo_status_t ss;
+    hrl_servo_status(&S, &ss);
+    ck_assert_int_eq(ss.safety, safe);
+}
+
+/* ---- lockstep --------------------------------------------------------------------------------- */
+START_TEST(lockstep_waits_on_tenth_ticks)
+{
+    init_node(0);
+    ck_assert_int_eq(on_state(1, 0, 0, 0), 0); /* tick 0: wait for the learner */
+    ck_assert(hrl_servo_waiting(&S));
+    ck_assert_int_eq(on_actor(1, 0, 10, 0), 1);
+    ck_assert(!hrl_servo_waiting(&S));
+    ck_assert_int_eq(C.tick, 0);
+    ck_assert_int_eq(C.trial, 1);
+    ck_assert_int_eq(C.utime, 7); /* the state's (simulated) time: reproducible */
+    ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_TORQUE);
+    ck_assert_double_eq_tol(C.tau[0], 2.575330556548, TOL);
+    for (int k = 1; k < 10; k++) {
+        /* between learner ticks the output is held: same target, the state moves */
+        ck_assert_int_eq(on_state(1, k, 0, 10), 1);
+        ck_assert_int_eq(C.tick, k);
+        ck_assert_double_eq_tol(C.tau[0], 2.575330556548, TOL);
+        ck_assert_double_eq_tol(C.tau[1], -2.575330556548, TOL);
+    }
+    ck_assert_int_eq(on_state(1, 10, 0, 0), 0);
+    ck_assert_int_eq(on_actor(1, 9, 50, 0), 0); /* an old tick: ignored and counted */
+    ck_assert_int_eq(S.stale_outputs, 1);
+    ck_assert(hrl_servo_waiting(&S));
+    ck_assert_int_eq(on_actor(1, 10, 0, 0.5), 1);
+    ck_assert_int_eq(C.tick, 10);
+    ck_assert_double_eq_tol(C.tau[0], 10.172273596593, TOL);
+    ck_assert_int_eq(S.periods, 11);
+    hrl_servo_status_t ss;
+    hrl_servo_status(&S, &ss);
+    ck_assert_int_eq(ss.periods, 11);
+    ck_assert_int_eq(ss.tick, 10);
+    ck_assert_int_eq(ss.output_age_ticks, 0);
+    ck_assert_int_eq(ss.mode, HRL_SERVO_STATUS_T_MODE_LOCKSTEP);
+    ck_assert_int_eq(ss.rejected, 1);
+}
+END_TEST
+
+START_TEST(lockstep_learner_every)
+{
+    P.learner_every = 4;
+    init_node(0);
+    ck_assert_int_eq(on_state(0, 0, 0, 0), 0);
+    ck_assert_int_eq(on_actor(0, 0, 0, 0), 1);
+    for (int k = 1; k < 4; k++) ck_assert_int_eq(on_state(0, k, 0, 0), 1);
+    ck_assert_int_eq(on_state(0, 4, 0, 0), 0);
+}
+END_TEST
+
+START_TEST(lockstep_rejects_old_and_duplicate_states)
+{
+    init_node(0);
+    ck_assert_int_eq(on_state(2, 1, 0, 0), 1);
+    memset(&C, 0x5a, sizeof C);
+    ck_assert_int_eq(on_state(2, 1, 0, 0), -1); /* answered already */
+    ck_assert_int_eq(on_state(1, 5, 0, 0), -1); /* an older trial */
+    ck_assert_int_eq(S.rejected, 2);
+    ck_assert_int_eq(on_state(2, 2, 0, 0), 1);
+    ck_assert_int_eq(C.tick, 2);
+}
+END_TEST
+
+START_TEST(lockstep_new_trial_drops_pending)
+{
+    init_node(0);
+    ck_assert_int_eq(on_state(3, 0, 0, 0), 0);
+    ck_assert_int_eq(on_actor(3, 0, 0, 0), 1);
+    for (int k = 1; k < 10; k++) on_state(3, k, 0, 0);
+    ck_assert_int_eq(on_state(3, 10, 0, 0), 0);
+    trial_msg(3, HRL_TRIAL_T_PHASE_END); /* the learner never answers an ended trial's last tick */
+    ck_assert(!hrl_servo_waiting(&S));
+    ck_assert_int_eq(on_state(4, 0, 0, 0), 0); /* the new trial's first tick waits for its output */
+    ck_assert_int_eq(S.dropped, 1);
+    ck_assert(hrl_servo_waiting(&S));
+    ck_assert_int_eq(on_actor(3, 10, 0, 0), 0); /* late answer for the old trial: ignored */
+    ck_assert_int_eq(S.stale_outputs, 1);
+    ck_assert_int_eq(on_actor(4, 0, 0, 0), 1);
+    ck_assert_int_eq(C.trial, 4);
+    ck_assert_int_eq(C.tick, 0);
+}
+END_TEST
+
+START_TEST(lockstep_tick0_after_phase_start)
+{
+    init_node(0);
+    on_state(0, 0, 0, 0);
+    on_actor(0, 0, 0, 0);
+    for (int k = 1; k <= 20; k++)
+        if (on_state(0, k, 0, 0) == 0 && k < 20) ck_assert_int_eq(on_actor(0, k, 0, 0), 1);
+    ck_assert(hrl_servo_waiting(&S)); /* tick 20 */
+    trial_msg(0, HRL_TRIAL_T_PHASE_START);
+    ck_assert(!hrl_servo_waiting(&S));
+    ck_assert_int_eq(on_state(0, 0, 0, 0), 0); /* same trial number, tick 0: a restart, not old */
+    ck_assert_int_eq(S.dropped, 1);
+    ck_assert_int_eq(S.have_out, 0); /* the old trial's output is not carried over */
+    ck_assert_int_eq(on_actor(0, 0, 0, 0), 1);
+    /* without a PHASE_START, tick 0 again is just an old state */
+    for (int k = 1; k < 5; k++) on_state(0, k, 0, 0);
+    ck_assert_int_eq(on_state(0, 0, 0, 0), -1);
+}
+END_TEST
+
+START_TEST(lockstep_early_output)
+{
+    init_node(0);
+    on_state(0, 0, 0, 0);
+    on_actor(0, 0, 0, 0);
+    for (int k = 1; k < 10; k++) on_state(0, k, 0, 0);
+    ck_assert_int_eq(on_actor(0, 10, 0, 0.5), 0); /* before its state (a reordered delivery) */
+    ck_assert_int_eq(on_state(0, 10, 0, 0), 1);    /* answered at once */
+    ck_assert_double_eq_tol(C.tau[0], 10.172273596593, TOL);
+    ck_assert_int_eq(S.stale_outputs, 0);
+}
+END_TEST
+
+START_TEST(hold_posture_without_output)
+{
+    init_node(0);
+    ck_assert_int_eq(on_state(0, 1, 30, 0), 1); /* no output yet: PD hold where it is */
+    ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_TORQUE);
+    ck_assert_double_eq_tol(C.tau[0], 0.0, 1e-15);
+    ck_assert_int_eq(on_state(0, 2, 35, 0), 1); /* holds the posture it started holding at */
+    ck_assert_double_eq_tol(C.tau[0], -1.296876472878, TOL);
+    ck_assert_int_eq(on_state(0, 10, 35, 0), 0);
+    hrl_actor_output_t a = output(0, 10, 80, 0.7);
+    a.active = 0; /* learner says: no learned output, hold */
+    ck_assert_int_eq(hrl_servo_on_actor(&S, &a, &C), 1);
+    ck_assert_double_eq_tol(C.tau[0], -1.296876472878, TOL);
+    ck_assert_double_eq_tol(C.tau[1], 0.0, 1e-15);
+}
+END_TEST
+
+START_TEST(hold_joint_in_node)
+{
+    P.hold_joint = HRL_SERVO_HOLD_KNEE;
+    init_node(0);
+    on_state(0, 0, 0, 10);
+    ck_assert_int_eq(on_actor(0, 0, 10, 0), 1);
+    ck_assert_double_eq_tol(C.tau[0], 2.575330556548, TOL);
+    ck_assert_double_eq_tol(C.tau[1], -2.575330556548, TOL); /* knee to 0, not to theta_hat */
+}
+END_TEST
+
+START_TEST(torque_clamped_always)
+{
+    P.tau_limit = 1.0;
+    init_node(0);
+    on_state(0, 0, 0, 0);
+    ck_assert_int_eq(on_actor(0, 0, 100, 3.0), 1);
+    ck_assert_double_eq(C.tau[0], 1.0);
+    ck_assert_int_eq(on_state(0, 1, 150, 100), 1); /* the held output, far off: still clamped */
+    ck_assert_double_eq(C.tau[0], 1.0);
+    ck_assert_double_eq(C.tau[1], -1.0);
+    on_state(0, 10, 0, 0);
+    ck_assert_int_eq(on_actor(0, 10, -100, -3.0), 1);
+    ck_assert_double_eq(C.tau[0], -1.0);
+}
+END_TEST
+
+/* ---- safety ----------------------------------------------------------------------------------- */
+START_TEST(safety_estop_latches)
+{
+    init_node(0);
+    on_state(0, 0, 0, 0);
+    on_actor(0, 0, 10, 0);
+    op(HRL_OPERATOR_T_CMD_ESTOP);
+    ck_assert_int_eq(on_state(0, 1, 0, 0), 1);
+    assert_zero(HRL_SERVO_STATUS_T_SAFE_ESTOP);
+    op(HRL_OPERATOR_T_CMD_START); /* START or RESUME do not lift an e-stop */
+    op(HRL_OPERATOR_T_CMD_RESUME);
+    ck_assert_int_eq(on_state(0, 2, 0, 0), 1);
+    assert_zero(HRL_SERVO_STATUS_T_SAFE_ESTOP);
+    /* a zero command needs no learner: a 10th tick is answered at once */
+    ck_assert_int_eq(on_state(0, 10, 0, 0), 1);
+    assert_zero(HRL_SERVO_STATUS_T_SAFE_ESTOP);
+    op(HRL_OPERATOR_T_CMD_CLEAR);
+    ck_assert_int_eq(on_state(0, 11, 0, 0), 1);
+    ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_TORQUE);
+    ck_assert_int_eq(S.safety, HRL_SERVO_STATUS_T_SAFE_OK);
+    ck_assert_double_eq_tol(C.tau[0], 2.575330556548, TOL);
+}
+END_TEST
+
+START_TEST(safety_stop)
+{
+    init_node(0);
+    on_state(0, 1, 0, 0);
+    op(HRL_OPERATOR_T_CMD_STOP);
+    ck_assert_int_eq(on_state(0, 2, 0, 0), 1);
+    assert_zero(HRL_SERVO_STATUS_T_SAFE_STOPPED);
+    op(HRL_OPERATOR_T_CMD_RESUME);
+    ck_assert_int_eq(on_state(0, 3, 0, 0), 1);
+    ck_assert_int_eq(S.safety, HRL_SERVO_STATUS_T_SAFE_OK);
+    op(HRL_OPERATOR_T_CMD_QUIT);
+    ck_assert(S.quit);
+}
+END_TEST
+
+START_TEST(safety_nonfinite_state)
+{
+    double bad[] = {NAN, INFINITY, -INFINITY};
+    for (int field = 0; field < 3; field++)
+        for (int i = 0; i < 3; i++) {
+            init_node(0);
+            hrl_robot_state_t st = state(0, 1, 0, 0);
+            if (field == 0) st.theta[i] = bad[i];
+            if (field == 1) st.theta_dot[i] = bad[i];
+            if (field == 2) st.tau[i % 2] = bad[i];
+            ck_assert_int_eq(hrl_servo_on_state(&S, &st, &C), 1);
+            assert_zero(HRL_SERVO_STATUS_T_SAFE_NONFINITE);
+            ck_assert_int_eq(S.rejected, 1);
+            ck_assert_int_eq(on_state(0, 2, 0, 0), 1); /* a good state drives again */
+            ck_assert_int_eq(S.safety, HRL_SERVO_STATUS_T_SAFE_OK);
+        }
+}
+END_TEST
+
+START_TEST(safety_nonfinite_output)
+{
+    init_node(0);
+    on_state(0, 0, 0, 0);
+    hrl_actor_output_t a = output(0, 0, 10, 0);
+    a.u[1] = NAN;
+    ck_assert_int_eq(hrl_servo_on_actor(&S, &a, &C), 1);
+    assert_zero(HRL_SERVO_STATUS_T_SAFE_NONFINITE);
+    ck_assert_int_eq(on_state(0, 1, 0, 0), 1); /* the bad output is still the one held */
+    assert_zero(HRL_SERVO_STATUS_T_SAFE_NONFINITE);
+    on_state(0, 10, 0, 0);
+    a = output(0, 10, 0, INFINITY);
+    ck_assert_int_eq(hrl_servo_on_actor(&S, &a, &C), 1);
+    assert_zero(HRL_SERVO_STATUS_T_SAFE_NONFINITE);
+    on_state(0, 20, 0, 0);
+    ck_assert_int_eq(on_actor(0, 20, 10, 0), 1); /* a good output drives again */
+    ck_assert_int_eq(S.safety, HRL_SERVO_STATUS_T_SAFE_OK);
+    ck_assert_double_eq_tol(C.tau[0], 2.575330556548, TOL);
+    ck_assert_int_eq(S.rejected, 2);
+}
+END_TEST
+
+START_TEST(safety_joint_limit)
+{
+    P.joint_min[0] = -150 * D;
+    P.joint_max[1] = 25 * D;
+    init_node(0);
+    ck_assert_int_eq(on_state(0, 1, -150, 25), 1); /* on the limit is inside */
+    ck_assert_int_eq(S.safety, HRL_SERVO_STATUS_T_SAFE_OK);
+    ck_assert_int_eq(on_state(0, 2, -150.01, 0), 1);
+    assert_zero(HRL_SERVO_STATUS_T_SAFE_JOINT_LIMIT);
+    ck_assert_int_eq(on_state(0, 3, 0, 25.01), 1);
+    assert_zero(HRL_SERVO_STATUS_T_SAFE_JOINT_LIMIT);
+    ck_assert_int_eq(on_state(0, 4, 0, 0), 1);
+    ck_assert_int_eq(S.safety, HRL_SERVO_STATUS_T_SAFE_OK);
+    /* back inside it holds the posture it has now, not the one before the limit */
+    ck_assert_double_eq_tol(C.tau[0], 0.0, 1e-15);
+}
+END_TEST
+
+/* ---- clocked ---------------------------------------------------------------------------------- */
+START_TEST(clocked_no_state_and_stale)
+{
+    init_node(1);
+    hrl_servo_clocked(&S, 1000, &C);
+    assert_zero(HRL_SERVO_STATUS_T_SAFE_NO_STATE);
+    hrl_robot_state_t st = state(0, 5, 0, 10);
+    ck_assert_int_eq(hrl_servo_on_state_at(&S, &st, 10000, &C), 0);
+    hrl_servo_clocked(&S, 15000, &C); /* exactly max_state_age_us = 5000 old: still fresh */
+    ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_TORQUE);
+    ck_assert_int_eq(C.tick, 5);
+    ck_assert_int_eq(C.utime, 15000);
+    ck_assert_int_eq(S.state_age_us, 5000);
+    hrl_servo_clocked(&S, 15001, &C);
+    assert_zero(HRL_SERVO_STATUS_T_SAFE_STALE_STATE);
+    hrl_servo_status_t ss;
+    hrl_servo_status(&S, &ss);
+    ck_assert_int_eq(ss.state_age_us, 5001);
+    ck_assert_int_eq(ss.mode, HRL_SERVO_STATUS_T_MODE_CLOCKED);
+    ck_assert_int_eq(ss.periods, 3);
+    st.tick = 6;
+    hrl_servo_on_state_at(&S, &st, 15500, &C);
+    hrl_servo_clocked(&S, 16000, &C);
+    ck_assert_int_eq(S.safety, HRL_SERVO_STATUS_T_SAFE_OK);
+}
+END_TEST
+
+START_TEST(clocked_latest_output)
+{
+    init_node(1);
+    hrl_robot_state_t st = state(0, 12, 0, 0);
+    hrl_servo_on_state_at(&S, &st, 0, &C);
+    ck_assert_int_eq(on_actor(0, 10, 10, 0), 0); /* lags the state: normal when clocked */
+    hrl_servo_clocked(&S, 100, &C);
+    ck_assert_double_eq_tol(C.tau[0], 2.575330556548, TOL);
+    ck_assert_int_eq(on_actor(0, 5, 50, 0), 0); /* older than the one held: stale */
+    ck_assert_int_eq(S.stale_outputs, 1);
+    hrl_servo_clocked(&S, 200, &C);
+    ck_assert_double_eq_tol(C.tau[0], 2.575330556548, TOL);
+    hrl_servo_status_t ss;
+    hrl_servo_status(&S, &ss);
+    ck_assert_int_eq(ss.output_age_ticks, 2);
+    /* a state of a new trial: the old output no longer applies, the posture is held */
+    st = state(1, 0, 20, 0);
+    hrl_servo_on_state_at(&S, &st, 300, &C);
+    hrl_servo_clocked(&S, 400, &C);
+    ck_assert_double_eq_tol(C.tau[0], 0.0, 1e-15);
+    ck_assert_int_eq(on_actor(0, 20, 50, 0), 0);
+    ck_assert_int_eq(S.stale_outputs, 2);
+    /* a repeated state is fine when clocked (latest value wins) */
+    ck_assert_int_eq(hrl_servo_on_state_at(&S, &st, 500, &C), 0);
+}
+END_TEST
+
+START_TEST(clocked_estop)
+{
+    init_node(1);
+    hrl_robot_state_t st = state(0, 1, 0, 0);
+    hrl_servo_on_state_at(&S, &st, 0, &C);
+    op(HRL_OPERATOR_T_CMD_ESTOP);
+    hrl_servo_clocked(&S, 10, &C);
+    assert_zero(HRL_SERVO_STATUS_T_SAFE_ESTOP);
+    op(HRL_OPERATOR_T_CMD_CLEAR);
+    hrl_servo_clocked(&S, 20, &C);
+    ck_assert_int_eq(S.safety, HRL_SERVO_STATUS_T_SAFE_OK);
+}
+END_TEST
+
+START_TEST(zero_command_and_done)
+{
+    init_node(0);
+    on_state(2, 7, 0, 0);
+    hrl_servo_zero(&S, 99, &C);
+    ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_ZERO);
+    ck_assert_int_eq(C.tick, 7);
+    ck_assert_int_eq(C.trial, 2);
+    ck_assert_int_eq(C.utime, 99);
+    ck_assert(!S.done);
+    trial_msg(2, HRL_TRIAL_T_PHASE_DONE);
+    ck_assert(S.done);
+}
+END_TEST
+
+int main(void)
+{
+    Suite *s = suite_create("servo");
+    TCase *law = tcase_create("law");
+    tcase_add_checked_fixture(law, setup, NULL);
+    tcase_add_test(law, gains_in_si);
+    tcase_add_test(law, h_shape);
+    tcase_add_test(law, law_hand_values);
+    tcase_add_test(law, law_saturates);
+    tcase_add_test(law, law_clamp_and_sign);
+    tcase_add_test(law, law_hold_joint);
+    tcase_add_test(law, params_from_config);
+    suite_add_tcase(s, law);
+    TCase *ls = tcase_create("lockstep");
+    tcase_add_checked_fixture(ls, setup, NULL);
+    tcase_add_test(ls, lockstep_waits_on_tenth_ticks);
+    tcase_add_test(ls, lockstep_learner_every);
+    tcase_add_test(ls, lockstep_rejects_old_and_duplicate_states);
+    tcase_add_test(ls, lockstep_new_trial_drops_pending);
+    tcase_add_test(ls, lockstep_tick0_after_phase_start);
+    tcase_add_test(ls, lockstep_early_output);
+    tcase_add_test(ls, hold_posture_without_output);
+    tcase_add_test(ls, hold_joint_in_node);
+    tcase_add_test(ls, torque_clamped_always);
+    suite_add_tcase(s, ls);
+    TCase *sf = tcase_create("safety");
+    tcase_add_checked_fixture(sf, setup, NULL);
+    tcase_add_test(sf, safety_estop_latches);
+    tcase_add_test(sf, safety_stop);
+    tcase_add_test(sf, safety_nonfinite_state);
+    tcase_add_test(sf, safety_nonfinite_output);
+    tcase_add_test(sf, safety_joint_limit);
+    tcase_add_test(sf, clocked_no_state_and_stale);
+    tcase_add_test(sf, clocked_latest_output);
+    tcase_add_test(sf, clocked_estop);
+    tcase_add_test(sf, zero_command_and_done);
+    suite_add_tcase(s, sf);
+    SRunner *r = srunner_create(s);
+    srunner_run_all(r, CK_NORMAL);
+    int failed = srunner_ntests_failed(r);
+    srunner_free(r);
+    return failed ? 1 : 0;
+}
