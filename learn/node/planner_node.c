@@ -1,0 +1,282 @@
+/* The upper level's trial logic: sub-goal choice and the Q(lambda) update on each lower event. */
+#include "learn/node/planner_node.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "learn/serial.h"
+
+int hrl_planner_init(hrl_planner_t *pl, hrl_cfg_t *cfg, uint64_t seed)
+{
+    memset(pl, 0, sizeof *pl);
+    if (hrl_trial_params_from_config(&pl->tp, cfg) < 0) return -1;
+    if (hrl_robot_from_config(&pl->robot, cfg) < 0) return -1;
+    pl->pp.max_trials = hrl_cfg_int(cfg, "run", "max_trials", 1000, 1, 100000000);
+    pl->pp.successes_to_stop = (int)hrl_cfg_int(cfg, "run", "successes", 10, 1, 1000000);
+    static const double start_deg[3] = {90, 0, 0};
+    double s[3];
+    int n = hrl_cfg_doubles(cfg, "planner", "start_deg", s, 3, start_deg, 3);
+    if (n != 3 && !hrl_cfg_error(cfg)) hrl_cfg_fail(cfg, "[planner] start_deg needs 3 values");
+    for (int i = 0; i < 3; i++) pl->pp.start_theta[i] = s[i] * HRL_DEG;
+    pl->pp.wait_operator = hrl_cfg_bool(cfg, "planner", "wait_operator", false);
+    if (hrl_cfg_error(cfg)) return -1;
+    if (pl->tp.variant != HRL_VARIANT_PLAIN) {
+        hrl_ql_params_t qp;
+        if (hrl_ql_params_from_config(&qp, cfg) < 0) return -1;
+        int want = pl->tp.variant == HRL_VARIANT_TWO_JOINT ? 3 : 2;
+        if (qp.dims != want) {
+            hrl_cfg_fail(cfg, "[upper] dims = %d but [run] variant needs %d", qp.dims, want);
+            return -1;
+        }
+        pl->ql = hrl_ql_new(&qp, seed * 0x9e3779b97f4a7c15ULL + 0x5550504552ULL);
+        if (!pl->ql) {
+            hrl_cfg_fail(cfg, "[upper]: the grid's ranges are not whole numbers of steps");
+            return -1;
+        }
+        pl->ndim = qp.dims;
+    } else {
+        pl->ndim = 2;
+    }
+    pl->phase = HRL_PN_IDLE;
+    return 0;
+}
+
+void hrl_planner_free(hrl_planner_t *pl)
+{
+    hrl_ql_free(pl->ql);
+    pl->ql = NULL;
+}
+
+static void make_subgoal(hrl_planner_t *pl, int cell, int action, int is_final, hrl_subgoal_t *sg)
+{
+    memset(sg, 0, sizeof *sg);
+    sg->trial = pl->trial;
+    sg->step = pl->reached;
+    sg->cell = cell;
+    sg->action = action;
+    sg->is_final = (int8_t)is_final;
+    if (pl->ql) {
+        double X[3] = {0, 0, 0};
+        hrl_ql_posture(pl->ql, cell, X);
+        for (int i = 0; i < 3; i++) sg->posture[i] = X[i];
+    } /* plain: the upright goal, all zero */
+}
+
+static void start_trial(hrl_planner_t *pl, hrl_planner_out_t *out)
+{
+    pl->trial++;
+    pl->phase = HRL_PN_RUNNING;
+    pl->reached = 0;
+    pl->final_reached = 0;
+    pl->n_cells = 0;
+    hrl_trial_t *t = &out->start;
+    memset(t, 0, sizeof *t);
+    t->trial = pl->trial;
+    t->phase = HRL_TRIAL_T_PHASE_START;
+    for (int i = 0; i < 3; i++) t->start_theta[i] = pl->pp.start_theta[i];
+    t->successes = pl->successes;
+    out->has_start = 1;
+
+    if (pl->ql) {
+        hrl_ql_begin_trial(pl->ql);
+        pl->cell = hrl_ql_start_cell(pl->ql);
+        pl->next = hrl_ql_choose(pl->ql, pl->cell, 0, &pl->action);
+        make_subgoal(pl, pl->next, pl->action, pl->next == hrl_ql_goal_cell(pl->ql), &out->subgoal);
+        pl->cells[pl->n_cells++] = pl->next;
+    } else {
+        pl->cell = pl->next = -1;
+        make_subgoal(pl, 0, -1, 1, &out->subgoal);
+    }
+    out->has_subgoal = 1;
+}
+
+void hrl_planner_begin(hrl_planner_t *pl, hrl_planner_out_t *out)
+{
+    memset(out, 0, sizeof *out);
+    if (pl->phase != HRL_PN_IDLE) return;
+    if (pl->trial >= pl->pp.max_trials || pl->successes >= pl->pp.successes_to_stop) {
+        pl->phase = HRL_PN_DONE; /* resumed from a finished run */
+        memset(&out->done, 0, sizeof out->done);
+        out->done.trial = pl->trial;
+        out->done.phase = HRL_TRIAL_T_PHASE_DONE;
+        out->done.successes = pl->successes;
+        out->has_done = 1;
+        return;
+    }
+    if (!pl->pp.wait_operator) start_trial(pl, out);
+}
+
+static void end_trial(hrl_planner_t *pl, const hrl_lower_event_t *ev, int result,
+                      hrl_planner_out_t *out)
+{
+    if (pl->ql && result != HRL_TRIAL_T_RESULT_ABORT) hrl_ql_end_trial(pl->ql, pl->reached);
+    if (result == HRL_TRIAL_T_RESULT_SUCCESS) {
+        pl->successes++;
+        pl->sum_subgoals_success += pl->reached;
+        if (pl->successes == pl->pp.successes_to_stop) pl->trial_of_10th = pl->trial;
+    }
+    pl->sim_time += ev ? ev->t_trial : 0.0;
+    pl->last_result = (int8_t)result;
+    hrl_trial_t *t = &out->end;
+    memset(t, 0, sizeof *t);
+    t->utime = ev ? ev->utime : 0;
+    t->tick = ev ? ev->tick : 0;
+    t->trial = pl->trial;
+    t->phase = HRL_TRIAL_T_PHASE_END;
+    t->result = (int8_t)result;
+    t->duration = ev ? ev->t_trial : 0.0;
+    t->perf_index = ev ? ev->perf_index : 0.0;
+    t->successes = pl->successes;
+    t->n_subgoals = pl->reached;
+    t->n_cells = pl->n_cells;
+    t->cells = pl->cells;
+    out->has_end = 1;
+    pl->phase = HRL_PN_IDLE;
+
+    if (pl->trial >= pl->pp.max_trials || pl->successes >= pl->pp.successes_to_stop) {
+        pl->phase = HRL_PN_DONE;
+        memset(&out->done, 0, sizeof out->done);
+        out->done.utime = t->utime;
+        out->done.trial = pl->trial;
+        out->done.phase = HRL_TRIAL_T_PHASE_DONE;
+        out->done.successes = pl->successes;
+        out->has_done = 1;
+        return;
+    }
+    if (!pl->pp.wait_operator) start_trial(pl, out);
+}
+
+void hrl_planner_on_event(hrl_planner_t *pl, const hrl_lower_event_t *ev, hrl_planner_out_t *out)
+{
+    memset(out, 0, sizeof *out);
+    if (pl->phase != HRL_PN_RUNNING || ev->trial != pl->trial) return;
+    double L = hrl_robot_total_length(&pl->robot);
+    switch (ev->kind) {
+    case HRL_LOWER_EVENT_T_KIND_REACHED:
+        if (ev->step != pl->reached) return; /* a duplicate */
+        pl->reached++;
+        if (!pl->ql) return;
+        if (pl->next == hrl_ql_goal_cell(pl->ql)) {
+            /* the upright goal: its update waits for the outcome (stood up, or fell after it);
+             * the lower level holds the same goal meanwhile */
+            pl->final_reached = 1;
+            make_subgoal(pl, pl->next, pl->action, 1, &out->subgoal);
+            out->has_subgoal = 1;
+            return;
+        }
+        hrl_ql_update(pl->ql, pl->cell, pl->action,
+                      hrl_ql_reward(pl->ql, HRL_EV_SUBGOAL, ev->head_height, L), pl->next);
+        pl->cell = pl->next;
+        pl->next = hrl_ql_choose(pl->ql, pl->cell, pl->reached, &pl->action);
+        if (pl->next < 0) { /* nowhere to go: cannot happen on a grid of two or more points */
+            end_trial(pl, ev, HRL_TRIAL_T_RESULT_ABORT, out);
+            return;
+        }
+        if (pl->n_cells < HRL_PN_MAX_CELLS) pl->cells[pl->n_cells++] = pl->next;
+        make_subgoal(pl, pl->next, pl->action, pl->next == hrl_ql_goal_cell(pl->ql), &out->subgoal);
+        out->has_subgoal = 1;
+        return;
+    case HRL_LOWER_EVENT_T_KIND_STOOD:
+        if (pl->ql)
+            hrl_ql_update(pl->ql, pl->cell, pl->action,
+                          hrl_ql_reward(pl->ql, HRL_EV_GOAL | HRL_EV_STOOD_UP, ev->head_height, L),
+                          -1);
+        end_trial(pl, ev, HRL_TRIAL_T_RESULT_SUCCESS, out);
+        return;
+    case HRL_LOWER_EVENT_T_KIND_FALL:
+    case HRL_LOWER_EVENT_T_KIND_TIMEOUT:
+        if (pl->ql)
+            hrl_ql_update(pl->ql, pl->cell, pl->action,
+                          hrl_ql_reward(pl->ql, pl->final_reached ? HRL_EV_GOAL : HRL_EV_FAIL,
+                                        ev->head_height, L),
+                          -1);
+        end_trial(pl, ev,
+                  ev->kind == HRL_LOWER_EVENT_T_KIND_FALL ? HRL_TRIAL_T_RESULT_FALL
+                                                          : HRL_TRIAL_T_RESULT_TIMEOUT,
+                  out);
+        return;
+    default:
+        end_trial(pl, ev, HRL_TRIAL_T_RESULT_ABORT, out);
+        return;
+    }
+}
+
+void hrl_planner_on_operator(hrl_planner_t *pl, const hrl_operator_t *op, hrl_planner_out_t *out)
+{
+    memset(out, 0, sizeof *out);
+    switch (op->command) {
+    case HRL_OPERATOR_T_CMD_START:
+    case HRL_OPERATOR_T_CMD_RESUME:
+        if (pl->phase == HRL_PN_IDLE) start_trial(pl, out);
+        return;
+    case HRL_OPERATOR_T_CMD_STOP:
+    case HRL_OPERATOR_T_CMD_ESTOP:
+        if (pl->phase == HRL_PN_RUNNING) {
+            int wait = pl->pp.wait_operator;
+            pl->pp.wait_operator = 1; /* after a stop, the next trial waits for the operator */
+            end_trial(pl, NULL, HRL_TRIAL_T_RESULT_ABORT, out);
+            pl->pp.wait_operator = wait;
+            pl->trial--; /* an aborted trial does not count */
+            out->end.trial = pl->trial + 1;
+        }
+        return;
+    default:
+        return;
+    }
+}
+
+#define PN_MAGIC "HRLP"
+#define PN_VERSION 1
+
+int hrl_planner_save(const hrl_planner_t *pl, FILE *f)
+{
+    hrl_wbuf_t w;
+    hrl_wbuf_init(&w);
+    hrl_wbuf_i32(&w, pl->tp.variant);
+    hrl_wbuf_i32(&w, pl->trial);
+    hrl_wbuf_i32(&w, pl->successes);
+    hrl_wbuf_i32(&w, pl->trial_of_10th);
+    hrl_wbuf_f64(&w, pl->sim_time);
+    hrl_wbuf_f64(&w, pl->sum_subgoals_success);
+    int rc = hrl_ser_write_block(f, PN_MAGIC, PN_VERSION, &w);
+    hrl_wbuf_free(&w);
+    if (rc < 0) return -1;
+    return pl->ql ? hrl_ql_save(pl->ql, f) : 0;
+}
+
+int hrl_planner_load(hrl_planner_t *pl, FILE *f, char *err, size_t errlen)
+{
+    uint8_t *buf;
+    size_t len;
+    if (hrl_ser_read_block(f, PN_MAGIC, PN_VERSION, &buf, &len, err, errlen) < 0) return -1;
+    hrl_rbuf_t r;
+    hrl_rbuf_init(&r, buf, len);
+    int variant = hrl_rbuf_i32(&r);
+    int32_t trial = hrl_rbuf_i32(&r), successes = hrl_rbuf_i32(&r), t10 = hrl_rbuf_i32(&r);
+    double sim_time = hrl_rbuf_f64(&r), sum_sg = hrl_rbuf_f64(&r);
+    int bad = r.err;
+    free(buf);
+    if (bad) {
+        snprintf(err, errlen, "planner checkpoint: truncated header");
+        return -1;
+    }
+    if (variant != pl->tp.variant) {
+        snprintf(err, errlen, "planner checkpoint is of variant %d, config says %d", variant,
+                 pl->tp.variant);
+        return -1;
+    }
+    if (pl->ql) {
+        hrl_ql_t *q = hrl_ql_load(f, err, errlen);
+        if (!q) return -1;
+        hrl_ql_free(pl->ql);
+        pl->ql = q;
+    }
+    pl->trial = trial;
+    pl->successes = successes;
+    pl->trial_of_10th = t10;
+    pl->sim_time = sim_time;
+    pl->sum_subgoals_success = sum_sg;
+    pl->phase = HRL_PN_IDLE;
+    return 0;
+}

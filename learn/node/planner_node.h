@@ -1,0 +1,68 @@
+/* The upper level as a node of the stack: the trial lifecycle, the Q(lambda) update and Boltzmann
+ * choice of sub-goals, the run's counters. Pure functions that hrl-planner (over LCM) and hrl-train
+ * (in one process) both call. */
+#ifndef HRL_LEARN_NODE_PLANNER_NODE_H
+#define HRL_LEARN_NODE_PLANNER_NODE_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+#include "hrl_lower_event_t.h"
+#include "hrl_operator_t.h"
+#include "hrl_subgoal_t.h"
+#include "hrl_trial_t.h"
+#include "learn/node/learner_node.h"
+#include "learn/qlambda.h"
+
+#define HRL_PN_MAX_CELLS 64
+
+typedef struct {
+    long max_trials;         /* [run] max_trials: the run stops after this many trials */
+    int successes_to_stop;   /* [run] successes: ... or at this many successes (paper: 10) */
+    double start_theta[3];   /* rad, [planner] start_deg: the lying start (90, 0, 0) */
+    int wait_operator;       /* [planner] wait_operator: a trial starts only on OPERATOR START */
+} hrl_planner_params_t;
+
+enum { HRL_PN_IDLE = 0, HRL_PN_RUNNING, HRL_PN_DONE };
+
+typedef struct {
+    hrl_planner_params_t pp;
+    hrl_trial_params_t tp;
+    hrl_robot_t robot;
+    hrl_ql_t *ql;            /* NULL for the plain baseline */
+    int ndim;
+
+    int phase;
+    int32_t trial;           /* trials started so far (the current one's number) */
+    int32_t successes;
+    int32_t trial_of_10th;   /* trial of the successes_to_stop-th success, 0 before */
+    double sim_time;         /* s, simulated time of all ended trials */
+    double sum_subgoals_success; /* sub-goals over successful trials, for the mean */
+
+    /* the current trial */
+    int cell, action, next;  /* X(T), the action taken there, the sub-goal U(T) it chose */
+    int reached;             /* sub-goals reached so far */
+    int final_reached;
+    int n_cells;
+    int32_t cells[HRL_PN_MAX_CELLS];
+    int8_t last_result;
+} hrl_planner_t;
+
+typedef struct {
+    int has_end, has_start, has_subgoal, has_done;
+    hrl_trial_t end, start, done; /* cells of `end` point into the planner: copy before the next call */
+    hrl_subgoal_t subgoal;
+} hrl_planner_out_t;
+
+int hrl_planner_init(hrl_planner_t *pl, hrl_cfg_t *cfg, uint64_t seed);
+void hrl_planner_free(hrl_planner_t *pl);
+
+/* Start of the run: the first trial, unless trials wait for the operator. */
+void hrl_planner_begin(hrl_planner_t *pl, hrl_planner_out_t *out);
+void hrl_planner_on_event(hrl_planner_t *pl, const hrl_lower_event_t *ev, hrl_planner_out_t *out);
+void hrl_planner_on_operator(hrl_planner_t *pl, const hrl_operator_t *op, hrl_planner_out_t *out);
+
+int hrl_planner_save(const hrl_planner_t *pl, FILE *f);
+int hrl_planner_load(hrl_planner_t *pl, FILE *f, char *err, size_t errlen);
+
+#endif
