@@ -1,0 +1,425 @@
+/* hrl-report's parsing library: message types by fingerprint, CSV rows against their headers, the
+ * run accumulator (trial results, the kept trace, late packets), blocks, stick figures, and the log
+ * reader/comparer on small logs each test writes itself with lcm_eventlog_write_event. */
+#include <check.h>
+#include <lcm/eventlog.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "hrl_operator_t.h"
+#include "hrl_robot_state_t.h"
+#include "hrl_subgoal_t.h"
+#include "hrl_trial_t.h"
+#include "tools/report_log.h"
+#include "tools/report_msg.h"
+#include "tools/report_out.h"
+#include "tools/report_run.h"
+#include "tools/report_synth.h"
+
+static uint8_t buf[8192];
+
+static int enc_state(int32_t trial, int64_t tick, double th0)
+{
+    hrl_robot_state_t m;
+    memset(&m, 0, sizeof m);
+    m.utime = 1000 * tick;
+    m.tick = tick;
+    m.trial = trial;
+    m.theta[0] = th0;
+    m.theta[1] = -0.5;
+    m.theta[2] = 0.25;
+    return hrl_robot_state_t_encode(buf, 0, sizeof buf, &m);
+}
+
+static int enc_trial(int32_t trial, int8_t phase, int8_t result, int64_t tick, int n_subgoals)
+{
+    int32_t cells[3] = {5, 7, 11};
+    hrl_trial_t m;
+    memset(&m, 0, sizeof m);
+    m.trial = trial;
+    m.tick = tick;
+    m.phase = phase;
+    m.result = result;
+    m.perf_index = 0.1 * trial;
+    m.n_subgoals = n_subgoals;
+    m.n_cells = phase == HRL_TRIAL_T_PHASE_END ? 3 : 0;
+    m.cells = cells;
+    return hrl_trial_t_encode(buf, 0, sizeof buf, &m);
+}
+
+static int enc_subgoal(int32_t trial, int32_t step, int64_t tick)
+{
+    hrl_subgoal_t m = {0, tick, trial, step, 10 + step, 1, {0.5, -1.0, 0.5}, 0};
+    return hrl_subgoal_t_encode(buf, 0, sizeof buf, &m);
+}
+
+static int count_fields(const char *s)
+{
+    int n = 1, quoted = 0;
+    for (; *s; s++) {
+        if (*s == '"') quoted = !quoted;
+        else if (*s == ',' && !quoted) n++;
+    }
+    return n;
+}
+
+START_TEST(test_type_by_fingerprint)
+{
+    int n = enc_state(1, 0, 0.3);
+    ck_assert_int_gt(n, 8);
+    ck_assert_int_eq(hrl_msg_type_of(buf, n), HRL_MSG_ROBOT_STATE);
+    ck_assert_str_eq(hrl_msg_type_name(HRL_MSG_ROBOT_STATE), "robot_state_t");
+    ck_assert_int_eq(hrl_msg_type_of_channel("TRIAL"), HRL_MSG_TRIAL);
+    ck_assert_int_eq(hrl_msg_type_of_channel("NOPE"), HRL_MSG_UNKNOWN);
+    n = enc_trial(1, HRL_TRIAL_T_PHASE_END, 1, 10, 2);
+    ck_assert_int_eq(hrl_msg_type_of(buf, n), HRL_MSG_TRIAL);
+    buf[3] ^= 0x40; /* a corrupted fingerprint is no hrl type */
+    ck_assert_int_eq(hrl_msg_type_of(buf, n), HRL_MSG_UNKNOWN);
+    ck_assert_int_eq(hrl_msg_type_of(buf, 7), HRL_MSG_UNKNOWN);
+}
+END_TEST
+
+/* Every message type of a synthetic log gives a row with exactly as many fields as its header. */
+typedef struct {
+    int seen[HRL_MSG_COUNT];
+    int mismatches;
+    char row[65536];
+} fields_ctx_t;
+
+static int check_fields(void *user, const char *channel, const void *data, int len, int64_t ts)
+{
+    (void)ts;
+    fields_ctx_t *c = user;
+    hrl_msg_type_t t = hrl_msg_type_of(data, len);
+    ck_assert_int_ne(t, HRL_MSG_UNKNOWN);
+    ck_assert_str_eq(channel, hrl_msg_channel(t));
+    int n = hrl_msg_csv_row(t, data, len, c->row, sizeof c->row);
+    ck_assert_int_gt(n, 0);
+    if (count_fields(c->row) != count_fields(hrl_msg_csv_header(t))) c->mismatches++;
+    c->seen[t]++;
+    return 0;
+}
+
+START_TEST(test_csv_rows_match_headers)
+{
+    char path[] = "/tmp/test_report_XXXXXX";
+    int fd = mkstemp(path);
+    ck_assert_int_ge(fd, 0);
+    close(fd);
+    hrl_robot_t robot;
+    hrl_robot_default(&robot);
+    hrl_synth_opts_t o;
+    hrl_synth_defaults(&o);
+    o.trials = 2;
+    o.trial_s = 0.3;
+    ck_assert_int_gt(hrl_synth_write(path, &o, &robot), 0);
+    fields_ctx_t *c = calloc(1, sizeof *c);
+    ck_assert_int_gt(hrl_log_each(path, check_fields, c), 0);
+    ck_assert_int_eq(c->mismatches, 0);
+    for (int t = 0; t < HRL_MSG_COUNT; t++) ck_assert_msg(c->seen[t] > 0, "no %s", hrl_msg_type_name(t));
+    free(c);
+    unlink(path);
+}
+END_TEST
+
+START_TEST(test_csv_row_values)
+{
+    char row[1024];
+    int n = enc_state(3, 42, 0.125);
+    ck_assert_int_gt(hrl_msg_csv_row(HRL_MSG_ROBOT_STATE, buf, n, row, sizeof row), 0);
+    ck_assert_str_eq(row, "42000,42,3,0.125,-0.5,0.25,0,0,0,0,0,0,0,0");
+    n = enc_trial(2, HRL_TRIAL_T_PHASE_END, 1, 900, 3);
+    ck_assert_int_gt(hrl_msg_csv_row(HRL_MSG_TRIAL, buf, n, row, sizeof row), 0);
+    ck_assert_ptr_nonnull(strstr(row, ",3,3,5;7;11"));
+    /* origin is free text: quoted, and a quote inside is doubled */
+    char origin[] = "host \"a\",b:12";
+    hrl_operator_t op = {7, 2, HRL_OPERATOR_T_CMD_ESTOP, origin};
+    n = hrl_operator_t_encode(buf, 0, sizeof buf, &op);
+    ck_assert_int_gt(hrl_msg_csv_row(HRL_MSG_OPERATOR, buf, n, row, sizeof row), 0);
+    ck_assert_str_eq(row, "7,2,3,\"host \"\"a\"\",b:12\"");
+    ck_assert_int_eq(count_fields(row), 4);
+    /* a truncated payload does not decode; a small buffer is said so, not overrun */
+    ck_assert_int_eq(hrl_msg_csv_row(HRL_MSG_OPERATOR, buf, n - 3, row, sizeof row), -1);
+    ck_assert_int_eq(hrl_msg_csv_row(HRL_MSG_OPERATOR, buf, n, row, 8), -2);
+    ck_assert_int_eq(row[0], 0);
+}
+END_TEST
+
+START_TEST(test_last_success_is_kept)
+{
+    hrl_report_t r;
+    hrl_report_init(&r, 0);
+    for (int trial = 1; trial <= 3; trial++) {
+        hrl_report_add(&r, buf, enc_trial(trial, HRL_TRIAL_T_PHASE_START, 0, 0, 0));
+        hrl_report_add(&r, buf, enc_subgoal(trial, 0, 0));
+        for (int k = 0; k < 100 * trial; k++) hrl_report_add(&r, buf, enc_state(trial, k, 1.0));
+        hrl_report_add(&r, buf, enc_subgoal(trial, 1, 50));
+        int8_t res = trial == 2 ? HRL_TRIAL_T_RESULT_SUCCESS : HRL_TRIAL_T_RESULT_FALL;
+        hrl_report_add(&r, buf, enc_trial(trial, HRL_TRIAL_T_PHASE_END, res, 100 * trial - 1, trial));
+    }
+    const hrl_report_trace_t *k = hrl_report_finish(&r);
+    ck_assert_int_eq(k->trial, 2);
+    ck_assert_int_eq(k->result, HRL_TRIAL_T_RESULT_SUCCESS);
+    ck_assert_uint_eq(k->n, 200);
+    ck_assert_uint_eq(k->nsg, 2);
+    ck_assert_int_eq(k->sg[1].tick, 50);
+    ck_assert_uint_eq(r.ntrials, 3);
+    ck_assert_int_eq(r.trials[2].n_subgoals, 3);
+    ck_assert_int_eq(r.count[HRL_MSG_ROBOT_STATE], 600);
+    hrl_report_free(&r);
+}
+END_TEST
+
+START_TEST(test_asked_trial_and_fallback)
+{
+    hrl_report_t r;
+    /* --trial 1; and, without successes, the last trial is kept */
+    for (int want = 1; want >= 0; want--) {
+        hrl_report_init(&r, want);
+        for (int trial = 1; trial <= 2; trial++) {
+            for (int k = 0; k < 10; k++) hrl_report_add(&r, buf, enc_state(trial, k, 0.1 * trial));
+            hrl_report_add(&r, buf, enc_trial(trial, HRL_TRIAL_T_PHASE_END, 2, 9, 0));
+        }
+        const hrl_report_trace_t *k = hrl_report_finish(&r);
+        ck_assert_int_eq(k->trial, want ? 1 : 2);
+        ck_assert_uint_eq(k->n, 10);
+        hrl_report_free(&r);
+    }
+}
+END_TEST
+
+START_TEST(test_late_and_past_end_packets)
+{
+    hrl_report_t r;
+    hrl_report_init(&r, 1);
+    for (int k = 0; k < 20; k++) hrl_report_add(&r, buf, enc_state(1, k, 0.5));
+    /* the END says tick 15: the states after it were sent before the END reached the log */
+    hrl_report_add(&r, buf, enc_trial(1, HRL_TRIAL_T_PHASE_END, 1, 15, 1));
+    hrl_report_add(&r, buf, enc_state(1, 20, 0.5)); /* held after the end */
+    hrl_report_add(&r, buf, enc_subgoal(2, 0, 0));  /* trial 2 begins */
+    hrl_report_add(&r, buf, enc_state(1, 21, 0.5)); /* late packet of trial 1 */
+    hrl_report_add(&r, buf, enc_state(2, 0, 0.5));
+    const hrl_report_trace_t *k = hrl_report_finish(&r);
+    ck_assert_int_eq(k->trial, 1);
+    ck_assert_uint_eq(k->n, 16);
+    ck_assert_int_eq(k->s[k->n - 1].tick, 15);
+    ck_assert_uint_eq(k->nsg, 0);
+    hrl_report_free(&r);
+}
+END_TEST
+
+START_TEST(test_unknown_and_undecodable)
+{
+    hrl_report_t r;
+    hrl_report_init(&r, 0);
+    int n = enc_state(1, 0, 0.1);
+    ck_assert_int_eq(hrl_report_add(&r, buf, n - 4), -2);
+    uint8_t junk[16] = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+    ck_assert_int_eq(hrl_report_add(&r, junk, sizeof junk), HRL_MSG_UNKNOWN);
+    ck_assert_int_eq(hrl_report_add(&r, buf, n), HRL_MSG_ROBOT_STATE);
+    ck_assert_int_eq(r.undecodable, 1);
+    ck_assert_int_eq(r.unknown, 1);
+    ck_assert_int_eq(r.count[HRL_MSG_ROBOT_STATE], 1);
+    hrl_report_free(&r);
+}
+END_TEST
+
+START_TEST(test_blocks)
+{
+    hrl_report_t r;
+    hrl_report_init(&r, 0);
+    for (int trial = 1; trial <= 7; trial++)
+        hrl_report_add(&r, buf, enc_trial(trial, HRL_TRIAL_T_PHASE_END, trial % 3 == 0, 0, trial));
+    hrl_report_block_t b[4];
+    ck_assert_uint_eq(hrl_report_blocks(&r, 3, b, 4), 3);
+    ck_assert_int_eq(b[0].first_trial, 1);
+    ck_assert_int_eq(b[0].last_trial, 3);
+    ck_assert_double_eq_tol(b[0].mean_subgoals, 2.0, 1e-12);
+    ck_assert_double_eq_tol(b[0].success_rate, 1.0 / 3, 1e-12);
+    ck_assert_int_eq(b[2].n, 1);
+    ck_assert_double_eq_tol(b[2].mean_subgoals, 7.0, 1e-12);
+    hrl_report_free(&r);
+}
+END_TEST
+
+START_TEST(test_stick_on_ground)
+{
+    hrl_robot_t robot;
+    hrl_robot_default(&robot);
+    const double L = hrl_robot_total_length(&robot);
+    hrl_report_stick_t s;
+    double up[3] = {0, 0, 0};
+    hrl_report_stick(&robot, up, 2.0, &s);
+    /* upright on the sole: the head is L plus the foot thickness up, above the ankle */
+    ck_assert_double_eq_tol(s.chain[3][0], 2.0, 1e-12);
+    ck_assert_double_eq_tol(s.chain[3][1], L + robot.foot_thick, 1e-9);
+    ck_assert_double_eq_tol(s.chain[0][1], robot.foot_thick, 1e-9);
+    double lying[3] = {M_PI / 2, 0, 0};
+    hrl_report_stick(&robot, lying, 0.0, &s);
+    ck_assert_double_eq_tol(s.chain[3][0], L, 1e-9);
+    ck_assert_double_eq_tol(s.chain[3][1], robot.link[HRL_TRUNK].radius, 1e-9);
+    /* nothing of the drawn body is below the ground */
+    double folded[3] = {1.2, -2.0, 1.0};
+    hrl_report_stick(&robot, folded, 0.0, &s);
+    for (int i = 0; i < 5; i++) ck_assert(s.foot[i][1] >= -1e-12);
+    for (int i = 0; i < 4; i++) ck_assert(s.chain[i][1] >= -1e-12);
+}
+END_TEST
+
+START_TEST(test_frame_indices)
+{
+    hrl_report_trace_t t;
+    memset(&t, 0, sizeof t);
+    hrl_report_sample_t s[101];
+    for (int i = 0; i < 101; i++) s[i].tick = 10 * i;
+    t.s = s;
+    t.n = 101;
+    size_t idx[5];
+    ck_assert_uint_eq(hrl_report_frame_indices(&t, 5, idx), 5);
+    ck_assert_uint_eq(idx[0], 0);
+    ck_assert_uint_eq(idx[2], 50);
+    ck_assert_uint_eq(idx[4], 100);
+    t.n = 2; /* fewer samples than frames: no repeats */
+    ck_assert_uint_eq(hrl_report_frame_indices(&t, 5, idx), 2);
+}
+END_TEST
+
+/* Logs written here: equal ones compare equal whatever their timestamps; a changed byte, a
+ * changed channel or a missing event is found and named. */
+static void write_log(const char *path, int n, int64_t t0, int flip_event, const char *chan_of_flip,
+                      int drop_last)
+{
+    lcm_eventlog_t *log = lcm_eventlog_create(path, "w");
+    ck_assert_ptr_nonnull(log);
+    for (int i = 0; i < n - drop_last; i++) {
+        int len = enc_state(1, i, 0.01 * i);
+        if (i == flip_event && !chan_of_flip) buf[len - 1] ^= 1;
+        lcm_eventlog_event_t ev = {i, t0 + 1000 * i, 0, len, (char *)"ROBOT_STATE", buf};
+        if (i == flip_event && chan_of_flip) ev.channel = (char *)chan_of_flip;
+        ev.channellen = (int32_t)strlen(ev.channel);
+        ck_assert_int_eq(lcm_eventlog_write_event(log, &ev), 0);
+    }
+    lcm_eventlog_destroy(log);
+}
+
+START_TEST(test_log_compare)
+{
+    char a[] = "/tmp/test_report_a_XXXXXX", b[] = "/tmp/test_report_b_XXXXXX";
+    close(mkstemp(a));
+    close(mkstemp(b));
+    char why[512];
+    write_log(a, 50, 0, -1, NULL, 0);
+    write_log(b, 50, 777777, -1, NULL, 0);
+    ck_assert_int_eq(hrl_log_compare(a, b, why, sizeof why), 0);
+    write_log(b, 50, 0, 17, NULL, 0);
+    ck_assert_int_eq(hrl_log_compare(a, b, why, sizeof why), 1);
+    ck_assert_ptr_nonnull(strstr(why, "event 17"));
+    write_log(b, 50, 0, 23, "SERVO_STATUS", 0);
+    ck_assert_int_eq(hrl_log_compare(a, b, why, sizeof why), 1);
+    ck_assert_ptr_nonnull(strstr(why, "event 23"));
+    write_log(b, 50, 0, -1, NULL, 1);
+    ck_assert_int_eq(hrl_log_compare(a, b, why, sizeof why), 1);
+    ck_assert_ptr_nonnull(strstr(why, "event 49"));
+    ck_assert_int_eq(hrl_log_compare(a, "/nonexistent/log", why, sizeof why), -1);
+    unlink(a);
+    unlink(b);
+}
+END_TEST
+
+typedef struct {
+    hrl_report_t run;
+    hrl_report_csv_t *csv;
+} feed_ctx_t;
+
+static int feed(void *user, const char *ch, const void *d, int len, int64_t ts)
+{
+    (void)ts;
+    feed_ctx_t *c = user;
+    hrl_report_add(&c->run, d, len);
+    return hrl_report_csv_event(c->csv, ch, d, len);
+}
+
+/* The whole path on a synthetic log: CSVs with every-N subsampling, the derived tables. */
+START_TEST(test_outputs_from_synthetic_log)
+{
+    char log[] = "/tmp/test_report_log_XXXXXX";
+    close(mkstemp(log));
+    char dir[] = "/tmp/test_report_dir_XXXXXX";
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    hrl_robot_t robot;
+    hrl_robot_default(&robot);
+    hrl_synth_opts_t o;
+    hrl_synth_defaults(&o);
+    o.trials = 3;
+    o.trial_s = 0.5;
+    long n = hrl_synth_write(log, &o, &robot);
+    ck_assert_int_gt(n, 0);
+
+    feed_ctx_t c;
+    hrl_report_init(&c.run, 0);
+    char err[4600];
+    c.csv = hrl_report_csv_open(dir, 10, err, sizeof err);
+    ck_assert_ptr_nonnull(c.csv);
+    ck_assert_int_eq(hrl_log_each(log, feed, &c), n);
+    ck_assert_int_eq(hrl_report_csv_close(c.csv, NULL, err, sizeof err), 0);
+    const hrl_report_trace_t *k = hrl_report_finish(&c.run);
+    ck_assert_int_eq(k->trial, 2); /* the synthetic log's even trials stand up */
+    ck_assert_uint_eq(k->nsg, 3);
+    ck_assert_uint_eq(c.run.ntrials, 3);
+    hrl_report_plot_opts_t po = {6, 2, NULL};
+    ck_assert_int_eq(hrl_report_write_derived(&c.run, k, &robot, dir, &po, err, sizeof err), 0);
+
+    char path[4200], line[4096];
+    /* 501 states per trial, one row in ten kept: ceil(1503 / 10) = 151 rows and the header */
+    snprintf(path, sizeof path, "%s/ROBOT_STATE.csv", dir);
+    FILE *f = fopen(path, "r");
+    ck_assert_ptr_nonnull(f);
+    int rows = 0;
+    while (fgets(line, sizeof line, f)) rows++;
+    fclose(f);
+    ck_assert_int_eq(rows, 1 + 151);
+    snprintf(path, sizeof path, "%s/trials.csv", dir);
+    f = fopen(path, "r");
+    ck_assert_ptr_nonnull(f);
+    ck_assert_ptr_nonnull(fgets(line, sizeof line, f));
+    ck_assert_ptr_nonnull(fgets(line, sizeof line, f));
+    ck_assert_int_eq(strncmp(line, "1,fall,0,", 9), 0);
+    ck_assert_ptr_nonnull(fgets(line, sizeof line, f));
+    ck_assert_int_eq(strncmp(line, "2,success,1,", 12), 0);
+    fclose(f);
+    snprintf(path, sizeof path, "%s/plots.gp", dir);
+    ck_assert_int_eq(access(path, R_OK), 0);
+    hrl_report_free(&c.run);
+    char cmd[4200];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s' '%s'", dir, log);
+    ck_assert_int_eq(system(cmd), 0);
+}
+END_TEST
+
+int main(void)
+{
+    Suite *s = suite_create("report");
+    TCase *tc = tcase_create("report");
+    tcase_set_timeout(tc, 60);
+    tcase_add_test(tc, test_type_by_fingerprint);
+    tcase_add_test(tc, test_csv_rows_match_headers);
+    tcase_add_test(tc, test_csv_row_values);
+    tcase_add_test(tc, test_last_success_is_kept);
+    tcase_add_test(tc, test_asked_trial_and_fallback);
+    tcase_add_test(tc, test_late_and_past_end_packets);
+    tcase_add_test(tc, test_unknown_and_undecodable);
+    tcase_add_test(tc, test_blocks);
+    tcase_add_test(tc, test_stick_on_ground);
+    tcase_add_test(tc, test_frame_indices);
+    tcase_add_test(tc, test_log_compare);
+    tcase_add_test(tc, test_outputs_from_synthetic_log);
+    suite_add_tcase(s, tc);
+    SRunner *sr = srunner_create(s);
+    srunner_run_all(sr, CK_ENV);
+    int failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed ? 1 : 0;
+}

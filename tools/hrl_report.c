@@ -1,0 +1,272 @@
+/* hrl-report: turns a run's LCM log (a file, or live traffic such as an lcm-logplayer replay) into
+ * an output folder of one CSV per channel, the derived tables and the plots of a run: learning
+ * curve, sub-goals per trial, the stand-up as stick figures, joint angles with sub-goal switches. */
+#include <errno.h>
+#include <getopt.h>
+#include <lcm/lcm.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "common/config.h"
+#include "common/proc.h"
+#include "common/robot.h"
+#include "tools/report_log.h"
+#include "tools/report_msg.h"
+#include "tools/report_out.h"
+#include "tools/report_run.h"
+#include "tools/report_synth.h"
+
+static const char *prog = "hrl-report";
+
+static void usage(FILE *out)
+{
+    fprintf(out,
+            "Usage: hrl-report -i LOG [-o DIR] [options]\n"
+            "       hrl-report --live [-o DIR] [options]       (until Ctrl-C or --idle-exit)\n"
+            "       hrl-report --compare LOG_A LOG_B\n"
+            "       hrl-report --demo-log LOG [--demo-trials N] [--demo-seconds S]\n"
+            "Reads every message of a run (LCM eventlog file, or live over LCM) and writes into DIR:\n"
+            "  <CHANNEL>.csv       every message of that channel, one row each; the header names\n"
+            "                      each field with its unit (SI as on the wire, e.g. theta1[rad])\n"
+            "  trials.csv          one row per finished trial (TRIAL PHASE_END): result, perf index\n"
+            "  subgoal_blocks.csv  mean sub-goals reached and success rate per block of trials\n"
+            "  trace*.csv          the chosen trial: joint angles (deg), sub-goals, lower events\n"
+            "  standup.dat, plots.gp and the plots learning_curve.png, subgoals.png,\n"
+            "  standup.png (stick figures of the chosen trial with its sub-goal postures) and\n"
+            "  joints.png (joint angles over time with the sub-goal switches)\n"
+            "  summary.txt         messages and rows per channel, trials, what was chosen\n"
+            "Options:\n"
+            "  -i, --input LOG        LCM log file to read (lcm-logger's format)\n"
+            "      --live             listen on LCM instead (e.g. while lcm-logplayer replays)\n"
+            "      --idle-exit S      with --live: stop S seconds after the last message (0: only\n"
+            "                         on SIGINT/SIGTERM; default 0)\n"
+            "      --lcm URL          LCM URL for --live (default: [lcm] url, $LCM_DEFAULT_URL,\n"
+            "                         else " HRL_LCM_DEFAULT_URL ")\n"
+            "  -o, --output DIR       output folder, created if needed (default: report)\n"
+            "      --trial N          trial for the stick figures and joint plot (default: the\n"
+            "                         last successful one, else the last trial)\n"
+            "      --every N          keep one in N rows of ROBOT_STATE and JOINT_COMMAND (1 kHz)\n"
+            "                         in their CSVs ([report] every, default 10)\n"
+            "      --frames N         stick figures in the strip ([report] frames, default 8)\n"
+            "      --block N          trials per block for the sub-goal means ([report] block,\n"
+            "                         default 50, as in the paper's figures)\n"
+            "      --no-plots         write the tables and plots.gp, do not run gnuplot\n"
+            "      --compare A B      exit 0 if two logs hold the same channels and payloads in\n"
+            "                         the same order (timestamps may differ), else 1 and say where\n"
+            "      --demo-log LOG     write a synthetic log (scripted motions, every message type,\n"
+            "                         not a simulation) to try the tools without the stack\n"
+            "      --demo-trials N    trials in the demo log (default 4; even ones succeed)\n"
+            "      --demo-seconds S   seconds per demo trial (default 2)\n" HRL_CFG_USAGE
+            "  -h, --help             this text\n"
+            "Config: [report] every, frames, block; [robot] (kinematics for the stick figures).\n"
+            "Exit status: 0 done, 1 bad input or an output that could not be written.\n");
+}
+
+typedef struct {
+    hrl_report_t run;
+    hrl_report_csv_t *csv;
+    long events;
+    int write_error;
+    int64_t last_rx_us;
+} ctx_t;
+
+static int on_event(void *user, const char *channel, const void *data, int len, int64_t ts)
+{
+    (void)ts;
+    ctx_t *c = user;
+    c->events++;
+    hrl_report_add(&c->run, data, len);
+    if (hrl_report_csv_event(c->csv, channel, data, len)) c->write_error = 1;
+    return c->write_error || !hrl_running;
+}
+
+static void on_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    ctx_t *c = user;
+    c->last_rx_us = hrl_now_us();
+    on_event(user, channel, rbuf->data, (int)rbuf->data_size, rbuf->recv_utime);
+}
+
+static long parse_long(const char *s, const char *what, long min, long max)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (errno || end == s || *end || v < min || v > max)
+        hrl_die(prog, "%s: '%s' is not a whole number in [%ld, %ld]", what, s, min, max);
+    return v;
+}
+
+static double parse_double(const char *s, const char *what, double min, double max)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (errno || end == s || *end || !(v >= min && v <= max))
+        hrl_die(prog, "%s: '%s' is not a number in [%g, %g]", what, s, min, max);
+    return v;
+}
+
+enum {
+    OPT_LIVE = 2000, OPT_IDLE, OPT_LCM, OPT_TRIAL, OPT_EVERY, OPT_FRAMES, OPT_BLOCK, OPT_NOPLOTS,
+    OPT_COMPARE, OPT_DEMO, OPT_DEMO_TRIALS, OPT_DEMO_SECONDS
+};
+
+int main(int argc, char **argv)
+{
+    static const struct option longopts[] = {
+        {"input", required_argument, NULL, 'i'},
+        {"output", required_argument, NULL, 'o'},
+        {"live", no_argument, NULL, OPT_LIVE},
+        {"idle-exit", required_argument, NULL, OPT_IDLE},
+        {"lcm", required_argument, NULL, OPT_LCM},
+        {"trial", required_argument, NULL, OPT_TRIAL},
+        {"every", required_argument, NULL, OPT_EVERY},
+        {"frames", required_argument, NULL, OPT_FRAMES},
+        {"block", required_argument, NULL, OPT_BLOCK},
+        {"no-plots", no_argument, NULL, OPT_NOPLOTS},
+        {"compare", no_argument, NULL, OPT_COMPARE},
+        {"demo-log", required_argument, NULL, OPT_DEMO},
+        {"demo-trials", required_argument, NULL, OPT_DEMO_TRIALS},
+        {"demo-seconds", required_argument, NULL, OPT_DEMO_SECONDS},
+        {"help", no_argument, NULL, 'h'},
+        HRL_CFG_LONG_OPTIONS,
+        {NULL, 0, NULL, 0}};
+    hrl_cfg_t *cfg = hrl_cfg_new();
+    if (!cfg) hrl_die(prog, "out of memory");
+    const char *input = NULL, *outdir = "report", *lcm_cli = NULL, *demo = NULL;
+    int live = 0, compare = 0, plots = 1;
+    double idle_s = 0;
+    long trial = 0, every = -1, frames = -1, block = -1;
+    hrl_synth_opts_t synth;
+    hrl_synth_defaults(&synth);
+    int opt;
+    while ((opt = getopt_long(argc, argv, "i:o:c:h", longopts, NULL)) != -1) {
+        int r = hrl_cfg_option(cfg, opt, optarg);
+        if (r < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
+        if (r > 0) continue;
+        switch (opt) {
+        case 'i': input = optarg; break;
+        case 'o': outdir = optarg; break;
+        case OPT_LIVE: live = 1; break;
+        case OPT_IDLE: idle_s = parse_double(optarg, "--idle-exit", 0, 1e6); break;
+        case OPT_LCM: lcm_cli = optarg; break;
+        case OPT_TRIAL: trial = parse_long(optarg, "--trial", 1, INT32_MAX); break;
+        case OPT_EVERY: every = parse_long(optarg, "--every", 1, 1000000); break;
+        case OPT_FRAMES: frames = parse_long(optarg, "--frames", 1, 100); break;
+        case OPT_BLOCK: block = parse_long(optarg, "--block", 1, 100000); break;
+        case OPT_NOPLOTS: plots = 0; break;
+        case OPT_COMPARE: compare = 1; break;
+        case OPT_DEMO: demo = optarg; break;
+        case OPT_DEMO_TRIALS:
+            synth.trials = (int)parse_long(optarg, "--demo-trials", 1, 100000);
+            break;
+        case OPT_DEMO_SECONDS:
+            synth.trial_s = parse_double(optarg, "--demo-seconds", 0.05, 3600);
+            break;
+        case 'h': usage(stdout); return 0;
+        default: usage(stderr); return 1;
+        }
+    }
+
+    hrl_robot_t robot;
+    long cfg_every = hrl_cfg_int(cfg, "report", "every", 10, 1, 1000000);
+    long cfg_frames = hrl_cfg_int(cfg, "report", "frames", 8, 1, 100);
+    long cfg_block = hrl_cfg_int(cfg, "report", "block", 50, 1, 100000);
+    const char *cfg_url = hrl_cfg_string(cfg, "lcm", "url", NULL);
+    static const char *const owned[] = {"report", "robot", NULL};
+    if (hrl_robot_from_config(&robot, cfg) || hrl_cfg_finish(cfg, owned))
+        hrl_die(prog, "%s", hrl_cfg_error(cfg));
+    if (every < 0) every = cfg_every;
+    if (frames < 0) frames = cfg_frames;
+    if (block < 0) block = cfg_block;
+
+    if (compare) {
+        if (argc - optind != 2) hrl_die(prog, "--compare needs two log files (see -h)");
+        char why[512];
+        int rc = hrl_log_compare(argv[optind], argv[optind + 1], why, sizeof why);
+        if (rc < 0) hrl_die(prog, "%s", why);
+        printf("%s: %s\n", rc ? "differ" : "same", why);
+        hrl_cfg_free(cfg);
+        return rc ? 1 : 0;
+    }
+    if (optind < argc) hrl_die(prog, "unexpected argument '%s' (see -h)", argv[optind]);
+    if (demo) {
+        long n = hrl_synth_write(demo, &synth, &robot);
+        if (n < 0) hrl_die(prog, "cannot write %s: %s", demo, strerror(errno));
+        printf("%s: %ld events, %d trials of %.2f s\n", demo, n, synth.trials, synth.trial_s);
+        hrl_cfg_free(cfg);
+        return 0;
+    }
+    if (!!input == live) hrl_die(prog, "give either -i LOG or --live (see -h)");
+
+    ctx_t *c = calloc(1, sizeof *c);
+    if (!c) hrl_die(prog, "out of memory");
+    hrl_report_init(&c->run, (int32_t)trial);
+    char err[4600];
+    if (!(c->csv = hrl_report_csv_open(outdir, (int)every, err, sizeof err))) hrl_die(prog, "%s", err);
+    hrl_proc_signals();
+
+    if (input) {
+        if (hrl_log_each(input, on_event, c) < 0)
+            hrl_die(prog, "cannot read %s: %s", input, strerror(errno));
+    } else {
+        const char *url = hrl_lcm_url(lcm_cli, cfg_url);
+        lcm_t *lcm = lcm_create(url);
+        if (!lcm) hrl_die(prog, "cannot open LCM at %s", url);
+        lcm_subscribe(lcm, ".*", on_lcm, c);
+        int fd = lcm_get_fileno(lcm);
+        fprintf(stderr, "%s: listening on %s%s\n", prog, url,
+                idle_s > 0 ? "" : " until Ctrl-C");
+        while (hrl_running && !c->write_error) {
+            struct pollfd p = {fd, POLLIN, 0};
+            int k = poll(&p, 1, 100);
+            if (k < 0 && errno != EINTR) hrl_die(prog, "poll: %s", strerror(errno));
+            if (k > 0 && lcm_handle(lcm) != 0) hrl_die(prog, "LCM receive failed");
+            if (idle_s > 0 && c->events && hrl_now_us() - c->last_rx_us > idle_s * 1e6) break;
+        }
+        lcm_destroy(lcm);
+    }
+
+    const hrl_report_trace_t *kept = hrl_report_finish(&c->run);
+    char path[4200];
+    snprintf(path, sizeof path, "%s/summary.txt", outdir);
+    FILE *sum = fopen(path, "w");
+    if (!sum) hrl_die(prog, "cannot write %s: %s", path, strerror(errno));
+    fprintf(sum, "source: %s\nevents: %ld\n", input ? input : "live", c->events);
+    int rc = hrl_report_csv_close(c->csv, sum, err, sizeof err);
+    if (rc) hrl_warn(prog, "%s", err);
+    int successes = 0;
+    for (size_t i = 0; i < c->run.ntrials; i++) successes += c->run.trials[i].result == 1;
+    fprintf(sum, "unknown type: %lld\nundecodable: %lld\ntrials ended: %zu\nsuccesses: %d\n",
+            (long long)c->run.unknown, (long long)c->run.undecodable, c->run.ntrials, successes);
+    if (kept->trial > 0)
+        fprintf(sum, "chosen trial: %d (%s%s), %zu states, %zu sub-goals, %zu lower events%s\n",
+                kept->trial, kept->result == 1 ? "success" : "not a success",
+                trial ? ", asked for" : "", kept->n, kept->nsg, kept->nev,
+                kept->truncated ? " (truncated)" : "");
+    else
+        fprintf(sum, "chosen trial: none%s\n", trial ? " (the asked-for trial is not in the log)" : "");
+    if (c->run.oom) fprintf(sum, "out of memory: the tables are incomplete\n");
+    if (fclose(sum)) rc = -1, hrl_warn(prog, "cannot write %s", path);
+
+    hrl_report_plot_opts_t po = {(int)frames, (int)block, plots ? "gnuplot" : NULL};
+    const char *gp = getenv("HRL_GNUPLOT");
+    if (plots && gp && *gp) po.gnuplot = gp;
+    if (hrl_report_write_derived(&c->run, kept, &robot, outdir, &po, err, sizeof err)) {
+        hrl_warn(prog, "%s", err);
+        rc = -1;
+    }
+    if (trial && kept->trial != trial) hrl_warn(prog, "trial %ld is not in the log", trial);
+    if (c->run.unknown || c->run.undecodable)
+        hrl_warn(prog, "%lld messages of unknown type, %lld undecodable (see %s)",
+                 (long long)c->run.unknown, (long long)c->run.undecodable, path);
+    fprintf(stderr, "%s: %ld events, %zu trials (%d successes) -> %s/\n", prog, c->events,
+            c->run.ntrials, successes, outdir);
+    hrl_report_free(&c->run);
+    free(c);
+    hrl_cfg_free(cfg);
+    return rc ? 1 : 0;
+}

@@ -1,0 +1,13 @@
+# tools/: the operator's programs over the stack: hrl-ctl (commands, status view), hrl-report (log ->
+# CSV and plots), the lcm-spy launcher (`make spy`). Report parsing is a library with unit tests.
+LIBS += report
+report_SRCS := tools/report_msg.c tools/report_run.c tools/report_log.c tools/report_out.c \
+               tools/report_synth.c
+
+BINS += hrl-report
+hrl-report_SRCS := tools/hrl_report.c
+hrl-report_DEPS := report common lcmtypes
+
+UNIT_TESTS += test_report
+test_report_SRCS := tests/unit/test_report.c
+test_report_DEPS := report common lcmtypes

@@ -1,0 +1,271 @@
+/* The run accumulator of hrl-report (see report_run.h): trial results and one kept trial trace. */
+#include "tools/report_run.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "hrl_lower_event_t.h"
+#include "hrl_robot_state_t.h"
+#include "hrl_subgoal_t.h"
+#include "hrl_trial_t.h"
+
+void hrl_report_init(hrl_report_t *r, int32_t want_trial)
+{
+    memset(r, 0, sizeof *r);
+    r->want_trial = want_trial > 0 ? want_trial : 0;
+}
+
+static void trace_free(hrl_report_trace_t *t)
+{
+    free(t->s);
+    free(t->sg);
+    free(t->ev);
+    memset(t, 0, sizeof *t);
+}
+
+void hrl_report_free(hrl_report_t *r)
+{
+    free(r->trials);
+    trace_free(&r->cur);
+    trace_free(&r->kept);
+    memset(r, 0, sizeof *r);
+}
+
+/* Grows *p (elements of size sz) to hold one more; 0 or -1. */
+static int grow(void **p, size_t *cap, size_t n, size_t sz)
+{
+    if (n < *cap) return 0;
+    size_t nc = *cap ? *cap * 2 : 256;
+    void *q = realloc(*p, nc * sz);
+    if (!q) return -1;
+    *p = q;
+    *cap = nc;
+    return 0;
+}
+
+static void trace_reset(hrl_report_trace_t *t, int32_t trial)
+{
+    t->trial = trial;
+    t->result = HRL_TRIAL_T_RESULT_NONE;
+    t->ended = t->truncated = 0;
+    t->n = t->nsg = t->nev = 0;
+}
+
+static int is_success(const hrl_report_trace_t *t)
+{
+    return t->trial > 0 && t->result == HRL_TRIAL_T_RESULT_SUCCESS;
+}
+
+/* The trial being read is complete: keep it if it is the one asked for. Swapping (not copying)
+ * the two traces reuses their buffers. */
+static void settle(hrl_report_t *r)
+{
+    hrl_report_trace_t *c = &r->cur;
+    if (c->trial <= 0) return;
+    int keep = r->want_trial > 0 ? c->trial == r->want_trial
+                                 : (is_success(c) || !is_success(&r->kept));
+    if (keep) {
+        hrl_report_trace_t tmp = r->kept;
+        r->kept = *c;
+        *c = tmp;
+    }
+    trace_reset(c, 0);
+}
+
+/* Messages of a later trial start a new trace; earlier ones (late packets of a finished trial)
+ * are ignored, except that `force` (a PHASE_START) begins any trial, e.g. a second run. */
+static int enter(hrl_report_t *r, int32_t trial, int force)
+{
+    if (trial <= 0) return 0;
+    if (trial == r->cur.trial) return 1;
+    if (trial < r->cur.trial && !force) return 0;
+    settle(r);
+    trace_reset(&r->cur, trial);
+    return 1;
+}
+
+static void add_state(hrl_report_t *r, const hrl_robot_state_t *m)
+{
+    hrl_report_trace_t *t = &r->cur;
+    if (!enter(r, m->trial, 0) || t->ended) return;
+    if (t->n >= HRL_REPORT_MAX_SAMPLES) {
+        t->truncated = 1;
+        return;
+    }
+    if (grow((void **)&t->s, &t->cap, t->n, sizeof *t->s)) {
+        r->oom = 1;
+        return;
+    }
+    hrl_report_sample_t *s = &t->s[t->n++];
+    s->tick = m->tick;
+    memcpy(s->theta, m->theta, sizeof s->theta);
+    memcpy(s->theta_dot, m->theta_dot, sizeof s->theta_dot);
+}
+
+static void add_subgoal(hrl_report_t *r, const hrl_subgoal_t *m)
+{
+    hrl_report_trace_t *t = &r->cur;
+    if (!enter(r, m->trial, 0)) return;
+    if (grow((void **)&t->sg, &t->capsg, t->nsg, sizeof *t->sg)) {
+        r->oom = 1;
+        return;
+    }
+    hrl_report_subgoal_t *g = &t->sg[t->nsg++];
+    g->tick = m->tick;
+    g->step = m->step;
+    g->cell = m->cell;
+    memcpy(g->posture, m->posture, sizeof g->posture);
+    g->is_final = m->is_final;
+}
+
+static void add_event(hrl_report_t *r, const hrl_lower_event_t *m)
+{
+    hrl_report_trace_t *t = &r->cur;
+    if (!enter(r, m->trial, 0)) return;
+    if (grow((void **)&t->ev, &t->capev, t->nev, sizeof *t->ev)) {
+        r->oom = 1;
+        return;
+    }
+    t->ev[t->nev++] = (hrl_report_event_t){m->tick, m->step, m->kind};
+}
+
+static void add_trial(hrl_report_t *r, const hrl_trial_t *m)
+{
+    if (m->phase == HRL_TRIAL_T_PHASE_START) {
+        enter(r, m->trial, 1);
+        return;
+    }
+    if (m->phase != HRL_TRIAL_T_PHASE_END) return;
+    if (grow((void **)&r->trials, &r->cap, r->ntrials, sizeof *r->trials)) {
+        r->oom = 1;
+        return;
+    }
+    r->trials[r->ntrials++] = (hrl_report_trial_t){m->trial,      m->result,
+                                                   m->tick,       m->duration,
+                                                   m->perf_index, m->successes,
+                                                   m->n_subgoals};
+    hrl_report_trace_t *t = &r->cur;
+    if (m->trial == t->trial) {
+        t->result = m->result;
+        t->ended = 1;
+        /* states the plant sent past the end, before the END reached the log */
+        while (t->n > 0 && t->s[t->n - 1].tick > m->tick) t->n--;
+    }
+}
+
+int hrl_report_add(hrl_report_t *r, const void *data, int len)
+{
+    hrl_msg_type_t type = hrl_msg_type_of(data, len);
+    int bad = 0;
+    switch (type) {
+    case HRL_MSG_UNKNOWN: r->unknown++; return HRL_MSG_UNKNOWN;
+    case HRL_MSG_ROBOT_STATE: {
+        hrl_robot_state_t m;
+        if ((bad = hrl_robot_state_t_decode(data, 0, len, &m) < 0)) break;
+        add_state(r, &m);
+        hrl_robot_state_t_decode_cleanup(&m);
+        break;
+    }
+    case HRL_MSG_SUBGOAL: {
+        hrl_subgoal_t m;
+        if ((bad = hrl_subgoal_t_decode(data, 0, len, &m) < 0)) break;
+        add_subgoal(r, &m);
+        hrl_subgoal_t_decode_cleanup(&m);
+        break;
+    }
+    case HRL_MSG_LOWER_EVENT: {
+        hrl_lower_event_t m;
+        if ((bad = hrl_lower_event_t_decode(data, 0, len, &m) < 0)) break;
+        add_event(r, &m);
+        hrl_lower_event_t_decode_cleanup(&m);
+        break;
+    }
+    case HRL_MSG_TRIAL: {
+        hrl_trial_t m;
+        memset(&m, 0, sizeof m);
+        /* lcm-gen's decode allocates cells[] before reading it and leaves it on failure */
+        if ((bad = hrl_trial_t_decode(data, 0, len, &m) < 0)) {
+            free(m.cells);
+            break;
+        }
+        add_trial(r, &m);
+        hrl_trial_t_decode_cleanup(&m);
+        break;
+    }
+    default: {
+        /* the other types are not used here, but a payload that does not decode is still counted */
+        char row[4096];
+        bad = hrl_msg_csv_row(type, data, len, row, sizeof row) == -1;
+        break;
+    }
+    }
+    if (bad) {
+        r->undecodable++;
+        return -2;
+    }
+    r->count[type]++;
+    return type;
+}
+
+const hrl_report_trace_t *hrl_report_finish(hrl_report_t *r)
+{
+    settle(r);
+    return &r->kept;
+}
+
+size_t hrl_report_blocks(const hrl_report_t *r, int block, hrl_report_block_t *out, size_t max)
+{
+    if (block < 1) block = 1;
+    size_t nb = (r->ntrials + (size_t)block - 1) / (size_t)block;
+    for (size_t b = 0; b < nb && b < max; b++) {
+        size_t i0 = b * (size_t)block, i1 = i0 + (size_t)block;
+        if (i1 > r->ntrials) i1 = r->ntrials;
+        double sum = 0;
+        int ok = 0;
+        for (size_t i = i0; i < i1; i++) {
+            sum += r->trials[i].n_subgoals;
+            ok += r->trials[i].result == HRL_TRIAL_T_RESULT_SUCCESS;
+        }
+        int n = (int)(i1 - i0);
+        out[b] = (hrl_report_block_t){r->trials[i0].trial, r->trials[i1 - 1].trial, n, sum / n,
+                                      (double)ok / n};
+    }
+    return nb;
+}
+
+void hrl_report_stick(const hrl_robot_t *robot, const double theta[3], double x_offset,
+                      hrl_report_stick_t *out)
+{
+    hrl_pose_t p;
+    hrl_kin_pose(robot, theta, &p);
+    double c[4][2];
+    hrl_kin_foot_corners(robot, theta[0], c);
+    double lift = hrl_kin_ankle_height(robot, theta);
+    for (int i = 0; i < 5; i++) {
+        out->foot[i][0] = c[i % 4][0] + x_offset;
+        out->foot[i][1] = c[i % 4][1] + lift;
+    }
+    const double *chain[4] = {p.ankle, p.knee, p.hip, p.head};
+    for (int i = 0; i < 4; i++) {
+        out->chain[i][0] = chain[i][0] + x_offset;
+        out->chain[i][1] = chain[i][1] + lift;
+    }
+}
+
+size_t hrl_report_frame_indices(const hrl_report_trace_t *t, size_t n, size_t *idx)
+{
+    if (t->n == 0 || n == 0) return 0;
+    if (n == 1 || t->n == 1) {
+        idx[0] = t->n - 1;
+        return 1;
+    }
+    int64_t t0 = t->s[0].tick, t1 = t->s[t->n - 1].tick;
+    size_t k = 0, j = 0;
+    for (size_t i = 0; i < n; i++) {
+        int64_t target = t0 + (int64_t)((double)(t1 - t0) * (double)i / (double)(n - 1) + 0.5);
+        while (j + 1 < t->n && t->s[j].tick < target) j++;
+        if (k == 0 || idx[k - 1] != j) idx[k++] = j;
+    }
+    return k;
+}
