@@ -45,7 +45,8 @@ typedef struct {
     int rate_per_second;     /* 0 (default): rates per step, the paper's reading; 1: times dt */
     int critic_init;         /* HRL_AC_INIT_TARGET: the TD target (A.3's desired output); VALUE */
     int capacity;            /* units per network */
-    double mu_angle, mu_rate; /* 1/rad and s/rad: inverse widths for angle and rate inputs */
+    double mu_angle, mu_rate; /* 1/deg and s/deg, as the paper gives them: inverse widths for the
+                                 angle and rate inputs (converted to 1/rad, s/rad inside) */
     double e_max, a_min;     /* allocation thresholds (A.3); e_max in value units */
 } hrl_ac_params_t;
 
@@ -95,6 +96,9 @@ double hrl_ac_value(hrl_ac_t *ac, const double *x, double *f);
 /* The whole state (params, both nets, traces, noise, previous-step memory): a resumed module
  * continues exactly where it was saved, mid-episode included. */
 void hrl_ac_write(const hrl_ac_t *ac, hrl_wbuf_t *w);
+/* Every field of the params, for the containers' own records. */
+void hrl_ac_params_write(const hrl_ac_params_t *p, hrl_wbuf_t *w);
+void hrl_ac_params_readbuf(hrl_ac_params_t *p, hrl_rbuf_t *r);
 hrl_ac_t *hrl_ac_read(hrl_rbuf_t *r, char *err, size_t errlen);
 
 #ifdef __cplusplus

@@ -68,7 +68,8 @@ int hrl_ql_choose(hrl_ql_t *q, int cell, int T, int *action);
 int hrl_ql_probs(const hrl_ql_t *q, int cell, double beta, int *actions, double *p);
 double hrl_ql_beta(const hrl_ql_t *q, int T);
 /* (1)-(6) for the transition cell --action--> next_cell with reward R; next_cell = -1: terminal,
- * V(X') = 0. Every expression is evaluated when its equation runs (docs/learning.md). */
+ * V(X') = 0. As in Peng and Williams' Q(lambda), which the paper cites, both errors delta (1) and
+ * delta' (4) are formed from Q before this update; then (2), (3), (5), (6) in order. */
 void hrl_ql_update(hrl_ql_t *q, int cell, int action, double R, int next_cell);
 void hrl_ql_end_trial(hrl_ql_t *q, int steps);            /* counts the trial in M(T) */
 long hrl_ql_M(const hrl_ql_t *q, int T);                  /* trials so far lasting >= T steps */

@@ -8,6 +8,8 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "common/rng.h"
+
 #define HRL_SER_MAX_PAYLOAD ((uint64_t)1 << 31) /* a larger length field is damage, not data */
 
 typedef struct {
@@ -25,6 +27,7 @@ void hrl_wbuf_u64(hrl_wbuf_t *w, uint64_t v);
 void hrl_wbuf_i64(hrl_wbuf_t *w, int64_t v);
 void hrl_wbuf_f64(hrl_wbuf_t *w, double v); /* the IEEE-754 bits, so values round-trip exactly */
 void hrl_wbuf_f64s(hrl_wbuf_t *w, const double *v, size_t n);
+void hrl_wbuf_rng(hrl_wbuf_t *w, const hrl_rng_t *g); /* the whole RNG state, field by field */
 
 typedef struct {
     const uint8_t *p;
@@ -40,6 +43,7 @@ int64_t hrl_rbuf_i64(hrl_rbuf_t *r);
 double hrl_rbuf_f64(hrl_rbuf_t *r);
 void hrl_rbuf_f64s(hrl_rbuf_t *r, double *v, size_t n);
 void hrl_rbuf_bytes(hrl_rbuf_t *r, void *p, size_t n);
+void hrl_rbuf_rng(hrl_rbuf_t *r, hrl_rng_t *g);
 
 uint32_t hrl_crc32(uint32_t crc, const void *p, size_t n); /* crc = 0 to start */
 

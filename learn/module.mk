@@ -1,0 +1,5 @@
+# learn/: the learning core (INGnet in C++/Eigen behind a C header, actor-critic, lower level,
+# Q(lambda), plain baseline, rewards, checkpoint format). Pure libraries; the nodes are listed apart.
+LIBS += learn
+learn_SRCS := learn/serial.c learn/rewards.c learn/ingnet.cpp learn/ingnet_ref.c \
+              learn/actor_critic.c learn/lower.c learn/qlambda.c learn/plain.c
