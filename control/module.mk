@@ -9,3 +9,7 @@ control_SRCS := control/servo.c
 UNIT_TESTS += test_servo
 test_servo_SRCS := tests/unit/test_servo.c
 test_servo_DEPS := control common lcmtypes
+
+BINS += hrl-servo
+hrl-servo_SRCS := control/servo_main.c
+hrl-servo_DEPS := control common lcmtypes
