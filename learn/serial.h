@@ -10,6 +10,10 @@
 
 #include "common/rng.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define HRL_SER_MAX_PAYLOAD ((uint64_t)1 << 31) /* a larger length field is damage, not data */
 
 typedef struct {
@@ -54,4 +58,7 @@ int hrl_ser_write_block(FILE *f, const char magic[4], uint32_t version, const hr
 int hrl_ser_read_block(FILE *f, const char magic[4], uint32_t version, uint8_t **payload,
                        size_t *len, char *err, size_t errlen);
 
+#ifdef __cplusplus
+}
+#endif
 #endif
