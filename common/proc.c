@@ -5,6 +5,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <errno.h>
+#include <lcm/lcm.h>
+#include <poll.h>
 #include <time.h>
 
 volatile sig_atomic_t hrl_running = 1;
@@ -64,4 +67,13 @@ const char *hrl_lcm_url(const char *cli, const char *from_config)
     const char *env = getenv("LCM_DEFAULT_URL");
     if (env && *env) return env;
     return HRL_LCM_DEFAULT_URL;
+}
+
+int hrl_lcm_wait(lcm_t *lcm, int timeout_ms)
+{
+    struct pollfd pfd = {.fd = lcm_get_fileno(lcm), .events = POLLIN};
+    int rc = poll(&pfd, 1, timeout_ms);
+    if (rc < 0) return errno == EINTR ? 0 : -1;
+    if (rc == 0) return 0;
+    return lcm_handle_timeout(lcm, 0) < 0 ? -1 : 1;
 }

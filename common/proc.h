@@ -22,6 +22,12 @@ void hrl_warn(const char *prog, const char *fmt, ...) __attribute__((format(prin
 /* Picks the URL as described above; `cli` may be NULL. */
 const char *hrl_lcm_url(const char *cli, const char *from_config);
 
+/* Waits up to timeout_ms for LCM traffic and handles what came (lcm_handle_timeout would block for
+ * a whole message; this polls the fd first). Returns 1 handled, 0 nothing came, -1 on error. A signal
+ * returns 0 with hrl_running cleared by the handler. */
+typedef struct _lcm_t lcm_t;
+int hrl_lcm_wait(lcm_t *lcm, int timeout_ms);
+
 int64_t hrl_now_us(void);      /* CLOCK_MONOTONIC, us */
 int64_t hrl_wall_us(void);     /* CLOCK_REALTIME, us */
 

@@ -1,3 +1,11 @@
 # learn/node/: the trial logic of the lower and upper levels as pure nodes, and their processes.
 LIBS += learnnode
 learnnode_SRCS := learn/node/learner_node.c learn/node/planner_node.c
+
+BINS += hrl-learner
+hrl-learner_SRCS := learn/node/hrl_learner_main.c
+hrl-learner_DEPS := learnnode learn common lcmtypes
+
+BINS += hrl-planner
+hrl-planner_SRCS := learn/node/hrl_planner_main.c
+hrl-planner_DEPS := learnnode learn common lcmtypes

@@ -280,3 +280,36 @@ int hrl_planner_load(hrl_planner_t *pl, FILE *f, char *err, size_t errlen)
     pl->phase = HRL_PN_IDLE;
     return 0;
 }
+
+int hrl_planner_write_summary(const hrl_planner_t *pl, FILE *f, unsigned long long seed,
+                              double wall_s)
+{
+    static const char *const variants[] = {"two_joint", "one_joint", "plain"};
+    fprintf(f, "[summary]\n");
+    fprintf(f, "variant = %s\n", variants[pl->tp.variant]);
+    fprintf(f, "seed = %llu\n", seed);
+    fprintf(f, "trials = %d\n", pl->trial);
+    fprintf(f, "successes = %d\n", pl->successes);
+    if (pl->trial_of_10th > 0)
+        fprintf(f, "trials_to_10th_success = %d\n", pl->trial_of_10th);
+    else
+        fprintf(f, "trials_to_10th_success =\n");
+    fprintf(f, "simulated_s = %.3f\n", pl->sim_time);
+    if (pl->successes > 0)
+        fprintf(f, "subgoals_per_success = %.3f\n", pl->sum_subgoals_success / pl->successes);
+    else
+        fprintf(f, "subgoals_per_success =\n");
+    fprintf(f, "wall_s = %.3f\n", wall_s);
+    return ferror(f) ? -1 : 0;
+}
+
+void hrl_planner_progress(const hrl_planner_t *pl, double wall_s, char *buf, size_t n)
+{
+    static const char *const results[] = {"-", "success", "fall", "time-out", "abort"};
+    double rate = wall_s > 0 ? pl->trial / wall_s : 0;
+    long left = pl->pp.max_trials - pl->trial;
+    double eta = rate > 0 ? left / rate : 0;
+    int r = pl->last_result >= 0 && pl->last_result <= 4 ? pl->last_result : 0;
+    snprintf(buf, n, "trial %5d  successes %2d/%d  last %-8s  sim %6.0f s  %5.1f trials/s  ETA <= %4.0f s",
+             pl->trial, pl->successes, pl->pp.successes_to_stop, results[r], pl->sim_time, rate, eta);
+}

@@ -65,4 +65,12 @@ void hrl_planner_on_operator(hrl_planner_t *pl, const hrl_operator_t *op, hrl_pl
 int hrl_planner_save(const hrl_planner_t *pl, FILE *f);
 int hrl_planner_load(hrl_planner_t *pl, FILE *f, char *err, size_t errlen);
 
+
+
+/* summary.ini of a run: seed, trials, successes, trials_to_10th_success (empty if never),
+ * simulated_s, subgoals_per_success, wall_s. */
+int hrl_planner_write_summary(const hrl_planner_t *pl, FILE *f, unsigned long long seed,
+                              double wall_s);
+/* One progress line: trial, successes, last result, rate, ETA (rate in trials per wall second). */
+void hrl_planner_progress(const hrl_planner_t *pl, double wall_s, char *buf, size_t n);
 #endif

@@ -1,0 +1,184 @@
+/* hrl-learner: the lower level over LCM. Every 10th ROBOT_STATE runs the current sub-goal's
+ * actor-critic and answers ACTOR_OUTPUT; reports reached / fall / time-out / stood as LOWER_EVENT;
+ * checkpoints its learned state at every trial's end. */
+#include <errno.h>
+#include <getopt.h>
+#include <lcm/lcm.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "common/atomic_file.h"
+#include "common/proc.h"
+#include "learn/node/learner_node.h"
+
+static const char *prog = "hrl-learner";
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "Usage: hrl-learner [options]\n"
+            "The lower level of the stand-up learner (100 Hz): one continuous actor-critic per\n"
+            "sub-goal. Subscribes ROBOT_STATE, SUBGOAL, TRIAL; publishes ACTOR_OUTPUT, LOWER_EVENT,\n"
+            "LEARNER_STATUS. Exits when the planner ends the run (TRIAL PHASE_DONE) or on SIGINT/SIGTERM.\n"
+            "\nOptions:\n" HRL_CFG_USAGE
+            "  -s, --seed N           random seed (default 1)\n"
+            "  -o, --out DIR          write checkpoints to DIR/checkpoints/learner.ckpt (default: none)\n"
+            "      --resume FILE      start from this learner checkpoint\n"
+            "      --lcm URL          LCM URL (default [lcm] url, $LCM_DEFAULT_URL, or " HRL_LCM_DEFAULT_URL ")\n"
+            "  -h, --help             this text\n"
+            "\nConfig sections read: [run] [trial] [robot] [lower] (or [plain]) [lcm].\n");
+}
+
+typedef struct {
+    lcm_t *lcm;
+    hrl_learner_t ln;
+    char ckpt[4096];
+    int done;
+    int64_t last_status_us;
+    int fatal;
+} app_t;
+
+static void publish(app_t *a, const hrl_learner_out_t *o)
+{
+    if (o->has_event) hrl_lower_event_t_publish(a->lcm, "LOWER_EVENT", &o->event);
+    if (o->has_output) hrl_actor_output_t_publish(a->lcm, "ACTOR_OUTPUT", &o->output);
+}
+
+static int write_ckpt(FILE *f, void *ctx) { return hrl_learner_save(ctx, f); }
+
+static void checkpoint(app_t *a)
+{
+    if (!a->ckpt[0]) return;
+    char err[512];
+    if (hrl_atomic_write(a->ckpt, write_ckpt, &a->ln, err, sizeof err) < 0) {
+        /* learning must not go on unsaved: stop, the planner's safe state follows */
+        fprintf(stderr, "%s: checkpoint: %s\n", prog, err);
+        a->fatal = 1;
+    }
+}
+
+static void status(app_t *a)
+{
+    hrl_learner_status_t s;
+    hrl_learner_status(&a->ln, &s);
+    s.utime = hrl_wall_us();
+    hrl_learner_status_t_publish(a->lcm, "LEARNER_STATUS", &s);
+    a->last_status_us = hrl_now_us();
+}
+
+static void on_state(const lcm_recv_buf_t *rb, const char *ch, const hrl_robot_state_t *m, void *u)
+{
+    (void)rb, (void)ch;
+    app_t *a = u;
+    hrl_learner_out_t o;
+    hrl_learner_on_state(&a->ln, m, &o);
+    publish(a, &o);
+    if (o.ended) checkpoint(a);
+    if (o.has_output && a->ln.steps % a->ln.tp.status_every == 0) status(a);
+}
+
+static void on_subgoal(const lcm_recv_buf_t *rb, const char *ch, const hrl_subgoal_t *m, void *u)
+{
+    (void)rb, (void)ch;
+    app_t *a = u;
+    hrl_learner_out_t o;
+    hrl_learner_on_subgoal(&a->ln, m, &o);
+    publish(a, &o);
+    if (o.ended) checkpoint(a);
+}
+
+static void on_trial(const lcm_recv_buf_t *rb, const char *ch, const hrl_trial_t *m, void *u)
+{
+    (void)rb, (void)ch;
+    app_t *a = u;
+    hrl_learner_out_t o;
+    hrl_learner_on_trial(&a->ln, m, &o);
+    publish(a, &o);
+    if (o.ended) checkpoint(a);
+    if (m->phase == HRL_TRIAL_T_PHASE_DONE) a->done = 1;
+}
+
+int main(int argc, char **argv)
+{
+    static const struct option opts[] = {HRL_CFG_LONG_OPTIONS,
+                                         {"seed", required_argument, NULL, 's'},
+                                         {"out", required_argument, NULL, 'o'},
+                                         {"resume", required_argument, NULL, 'R'},
+                                         {"lcm", required_argument, NULL, 'L'},
+                                         {"help", no_argument, NULL, 'h'},
+                                         {NULL, 0, NULL, 0}};
+    hrl_cfg_t *cfg = hrl_cfg_new();
+    if (!cfg) hrl_die(prog, "out of memory");
+    unsigned long long seed = 1;
+    const char *out_dir = NULL, *resume = NULL, *url = NULL;
+    int c;
+    while ((c = getopt_long(argc, argv, "c:s:o:h", opts, NULL)) != -1) {
+        int r = hrl_cfg_option(cfg, c, optarg);
+        if (r < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
+        if (r > 0) continue;
+        switch (c) {
+        case 's': {
+            char *end;
+            seed = strtoull(optarg, &end, 0);
+            if (*end || end == optarg) hrl_die(prog, "--seed %s: not a number", optarg);
+            break;
+        }
+        case 'o': out_dir = optarg; break;
+        case 'R': resume = optarg; break;
+        case 'L': url = optarg; break;
+        case 'h': usage(stdout); return 0;
+        default: usage(stderr); return 1;
+        }
+    }
+    if (optind < argc) hrl_die(prog, "unexpected argument '%s' (see -h)", argv[optind]);
+
+    static app_t a;
+    if (hrl_learner_init(&a.ln, cfg, seed) < 0)
+        hrl_die(prog, "%s", hrl_cfg_error(cfg) ? hrl_cfg_error(cfg) : "cannot create the learner");
+    const char *cfg_url = hrl_cfg_string(cfg, "lcm", "url", NULL);
+    static const char *const owned[] = {"run", "trial", "lower", "plain", "lcm", NULL};
+    if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
+    if (resume) {
+        FILE *f = fopen(resume, "rb");
+        if (!f) hrl_die(prog, "--resume %s: cannot open", resume);
+        char err[512];
+        if (hrl_learner_load(&a.ln, f, err, sizeof err) < 0) hrl_die(prog, "%s: %s", resume, err);
+        fclose(f);
+    }
+    if (out_dir) {
+        snprintf(a.ckpt, sizeof a.ckpt, "%s/checkpoints", out_dir);
+        mkdir(out_dir, 0777);
+        if (mkdir(a.ckpt, 0777) < 0 && errno != EEXIST) hrl_die(prog, "%s: cannot create", a.ckpt);
+        snprintf(a.ckpt, sizeof a.ckpt, "%s/checkpoints/learner.ckpt", out_dir);
+    }
+    a.lcm = lcm_create(hrl_lcm_url(url, cfg_url));
+    if (!a.lcm) hrl_die(prog, "cannot open LCM at %s", hrl_lcm_url(url, cfg_url));
+    hrl_robot_state_t_subscription_t *s1 = hrl_robot_state_t_subscribe(a.lcm, "ROBOT_STATE", on_state, &a);
+    hrl_subgoal_t_subscription_t *s2 = hrl_subgoal_t_subscribe(a.lcm, "SUBGOAL", on_subgoal, &a);
+    hrl_trial_t_subscription_t *s3 = hrl_trial_t_subscribe(a.lcm, "TRIAL", on_trial, &a);
+    /* lockstep: every message counts, none may be dropped by a short queue */
+    hrl_robot_state_t_subscription_set_queue_capacity(s1, 10000);
+    hrl_subgoal_t_subscription_set_queue_capacity(s2, 1000);
+    hrl_trial_t_subscription_set_queue_capacity(s3, 1000);
+
+    hrl_proc_signals();
+    while (hrl_running && !a.done && !a.fatal) {
+        if (hrl_lcm_wait(a.lcm, 100) < 0) {
+            fprintf(stderr, "%s: LCM receive failed\n", prog);
+            a.fatal = 1;
+            break;
+        }
+        /* idle heartbeat so the planner knows we are here before the run starts */
+        if (hrl_now_us() - a.last_status_us > 200000) status(&a);
+    }
+    status(&a);
+    hrl_robot_state_t_unsubscribe(a.lcm, s1);
+    hrl_subgoal_t_unsubscribe(a.lcm, s2);
+    hrl_trial_t_unsubscribe(a.lcm, s3);
+    lcm_destroy(a.lcm);
+    hrl_learner_free(&a.ln);
+    hrl_cfg_free(cfg);
+    return a.fatal ? 1 : 0;
+}

@@ -1,0 +1,280 @@
+/* hrl-planner: the upper level over LCM. Owns the trial lifecycle: starts each trial (in simulation
+ * it resets the plant itself; on hardware it waits for the operator), picks sub-goals by Q(lambda),
+ * publishes each trial's result, checkpoints, and ends the run. */
+#include <errno.h>
+#include <getopt.h>
+#include <lcm/lcm.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "common/atomic_file.h"
+#include "common/proc.h"
+#include "hrl_learner_status_t.h"
+#include "hrl_servo_status_t.h"
+#include "hrl_sim_status_t.h"
+#include "learn/node/planner_node.h"
+
+static const char *prog = "hrl-planner";
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "Usage: hrl-planner [options]\n"
+            "The upper level of the stand-up learner: Q(lambda) over the posture grid picks sub-goals,\n"
+            "and the trial lifecycle (start, sub-goals, end, reset, the run's end) lives here.\n"
+            "Subscribes LOWER_EVENT, OPERATOR; publishes TRIAL, SUBGOAL. Before the first trial it waits\n"
+            "until every process named by --wait-for has been heard from.\n"
+            "\nOptions:\n" HRL_CFG_USAGE
+            "  -s, --seed N           random seed (default 1)\n"
+            "  -o, --out DIR          checkpoints in DIR/checkpoints/planner.ckpt, DIR/summary.ini at the end\n"
+            "      --resume FILE      start from this planner checkpoint\n"
+            "      --wait-for LIST    comma list of sim,servo,learner to hear before starting\n"
+            "                         (default sim,servo,learner; 'none' starts at once)\n"
+            "      --wait-s S         give up waiting after S seconds (default 30)\n"
+            "      --progress         a progress line on stderr (a refreshing one on a terminal)\n"
+            "      --lcm URL          LCM URL (default [lcm] url, $LCM_DEFAULT_URL, or " HRL_LCM_DEFAULT_URL ")\n"
+            "  -h, --help             this text\n"
+            "\nConfig sections read: [run] [trial] [robot] [upper] [planner] [lcm].\n");
+}
+
+typedef struct {
+    lcm_t *lcm;
+    hrl_planner_t pl;
+    char dir[4096];
+    unsigned long long seed;
+    int heard_sim, heard_servo, heard_learner;
+    int done, fatal, progress, tty;
+    int64_t t0_us;
+} app_t;
+
+static int write_ckpt(FILE *f, void *ctx) { return hrl_planner_save(ctx, f); }
+
+static void checkpoint(app_t *a)
+{
+    if (!a->dir[0]) return;
+    char path[4200], err[512];
+    snprintf(path, sizeof path, "%s/checkpoints/planner.ckpt", a->dir);
+    if (hrl_atomic_write(path, write_ckpt, &a->pl, err, sizeof err) < 0) {
+        fprintf(stderr, "%s: checkpoint: %s\n", prog, err);
+        a->fatal = 1;
+    }
+}
+
+typedef struct {
+    app_t *a;
+    double wall;
+} sum_ctx_t;
+
+static int write_sum(FILE *f, void *ctx)
+{
+    sum_ctx_t *s = ctx;
+    return hrl_planner_write_summary(&s->a->pl, f, s->a->seed, s->wall);
+}
+
+static void progress(app_t *a, int final)
+{
+    if (!a->progress) return;
+    char line[256];
+    hrl_planner_progress(&a->pl, (hrl_now_us() - a->t0_us) * 1e-6, line, sizeof line);
+    if (a->tty)
+        fprintf(stderr, "\r%s%s", line, final ? "\n" : "");
+    else if (final || a->pl.trial % 50 == 0 || a->pl.last_result == HRL_TRIAL_T_RESULT_SUCCESS)
+        fprintf(stderr, "%s\n", line);
+}
+
+static void publish(app_t *a, const hrl_planner_out_t *o)
+{
+    if (o->has_end) {
+        hrl_trial_t_publish(a->lcm, "TRIAL", &o->end);
+        checkpoint(a);
+        progress(a, 0);
+    }
+    if (o->has_done) {
+        hrl_trial_t_publish(a->lcm, "TRIAL", &o->done);
+        a->done = 1;
+    }
+    if (o->has_start) hrl_trial_t_publish(a->lcm, "TRIAL", &o->start);
+    if (o->has_subgoal) hrl_subgoal_t_publish(a->lcm, "SUBGOAL", &o->subgoal);
+}
+
+static void on_event(const lcm_recv_buf_t *rb, const char *ch, const hrl_lower_event_t *m, void *u)
+{
+    (void)rb, (void)ch;
+    app_t *a = u;
+    hrl_planner_out_t o;
+    hrl_planner_on_event(&a->pl, m, &o);
+    publish(a, &o);
+}
+
+static void on_operator(const lcm_recv_buf_t *rb, const char *ch, const hrl_operator_t *m, void *u)
+{
+    (void)rb, (void)ch;
+    app_t *a = u;
+    if (m->command == HRL_OPERATOR_T_CMD_QUIT) {
+        a->done = 1;
+        return;
+    }
+    hrl_planner_out_t o;
+    hrl_planner_on_operator(&a->pl, m, &o);
+    publish(a, &o);
+}
+
+static void on_sim(const lcm_recv_buf_t *rb, const char *ch, const hrl_sim_status_t *m, void *u)
+{
+    (void)rb, (void)ch, (void)m;
+    ((app_t *)u)->heard_sim = 1;
+}
+static void on_servo(const lcm_recv_buf_t *rb, const char *ch, const hrl_servo_status_t *m, void *u)
+{
+    (void)rb, (void)ch, (void)m;
+    ((app_t *)u)->heard_servo = 1;
+}
+static void on_learner(const lcm_recv_buf_t *rb, const char *ch, const hrl_learner_status_t *m,
+                       void *u)
+{
+    (void)rb, (void)ch, (void)m;
+    ((app_t *)u)->heard_learner = 1;
+}
+
+int main(int argc, char **argv)
+{
+    static const struct option opts[] = {HRL_CFG_LONG_OPTIONS,
+                                         {"seed", required_argument, NULL, 's'},
+                                         {"out", required_argument, NULL, 'o'},
+                                         {"resume", required_argument, NULL, 'R'},
+                                         {"wait-for", required_argument, NULL, 'W'},
+                                         {"wait-s", required_argument, NULL, 'T'},
+                                         {"progress", no_argument, NULL, 'P'},
+                                         {"lcm", required_argument, NULL, 'L'},
+                                         {"help", no_argument, NULL, 'h'},
+                                         {NULL, 0, NULL, 0}};
+    hrl_cfg_t *cfg = hrl_cfg_new();
+    if (!cfg) hrl_die(prog, "out of memory");
+    static app_t a;
+    a.seed = 1;
+    const char *out_dir = NULL, *resume = NULL, *url = NULL, *wait_for = "sim,servo,learner";
+    double wait_s = 30;
+    int c;
+    while ((c = getopt_long(argc, argv, "c:s:o:h", opts, NULL)) != -1) {
+        int r = hrl_cfg_option(cfg, c, optarg);
+        if (r < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
+        if (r > 0) continue;
+        char *end;
+        switch (c) {
+        case 's':
+            a.seed = strtoull(optarg, &end, 0);
+            if (*end || end == optarg) hrl_die(prog, "--seed %s: not a number", optarg);
+            break;
+        case 'o': out_dir = optarg; break;
+        case 'R': resume = optarg; break;
+        case 'W': wait_for = optarg; break;
+        case 'T':
+            wait_s = strtod(optarg, &end);
+            if (*end || end == optarg || wait_s <= 0) hrl_die(prog, "--wait-s %s: not a positive number", optarg);
+            break;
+        case 'P': a.progress = 1; break;
+        case 'L': url = optarg; break;
+        case 'h': usage(stdout); return 0;
+        default: usage(stderr); return 1;
+        }
+    }
+    if (optind < argc) hrl_die(prog, "unexpected argument '%s' (see -h)", argv[optind]);
+    int need_sim = 0, need_servo = 0, need_learner = 0;
+    if (strcmp(wait_for, "none")) {
+        char buf[256];
+        snprintf(buf, sizeof buf, "%s", wait_for);
+        for (char *sv = NULL, *t = strtok_r(buf, ",", &sv); t; t = strtok_r(NULL, ",", &sv)) {
+            if (!strcmp(t, "sim")) need_sim = 1;
+            else if (!strcmp(t, "servo")) need_servo = 1;
+            else if (!strcmp(t, "learner")) need_learner = 1;
+            else hrl_die(prog, "--wait-for: unknown process '%s' (sim, servo, learner, none)", t);
+        }
+    }
+
+    if (hrl_planner_init(&a.pl, cfg, a.seed) < 0)
+        hrl_die(prog, "%s", hrl_cfg_error(cfg) ? hrl_cfg_error(cfg) : "cannot create the planner");
+    const char *cfg_url = hrl_cfg_string(cfg, "lcm", "url", NULL);
+    static const char *const owned[] = {"run", "trial", "upper", "planner", "lcm", NULL};
+    if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
+    if (resume) {
+        FILE *f = fopen(resume, "rb");
+        if (!f) hrl_die(prog, "--resume %s: cannot open", resume);
+        char err[512];
+        if (hrl_planner_load(&a.pl, f, err, sizeof err) < 0) hrl_die(prog, "%s: %s", resume, err);
+        fclose(f);
+    }
+    if (out_dir) {
+        snprintf(a.dir, sizeof a.dir, "%s", out_dir);
+        char ck[4200];
+        snprintf(ck, sizeof ck, "%s/checkpoints", out_dir);
+        mkdir(out_dir, 0777);
+        if (mkdir(ck, 0777) < 0 && errno != EEXIST) hrl_die(prog, "%s: cannot create", ck);
+    }
+    a.tty = isatty(2);
+    a.lcm = lcm_create(hrl_lcm_url(url, cfg_url));
+    if (!a.lcm) hrl_die(prog, "cannot open LCM at %s", hrl_lcm_url(url, cfg_url));
+    hrl_lower_event_t_subscription_t *s1 = hrl_lower_event_t_subscribe(a.lcm, "LOWER_EVENT", on_event, &a);
+    hrl_operator_t_subscription_t *s2 = hrl_operator_t_subscribe(a.lcm, "OPERATOR", on_operator, &a);
+    hrl_lower_event_t_subscription_set_queue_capacity(s1, 1000);
+    hrl_sim_status_t_subscription_t *w1 = hrl_sim_status_t_subscribe(a.lcm, "SIM_STATUS", on_sim, &a);
+    hrl_servo_status_t_subscription_t *w2 = hrl_servo_status_t_subscribe(a.lcm, "SERVO_STATUS", on_servo, &a);
+    hrl_learner_status_t_subscription_t *w3 =
+        hrl_learner_status_t_subscribe(a.lcm, "LEARNER_STATUS", on_learner, &a);
+
+    hrl_proc_signals();
+    int64_t deadline = hrl_now_us() + (int64_t)(wait_s * 1e6);
+    while (hrl_running && ((need_sim && !a.heard_sim) || (need_servo && !a.heard_servo) ||
+                           (need_learner && !a.heard_learner))) {
+        if (hrl_now_us() > deadline) {
+            fprintf(stderr, "%s: gave up after %.0f s waiting for:%s%s%s\n", prog, wait_s,
+                    need_sim && !a.heard_sim ? " hrl-sim" : "",
+                    need_servo && !a.heard_servo ? " hrl-servo" : "",
+                    need_learner && !a.heard_learner ? " hrl-learner" : "");
+            return 1;
+        }
+        hrl_lcm_wait(a.lcm, 50);
+    }
+    /* the status channels are not needed once the run is going */
+    hrl_sim_status_t_unsubscribe(a.lcm, w1);
+    hrl_servo_status_t_unsubscribe(a.lcm, w2);
+    hrl_learner_status_t_unsubscribe(a.lcm, w3);
+
+    a.t0_us = hrl_now_us();
+    if (hrl_running) {
+        hrl_planner_out_t o;
+        hrl_planner_begin(&a.pl, &o);
+        publish(&a, &o);
+    }
+    while (hrl_running && !a.done && !a.fatal) {
+        if (hrl_lcm_wait(a.lcm, 100) < 0) {
+            fprintf(stderr, "%s: LCM receive failed\n", prog);
+            a.fatal = 1;
+        }
+    }
+    progress(&a, 1);
+    if (!a.done && !a.fatal) {
+        /* interrupted: tell the others the run is over, so nothing waits on us */
+        hrl_trial_t t;
+        memset(&t, 0, sizeof t);
+        t.trial = a.pl.trial;
+        t.phase = HRL_TRIAL_T_PHASE_DONE;
+        t.successes = a.pl.successes;
+        hrl_trial_t_publish(a.lcm, "TRIAL", &t);
+    }
+    if (a.dir[0]) {
+        char path[4200], err[512];
+        snprintf(path, sizeof path, "%s/summary.ini", a.dir);
+        sum_ctx_t sc = {&a, (hrl_now_us() - a.t0_us) * 1e-6};
+        if (hrl_atomic_write(path, write_sum, &sc, err, sizeof err) < 0)
+            fprintf(stderr, "%s: summary: %s\n", prog, err);
+    }
+    hrl_lower_event_t_unsubscribe(a.lcm, s1);
+    hrl_operator_t_unsubscribe(a.lcm, s2);
+    lcm_destroy(a.lcm);
+    hrl_planner_free(&a.pl);
+    hrl_cfg_free(cfg);
+    return a.fatal ? 1 : 0;
+}
