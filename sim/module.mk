@@ -3,3 +3,10 @@
 UNIT_TESTS += test_robot
 test_robot_SRCS := tests/unit/test_robot.c
 test_robot_DEPS := common
+
+LIBS += sim
+sim_SRCS := sim/sim.c
+
+UNIT_TESTS += test_sim
+test_sim_SRCS := tests/unit/test_sim.c
+test_sim_DEPS := sim common lcmtypes
