@@ -5,8 +5,12 @@ test_robot_SRCS := tests/unit/test_robot.c
 test_robot_DEPS := common
 
 LIBS += sim
-sim_SRCS := sim/sim.c
+sim_SRCS := sim/sim.c sim/sim_node.c
 
 UNIT_TESTS += test_sim
 test_sim_SRCS := tests/unit/test_sim.c
 test_sim_DEPS := sim common lcmtypes
+
+UNIT_TESTS += test_sim_node
+test_sim_node_SRCS := tests/unit/test_sim_node.c
+test_sim_node_DEPS := sim common lcmtypes
