@@ -78,7 +78,7 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
     c->rate_cutoff_hz = hrl_cfg_double(cfg, "can", "rate_cutoff_hz", c->rate_cutoff_hz, 0.0, 1e5);
 
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
-        char sec[16];
+        char sec[24];
         snprintf(sec, sizeof sec, "motor%d", j);
         hrl_can_motor_cfg_t *m = &c->motor[j];
         hrl_mit_range_t *r = &m->range;

@@ -59,6 +59,7 @@ void hrl_can_sent(hrl_can_t *d, bool ok)
 static void ask(hrl_can_t *d, int j)
 {
     hrl_can_motor_t *m = &d->m[j];
+    m->fresh = false; /* a set is complete when every motor answered its latest request */
     if (!m->pending) {
         m->pending = true;
         m->pending_since = d->period;
@@ -389,12 +390,8 @@ void hrl_can_shutdown(hrl_can_t *d)
 
 /* ---- the period clock ---------------------------------------------------------------------------- */
 
-void hrl_can_tick(hrl_can_t *d, int64_t now_us)
+static void tick(hrl_can_t *d, bool sent)
 {
-    (void)now_us;
-    d->period++;
-    bool sent = d->sent_this_period;
-    d->sent_this_period = false;
     if (d->shutting_down || d->state == ST(BUS_OFF)) return;
 
     if (d->state == ST(WAIT_DEVICES)) {
@@ -429,9 +426,20 @@ void hrl_can_tick(hrl_can_t *d, int64_t now_us)
         if (d->state == ST(RUNNING)) d->state = ST(SAFE);
         return;
     }
-    if (sent) return; /* this period's frames already went out (a command) */
+    /* one bus cycle a period: none more when a command or a fault already sent this period's */
+    if (sent || d->sent_this_period) return;
     if (d->wd == WD(ZERO)) send_all_zero(d);
     else if (d->wd == WD(DAMP)) send_all_damp(d);
+}
+
+void hrl_can_tick(hrl_can_t *d, int64_t now_us)
+{
+    (void)now_us;
+    d->period++;
+    bool sent = d->sent_this_period;
+    d->sent_this_period = false;
+    tick(d, sent);
+    d->sent_this_period = false; /* the flag counts frames sent between two ticks */
 }
 
 int hrl_can_take_state(hrl_can_t *d, hrl_robot_state_t *s)

@@ -7,3 +7,7 @@ drivers_SRCS := drivers/can_mit.c drivers/can_signal.c drivers/can_transport.c \
 UNIT_TESTS += test_can_codec
 test_can_codec_SRCS := tests/unit/test_can_codec.c
 test_can_codec_DEPS := drivers common lcmtypes
+
+UNIT_TESTS += test_can_driver
+test_can_driver_SRCS := tests/unit/test_can_driver.c
+test_can_driver_DEPS := vcan drivers common lcmtypes

@@ -1,0 +1,730 @@
+/* The driver state machine over the socketpair transport, against the virtual CAN robot with a toy
+ * plant: start-up, commands to frames, replies to ROBOT_STATE, the watchdog, e-stop, every fault,
+ * the rejection of foreign commands, shutdown, and config checks. */
+#include <check.h>
+#include <linux/can/error.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "drivers/can_driver.h"
+#include "drivers/can_transport.h"
+#include "sim/vcan/vcan.h"
+
+/* ---- toy plant: two independent joints of inertia I, the pitch moving at a set rate ---------- */
+typedef struct {
+    double th[3], thd[3];
+    double inertia;
+    bool frozen; /* hold the joints where they are (a robot on a stand) */
+} toy_t;
+
+static int toy_step(void *c, const double tau[2])
+{
+    toy_t *t = c;
+    const double dt = 0.001;
+    t->th[0] += t->thd[0] * dt;
+    for (int j = 0; j < 2 && !t->frozen; j++) {
+        t->thd[1 + j] += tau[j] / t->inertia * dt;
+        t->th[1 + j] += t->thd[1 + j] * dt;
+    }
+    return 0;
+}
+
+static void toy_read(void *c, double th[3], double thd[3])
+{
+    toy_t *t = c;
+    memcpy(th, t->th, sizeof t->th);
+    memcpy(thd, t->thd, sizeof t->thd);
+}
+
+/* ---- the rig: driver <-socketpair-> virtual robot --------------------------------------------- */
+typedef struct {
+    hrl_can_cfg_t c;
+    hrl_vcan_params_t vp;
+    hrl_can_tp_t a, b; /* a: driver side, b: robot side */
+    hrl_can_t d;
+    hrl_vcan_t v;
+    toy_t toy;
+    int64_t now;
+    hrl_robot_state_t st; /* last published */
+    int states;
+    int frames_to_bus;
+    struct can_frame log[256]; /* the driver's frames, in order */
+    int nlog;
+} rig_t;
+
+static rig_t *R;
+
+static void pump(rig_t *r)
+{
+    for (int moved = 1; moved;) {
+        moved = 0;
+        struct can_frame f;
+        while (hrl_can_take_frame(&r->d, &f)) {
+            int ok = hrl_can_tp_send(&r->a, &f);
+            ck_assert_int_eq(ok, 1);
+            hrl_can_sent(&r->d, ok == 1);
+            if (r->nlog < 256) r->log[r->nlog++] = f;
+            r->frames_to_bus++;
+            moved = 1;
+        }
+        while (hrl_vcan_take_frame(&r->v, &f)) {
+            ck_assert_int_eq(hrl_can_tp_send(&r->b, &f), 1);
+            moved = 1;
+        }
+        while (hrl_can_tp_recv(&r->b, &f) == 1) {
+            hrl_vcan_on_frame(&r->v, &f, r->now);
+            moved = 1;
+        }
+        while (hrl_can_tp_recv(&r->a, &f) == 1) {
+            hrl_can_on_frame(&r->d, &f, r->now);
+            moved = 1;
+        }
+        hrl_robot_state_t s;
+        while (hrl_can_take_state(&r->d, &s)) {
+            r->st = s;
+            r->states++;
+        }
+    }
+}
+
+static void periods(rig_t *r, int n)
+{
+    for (int i = 0; i < n; i++) {
+        r->now += r->c.period_us;
+        hrl_can_tick(&r->d, r->now);
+        hrl_vcan_poll(&r->v, r->now);
+        pump(r);
+    }
+}
+
+static void rig_start(rig_t *r)
+{
+    ck_assert_int_eq(hrl_can_tp_pair(&r->a, &r->b), 0);
+    r->toy.inertia = 0.1;
+    r->toy.th[0] = 1.2;
+    r->toy.thd[0] = -0.5;
+    r->toy.th[1] = -0.4;
+    r->toy.th[2] = 0.3;
+    r->now = 1000000;
+    hrl_vcan_init(&r->v, &r->vp, (hrl_vcan_plant_t){&r->toy, toy_step, toy_read}, r->now);
+    hrl_can_init(&r->d, &r->c, r->now); /* its first probes go out with the first pump */
+}
+
+static void setup(void)
+{
+    R = calloc(1, sizeof *R);
+    hrl_can_cfg_default(&R->c);
+    /* the knee motor geared 2:1 and mounted the other way round, so the sign and gear paths run */
+    R->c.motor[1].gear = 2.0;
+    R->c.motor[1].sign = -1.0;
+    R->c.motor[1].offset = 0.1;
+    hrl_vcan_params_default(&R->vp);
+    R->vp.bus = R->c;
+}
+
+static void teardown(void)
+{
+    hrl_can_tp_close(&R->a);
+    hrl_can_tp_close(&R->b);
+    free(R);
+}
+
+static hrl_can_status_t status(rig_t *r)
+{
+    hrl_can_status_t s;
+    hrl_can_status(&r->d, &s, r->now);
+    return s;
+}
+
+/* a command answering the last published state */
+static int command(rig_t *r, double t0, double t1)
+{
+    hrl_joint_command_t c = {.utime = r->now, .tick = r->st.tick, .trial = r->st.trial,
+                             .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {t0, t1}};
+    int ok = hrl_can_on_command(&r->d, &c, r->now);
+    pump(r);
+    return ok;
+}
+
+/* one bus period driven by the servo: a command, then the period clock */
+static void run_commanded(rig_t *r, int n, double t0, double t1)
+{
+    for (int i = 0; i < n; i++) {
+        ck_assert_int_eq(command(r, t0, t1), 1);
+        periods(r, 1);
+    }
+}
+
+static void start_running(rig_t *r)
+{
+    rig_start(r);
+    /* the pitch sensor sends on its own clock: start-up ends with its first frame */
+    for (int i = 0; i < 50 && r->d.state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(r, 1);
+    ck_assert_int_eq(r->d.state, HRL_CAN_STATUS_T_STATE_RUNNING);
+}
+
+#define LSB_T(range) (((range).t_max - (range).t_min) / 4095.0)
+
+/* ---- start-up -------------------------------------------------------------------------------- */
+
+START_TEST(startup_waits_for_every_device)
+{
+    rig_start(R);
+    R->v.m[1].silent = true; /* before the first frames: the knee never answers */
+    periods(R, 200);
+    ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_WAIT_DEVICES);
+    ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode); /* no FC went out */
+    ck_assert_int_eq(R->states, 0);
+    ck_assert_int_eq(R->v.steps, 0);
+    /* probes go out every probe_periods to the silent motor only */
+    int64_t tx = R->d.frames_tx;
+    periods(R, R->c.probe_periods);
+    ck_assert_int_eq(R->d.frames_tx - tx, 1);
+    R->v.m[1].silent = false;
+    periods(R, R->c.probe_periods + 1);
+    ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    ck_assert(R->v.m[0].motor_mode && R->v.m[1].motor_mode);
+}
+END_TEST
+
+START_TEST(startup_waits_for_the_pitch_sensor)
+{
+    rig_start(R);
+    R->v.pitch_silent = true;
+    periods(R, 100);
+    ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_WAIT_DEVICES);
+    ck_assert(!R->v.m[0].motor_mode);
+    R->v.pitch_silent = false;
+    periods(R, R->vp.pitch_idle_us / R->c.period_us + 2);
+    ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_RUNNING);
+}
+END_TEST
+
+START_TEST(zero_torque_polls_until_the_first_command)
+{
+    start_running(R);
+    periods(R, 1); /* the period that sent FC polls nothing more */
+    int s0 = R->states;
+    int64_t steps = R->v.steps;
+    periods(R, 500); /* far past every watchdog step: before the first command zero torque holds */
+    ck_assert_int_eq(R->d.wd, HRL_CAN_STATUS_T_WD_ZERO);
+    ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    ck_assert_int_eq(R->states - s0, 500);      /* one state per period */
+    ck_assert_int_eq(R->v.steps - steps, 500);  /* one plant step per bus cycle */
+    for (int j = 0; j < 2; j++) {
+        ck_assert(fabs(R->v.m[j].cmd.t) <= LSB_T(R->c.motor[j].range));
+        ck_assert(R->v.m[j].cmd.kp == 0.0 && R->v.m[j].cmd.kd == 0.0);
+    }
+    ck_assert_int_eq(R->st.fault, 0);
+    ck_assert_int_eq(R->st.source, HRL_ROBOT_STATE_T_SOURCE_CAN);
+}
+END_TEST
+
+/* ---- commands and state ---------------------------------------------------------------------- */
+
+START_TEST(command_becomes_motor_frames)
+{
+    start_running(R);
+    ck_assert_int_eq(command(R, 3.0, -4.0), 1);
+    /* motor0: t = tau; motor1: t = sign * tau / gear = 2.0 */
+    ck_assert_double_eq_tol(R->v.m[0].cmd.t, 3.0, LSB_T(R->c.motor[0].range));
+    ck_assert_double_eq_tol(R->v.m[1].cmd.t, 2.0, LSB_T(R->c.motor[1].range));
+    ck_assert(R->v.m[0].cmd.kp == 0 && R->v.m[0].cmd.kd == 0);
+    /* clamp at tau_max */
+    periods(R, 1);
+    ck_assert_int_eq(command(R, 1000.0, -1000.0), 1);
+    ck_assert_double_eq_tol(R->v.m[0].cmd.t, R->c.tau_max, LSB_T(R->c.motor[0].range));
+    ck_assert_double_eq_tol(R->v.m[1].cmd.t, R->c.tau_max / 2, LSB_T(R->c.motor[1].range));
+    /* damping mode: kd at the motor = kd / gear^2 */
+    periods(R, 1);
+    hrl_joint_command_t c = {.tick = R->st.tick, .mode = HRL_JOINT_COMMAND_T_MODE_DAMP, .kd = {2.0, 2.0}};
+    ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 1);
+    pump(R);
+    ck_assert_double_eq_tol(R->v.m[0].cmd.kd, 2.0, 5.0 / 4095);
+    ck_assert_double_eq_tol(R->v.m[1].cmd.kd, 0.5, 5.0 / 4095);
+    ck_assert(fabs(R->v.m[1].cmd.t) <= LSB_T(R->c.motor[1].range));
+}
+END_TEST
+
+START_TEST(nonfinite_and_bad_mode_rejected)
+{
+    start_running(R);
+    int64_t tx = R->d.frames_tx;
+    ck_assert_int_eq(command(R, NAN, 0.0), 0);
+    ck_assert_int_eq(command(R, 0.0, INFINITY), 0);
+    hrl_joint_command_t c = {.tick = R->st.tick, .mode = 7};
+    ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 0);
+    c.mode = HRL_JOINT_COMMAND_T_MODE_DAMP;
+    c.kd[0] = -1.0;
+    ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 0);
+    ck_assert_int_eq(R->d.frames_tx, tx);
+    ck_assert_int_eq(status(R).rejected, 4);
+}
+END_TEST
+
+START_TEST(state_matches_the_robot)
+{
+    start_running(R);
+    run_commanded(R, 300, 0.5, -0.3);
+    double th[3], thd[3];
+    toy_read(&R->toy, th, thd);
+    /* joints: quantisation of 16 bits over the motor's range, divided by its gear */
+    ck_assert_double_eq_tol(R->st.theta[1], th[1], 25.0 / 65535 + 1e-9);
+    ck_assert_double_eq_tol(R->st.theta[2], th[2], 25.0 / 65535 / 2 + 1e-9);
+    ck_assert_double_eq_tol(R->st.theta[0], th[0], 0.01 * M_PI / 180 / 2 + 1e-9);
+    ck_assert_double_eq_tol(R->st.theta_dot[0], thd[0], 0.1 * M_PI / 180 / 2 + 1e-9);
+    /* rates from the encoders, low-passed: the toy's constant acceleration leaves a small lag */
+    ck_assert_double_eq_tol(R->st.theta_dot[1], thd[1], 0.05 * fabs(thd[1]) + 0.4);
+    ck_assert_double_eq_tol(R->st.theta_dot[2], thd[2], 0.05 * fabs(thd[2]) + 0.4);
+    ck_assert(fabs(thd[1]) > 1.0); /* the joints did move */
+    /* torque the motors report, at the joint */
+    ck_assert_double_eq_tol(R->st.tau[0], 0.5, 2 * LSB_T(R->c.motor[0].range));
+    ck_assert_double_eq_tol(R->st.tau[1], -0.3, 2 * 2 * LSB_T(R->c.motor[1].range));
+    ck_assert_int_eq(R->st.source, HRL_ROBOT_STATE_T_SOURCE_CAN);
+}
+END_TEST
+
+START_TEST(rates_follow_a_constant_velocity)
+{
+    R->c.rate_cutoff_hz = 50;
+    R->vp.bus = R->c;
+    start_running(R);
+    R->toy.frozen = true;
+    for (int i = 0; i < 400; i++) {
+        R->toy.th[1] += 2.0 * 0.001; /* 2 rad/s on the hip, -1 rad/s on the knee */
+        R->toy.th[2] -= 1.0 * 0.001;
+        run_commanded(R, 1, 0, 0);
+    }
+    ck_assert_double_eq_tol(R->st.theta_dot[1], 2.0, 0.4);
+    ck_assert_double_eq_tol(R->st.theta_dot[2], -1.0, 0.4);
+}
+END_TEST
+
+START_TEST(position_tracks_turns)
+{
+    start_running(R);
+    R->toy.frozen = true;
+    R->toy.th[1] = 12.0;
+    run_commanded(R, 1, 0, 0);
+    for (int i = 0; i < 60; i++) { /* 12 -> 15 rad: past the motor's +12.5 */
+        R->toy.th[1] += 0.05;
+        run_commanded(R, 1, 0, 0);
+    }
+    ck_assert_double_eq_tol(R->st.theta[1], 15.0, 1e-3);
+    for (int i = 0; i < 120; i++) {
+        R->toy.th[1] -= 0.05;
+        run_commanded(R, 1, 0, 0);
+    }
+    ck_assert_double_eq_tol(R->st.theta[1], 9.0, 1e-3);
+}
+END_TEST
+
+START_TEST(foreign_stale_and_duplicate_commands_rejected)
+{
+    start_running(R);
+    run_commanded(R, 10, 1.0, 1.0);
+    int64_t tick = R->st.tick;
+    hrl_joint_command_t c = {.tick = tick, .trial = R->st.trial, .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE,
+                             .tau = {5.0, 5.0}};
+    ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 1);
+    /* a second publisher answering the same state: a duplicate */
+    c.tau[0] = -5.0;
+    ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 0);
+    /* a state from the future, or one older than the window */
+    c.tick = tick + 1;
+    ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 0);
+    c.tick = tick - R->c.cmd_window;
+    ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 0);
+    pump(R);
+    ck_assert_double_eq_tol(R->v.m[0].cmd.t, 5.0, LSB_T(R->c.motor[0].range)); /* the first won */
+    /* an earlier trial */
+    periods(R, 1);
+    c.trial = 3;
+    c.tick = R->st.tick;
+    ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 1);
+    periods(R, 1);
+    c.trial = 2;
+    c.tick = R->st.tick;
+    ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 0);
+    ck_assert_int_eq(status(R).rejected, 4);
+    ck_assert_int_eq(R->st.trial, 3);
+}
+END_TEST
+
+/* ---- watchdog ---------------------------------------------------------------------------------- */
+
+START_TEST(watchdog_zero_damp_disable)
+{
+    R->c.wd_zero_periods = 5;
+    R->c.wd_damp_periods = 20;
+    R->c.wd_disable_periods = 30;
+    start_running(R);
+    run_commanded(R, 20, 4.0, 4.0);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_OK);
+    ck_assert_double_eq_tol(R->v.m[0].cmd.t, 4.0, LSB_T(R->c.motor[0].range));
+    /* the servo goes quiet (run_commanded's last period already counts) */
+    periods(R, 3);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_OK);
+    ck_assert_double_eq_tol(R->v.m[0].cmd.t, 4.0, LSB_T(R->c.motor[0].range));
+    periods(R, 1);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_ZERO);
+    ck_assert(fabs(R->v.m[0].cmd.t) <= LSB_T(R->c.motor[0].range));
+    ck_assert(fabs(R->v.m[1].cmd.t) <= LSB_T(R->c.motor[1].range));
+    ck_assert(R->v.m[0].cmd.kd == 0.0);
+    ck_assert_int_eq(status(R).cmd_age_us, 5 * R->c.period_us);
+    periods(R, 19);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_ZERO);
+    periods(R, 1);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_DAMP);
+    ck_assert_double_eq_tol(R->v.m[0].cmd.kd, R->c.damp_kd, 5.0 / 4095);
+    ck_assert_double_eq_tol(R->v.m[1].cmd.kd, R->c.damp_kd / 4, 5.0 / 4095);
+    ck_assert(fabs(R->v.m[0].cmd.t) <= LSB_T(R->c.motor[0].range));
+    periods(R, 30);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_DISABLED);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_SAFE);
+    ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+    /* disabled: nothing more is sent, commands are refused until the operator re-arms */
+    int64_t tx = R->d.frames_tx;
+    periods(R, 50);
+    ck_assert_int_eq(R->d.frames_tx, tx);
+    ck_assert_int_eq(command(R, 1.0, 1.0), 0);
+    hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_RESUME, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &op, R->now);
+    pump(R);
+    ck_assert(R->v.m[0].motor_mode && R->v.m[1].motor_mode);
+    periods(R, 2);
+    ck_assert_int_eq(command(R, 1.0, 1.0), 1);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_OK);
+}
+END_TEST
+
+START_TEST(watchdog_recovers_on_a_fresh_command)
+{
+    start_running(R);
+    run_commanded(R, 10, 2.0, 2.0);
+    periods(R, R->c.wd_zero_periods + 3);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_ZERO);
+    /* the driver kept polling, so there is a recent state to answer */
+    ck_assert_int_eq(command(R, 2.0, 2.0), 1);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_OK);
+    ck_assert_double_eq_tol(R->v.m[0].cmd.t, 2.0, LSB_T(R->c.motor[0].range));
+}
+END_TEST
+
+START_TEST(estop_goes_straight_to_zero)
+{
+    start_running(R);
+    run_commanded(R, 10, 6.0, 6.0);
+    hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_ESTOP, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &op, R->now);
+    pump(R); /* no period passes: the zero frames go out at once */
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_ESTOP);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_ZERO);
+    ck_assert(fabs(R->v.m[0].cmd.t) <= LSB_T(R->c.motor[0].range));
+    ck_assert_int_eq(command(R, 6.0, 6.0), 0);
+    periods(R, R->c.wd_damp_periods);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_DAMP);
+    ck_assert_int_eq(R->st.fault, HRL_CAN_STATUS_T_STATE_ESTOP);
+    /* RESUME does not lift an e-stop; CLEAR does */
+    op.command = HRL_OPERATOR_T_CMD_RESUME;
+    hrl_can_on_operator(&R->d, &op, R->now);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_ESTOP);
+    op.command = HRL_OPERATOR_T_CMD_CLEAR;
+    hrl_can_on_operator(&R->d, &op, R->now);
+    periods(R, 1);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    ck_assert_int_eq(command(R, 1.0, 1.0), 1);
+}
+END_TEST
+
+START_TEST(estop_during_startup_holds_motor_mode)
+{
+    rig_start(R);
+    R->v.m[0].silent = true;
+    hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_ESTOP, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &op, R->now);
+    R->v.m[0].silent = false;
+    periods(R, 3 * R->c.probe_periods);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_ESTOP);
+    ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+    op.command = HRL_OPERATOR_T_CMD_CLEAR;
+    hrl_can_on_operator(&R->d, &op, R->now);
+    pump(R);
+    ck_assert(R->v.m[0].motor_mode && R->v.m[1].motor_mode);
+}
+END_TEST
+
+/* ---- faults ------------------------------------------------------------------------------------ */
+
+START_TEST(silent_motor_is_a_fault)
+{
+    start_running(R);
+    run_commanded(R, 10, 3.0, 3.0);
+    R->v.m[0].silent = true;
+    int i = 0;
+    for (; i < 100 && status(R).state == HRL_CAN_STATUS_T_STATE_RUNNING; i++) {
+        command(R, 3.0, 3.0);
+        periods(R, 1);
+    }
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_ge(i, R->c.reply_timeout_periods - 1);
+    ck_assert_int_le(i, R->c.reply_timeout_periods + 1);
+    ck_assert_int_eq(status(R).motor_ok[0], 0);
+    ck_assert_int_eq(status(R).motor_ok[1], 1);
+    ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_SILENT);
+    /* the motor still listening is driven to zero, then damped */
+    ck_assert(fabs(R->v.m[1].cmd.t) <= LSB_T(R->c.motor[1].range));
+    ck_assert_int_eq(command(R, 3.0, 3.0), 0);
+    periods(R, R->c.wd_damp_periods + 1);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_DAMP);
+    ck_assert(R->v.m[1].cmd.kd > 0);
+    /* CLEAR re-probes every device; the silent one holds start-up */
+    hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_CLEAR, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &op, R->now);
+    periods(R, 30);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_WAIT_DEVICES);
+    R->v.m[0].silent = false;
+    periods(R, R->c.probe_periods + 1);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+}
+END_TEST
+
+START_TEST(motor_error_code_is_a_fault)
+{
+    start_running(R);
+    run_commanded(R, 5, 1.0, 1.0);
+    R->v.m[1].error = HRL_MIT_ERR_OVER_CURRENT;
+    run_commanded(R, 1, 1.0, 1.0);
+    hrl_can_status_t s = status(R);
+    ck_assert_int_eq(s.state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_eq(s.motor_error[1], HRL_MIT_ERR_OVER_CURRENT);
+    ck_assert_int_eq(s.motor_ok[1], 0);
+    ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_MOTOR_ERROR);
+    ck_assert_double_eq_tol(s.motor_temp[0], R->vp.temp_c, 1.0);
+    periods(R, 1);
+    ck_assert(fabs(R->v.m[0].cmd.t) <= LSB_T(R->c.motor[0].range));
+}
+END_TEST
+
+START_TEST(over_temperature_is_a_fault)
+{
+    start_running(R);
+    run_commanded(R, 5, 1.0, 1.0);
+    R->v.p.temp_c = R->c.temp_max_c + 5;
+    run_commanded(R, 1, 1.0, 1.0);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_OVER_TEMP);
+}
+END_TEST
+
+START_TEST(pitch_sensor_loss_is_a_fault)
+{
+    start_running(R);
+    run_commanded(R, 5, 1.0, 1.0);
+    R->v.pitch_silent = true;
+    int i = 0;
+    for (; i < 200 && status(R).state == HRL_CAN_STATUS_T_STATE_RUNNING; i++) run_commanded(R, 1, 1.0, 1.0);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_PITCH);
+    ck_assert_int_ge(i, R->c.pitch.timeout_periods - 2);
+}
+END_TEST
+
+static void inject(rig_t *r, canid_t id, int dlc, const uint8_t *data)
+{
+    struct can_frame f;
+    memset(&f, 0, sizeof f);
+    f.can_id = id;
+    f.can_dlc = (uint8_t)dlc;
+    if (data) memcpy(f.data, data, (size_t)(dlc > 8 ? 8 : dlc));
+    ck_assert_int_eq(hrl_can_tp_send(&r->b, &f), 1);
+    pump(r);
+}
+
+START_TEST(error_frames_bus_off_and_restart)
+{
+    start_running(R);
+    run_commanded(R, 5, 1.0, 1.0);
+    inject(R, CAN_ERR_FLAG | CAN_ERR_CRTL, 8, NULL);
+    inject(R, CAN_ERR_FLAG | CAN_ERR_ACK, 8, NULL);
+    ck_assert_int_eq(status(R).error_frames, 2);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    inject(R, CAN_ERR_FLAG | CAN_ERR_BUSOFF, 8, NULL);
+    hrl_can_status_t s = status(R);
+    ck_assert_int_eq(s.state, HRL_CAN_STATUS_T_STATE_BUS_OFF);
+    ck_assert_int_eq(s.bus_off_count, 1);
+    ck_assert_int_eq(R->st.tick, R->d.tick);
+    int64_t tx = R->d.frames_tx;
+    ck_assert_int_eq(command(R, 1.0, 1.0), 0);
+    periods(R, 100);
+    ck_assert_int_eq(R->d.frames_tx, tx); /* nothing is sent while bus-off */
+    /* the motors' own timeout zeroed their commands meanwhile */
+    ck_assert(R->v.m[0].cmd.t == 0.0 && R->v.timeouts >= 1);
+    inject(R, CAN_ERR_FLAG | CAN_ERR_RESTARTED, 8, NULL);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_WAIT_DEVICES);
+    for (int i = 0; i < 50 && status(R).state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    ck_assert_int_eq(status(R).bus_off_count, 1);
+    ck_assert_int_eq(status(R).error_frames, 4);
+}
+END_TEST
+
+START_TEST(bad_frames_counted)
+{
+    start_running(R);
+    run_commanded(R, 5, 1.0, 1.0);
+    const uint8_t d[8] = {1, 2, 3, 4, 5, 6, 7, 8};
+    inject(R, 0x123, 8, d);                           /* unknown id */
+    inject(R, (canid_t)R->c.pitch.id, 3, d);          /* pitch of the wrong length */
+    inject(R, (canid_t)R->c.master_id, 7, d);         /* reply of the wrong length */
+    uint8_t other[6] = {9, 0, 0, 0, 0, 0};
+    inject(R, (canid_t)R->c.master_id, 6, other);     /* reply from a motor nobody configured */
+    inject(R, CAN_EFF_FLAG | 0x10, 8, d);             /* extended id */
+    inject(R, CAN_RTR_FLAG | (canid_t)R->c.pitch.id, 0, NULL); /* remote frame */
+    ck_assert_int_eq(status(R).frames_bad, 6);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    /* a motor answering with a short frame misses its replies: the timeout turns it into a fault */
+    R->v.m[1].short_reply = true;
+    int accepted = 0;
+    for (int i = 0; i < 2 * R->c.reply_timeout_periods; i++) {
+        accepted += command(R, 1.0, 1.0);
+        periods(R, 1);
+    }
+    /* no complete set, no new state: the first command after the change is the last one taken */
+    ck_assert_int_eq(accepted, 1);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_ge(status(R).frames_bad, 6 + R->c.reply_timeout_periods - 1);
+}
+END_TEST
+
+START_TEST(random_frames_crash_nothing)
+{
+    start_running(R);
+    srand(7);
+    for (int i = 0; i < 20000; i++) {
+        struct can_frame f;
+        memset(&f, 0, sizeof f);
+        f.can_id = (canid_t)rand();
+        if (i % 3 == 0) f.can_id &= CAN_SFF_MASK; /* also plausible ids */
+        f.can_dlc = (uint8_t)(rand() % 16);
+        for (int k = 0; k < 8; k++) f.data[k] = (uint8_t)rand();
+        hrl_can_on_frame(&R->d, &f, R->now);
+        if (i % 50 == 0) hrl_can_tick(&R->d, R->now += 1000);
+        struct can_frame o;
+        while (hrl_can_take_frame(&R->d, &o)) hrl_can_sent(&R->d, true);
+        hrl_robot_state_t s;
+        while (hrl_can_take_state(&R->d, &s)) {
+            ck_assert(!isnan(s.theta[1]));
+        }
+    }
+    ck_assert_int_gt(status(R).frames_bad, 0);
+}
+END_TEST
+
+/* ---- shutdown ---------------------------------------------------------------------------------- */
+
+START_TEST(shutdown_zero_then_exit)
+{
+    start_running(R);
+    run_commanded(R, 10, 5.0, 5.0);
+    R->nlog = 0;
+    hrl_can_shutdown(&R->d);
+    pump(R);
+    ck_assert_int_eq(R->nlog, 4);
+    for (int j = 0; j < 2; j++) {
+        hrl_mit_cmd_t c;
+        ck_assert_int_eq((int)R->log[j].can_id, R->c.motor[j].id);
+        ck_assert_int_eq(hrl_mit_decode_cmd(&R->c.motor[j].range, R->log[j].data, 8, &c), 0);
+        ck_assert(fabs(c.t) <= LSB_T(R->c.motor[j].range) && c.kp == 0 && c.kd == 0);
+        ck_assert_int_eq((int)R->log[2 + j].can_id, R->c.motor[j].id);
+        ck_assert_int_eq(hrl_mit_decode_special(R->log[2 + j].data, 8), HRL_MIT_EXIT);
+    }
+    ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+    ck_assert_int_eq(command(R, 1.0, 1.0), 0);
+}
+END_TEST
+
+/* ---- config -------------------------------------------------------------------------------------- */
+
+START_TEST(config_reads_and_checks)
+{
+    hrl_cfg_t *cfg = hrl_cfg_new();
+    char err[256];
+    hrl_can_cfg_t c;
+    ck_assert_int_eq(hrl_cfg_set(cfg, "motor1.gear=6"), 0);
+    ck_assert_int_eq(hrl_cfg_set(cfg, "motor1.sign=-1"), 0);
+    ck_assert_int_eq(hrl_cfg_set(cfg, "pitch.pitch_order=big"), 0);
+    ck_assert_int_eq(hrl_cfg_set(cfg, "pitch.id=0x21"), 0);
+    ck_assert_int_eq(hrl_cfg_set(cfg, "motor0.offset_deg=90"), 0);
+    ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), 0);
+    ck_assert_double_eq(c.motor[1].gear, 6);
+    ck_assert_double_eq(c.motor[1].sign, -1);
+    ck_assert(c.pitch.pitch.big_endian);
+    ck_assert_int_eq(c.pitch.id, 0x21);
+    ck_assert_double_eq_tol(c.motor[0].offset, M_PI / 2, 1e-12);
+    static const char *const owned[] = {"can", "motor0", "motor1", "pitch", NULL};
+    ck_assert_int_eq(hrl_cfg_finish(cfg, owned), 0);
+    hrl_cfg_free(cfg);
+
+    cfg = hrl_cfg_new();
+    hrl_cfg_set(cfg, "motor1.id=1");
+    ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), -1);
+    ck_assert_ptr_nonnull(strstr(err, "used twice"));
+    hrl_cfg_free(cfg);
+
+    cfg = hrl_cfg_new();
+    hrl_cfg_set(cfg, "pitch.rate_start=3");
+    ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), -1);
+    ck_assert_ptr_nonnull(strstr(err, "dlc"));
+    hrl_cfg_free(cfg);
+
+    cfg = hrl_cfg_new();
+    hrl_cfg_set(cfg, "motor0.sign=2");
+    ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), -1);
+    ck_assert_ptr_nonnull(strstr(err, "motor0.sign"));
+    hrl_cfg_free(cfg);
+}
+END_TEST
+
+START_TEST(pitch_without_rate_signal_is_differentiated)
+{
+    R->c.pitch.rate.length = 0;
+    R->c.pitch.dlc = 2;
+    R->vp.bus = R->c;
+    start_running(R);
+    run_commanded(R, 200, 0, 0);
+    ck_assert_double_eq_tol(R->st.theta_dot[0], R->toy.thd[0], 0.05);
+}
+END_TEST
+
+int main(void)
+{
+    Suite *s = suite_create("can_driver");
+    struct { const char *name; const TTest *t; } tests[] = {
+#define T(x) {#x, x}
+        T(startup_waits_for_every_device), T(startup_waits_for_the_pitch_sensor),
+        T(zero_torque_polls_until_the_first_command), T(command_becomes_motor_frames),
+        T(nonfinite_and_bad_mode_rejected), T(state_matches_the_robot),
+        T(rates_follow_a_constant_velocity), T(position_tracks_turns),
+        T(foreign_stale_and_duplicate_commands_rejected), T(watchdog_zero_damp_disable),
+        T(watchdog_recovers_on_a_fresh_command), T(estop_goes_straight_to_zero),
+        T(estop_during_startup_holds_motor_mode), T(silent_motor_is_a_fault),
+        T(motor_error_code_is_a_fault), T(over_temperature_is_a_fault),
+        T(pitch_sensor_loss_is_a_fault), T(error_frames_bus_off_and_restart), T(bad_frames_counted),
+        T(random_frames_crash_nothing), T(shutdown_zero_then_exit), T(config_reads_and_checks),
+        T(pitch_without_rate_signal_is_differentiated),
+#undef T
+    };
+    for (size_t i = 0; i < sizeof tests / sizeof tests[0]; i++) {
+        TCase *tc = tcase_create(tests[i].name);
+        tcase_add_checked_fixture(tc, setup, teardown);
+        tcase_add_test(tc, tests[i].t);
+        suite_add_tcase(s, tc);
+    }
+    SRunner *sr = srunner_create(s);
+    srunner_run_all(sr, CK_NORMAL);
+    int failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed ? 1 : 0;
+}
