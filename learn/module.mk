@@ -3,3 +3,7 @@
 LIBS += learn
 learn_SRCS := learn/serial.c learn/rewards.c learn/ingnet.cpp learn/ingnet_ref.c \
               learn/actor_critic.c learn/lower.c learn/qlambda.c learn/plain.c
+
+UNIT_TESTS += test_ingnet
+test_ingnet_SRCS := tests/unit/test_ingnet.c
+test_ingnet_DEPS := learn common
