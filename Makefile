@@ -28,7 +28,7 @@ endif
 endif
 
 OPT      ?= -O2
-WARN     := -Wall -Wextra -Werror
+WARN     := -Wall -Wextra -Werror -Wno-format-truncation  # truncated error texts are fine
 CPPFLAGS := -I. -I$(GEN) $(shell pkg-config --cflags lcm ode inih 2>/dev/null) -MMD -MP
 CFLAGS   := -std=gnu11 $(OPT) -g $(WARN) $(SANFLAGS) -fno-strict-aliasing
 CXXFLAGS := -std=c++17 $(OPT) -g $(WARN) $(SANFLAGS) -fno-exceptions -fno-rtti \

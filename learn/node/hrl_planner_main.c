@@ -48,6 +48,7 @@ typedef struct {
     int heard_sim, heard_servo, heard_learner;
     int done, fatal, progress, tty;
     int64_t t0_us;
+    FILE *trials;
 } app_t;
 
 static int write_ckpt(FILE *f, void *ctx) { return hrl_planner_save(ctx, f); }
@@ -90,6 +91,10 @@ static void publish(app_t *a, const hrl_planner_out_t *o)
     if (o->has_end) {
         hrl_trial_t_publish(a->lcm, "TRIAL", &o->end);
         checkpoint(a);
+        if (a->trials) {
+            hrl_planner_trials_line(&o->end, a->trials);
+            fflush(a->trials);
+        }
         progress(a, 0);
     }
     if (o->has_done) {
@@ -212,6 +217,10 @@ int main(int argc, char **argv)
         snprintf(ck, sizeof ck, "%s/checkpoints", out_dir);
         mkdir(out_dir, 0777);
         if (mkdir(ck, 0777) < 0 && errno != EEXIST) hrl_die(prog, "%s: cannot create", ck);
+        snprintf(ck, sizeof ck, "%s/trials.csv", out_dir);
+        a.trials = fopen(ck, resume ? "a" : "w");
+        if (!a.trials) hrl_die(prog, "%s: cannot create: %s", ck, strerror(errno));
+        if (!resume) hrl_planner_trials_header(a.trials);
     }
     a.tty = isatty(2);
     a.lcm = lcm_create(hrl_lcm_url(url, cfg_url));
@@ -271,6 +280,7 @@ int main(int argc, char **argv)
         if (hrl_atomic_write(path, write_sum, &sc, err, sizeof err) < 0)
             fprintf(stderr, "%s: summary: %s\n", prog, err);
     }
+    if (a.trials) fclose(a.trials);
     hrl_lower_event_t_unsubscribe(a.lcm, s1);
     hrl_operator_t_unsubscribe(a.lcm, s2);
     lcm_destroy(a.lcm);

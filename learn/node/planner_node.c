@@ -313,3 +313,18 @@ void hrl_planner_progress(const hrl_planner_t *pl, double wall_s, char *buf, siz
     snprintf(buf, n, "trial %5d  successes %2d/%d  last %-8s  sim %6.0f s  %5.1f trials/s  ETA <= %4.0f s",
              pl->trial, pl->successes, pl->pp.successes_to_stop, results[r], pl->sim_time, rate, eta);
 }
+
+void hrl_planner_trials_header(FILE *f)
+{
+    fprintf(f, "trial,result,duration_s,perf_index_ms,n_subgoals,successes,cells\n");
+}
+
+void hrl_planner_trials_line(const hrl_trial_t *end, FILE *f)
+{
+    static const char *const results[] = {"none", "success", "fall", "timeout", "abort"};
+    int r = end->result >= 0 && end->result <= 4 ? end->result : 0;
+    fprintf(f, "%d,%s,%.17g,%.17g,%d,%d,", end->trial, results[r], end->duration, end->perf_index,
+            end->n_subgoals, end->successes);
+    for (int i = 0; i < end->n_cells; i++) fprintf(f, "%s%d", i ? " " : "", end->cells[i]);
+    fputc('\n', f);
+}

@@ -71,6 +71,10 @@ int hrl_planner_load(hrl_planner_t *pl, FILE *f, char *err, size_t errlen);
  * simulated_s, subgoals_per_success, wall_s. */
 int hrl_planner_write_summary(const hrl_planner_t *pl, FILE *f, unsigned long long seed,
                               double wall_s);
+/* trials.csv: the header, and one line per ended trial (exact values: %.17g), the same from
+ * hrl-planner and hrl-train, so the two can be compared line for line. */
+void hrl_planner_trials_header(FILE *f);
+void hrl_planner_trials_line(const hrl_trial_t *end, FILE *f);
 /* One progress line: trial, successes, last result, rate, ETA (rate in trials per wall second). */
 void hrl_planner_progress(const hrl_planner_t *pl, double wall_s, char *buf, size_t n);
 #endif

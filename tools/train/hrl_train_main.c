@@ -1,0 +1,135 @@
+/* hrl-train: the stand-up learning experiment in one process, as fast as the CPU goes. The same
+ * nodes as the LCM stack, called in the same order, so for one seed both give the same trials. */
+#include <getopt.h>
+#include <lcm/eventlog.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "common/proc.h"
+#include "tools/train/train.h"
+
+static const char *prog = "hrl-train";
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "Usage: hrl-train [-c FILE] -s SEED -o DIR [--set section.key=value ...] [--resume CKPT_DIR]\n"
+            "Runs a stand-up learning experiment in one process: simulator, servo, lower and upper\n"
+            "level called in the same order as the LCM stack in lockstep, with no sockets. Without -c it\n"
+            "runs the paper's Section 3.1 two-joint experiment (config/experiments/ has the others).\n"
+            "DIR receives log.lcm (LCM eventlog of the messages the stack would send: replay it with\n"
+            "lcm-logplayer), checkpoints/, trials.csv (one line per trial), config.ini (every value used)\n"
+            "and summary.ini (seed, trials, successes, trials_to_10th_success, simulated_s,\n"
+            "subgoals_per_success, wall_s).\n"
+            "\nOptions:\n" HRL_CFG_USAGE
+            "  -s, --seed N           random seed (required)\n"
+            "  -o, --out DIR          run folder (required)\n"
+            "      --resume DIR       continue from DIR/learner.ckpt and DIR/planner.ckpt\n"
+            "      --log-every N      log every N-th ROBOT_STATE and JOINT_COMMAND (default 10: 100 Hz;\n"
+            "                         1 logs all of the 1 kHz traffic); other channels are all logged\n"
+            "      --no-log           no log.lcm\n"
+            "  -q, --quiet            no progress line\n"
+            "  -h, --help             this text\n");
+}
+
+typedef struct {
+    int64_t t0;
+    int tty, quiet;
+} prog_ctx_t;
+
+static void on_trial_end(hrl_train_t *t, void *ctx)
+{
+    prog_ctx_t *p = ctx;
+    if (p->quiet) return;
+    char line[256];
+    hrl_planner_progress(&t->pl, (hrl_now_us() - p->t0) * 1e-6, line, sizeof line);
+    if (p->tty)
+        fprintf(stderr, "\r%s", line);
+    else if (t->pl.trial % 50 == 0 || t->pl.last_result == HRL_TRIAL_T_RESULT_SUCCESS)
+        fprintf(stderr, "%s\n", line);
+}
+
+int main(int argc, char **argv)
+{
+    static const struct option opts[] = {HRL_CFG_LONG_OPTIONS,
+                                         {"seed", required_argument, NULL, 's'},
+                                         {"out", required_argument, NULL, 'o'},
+                                         {"resume", required_argument, NULL, 'R'},
+                                         {"log-every", required_argument, NULL, 'E'},
+                                         {"no-log", no_argument, NULL, 'N'},
+                                         {"quiet", no_argument, NULL, 'q'},
+                                         {"help", no_argument, NULL, 'h'},
+                                         {NULL, 0, NULL, 0}};
+    hrl_cfg_t *cfg = hrl_cfg_new();
+    if (!cfg) hrl_die(prog, "out of memory");
+    unsigned long long seed = 0;
+    int have_seed = 0, log_every = 10, no_log = 0;
+    const char *out = NULL, *resume = NULL;
+    prog_ctx_t pc = {0, isatty(2), 0};
+    int c;
+    char *end;
+    while ((c = getopt_long(argc, argv, "c:s:o:qh", opts, NULL)) != -1) {
+        int r = hrl_cfg_option(cfg, c, optarg);
+        if (r < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
+        if (r > 0) continue;
+        switch (c) {
+        case 's':
+            seed = strtoull(optarg, &end, 0);
+            if (*end || end == optarg) hrl_die(prog, "--seed %s: not a number", optarg);
+            have_seed = 1;
+            break;
+        case 'o': out = optarg; break;
+        case 'R': resume = optarg; break;
+        case 'E':
+            log_every = (int)strtol(optarg, &end, 10);
+            if (*end || end == optarg || log_every < 1) hrl_die(prog, "--log-every %s: not a positive integer", optarg);
+            break;
+        case 'N': no_log = 1; break;
+        case 'q': pc.quiet = 1; break;
+        case 'h': usage(stdout); return 0;
+        default: usage(stderr); return 1;
+        }
+    }
+    if (optind < argc) hrl_die(prog, "unexpected argument '%s' (see -h)", argv[optind]);
+    if (!have_seed) hrl_die(prog, "-s SEED is required (see -h)");
+    if (!out) hrl_die(prog, "-o DIR is required (see -h)");
+
+    static hrl_train_t t;
+    if (hrl_train_init(&t, cfg, seed, out, log_every) < 0)
+        hrl_die(prog, "%s", hrl_cfg_error(cfg) ? hrl_cfg_error(cfg) : t.err);
+    static const char *const owned[] = {"run", "trial", "robot", "sim", "sensors", "servo",
+                                        "lower", "upper", "plain", "planner", NULL};
+    if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
+    if (no_log && t.log) {
+        lcm_eventlog_destroy(t.log);
+        t.log = NULL;
+        char p[4200];
+        snprintf(p, sizeof p, "%s/log.lcm", out);
+        unlink(p);
+    }
+    char p[4200];
+    snprintf(p, sizeof p, "%s/config.ini", out);
+    if (hrl_cfg_dump(cfg, p) < 0) hrl_die(prog, "%s: cannot write", p);
+    if (resume && hrl_train_resume(&t, resume) < 0) hrl_die(prog, "%s", t.err);
+
+    hrl_proc_signals();
+    pc.t0 = hrl_now_us();
+    int rc = hrl_train_run(&t, 0, on_trial_end, &pc);
+    double wall = (hrl_now_us() - pc.t0) * 1e-6;
+    if (!pc.quiet) {
+        char line[256];
+        hrl_planner_progress(&t.pl, wall, line, sizeof line);
+        fprintf(stderr, "%s%s\n", pc.tty ? "\r" : "", line);
+    }
+    if (hrl_train_write_summary(&t, wall) < 0) hrl_die(prog, "%s/summary.ini: cannot write", out);
+    if (rc < 0) {
+        fprintf(stderr, "%s: %s\n", prog, t.err);
+        hrl_train_free(&t);
+        return 1;
+    }
+    hrl_train_free(&t);
+    hrl_cfg_free(cfg);
+    return 0;
+}
