@@ -13,3 +13,16 @@ test_servo_DEPS := control common lcmtypes
 BINS += hrl-servo
 hrl-servo_SRCS := control/servo_main.c
 hrl-servo_DEPS := control common lcmtypes
+
+# The peer of the integration tests and the bench (plant, learner, checker): built with the unit
+# tests into build/tests, so `make test` and `make bench` have it, and never installed.
+SERVO_PEER := $(B)/tests/servo_peer
+SERVO_PEER_OBJ := $(call obj,tests/integration/servo_peer.c)
+$(SERVO_PEER): $(SERVO_PEER_OBJ) $(call libfiles,control common lcmtypes)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
+$(SERVO_PEER_OBJ): | $(GEN)/.stamp
+-include $(SERVO_PEER_OBJ:.o=.d)
+unit-tests: $(SERVO_PEER)
+
+INTEGRATION_TESTS += tests/integration/servo_clocked.sh tests/integration/servo_lockstep.sh
