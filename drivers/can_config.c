@@ -58,7 +58,7 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
 {
     hrl_can_cfg_default(c);
     const char *ifn = hrl_cfg_string(cfg, "can", "interface", c->ifname);
-    snprintf(c->ifname, sizeof c->ifname, "%.31s", ifn);
+    snprintf(c->ifname, sizeof c->ifname, "%.127s", ifn);
     c->master_id = (int)hrl_cfg_int(cfg, "can", "master_id", c->master_id, 0, 0x7FF);
     c->period_us = (int)hrl_cfg_int(cfg, "can", "period_us", c->period_us, 100, 100000);
     c->tau_max = hrl_cfg_double(cfg, "can", "tau_max", c->tau_max, 0.0, 1000.0);
@@ -114,7 +114,7 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
 
     /* cross-checks that no single getter can make */
     char why[160] = "";
-    if (strlen(c->ifname) >= 16) /* IFNAMSIZ */
+    if (strncmp(c->ifname, "unix:", 5) && strlen(c->ifname) >= 16) /* IFNAMSIZ */
         snprintf(why, sizeof why, "can.interface = '%s': longer than 15 characters", c->ifname);
     if (hrl_can_signal_check(&p->pitch, p->dlc) < 0)
         snprintf(why, sizeof why, "pitch.pitch_*: signal does not fit in dlc %d bytes", p->dlc);

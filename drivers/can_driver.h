@@ -45,7 +45,7 @@ typedef struct {
 enum { HRL_CAN_RATE_DIFF = 0, HRL_CAN_RATE_MOTOR = 1 };
 
 typedef struct {
-    char ifname[32];
+    char ifname[128];       /* SocketCAN interface, or unix:PATH (the virtual robot's socket) */
     int master_id;          /* id the motors reply on (byte 0 names the motor) */
     int period_us;          /* the driver's period */
     hrl_can_motor_cfg_t motor[HRL_CAN_MOTORS];

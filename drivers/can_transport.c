@@ -1,5 +1,6 @@
 /* SocketCAN raw sockets and the socketpair stand-in: open, filters, non-blocking send and receive
  * of whole struct can_frame records. */
+#define _GNU_SOURCE /* accept4 */
 #include "drivers/can_transport.h"
 
 #include <errno.h>
@@ -10,6 +11,7 @@
 #include <string.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
+#include <sys/un.h>
 #include <unistd.h>
 
 #ifndef AF_CAN
@@ -100,6 +102,72 @@ int hrl_can_tp_pair(hrl_can_tp_t *a, hrl_can_tp_t *b)
     *a = (hrl_can_tp_t){.fd = sv[0], .kind = HRL_CAN_TP_SEQPACKET};
     *b = (hrl_can_tp_t){.fd = sv[1], .kind = HRL_CAN_TP_SEQPACKET};
     return 0;
+}
+
+static int unix_addr(struct sockaddr_un *a, const char *path, char *err, size_t errlen)
+{
+    memset(a, 0, sizeof *a);
+    a->sun_family = AF_UNIX;
+    if (strlen(path) >= sizeof a->sun_path) {
+        snprintf(err, errlen, "unix socket path too long: %s", path);
+        return -1;
+    }
+    memcpy(a->sun_path, path, strlen(path) + 1);
+    return 0;
+}
+
+int hrl_can_tp_listen_unix(int *listen_fd, const char *path, char *err, size_t errlen)
+{
+    struct sockaddr_un a;
+    if (unix_addr(&a, path, err, errlen) < 0) return -1;
+    int fd = socket(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0);
+    if (fd < 0) {
+        snprintf(err, errlen, "socket(AF_UNIX, SOCK_SEQPACKET): %s", strerror(errno));
+        return -1;
+    }
+    unlink(path); /* a stale socket file from an earlier run */
+    if (bind(fd, (struct sockaddr *)&a, sizeof a) < 0 || listen(fd, 1) < 0 || nonblock(fd) < 0) {
+        snprintf(err, errlen, "listen on %s: %s", path, strerror(errno));
+        close(fd);
+        return -1;
+    }
+    *listen_fd = fd;
+    return 0;
+}
+
+int hrl_can_tp_accept_unix(hrl_can_tp_t *t, int listen_fd)
+{
+    int fd = accept4(listen_fd, NULL, NULL, SOCK_CLOEXEC | SOCK_NONBLOCK);
+    if (fd < 0) return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR ? 0 : -1;
+    *t = (hrl_can_tp_t){.fd = fd, .kind = HRL_CAN_TP_UNIX};
+    return 1;
+}
+
+int hrl_can_tp_connect_unix(hrl_can_tp_t *t, const char *path, char *err, size_t errlen)
+{
+    struct sockaddr_un a;
+    t->fd = -1;
+    t->kind = HRL_CAN_TP_NONE;
+    if (unix_addr(&a, path, err, errlen) < 0) return -1;
+    int fd = socket(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0);
+    if (fd < 0) {
+        snprintf(err, errlen, "socket(AF_UNIX, SOCK_SEQPACKET): %s", strerror(errno));
+        return -1;
+    }
+    if (connect(fd, (struct sockaddr *)&a, sizeof a) < 0 || nonblock(fd) < 0) {
+        snprintf(err, errlen, "connect to %s: %s", path, strerror(errno));
+        close(fd);
+        return -1;
+    }
+    *t = (hrl_can_tp_t){.fd = fd, .kind = HRL_CAN_TP_UNIX};
+    return 0;
+}
+
+int hrl_can_tp_open_spec(hrl_can_tp_t *t, const char *spec, const int *ids, int nids,
+                         unsigned err_mask, char *err, size_t errlen)
+{
+    if (!strncmp(spec, "unix:", 5)) return hrl_can_tp_connect_unix(t, spec + 5, err, errlen);
+    return hrl_can_tp_open(t, spec, ids, nids, err_mask, 0, err, errlen);
 }
 
 int hrl_can_tp_send(hrl_can_tp_t *t, const struct can_frame *f)

@@ -7,7 +7,8 @@
 #include <linux/can.h>
 #include <stddef.h>
 
-typedef enum { HRL_CAN_TP_NONE = 0, HRL_CAN_TP_SOCKETCAN, HRL_CAN_TP_SEQPACKET } hrl_can_tp_kind_t;
+typedef enum { HRL_CAN_TP_NONE = 0, HRL_CAN_TP_SOCKETCAN, HRL_CAN_TP_SEQPACKET, HRL_CAN_TP_UNIX }
+    hrl_can_tp_kind_t;
 
 typedef struct {
     int fd;
@@ -22,6 +23,16 @@ int hrl_can_tp_open(hrl_can_tp_t *t, const char *ifname, const int *ids, int nid
                     unsigned err_mask, int loopback, char *err, size_t errlen);
 /* Two connected ends of a socketpair. 0 or -1 (errno set). */
 int hrl_can_tp_pair(hrl_can_tp_t *a, hrl_can_tp_t *b);
+/* The socketpair's stand-in between processes: a SOCK_SEQPACKET unix socket at `path`, carrying the
+ * same struct can_frame records. The virtual robot listens (one peer at a time), hrl-can connects.
+ * Both 0 or -1 with a reason in err. */
+int hrl_can_tp_listen_unix(int *listen_fd, const char *path, char *err, size_t errlen);
+int hrl_can_tp_accept_unix(hrl_can_tp_t *t, int listen_fd); /* 1 a peer, 0 none yet, -1 error */
+int hrl_can_tp_connect_unix(hrl_can_tp_t *t, const char *path, char *err, size_t errlen);
+/* "unix:PATH" connects there; anything else is a SocketCAN interface name (hrl_can_tp_open). */
+int hrl_can_tp_open_spec(hrl_can_tp_t *t, const char *spec, const int *ids, int nids,
+                         unsigned err_mask, char *err, size_t errlen);
+
 /* 1 sent, 0 the queue is full (EAGAIN/ENOBUFS: the frame is dropped), -1 another error (errno). */
 int hrl_can_tp_send(hrl_can_tp_t *t, const struct can_frame *f);
 /* 1 a frame read, 0 none waiting, -1 an error or the other end closed (errno, 0 for closed). */

@@ -11,3 +11,7 @@ test_can_codec_DEPS := drivers common lcmtypes
 UNIT_TESTS += test_can_driver
 test_can_driver_SRCS := tests/unit/test_can_driver.c
 test_can_driver_DEPS := vcan drivers common lcmtypes
+
+BINS += hrl-can
+hrl-can_SRCS := drivers/hrl_can_main.c
+hrl-can_DEPS := drivers common lcmtypes
