@@ -14,3 +14,17 @@ test_sim_DEPS := sim common lcmtypes
 UNIT_TESTS += test_sim_node
 test_sim_node_SRCS := tests/unit/test_sim_node.c
 test_sim_node_DEPS := sim common lcmtypes
+
+BINS += hrl-sim
+hrl-sim_SRCS := sim/hrl_sim_main.c
+hrl-sim_DEPS := sim common lcmtypes
+
+# The integration test's LCM peer: a test program, not installed, so not in BINS.
+SIM_PROBE_OBJ := $(call obj,tests/integration/sim_probe.c)
+$(SIM_PROBE_OBJ): | $(GEN)/.stamp
+-include $(SIM_PROBE_OBJ:.o=.d)
+$(B)/tests/sim_probe: $(SIM_PROBE_OBJ) $(call libfiles,common lcmtypes)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
+unit-tests: $(B)/tests/sim_probe
+INTEGRATION_TESTS += tests/integration/sim_smoke.sh

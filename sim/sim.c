@@ -6,6 +6,8 @@
 
 #include <math.h>
 #include <ode/ode.h>
+#include <stdarg.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -51,7 +53,7 @@ void hrl_sim_params_default(hrl_sim_params_t *p)
     p->stepper = HRL_SIM_STEP_DIRECT;
     p->quick_iters = 50;
     p->erp = 0.2;
-    p->cfm = 1e-9;
+    p->cfm = 1e-6;
     p->contact_kp = 2e5;
     p->contact_kd = 2e3;
     p->stop_kp = 2000.0;
@@ -61,6 +63,7 @@ void hrl_sim_params_default(hrl_sim_params_t *p)
     p->contact_margin = 0.001;
     p->ground = true;
     p->fixture = HRL_FIX_FREE;
+    p->status_every_ms = 100;
     p->seed = 1;
 }
 
@@ -86,6 +89,7 @@ int hrl_sim_params_from_config(hrl_sim_params_t *p, hrl_cfg_t *cfg)
     p->fixture = hrl_cfg_choice(cfg, "sim", "fixture", fixtures, p->fixture);
     p->lock_hip = hrl_cfg_bool(cfg, "sim", "lock_hip", p->lock_hip);
     p->lock_knee = hrl_cfg_bool(cfg, "sim", "lock_knee", p->lock_knee);
+    p->status_every_ms = (int)hrl_cfg_int(cfg, "sim", "status_every_ms", p->status_every_ms, 1, 1000000);
 
     static const char *const name[4] = {"pitch", "gyro", "hip", "knee"};
     static const char *const unit[4] = {"deg", "deg_s", "deg", "deg"};
@@ -356,9 +360,20 @@ static void make_world(hrl_sim_t *s, const double theta[3], const double theta_d
     }
 }
 
+/* ODE's message handler is process-wide; its messages (the Dantzig solver's rare "LCP internal
+ * error" on a degenerate pivot, after which it carries on) are counted instead of printed. */
+static atomic_long ode_messages;
+static void on_ode_message(int num, const char *msg, va_list ap)
+{
+    (void)num, (void)msg, (void)ap;
+    atomic_fetch_add(&ode_messages, 1);
+}
+long hrl_sim_ode_messages(void) { return atomic_load(&ode_messages); }
+
 hrl_sim_t *hrl_sim_new(const hrl_sim_params_t *p)
 {
     if (!dInitODE2(0)) return NULL;
+    dSetMessageHandler(on_ode_message);
     dAllocateODEDataForThread(dAllocateMaskAll);
     hrl_sim_t *s = calloc(1, sizeof *s);
     if (!s) {
@@ -445,7 +460,10 @@ int hrl_sim_step(hrl_sim_t *s, const double tau_in[2])
     /* contacts found at the end of the last step (the state the step starts from) */
     dSurfaceParameters surf;
     memset(&surf, 0, sizeof surf);
-    surf.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM;
+    /* Friction only along x: a second friction row along ODE's z (lateral) would duplicate the
+     * planar constraint, which leaves the LCP singular. */
+    surf.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM | dContactMu2 | dContactFDir1;
+    surf.mu2 = 0.0;
     if (p->robot.restitution > 0) {
         surf.mode |= dContactBounce;
         surf.bounce = p->robot.restitution;
@@ -460,6 +478,7 @@ int hrl_sim_step(hrl_sim_t *s, const double tau_in[2])
         memset(&c, 0, sizeof c);
         c.surface = surf;
         c.geom = s->contact[k];
+        c.fdir1[0] = 1.0;
         dJointID j = dJointCreateContact(s->world, s->cgroup, &c);
         dJointAttach(j, dGeomGetBody(c.geom.g1), dGeomGetBody(c.geom.g2));
     }

@@ -37,6 +37,7 @@ typedef struct {
     bool ground;        /* false: no ground at all (test rigs) */
     int fixture;        /* HRL_FIX_*: the ankle free, pinned to the world, or the shank welded */
     bool lock_hip, lock_knee; /* rigid joints (test rigs): held at their reset angle */
+    int status_every_ms; /* simulated ms between SIM_STATUS messages of hrl-sim */
 
     /* [sensors]: per sensor (HRL_SENSOR_*) Gaussian noise std (rad or rad/s) and delay (ticks) */
     double noise[4];
@@ -92,5 +93,7 @@ void hrl_sim_truth(const hrl_sim_t *s, hrl_sim_truth_t *t);
 double hrl_sim_energy(const hrl_sim_t *s); /* kinetic + potential, J */
 int64_t hrl_sim_steps(const hrl_sim_t *s); /* since the last reset */
 const hrl_sim_params_t *hrl_sim_params(const hrl_sim_t *s);
+/* ODE warnings in this process so far (counted, never printed: see sim.c). */
+long hrl_sim_ode_messages(void);
 
 #endif

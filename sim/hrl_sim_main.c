@@ -1,0 +1,187 @@
+/* hrl-sim: the simulated robot as a process. A thin main over sim/sim_node: steps 1 ms for each
+ * JOINT_COMMAND and publishes ROBOT_STATE after each step and after each TRIAL reset, SIM_STATUS at
+ * a low rate. Single-threaded: one poll() over the LCM socket. */
+#include <errno.h>
+#include <getopt.h>
+#include <lcm/lcm.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "common/config.h"
+#include "common/proc.h"
+#include "sim/sim_node.h"
+
+static const char *PROG = "hrl-sim";
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "Usage: hrl-sim [OPTIONS]\n"
+            "The ODE simulation of the two-joint, three-link robot (docs/model.md). It steps 1 ms for\n"
+            "each JOINT_COMMAND of the current tick and trial and publishes the ROBOT_STATE of the next\n"
+            "tick; a TRIAL PHASE_START resets it to the message's state and publishes tick 0. Commands\n"
+            "with NaN/Inf, |tau| > [sim] tau_limit, damping outside [0, kd_limit], another tick or\n"
+            "trial are counted in SIM_STATUS and not applied. Before the first TRIAL it publishes only\n"
+            "SIM_STATUS (about once a second), unless --start is given.\n"
+            "\n"
+            "Options:\n"
+            "  -h, --help             this text\n" HRL_CFG_USAGE
+            "      --lcm URL          LCM URL (default: [lcm] url, $LCM_DEFAULT_URL, %s)\n"
+            "      --start            reset to lying (90, 0, 0) deg as trial 0 and publish tick 0 at once\n"
+            "\n"
+            "Channels: reads JOINT_COMMAND, TRIAL, OPERATOR; writes ROBOT_STATE and SIM_STATUS (every\n"
+            "[sim] status_every_ms of simulated time, and once a second of wall time when idle).\n"
+            "OPERATOR ESTOP makes every step apply zero torque (fault set in ROBOT_STATE) until CLEAR;\n"
+            "QUIT, TRIAL PHASE_DONE, SIGINT and SIGTERM end the process.\n"
+            "Config sections: [robot] (masses, lengths, inertias, foot, friction, limits), [sim] (step,\n"
+            "contact and stop softness, limits, test rigs), [sensors] (noise, delay, encoder rate\n"
+            "filter, seed); see config/robot.ini, config/sim.ini.\n"
+            "Exit status: 0 on a normal end, 1 on bad input or an LCM failure.\n",
+            HRL_LCM_DEFAULT_URL);
+}
+
+typedef struct {
+    lcm_t *lcm;
+    hrl_sim_node_t node;
+    bool done;
+    int64_t next_status_us; /* simulated time of the next SIM_STATUS */
+    int64_t last_wall_us, last_sim_us; /* for the real-time factor */
+    int64_t last_status_wall_us;
+    uint8_t buf[1024];
+    int publish_fail;
+} app_t;
+
+/* Encodes into a buffer of our own: no allocation per published state. */
+static void publish_state(app_t *a, const hrl_robot_state_t *s)
+{
+    int n = hrl_robot_state_t_encode(a->buf, 0, sizeof a->buf, s);
+    if (n < 0 || lcm_publish(a->lcm, "ROBOT_STATE", a->buf, n) != 0) a->publish_fail++;
+}
+
+static void publish_status(app_t *a)
+{
+    int64_t wall = hrl_now_us();
+    double dw = (double)(wall - a->last_wall_us), ds = (double)(a->node.sim_us - a->last_sim_us);
+    hrl_sim_status_t st;
+    hrl_sim_node_status(&a->node, dw > 0 ? ds / dw : 0.0, &st);
+    a->last_wall_us = wall;
+    a->last_sim_us = a->node.sim_us;
+    a->last_status_wall_us = wall;
+    int n = hrl_sim_status_t_encode(a->buf, 0, sizeof a->buf, &st);
+    if (n < 0 || lcm_publish(a->lcm, "SIM_STATUS", a->buf, n) != 0) a->publish_fail++;
+}
+
+static void on_command(const lcm_recv_buf_t *rb, const char *ch, const hrl_joint_command_t *msg, void *u)
+{
+    (void)rb, (void)ch;
+    app_t *a = u;
+    hrl_robot_state_t s;
+    int r = hrl_sim_node_on_command(&a->node, msg, &s);
+    if (r == 1) publish_state(a, &s);
+    if (a->node.sim_us >= a->next_status_us) {
+        publish_status(a);
+        a->next_status_us = a->node.sim_us + (int64_t)a->node.p.status_every_ms * 1000;
+    }
+}
+
+static void on_trial(const lcm_recv_buf_t *rb, const char *ch, const hrl_trial_t *msg, void *u)
+{
+    (void)rb, (void)ch;
+    app_t *a = u;
+    hrl_robot_state_t s;
+    if (msg->phase == HRL_TRIAL_T_PHASE_DONE) {
+        a->done = true;
+        return;
+    }
+    int r = hrl_sim_node_on_trial(&a->node, msg, &s);
+    if (r == 1) publish_state(a, &s);
+    if (r < 0) hrl_warn(PROG, "TRIAL %d start with a non-finite state: ignored", (int)msg->trial);
+}
+
+static void on_operator(const lcm_recv_buf_t *rb, const char *ch, const hrl_operator_t *msg, void *u)
+{
+    (void)rb, (void)ch;
+    app_t *a = u;
+    if (hrl_sim_node_on_operator(&a->node, msg) == 1) a->done = true;
+}
+
+int main(int argc, char **argv)
+{
+    enum { OPT_LCM = 2000, OPT_START };
+    static const struct option opts[] = {
+        {"help", no_argument, NULL, 'h'}, HRL_CFG_LONG_OPTIONS,
+        {"lcm", required_argument, NULL, OPT_LCM}, {"start", no_argument, NULL, OPT_START},
+        {NULL, 0, NULL, 0}};
+    hrl_cfg_t *cfg = hrl_cfg_new();
+    if (!cfg) hrl_die(PROG, "out of memory");
+    const char *url_cli = NULL;
+    bool start = false;
+    int o;
+    while ((o = getopt_long(argc, argv, "hc:", opts, NULL)) != -1) {
+        int r = hrl_cfg_option(cfg, o, optarg);
+        if (r < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+        if (r > 0) continue;
+        switch (o) {
+        case 'h': usage(stdout); return 0;
+        case OPT_LCM: url_cli = optarg; break;
+        case OPT_START: start = true; break;
+        default: usage(stderr); return 1;
+        }
+    }
+    if (optind < argc) hrl_die(PROG, "unexpected argument '%s' (see -h)", argv[optind]);
+
+    static app_t a; /* the encode buffer lives here, not on the stack */
+    hrl_sim_params_t p;
+    if (hrl_sim_params_from_config(&p, cfg) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+    const char *url = hrl_lcm_url(url_cli, hrl_cfg_string(cfg, "lcm", "url", NULL));
+    static const char *const owned[] = {"robot", "sim", "sensors", NULL};
+    if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+
+    if (hrl_sim_node_init(&a.node, &p) < 0) hrl_die(PROG, "cannot set up the ODE world");
+    a.lcm = lcm_create(url);
+    if (!a.lcm) hrl_die(PROG, "cannot open LCM at '%s'", url);
+    hrl_joint_command_t_subscription_t *sc =
+        hrl_joint_command_t_subscribe(a.lcm, "JOINT_COMMAND", on_command, &a);
+    /* a command queued behind a newer one is stale: keep only the newest */
+    hrl_joint_command_t_subscription_set_queue_capacity(sc, 1);
+    hrl_trial_t_subscribe(a.lcm, "TRIAL", on_trial, &a);
+    hrl_operator_t_subscribe(a.lcm, "OPERATOR", on_operator, &a);
+    hrl_proc_signals();
+
+    a.last_wall_us = a.last_status_wall_us = hrl_now_us();
+    a.next_status_us = (int64_t)p.status_every_ms * 1000;
+    publish_status(&a);
+    if (start) {
+        const double lying[3] = {90 * HRL_DEG, 0, 0};
+        hrl_robot_state_t s;
+        hrl_sim_node_start(&a.node, lying, 0, &s);
+        publish_state(&a, &s);
+    }
+
+    int fd = lcm_get_fileno(a.lcm), rc = 0;
+    while (hrl_running && !a.done) {
+        struct pollfd pf = {.fd = fd, .events = POLLIN};
+        int r = poll(&pf, 1, 100);
+        if (r < 0) {
+            if (errno == EINTR) continue;
+            hrl_warn(PROG, "poll: %s", strerror(errno));
+            rc = 1;
+            break;
+        }
+        if (r > 0 && (pf.revents & POLLIN) && lcm_handle_timeout(a.lcm, 0) < 0) {
+            hrl_warn(PROG, "LCM receive failed");
+            rc = 1;
+            break;
+        }
+        /* idle (no commands): still say we are alive, once a second of wall time */
+        if (hrl_now_us() - a.last_status_wall_us >= 1000000) publish_status(&a);
+    }
+    publish_status(&a);
+    if (a.publish_fail) hrl_warn(PROG, "%d messages could not be published", a.publish_fail);
+    lcm_destroy(a.lcm);
+    hrl_sim_node_free(&a.node);
+    hrl_cfg_free(cfg);
+    return rc;
+}
