@@ -7,3 +7,7 @@ learn_SRCS := learn/serial.c learn/rewards.c learn/ingnet.cpp learn/ingnet_ref.c
 UNIT_TESTS += test_ingnet
 test_ingnet_SRCS := tests/unit/test_ingnet.c
 test_ingnet_DEPS := learn common
+
+UNIT_TESTS += test_actor_critic
+test_actor_critic_SRCS := tests/unit/test_actor_critic.c
+test_actor_critic_DEPS := learn common
