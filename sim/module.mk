@@ -28,3 +28,7 @@ $(B)/tests/sim_probe: $(SIM_PROBE_OBJ) $(call libfiles,common lcmtypes)
 	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
 unit-tests: $(B)/tests/sim_probe
 INTEGRATION_TESTS += tests/integration/sim_smoke.sh
+
+BENCHES += bench_sim
+bench_sim_SRCS := bench/bench_sim.c
+bench_sim_DEPS := sim common lcmtypes
