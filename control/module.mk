@@ -26,3 +26,8 @@ $(SERVO_PEER_OBJ): | $(GEN)/.stamp
 unit-tests: $(SERVO_PEER)
 
 INTEGRATION_TESTS += tests/integration/servo_clocked.sh tests/integration/servo_lockstep.sh
+
+BENCHES += bench_servo
+bench_servo_SRCS := bench/bench_servo.c
+bench_servo_DEPS := control common lcmtypes
+BENCH_SCRIPTS += bench/servo_latency.sh
