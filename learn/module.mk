@@ -11,3 +11,7 @@ test_ingnet_DEPS := learn common
 UNIT_TESTS += test_actor_critic
 test_actor_critic_SRCS := tests/unit/test_actor_critic.c
 test_actor_critic_DEPS := learn common
+
+UNIT_TESTS += test_qlambda
+test_qlambda_SRCS := tests/unit/test_qlambda.c
+test_qlambda_DEPS := learn common
