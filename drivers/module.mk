@@ -15,3 +15,14 @@ test_can_driver_DEPS := vcan drivers common lcmtypes
 BINS += hrl-can
 hrl-can_SRCS := drivers/hrl_can_main.c
 hrl-can_DEPS := drivers common lcmtypes
+
+# The helper of the CAN integration and VM tests (posture player, log checker): built with the unit
+# tests into build/tests, never installed.
+CAN_VMTOOL := $(B)/tests/can_vmtool
+CAN_VMTOOL_OBJ := $(call obj,tests/vm/can_vmtool.c)
+$(CAN_VMTOOL): $(CAN_VMTOOL_OBJ) $(call libfiles,drivers common lcmtypes)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
+$(CAN_VMTOOL_OBJ): | $(GEN)/.stamp
+-include $(CAN_VMTOOL_OBJ:.o=.d)
+unit-tests: $(CAN_VMTOOL)
