@@ -306,6 +306,45 @@ START_TEST(upright_holds_with_pd)
 }
 END_TEST
 
+START_TEST(full_torque_fold_rolls_up)
+{
+    /* The stand-up needs momentum: a hand policy (hip -24 N m, knee free, for 0.32 s; then the
+     * paper's PD to upright) swings the trunk over the legs, the robot rolls onto its foot and
+     * comes to theta_m ~ 8 deg with the head above 0.6 m, then falls back: possible within
+     * 24 N m, not trivial. Slow folding (PD to -150 deg) never gets theta_m below 75 deg. */
+    hrl_sim_t *s = hrl_sim_new(&P);
+    const double lying[3] = {90 * D, 0, 0}, k = 0.26 / D, b = 0.017 / D;
+    for (int slow = 0; slow < 2; slow++) {
+        hrl_sim_reset(s, lying, ZERO3);
+        double min_thm = 10, max_head = 0;
+        hrl_sim_truth_t t;
+        for (int n = 0; n < 2000; n++) {
+            hrl_sim_truth(s, &t);
+            double tau[2];
+            if (slow) {
+                tau[0] = fmax(-24, fmin(24, k * (-150 * D - t.theta[1]) - b * t.theta_dot[1]));
+                tau[1] = fmax(-24, fmin(24, -k * t.theta[2] - b * t.theta_dot[2]));
+            } else if (n < 320) {
+                tau[0] = -24, tau[1] = 0;
+            } else {
+                tau[0] = fmax(-24, fmin(24, -k * t.theta[1] - b * t.theta_dot[1]));
+                tau[1] = fmax(-24, fmin(24, -k * t.theta[2] - b * t.theta_dot[2]));
+            }
+            hrl_sim_step(s, tau);
+            if (n > 200) min_thm = fmin(min_thm, hrl_kin_theta_m(&P.robot, t.theta));
+            max_head = fmax(max_head, t.head_z);
+        }
+        if (slow) {
+            ck_assert_double_gt(min_thm, 75 * D);
+        } else {
+            ck_assert_double_lt(min_thm, 15 * D);
+            ck_assert_double_gt(max_head, 0.6);
+        }
+    }
+    hrl_sim_free(s);
+}
+END_TEST
+
 START_TEST(sensors_noise_delay_rates)
 {
     /* off by default: reported = truth, rates = encoder differences over one step */
@@ -478,6 +517,7 @@ int main(void)
     tcase_add_test(v, joint_signs_and_stops);
     tcase_add_test(v, contacts_when_dropped_and_folded);
     tcase_add_test(v, upright_holds_with_pd);
+    tcase_add_test(v, full_torque_fold_rolls_up);
     tcase_add_test(v, sensors_noise_delay_rates);
     suite_add_tcase(su, v);
     TCase *d = tcase_create("determinism");
