@@ -15,3 +15,7 @@ test_actor_critic_DEPS := learn common
 UNIT_TESTS += test_qlambda
 test_qlambda_SRCS := tests/unit/test_qlambda.c
 test_qlambda_DEPS := learn common
+
+UNIT_TESTS += test_learn_lower
+test_learn_lower_SRCS := tests/unit/test_learn_lower.c
+test_learn_lower_DEPS := learn common
