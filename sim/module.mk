@@ -1,8 +1,10 @@
 # sim/: the ODE model of the robot (library), hrl-sim (process), the robot model's and config's
 # tests, the simulator's validation tests and its benchmark. sim/vcan/ has its own module.mk.
-UNIT_TESTS += test_robot
+UNIT_TESTS += test_robot test_config
 test_robot_SRCS := tests/unit/test_robot.c
 test_robot_DEPS := common
+test_config_SRCS := tests/unit/test_config.c
+test_config_DEPS := common
 
 LIBS += sim
 sim_SRCS := sim/sim.c sim/sim_node.c
