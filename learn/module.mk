@@ -19,3 +19,7 @@ test_qlambda_DEPS := learn common
 UNIT_TESTS += test_learn_lower
 test_learn_lower_SRCS := tests/unit/test_learn_lower.c
 test_learn_lower_DEPS := learn common
+
+UNIT_TESTS += test_learn_plain
+test_learn_plain_SRCS := tests/unit/test_learn_plain.c
+test_learn_plain_DEPS := learn common
