@@ -234,8 +234,8 @@ static hrl_ingnet_t *load_bytes(const unsigned char *p, size_t len, char *err, s
 START_TEST(save_load_bit_for_bit)
 {
     hrl_ingnet_t *net = random_net(50, 6, 2, 21);
-    double x = 0;
-    hrl_ingnet_add(net, &x, &x); /* nothing special, just more state */
+    double x[6] = {0, 0, 0, 0, 0, 0}, w[2] = {0.5, -0.5};
+    hrl_ingnet_add(net, x, w); /* one more unit, at the origin */
     size_t n1, n2;
     unsigned char *a = save_bytes(net, &n1);
     char err[200] = "";
