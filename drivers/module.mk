@@ -26,3 +26,5 @@ $(CAN_VMTOOL): $(CAN_VMTOOL_OBJ) $(call libfiles,drivers common lcmtypes)
 $(CAN_VMTOOL_OBJ): | $(GEN)/.stamp
 -include $(CAN_VMTOOL_OBJ:.o=.d)
 unit-tests: $(CAN_VMTOOL)
+
+INTEGRATION_TESTS += tests/integration/can_stack.sh

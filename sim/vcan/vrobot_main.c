@@ -108,7 +108,8 @@ int main(int argc, char **argv)
     char err[512];
     hrl_vcan_params_t vp;
     if (hrl_vcan_params_read(&vp, cfg, err, sizeof err) < 0) hrl_die(PROG, "%s", err);
-    const char *ifname = if_cli ? if_cli : hrl_cfg_string(cfg, "vrobot", "interface", "can1");
+    const char *ifname = hrl_cfg_string(cfg, "vrobot", "interface", "can1");
+    if (if_cli) ifname = if_cli;
     double start_deg[3] = {90, 0, 0};
     if (hrl_cfg_doubles(cfg, "vrobot", "start_deg", start_deg, 3, start_deg, 3) != 3 && !hrl_cfg_error(cfg))
         hrl_die(PROG, "vrobot.start_deg: expected 3 values (theta0, theta1, theta2 in deg)");
