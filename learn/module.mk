@@ -23,3 +23,7 @@ test_learn_lower_DEPS := learn common
 UNIT_TESTS += test_learn_plain
 test_learn_plain_SRCS := tests/unit/test_learn_plain.c
 test_learn_plain_DEPS := learn common
+
+BENCHES += bench_learn
+bench_learn_SRCS := bench/bench_learn.c
+bench_learn_DEPS := learn common
