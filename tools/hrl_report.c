@@ -54,7 +54,8 @@ static void usage(FILE *out)
             "                         default 50, as in the paper's figures)\n"
             "      --no-plots         write the tables and plots.gp, do not run gnuplot\n"
             "      --compare A B      exit 0 if two logs hold the same channels and payloads in\n"
-            "                         the same order (timestamps may differ), else 1 and say where\n"
+            "                         the same order (timestamps and LCM's own LCM_SELF_TEST probes\n"
+            "                         aside), else 1 and say where\n"
             "      --demo-log LOG     write a synthetic log (scripted motions, every message type,\n"
             "                         not a simulation) to try the tools without the stack\n"
             "      --demo-trials N    trials in the demo log (default 4; even ones succeed)\n"
@@ -68,6 +69,7 @@ typedef struct {
     hrl_report_t run;
     hrl_report_csv_t *csv;
     long events;
+    long self_tests; /* LCM's own start-up probes on LCM_SELF_TEST, not part of the run */
     int write_error;
     int64_t last_rx_us;
 } ctx_t;
@@ -76,6 +78,10 @@ static int on_event(void *user, const char *channel, const void *data, int len, 
 {
     (void)ts;
     ctx_t *c = user;
+    if (!strcmp(channel, "LCM_SELF_TEST")) {
+        c->self_tests++;
+        return !hrl_running;
+    }
     c->events++;
     hrl_report_add(&c->run, data, len);
     if (hrl_report_csv_event(c->csv, channel, data, len)) c->write_error = 1;
@@ -216,7 +222,10 @@ int main(int argc, char **argv)
         const char *url = hrl_lcm_url(lcm_cli, cfg_url);
         lcm_t *lcm = lcm_create(url);
         if (!lcm) hrl_die(prog, "cannot open LCM at %s", url);
-        lcm_subscribe(lcm, ".*", on_lcm, c);
+        lcm_subscription_t *sub = lcm_subscribe(lcm, ".*", on_lcm, c);
+        /* a recorder queues rather than drops (LCM's default is 30 messages, 15 ms of a run) */
+        if (!sub || lcm_subscription_set_queue_capacity(sub, 1000000))
+            hrl_die(prog, "cannot subscribe on %s", url);
         int fd = lcm_get_fileno(lcm);
         fprintf(stderr, "%s: listening on %s%s\n", prog, url,
                 idle_s > 0 ? "" : " until Ctrl-C");
@@ -240,6 +249,7 @@ int main(int argc, char **argv)
     if (rc) hrl_warn(prog, "%s", err);
     int successes = 0;
     for (size_t i = 0; i < c->run.ntrials; i++) successes += c->run.trials[i].result == 1;
+    fprintf(sum, "LCM self-test messages (skipped): %ld\n", c->self_tests);
     fprintf(sum, "unknown type: %lld\nundecodable: %lld\ntrials ended: %zu\nsuccesses: %d\n",
             (long long)c->run.unknown, (long long)c->run.undecodable, c->run.ntrials, successes);
     if (kept->trial > 0)

@@ -11,3 +11,10 @@ hrl-report_DEPS := report common lcmtypes
 UNIT_TESTS += test_report
 test_report_SRCS := tests/unit/test_report.c
 test_report_DEPS := report common lcmtypes
+
+BINS += hrl-ctl
+hrl-ctl_SRCS := tools/hrl_ctl.c
+hrl-ctl_DEPS := common lcmtypes
+
+INTEGRATION_TESTS += tests/integration/tools_replay.sh tests/integration/tools_ctl.sh \
+                     tests/integration/tools_java_decode.sh

@@ -25,6 +25,16 @@ long hrl_log_each(const char *path, hrl_log_fn fn, void *user)
     return n;
 }
 
+/* The next event that is part of the run: LCM_SELF_TEST is LCM's own start-up probe, published
+ * by every process that opens udpm://, so a recorder sees as many as processes started. */
+static lcm_eventlog_event_t *next_run_event(lcm_eventlog_t *log)
+{
+    lcm_eventlog_event_t *ev;
+    while ((ev = lcm_eventlog_read_next_event(log)) && !strcmp(ev->channel, "LCM_SELF_TEST"))
+        lcm_eventlog_free_event(ev);
+    return ev;
+}
+
 int hrl_log_compare(const char *a, const char *b, char *why, size_t cap)
 {
     lcm_eventlog_t *la = lcm_eventlog_create(a, "r");
@@ -36,8 +46,8 @@ int hrl_log_compare(const char *a, const char *b, char *why, size_t cap)
     }
     int rc = 0;
     for (long i = 0;; i++) {
-        lcm_eventlog_event_t *ea = lcm_eventlog_read_next_event(la);
-        lcm_eventlog_event_t *eb = lcm_eventlog_read_next_event(lb);
+        lcm_eventlog_event_t *ea = next_run_event(la);
+        lcm_eventlog_event_t *eb = next_run_event(lb);
         if (!ea || !eb) {
             if (ea || eb)
                 snprintf(why, cap, "event %ld: %s ends first (%s has more, next on %s)", i,

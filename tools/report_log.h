@@ -1,5 +1,6 @@
 /* LCM log files for the report tools: read every event in order, and compare two logs event by
- * event (channel and payload; the receive timestamps are allowed to differ). */
+ * event (channel and payload; the receive timestamps may differ, and LCM's own LCM_SELF_TEST
+ * probes, which every process opening udpm:// publishes, are not part of a run). */
 #ifndef HRL_TOOLS_REPORT_LOG_H
 #define HRL_TOOLS_REPORT_LOG_H
 

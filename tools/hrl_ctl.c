@@ -1,0 +1,491 @@
+/* hrl-ctl: the operator's console. Sends start, stop, e-stop, resume, clear and quit on OPERATOR,
+ * and shows the stack's state (trial, sub-goal, successes, servo, learner, CAN and sim health) from
+ * the status channels: once, or refreshing on a terminal (where keys send the commands too). */
+#include <errno.h>
+#include <getopt.h>
+#include <lcm/lcm.h>
+#include <math.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <termios.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "common/config.h"
+#include "common/proc.h"
+#include "hrl_can_status_t.h"
+#include "hrl_learner_status_t.h"
+#include "hrl_lower_event_t.h"
+#include "hrl_operator_t.h"
+#include "hrl_servo_status_t.h"
+#include "hrl_sim_status_t.h"
+#include "hrl_subgoal_t.h"
+#include "hrl_trial_t.h"
+
+static const char *prog = "hrl-ctl";
+
+static void usage(FILE *out)
+{
+    fprintf(out,
+            "Usage: hrl-ctl [options] COMMAND\n"
+            "Commands (each published once as operator_t on OPERATOR, seq increasing, origin\n"
+            "host:pid):\n"
+            "  start     start the next trial (on hardware: after the robot is placed)\n"
+            "  stop      end the current trial; the robot is held limp or damped\n"
+            "  estop     emergency stop: the servo and the CAN driver go to zero torque at once,\n"
+            "            not through the learner; nothing but clear lifts it\n"
+            "  resume    go on after a stop (the planner starts trials again)\n"
+            "  clear     lift an e-stop (the operator has checked the robot)\n"
+            "  quit      ask every process of the stack to shut down cleanly\n"
+            "  status    show the stack's state: listen --wait seconds, print it once, exit\n"
+            "            (exit 2 when nothing was heard)\n"
+            "  status --watch   refresh every --period seconds until Ctrl-C: a full screen on a\n"
+            "            terminal, where keys send commands too (s start, o stop, e or space\n"
+            "            e-stop, r resume, C clear, Q quit the stack, q leave the view); one line\n"
+            "            per refresh when the output is not a terminal\n"
+            "The status view reads TRIAL, SUBGOAL, LOWER_EVENT, SERVO_STATUS, LEARNER_STATUS,\n"
+            "CAN_STATUS and SIM_STATUS; a line older than --stale seconds is marked stale.\n"
+            "Options:\n"
+            "      --lcm URL          LCM URL (default: [lcm] url, $LCM_DEFAULT_URL, else\n"
+            "                         " HRL_LCM_DEFAULT_URL ")\n"
+            "      --watch            with status: keep refreshing\n"
+            "      --period S         refresh period of --watch (default 0.5)\n"
+            "      --wait S           how long status listens before printing (default 1.5)\n"
+            "      --stale S          age after which a channel is shown as stale (default 2)\n"
+            "      --repeat N         send a command N times with the same seq, 20 ms apart, for a\n"
+            "                         lossy network; receivers act once per (origin, seq)\n"
+            "                         (default 1)\n" HRL_CFG_USAGE
+            "  -h, --help             this text\n"
+            "Exit status: 0 sent or shown, 1 bad input or LCM unavailable, 2 status heard nothing.\n");
+}
+
+/* ---- sending ----------------------------------------------------------------------------------- */
+
+static const struct {
+    const char *name;
+    int8_t cmd;
+} commands[] = {{"start", HRL_OPERATOR_T_CMD_START}, {"stop", HRL_OPERATOR_T_CMD_STOP},
+                {"estop", HRL_OPERATOR_T_CMD_ESTOP}, {"resume", HRL_OPERATOR_T_CMD_RESUME},
+                {"clear", HRL_OPERATOR_T_CMD_CLEAR}, {"quit", HRL_OPERATOR_T_CMD_QUIT}};
+#define N_COMMANDS (int)(sizeof commands / sizeof commands[0])
+
+static const char *command_name(int8_t cmd)
+{
+    for (int i = 0; i < N_COMMANDS; i++)
+        if (commands[i].cmd == cmd) return commands[i].name;
+    return "?";
+}
+
+typedef struct {
+    lcm_t *lcm;
+    char origin[300];
+    int32_t seq;
+    int repeat;
+} sender_t;
+
+static int send_command(sender_t *s, int8_t cmd)
+{
+    hrl_operator_t m = {hrl_wall_us(), ++s->seq, cmd, s->origin};
+    for (int i = 0; i < s->repeat; i++) {
+        if (i) {
+            struct timespec ts = {0, 20 * 1000 * 1000};
+            nanosleep(&ts, NULL);
+        }
+        if (hrl_operator_t_publish(s->lcm, "OPERATOR", &m) != 0) return -1;
+    }
+    return 0;
+}
+
+/* ---- status ------------------------------------------------------------------------------------ */
+
+typedef struct {
+    int64_t rx_us; /* monotonic time of the last message, 0: never */
+} seen_t;
+
+typedef struct {
+    hrl_trial_t trial_start, trial_end;
+    int have_start, have_end;
+    int64_t start_rx_us;
+    seen_t trial;
+    hrl_subgoal_t subgoal;
+    seen_t sg;
+    hrl_lower_event_t event;
+    seen_t ev;
+    hrl_servo_status_t servo;
+    seen_t sv;
+    hrl_learner_status_t learner;
+    seen_t ln;
+    hrl_can_status_t can;
+    seen_t cn;
+    hrl_sim_status_t sim;
+    seen_t sm;
+    long heard;
+    int32_t cur_trial; /* from the latest message that names one: the view may start mid-trial */
+    char last_sent[64];
+} status_t;
+
+static void on_trial(const lcm_recv_buf_t *rb, const char *ch, const hrl_trial_t *m, void *u)
+{
+    (void)rb, (void)ch;
+    status_t *s = u;
+    s->trial.rx_us = hrl_now_us();
+    s->heard++;
+    hrl_trial_t *dst = m->phase == HRL_TRIAL_T_PHASE_END ? &s->trial_end : &s->trial_start;
+    if (m->phase == HRL_TRIAL_T_PHASE_START) s->start_rx_us = s->trial.rx_us;
+    if (m->phase == HRL_TRIAL_T_PHASE_END) s->have_end = 1;
+    else s->have_start = 1;
+    if (m->trial > 0) s->cur_trial = m->trial;
+    /* only the fixed part is shown: drop the variable cells[] so the copy owns no memory */
+    *dst = *m;
+    dst->n_cells = 0;
+    dst->cells = NULL;
+}
+#define KEEP(fn, type, field, seen, trial_of)                                                     \
+    static void fn(const lcm_recv_buf_t *rb, const char *ch, const type *m, void *u)             \
+    {                                                                                             \
+        (void)rb, (void)ch;                                                                       \
+        status_t *s = u;                                                                          \
+        s->field = *m;                                                                            \
+        s->seen.rx_us = hrl_now_us();                                                             \
+        s->heard++;                                                                               \
+        if ((trial_of) > 0) s->cur_trial = (trial_of);                                            \
+    }
+KEEP(on_subgoal, hrl_subgoal_t, subgoal, sg, m->trial)
+KEEP(on_event, hrl_lower_event_t, event, ev, m->trial)
+KEEP(on_servo, hrl_servo_status_t, servo, sv, m->trial)
+KEEP(on_learner, hrl_learner_status_t, learner, ln, m->trial)
+KEEP(on_can, hrl_can_status_t, can, cn, 0)
+KEEP(on_sim, hrl_sim_status_t, sim, sm, m->trial)
+
+static const char *phase_name(int p)
+{
+    switch (p) {
+    case HRL_TRIAL_T_PHASE_START: return "running";
+    case HRL_TRIAL_T_PHASE_END: return "ended";
+    case HRL_TRIAL_T_PHASE_IDLE: return "idle";
+    case HRL_TRIAL_T_PHASE_DONE: return "done";
+    default: return "?";
+    }
+}
+static const char *result_name(int r)
+{
+    static const char *n[] = {"none", "success", "fall", "timeout", "abort"};
+    return r >= 0 && r <= 4 ? n[r] : "?";
+}
+static const char *event_name(int k)
+{
+    static const char *n[] = {"?", "reached", "fall", "timeout", "stood", "abort"};
+    return k >= 0 && k <= 5 ? n[k] : "?";
+}
+static const char *safety_name(int s)
+{
+    static const char *n[] = {"OK", "NO_STATE", "STALE_STATE", "NONFINITE", "JOINT_LIMIT",
+                              "ESTOP", "STOPPED"};
+    return s >= 0 && s <= 6 ? n[s] : "?";
+}
+static const char *can_state_name(int s)
+{
+    static const char *n[] = {"INIT", "WAIT_DEVICES", "RUNNING", "SAFE", "FAULT", "ESTOP",
+                              "BUS_OFF"};
+    return s >= 0 && s <= 6 ? n[s] : "?";
+}
+static const char *wd_name(int s)
+{
+    static const char *n[] = {"OK", "ZERO", "DAMP", "DISABLED"};
+    return s >= 0 && s <= 3 ? n[s] : "?";
+}
+
+/* "", " (stale 3.1 s)" or NULL when never heard */
+static const char *age(const seen_t *v, double stale_s, char *buf, size_t cap)
+{
+    if (!v->rx_us) return NULL;
+    double a = (hrl_now_us() - v->rx_us) * 1e-6;
+    if (a > stale_s) snprintf(buf, cap, "  (stale %.1f s)", a);
+    else buf[0] = 0;
+    return buf;
+}
+
+/* The full view, one line per subsystem. */
+static void print_view(FILE *o, const status_t *s, const char *url, double stale, int tty)
+{
+    char a[64];
+    const char *eol = tty ? "\033[K\n" : "\n"; /* clear the rest of a redrawn line */
+    time_t now = time(NULL);
+    char clock[32];
+    strftime(clock, sizeof clock, "%H:%M:%S", localtime(&now));
+    fprintf(o, "hrl-ctl status   %s   %s%s", url, clock, eol);
+    if (!age(&s->trial, stale, a, sizeof a)) {
+        if (s->cur_trial > 0)
+            fprintf(o, "trial     %d (nothing on TRIAL yet)%s", s->cur_trial, eol);
+        else
+            fprintf(o, "trial     -- nothing on TRIAL yet%s", eol);
+    } else {
+        const hrl_trial_t *t = &s->trial_start;
+        if (s->have_start && t->trial == s->cur_trial)
+            fprintf(o, "trial     %d %s (%.1f s since it started)", t->trial, phase_name(t->phase),
+                    (hrl_now_us() - s->start_rx_us) * 1e-6);
+        else if (s->have_end && s->trial_end.trial == s->cur_trial)
+            fprintf(o, "trial     %d ended", s->cur_trial);
+        else if (s->cur_trial > 0)
+            fprintf(o, "trial     %d (started before this view)", s->cur_trial);
+        else
+            fprintf(o, "trial     --");
+        if (s->have_end) {
+            const hrl_trial_t *e = &s->trial_end;
+            fprintf(o, "   successes %d   last ended: trial %d %s, %.2f s, perf %.3f m s, %d "
+                       "sub-goals",
+                    e->successes, e->trial, result_name(e->result), e->duration, e->perf_index,
+                    e->n_subgoals);
+        }
+        fprintf(o, "%s%s", a, eol);
+    }
+    if (age(&s->sg, stale, a, sizeof a)) {
+        const hrl_subgoal_t *g = &s->subgoal;
+        fprintf(o, "sub-goal  trial %d step %d cell %d  posture (%.1f, %.1f, %.1f) deg%s%s%s",
+                g->trial, g->step, g->cell, g->posture[0] / HRL_DEG, g->posture[1] / HRL_DEG,
+                g->posture[2] / HRL_DEG, g->is_final ? "  final" : "", a, eol);
+    } else
+        fprintf(o, "sub-goal  --%s", eol);
+    if (age(&s->ev, stale, a, sizeof a)) {
+        const hrl_lower_event_t *e = &s->event;
+        fprintf(o, "event     %s at %.2f s (trial %d step %d), head %.2f m%s%s",
+                event_name(e->kind), e->t_trial, e->trial, e->step, e->head_height, a, eol);
+    } else
+        fprintf(o, "event     --%s", eol);
+    if (age(&s->sv, stale, a, sizeof a)) {
+        const hrl_servo_status_t *v = &s->servo;
+        fprintf(o, "servo     %s  %s  periods %lld overruns %lld  latency p50/p99/max "
+                   "%d/%d/%d us  state age %d us  rejected %lld%s%s",
+                v->mode == HRL_SERVO_STATUS_T_MODE_CLOCKED ? "clocked" : "lockstep",
+                safety_name(v->safety), (long long)v->periods, (long long)v->overruns,
+                v->latency_p50_us, v->latency_p99_us, v->latency_max_us, v->state_age_us,
+                (long long)v->rejected, a, eol);
+    } else
+        fprintf(o, "servo     -- nothing on SERVO_STATUS%s", eol);
+    if (age(&s->ln, stale, a, sizeof a)) {
+        const hrl_learner_status_t *l = &s->learner;
+        fprintf(o, "learner   modules %d  units critic/actor %d/%d  sigma %.3f  V %.3f  td %.3f  "
+                   "steps %lld%s%s",
+                l->n_modules, l->units_critic, l->units_actor, l->sigma, l->value, l->td_error,
+                (long long)l->steps, a, eol);
+    } else
+        fprintf(o, "learner   --%s", eol);
+    if (age(&s->cn, stale, a, sizeof a)) {
+        const hrl_can_status_t *c = &s->can;
+        fprintf(o, "can       %s  watchdog %s  motors %s/%s  errors %d/%d  temp %.1f/%.1f C  "
+                   "bus-off %d  tx %lld rx %lld bad %lld err-frames %lld  cmd age %d us%s%s",
+                can_state_name(c->state), wd_name(c->watchdog), c->motor_ok[0] ? "ok" : "SILENT",
+                c->motor_ok[1] ? "ok" : "SILENT", c->motor_error[0], c->motor_error[1],
+                c->motor_temp[0], c->motor_temp[1], c->bus_off_count, (long long)c->frames_tx,
+                (long long)c->frames_rx, (long long)c->frames_bad, (long long)c->error_frames,
+                c->cmd_age_us, a, eol);
+    } else
+        fprintf(o, "can       -- (no CAN_STATUS: simulation, or hrl-can not running)%s", eol);
+    if (age(&s->sm, stale, a, sizeof a)) {
+        const hrl_sim_status_t *m = &s->sim;
+        fprintf(o, "sim       steps %lld  resets %lld  rejected %lld  energy %.2f J  real-time "
+                   "factor %.2f%s%s",
+                (long long)m->steps, (long long)m->resets, (long long)m->rejected, m->energy,
+                m->real_time_factor, a, eol);
+    } else
+        fprintf(o, "sim       -- (no SIM_STATUS: hardware, or hrl-sim not running)%s", eol);
+}
+
+/* One line per refresh, for logs and pipes. */
+static void print_line(FILE *o, const status_t *s, double stale)
+{
+    char a[64];
+    fprintf(o, "%.1f", hrl_wall_us() * 1e-6);
+    const char *phase = "?";
+    if (s->have_end && s->trial_end.trial == s->cur_trial) phase = "ended";
+    else if (s->have_start && s->trial_start.trial == s->cur_trial)
+        phase = phase_name(s->trial_start.phase);
+    if (s->cur_trial > 0) fprintf(o, " trial=%d phase=%s", s->cur_trial, phase);
+    else fprintf(o, " trial=- phase=%s", phase);
+    fprintf(o, " successes=%d", s->have_end ? s->trial_end.successes : 0);
+    if (s->sg.rx_us) fprintf(o, " step=%d cell=%d", s->subgoal.step, s->subgoal.cell);
+    fprintf(o, " servo=%s", age(&s->sv, stale, a, sizeof a) ? (a[0] ? "stale" : safety_name(s->servo.safety)) : "-");
+    fprintf(o, " can=%s", age(&s->cn, stale, a, sizeof a)
+                              ? (a[0] ? "stale" : can_state_name(s->can.state)) : "-");
+    fprintf(o, " learner=%s", age(&s->ln, stale, a, sizeof a) ? (a[0] ? "stale" : "ok") : "-");
+    fprintf(o, " sim=%s\n", age(&s->sm, stale, a, sizeof a) ? (a[0] ? "stale" : "ok") : "-");
+    fflush(o);
+}
+
+static struct termios saved_tio;
+static int tio_saved;
+static void restore_tty(void)
+{
+    if (tio_saved) tcsetattr(STDIN_FILENO, TCSANOW, &saved_tio);
+    tio_saved = 0;
+    fputs("\033[?25h", stdout); /* cursor back */
+    fflush(stdout);
+}
+
+static double parse_double(const char *s, const char *what, double min, double max)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (errno || end == s || *end || !(v >= min && v <= max))
+        hrl_die(prog, "%s: '%s' is not a number in [%g, %g]", what, s, min, max);
+    return v;
+}
+
+enum { OPT_LCM = 2000, OPT_WATCH, OPT_PERIOD, OPT_WAIT, OPT_STALE, OPT_REPEAT };
+
+int main(int argc, char **argv)
+{
+    static const struct option longopts[] = {{"lcm", required_argument, NULL, OPT_LCM},
+                                             {"watch", no_argument, NULL, OPT_WATCH},
+                                             {"period", required_argument, NULL, OPT_PERIOD},
+                                             {"wait", required_argument, NULL, OPT_WAIT},
+                                             {"stale", required_argument, NULL, OPT_STALE},
+                                             {"repeat", required_argument, NULL, OPT_REPEAT},
+                                             {"help", no_argument, NULL, 'h'},
+                                             HRL_CFG_LONG_OPTIONS,
+                                             {NULL, 0, NULL, 0}};
+    hrl_cfg_t *cfg = hrl_cfg_new();
+    if (!cfg) hrl_die(prog, "out of memory");
+    const char *lcm_cli = NULL;
+    int watch = 0, repeat = 1;
+    double period = 0.5, wait_s = 1.5, stale = 2.0;
+    int opt;
+    while ((opt = getopt_long(argc, argv, "c:h", longopts, NULL)) != -1) {
+        int r = hrl_cfg_option(cfg, opt, optarg);
+        if (r < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
+        if (r > 0) continue;
+        switch (opt) {
+        case OPT_LCM: lcm_cli = optarg; break;
+        case OPT_WATCH: watch = 1; break;
+        case OPT_PERIOD: period = parse_double(optarg, "--period", 0.05, 60); break;
+        case OPT_WAIT: wait_s = parse_double(optarg, "--wait", 0, 3600); break;
+        case OPT_STALE: stale = parse_double(optarg, "--stale", 0.01, 3600); break;
+        case OPT_REPEAT: repeat = (int)parse_double(optarg, "--repeat", 1, 100); break;
+        case 'h': usage(stdout); return 0;
+        default: usage(stderr); return 1;
+        }
+    }
+    const char *cfg_url = hrl_cfg_string(cfg, "lcm", "url", NULL);
+    static const char *const owned[] = {NULL};
+    if (hrl_cfg_finish(cfg, owned)) hrl_die(prog, "%s", hrl_cfg_error(cfg));
+    if (optind >= argc) hrl_die(prog, "no command given (see -h)");
+    if (argc - optind > 1) hrl_die(prog, "one command at a time: unexpected '%s'", argv[optind + 1]);
+    const char *command = argv[optind];
+    int8_t cmd = 0;
+    for (int i = 0; i < N_COMMANDS; i++)
+        if (!strcmp(command, commands[i].name)) cmd = commands[i].cmd;
+    if (!cmd && strcmp(command, "status"))
+        hrl_die(prog, "unknown command '%s' (start, stop, estop, resume, clear, quit, status)",
+                command);
+    if (watch && cmd) hrl_die(prog, "--watch goes with status only");
+
+    const char *url = hrl_lcm_url(lcm_cli, cfg_url);
+    sender_t snd = {0};
+    snd.repeat = repeat;
+    char host[256] = "localhost";
+    gethostname(host, sizeof host - 1);
+    snprintf(snd.origin, sizeof snd.origin, "%s:%ld", host, (long)getpid());
+    snd.lcm = lcm_create(url);
+    if (!snd.lcm) hrl_die(prog, "cannot open LCM at %s", url);
+
+    if (cmd) {
+        if (send_command(&snd, cmd)) hrl_die(prog, "cannot publish on OPERATOR at %s", url);
+        printf("sent %s (seq %d, origin %s) on OPERATOR\n", command, snd.seq, snd.origin);
+        lcm_destroy(snd.lcm);
+        hrl_cfg_free(cfg);
+        return 0;
+    }
+
+    status_t *st = calloc(1, sizeof *st);
+    if (!st) hrl_die(prog, "out of memory");
+    hrl_trial_t_subscribe(snd.lcm, "TRIAL", on_trial, st);
+    hrl_subgoal_t_subscribe(snd.lcm, "SUBGOAL", on_subgoal, st);
+    hrl_lower_event_t_subscribe(snd.lcm, "LOWER_EVENT", on_event, st);
+    hrl_servo_status_t_subscribe(snd.lcm, "SERVO_STATUS", on_servo, st);
+    hrl_learner_status_t_subscribe(snd.lcm, "LEARNER_STATUS", on_learner, st);
+    hrl_can_status_t_subscribe(snd.lcm, "CAN_STATUS", on_can, st);
+    hrl_sim_status_t_subscribe(snd.lcm, "SIM_STATUS", on_sim, st);
+    hrl_proc_signals();
+
+    const int tty = watch && isatty(STDOUT_FILENO);
+    const int keys = tty && isatty(STDIN_FILENO);
+    if (keys && tcgetattr(STDIN_FILENO, &saved_tio) == 0) {
+        struct termios raw = saved_tio;
+        raw.c_lflag &= ~(tcflag_t)(ICANON | ECHO);
+        raw.c_cc[VMIN] = 0;
+        raw.c_cc[VTIME] = 0;
+        tio_saved = 1;
+        atexit(restore_tty);
+        tcsetattr(STDIN_FILENO, TCSANOW, &raw);
+    }
+    if (tty) fputs("\033[2J\033[?25l", stdout);
+
+    int fd = lcm_get_fileno(snd.lcm);
+    int64_t t0 = hrl_now_us(), next_draw = t0 + (int64_t)((watch ? period : wait_s) * 1e6);
+    int rc = 0;
+    while (hrl_running) {
+        int64_t now = hrl_now_us();
+        if (now >= next_draw) {
+            if (!watch) break;
+            if (tty) {
+                fputs("\033[H", stdout);
+                print_view(stdout, st, url, stale, 1);
+                printf("\033[Kkeys: s start  o stop  e/space E-STOP  r resume  C clear  Q quit "
+                       "stack  q leave%s%s\033[K\n\033[J",
+                       st->last_sent[0] ? "   last sent: " : "", st->last_sent);
+                fflush(stdout);
+            } else {
+                print_line(stdout, st, stale);
+            }
+            next_draw += (int64_t)(period * 1e6);
+            if (next_draw < now) next_draw = now + (int64_t)(period * 1e6);
+        }
+        struct pollfd p[2] = {{fd, POLLIN, 0}, {STDIN_FILENO, POLLIN, 0}};
+        int timeout_ms = (int)((next_draw - now) / 1000) + 1;
+        int k = poll(p, keys ? 2 : 1, timeout_ms);
+        if (k < 0) {
+            if (errno == EINTR) continue;
+            hrl_die(prog, "poll: %s", strerror(errno));
+        }
+        if (p[0].revents & POLLIN) lcm_handle(snd.lcm);
+        if (keys && (p[1].revents & POLLIN)) {
+            char c;
+            if (read(STDIN_FILENO, &c, 1) != 1) continue;
+            int8_t kc = 0;
+            switch (c) {
+            case 's': kc = HRL_OPERATOR_T_CMD_START; break;
+            case 'o': kc = HRL_OPERATOR_T_CMD_STOP; break;
+            case 'e':
+            case ' ': kc = HRL_OPERATOR_T_CMD_ESTOP; break;
+            case 'r': kc = HRL_OPERATOR_T_CMD_RESUME; break;
+            case 'C': kc = HRL_OPERATOR_T_CMD_CLEAR; break;
+            case 'Q': kc = HRL_OPERATOR_T_CMD_QUIT; break;
+            case 'q': hrl_running = 0; break;
+            default: break;
+            }
+            if (kc) {
+                if (send_command(&snd, kc))
+                    snprintf(st->last_sent, sizeof st->last_sent, "%s FAILED", command_name(kc));
+                else
+                    snprintf(st->last_sent, sizeof st->last_sent, "%s (seq %d)", command_name(kc),
+                             snd.seq);
+                next_draw = hrl_now_us(); /* show it at once */
+            }
+        }
+    }
+    if (tty) restore_tty();
+    if (!watch) {
+        print_view(stdout, st, url, stale, 0);
+        if (!st->heard) {
+            fprintf(stderr, "%s: nothing heard on %s in %.1f s\n", prog, url, wait_s);
+            rc = 2;
+        }
+    }
+    lcm_destroy(snd.lcm);
+    free(st);
+    hrl_cfg_free(cfg);
+    return rc;
+}
