@@ -23,6 +23,8 @@ int hrl_trial_params_from_config(hrl_trial_params_t *p, hrl_cfg_t *cfg)
     p->plain_time = hrl_cfg_double(cfg, "trial", "plain_time_s", 6.0, 0.1, 100.0);
     p->plain_reach = hrl_cfg_deg(cfg, "trial", "plain_reach_deg", 10.0, 0.1, 90.0);
     p->status_every = (int)hrl_cfg_int(cfg, "trial", "status_every", 10, 1, 100000);
+    p->max_trials = hrl_cfg_int(cfg, "run", "max_trials", 1000, 1, 100000000);
+    p->successes_to_stop = (int)hrl_cfg_int(cfg, "run", "successes", 10, 1, 1000000);
     if (p->h_leave < p->h_ground)
         hrl_cfg_fail(cfg, "[trial] h_leave_m = %g is below h_ground_m = %g", p->h_leave, p->h_ground);
     return hrl_cfg_error(cfg) ? -1 : 0;

@@ -22,7 +22,7 @@
 enum { HRL_VARIANT_TWO_JOINT = 0, HRL_VARIANT_ONE_JOINT = 1, HRL_VARIANT_PLAIN = 2 };
 enum { HRL_FALL_KINEMATIC = 0, HRL_FALL_CONTACT = 1 };
 
-/* [run] and [trial]: what a trial is, shared by the learner and the planner. */
+/* [run] and [trial] (both read whole by the learner and the planner): what a trial is, shared by the learner and the planner. */
 typedef struct {
     int variant;            /* HRL_VARIANT_*: [run] variant = two_joint | one_joint | plain */
     int learner_every;      /* ticks per learner step (10 ms at 1 kHz) */
@@ -36,6 +36,8 @@ typedef struct {
     double plain_time;      /* s: the plain baseline's time limit per trial */
     double plain_reach;     /* rad: the plain baseline is upright when ||X - goal|| < this */
     int status_every;       /* learner steps between LEARNER_STATUS */
+    long max_trials;        /* [run] max_trials: the run stops after this many trials */
+    int successes_to_stop;  /* [run] successes: ... or at this many successes (paper: 10) */
 } hrl_trial_params_t;
 
 int hrl_trial_params_from_config(hrl_trial_params_t *p, hrl_cfg_t *cfg);

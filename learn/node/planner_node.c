@@ -12,8 +12,8 @@ int hrl_planner_init(hrl_planner_t *pl, hrl_cfg_t *cfg, uint64_t seed)
     memset(pl, 0, sizeof *pl);
     if (hrl_trial_params_from_config(&pl->tp, cfg) < 0) return -1;
     if (hrl_robot_from_config(&pl->robot, cfg) < 0) return -1;
-    pl->pp.max_trials = hrl_cfg_int(cfg, "run", "max_trials", 1000, 1, 100000000);
-    pl->pp.successes_to_stop = (int)hrl_cfg_int(cfg, "run", "successes", 10, 1, 1000000);
+    pl->pp.max_trials = pl->tp.max_trials;
+    pl->pp.successes_to_stop = pl->tp.successes_to_stop;
     static const double start_deg[3] = {90, 0, 0};
     double s[3];
     int n = hrl_cfg_doubles(cfg, "planner", "start_deg", s, 3, start_deg, 3);

@@ -5,3 +5,5 @@ train_SRCS := tools/train/train.c
 BINS += hrl-train
 hrl-train_SRCS := tools/train/hrl_train_main.c
 hrl-train_DEPS := train learnnode learn control sim common lcmtypes
+
+INTEGRATION_TESTS += tests/integration/stack_equals_train.sh

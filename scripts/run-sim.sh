@@ -1,0 +1,138 @@
+#!/usr/bin/env bash
+# Starts the whole simulated stack in lockstep (hrl-sim, hrl-servo, hrl-learner, hrl-planner and
+# lcm-logger), shows the progress until the run ends (10 stand-ups or the trial limit), and leaves a
+# run folder: log.lcm, checkpoints/, trials.csv, summary.ini, plots. If any process dies, the others
+# are stopped (the servo first sends zero torque) and the script says which died and how.
+# Run it inside the private network: `scripts/netns-run.sh scripts/run-sim.sh` (make run does).
+#
+# Usage: scripts/run-sim.sh [-c FILE] [-s SEED] [-o DIR] [--set SEC.KEY=VAL ...] [--resume CKPT_DIR]
+#                           [--no-log] [--no-report]
+#   -c FILE     experiment config (default: the paper's Section 3.1, config/experiments/3.1-two-joint.ini)
+#   -s SEED     random seed (default 1)
+#   -o DIR      run folder (default runs/sim-YYYYmmdd-HHMMSS)
+#   --resume D  continue learning from D/learner.ckpt and D/planner.ckpt
+#   env BIN=dir where the programs are (default build/bin); LCM_URL overrides the LCM URL
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+BIN=${BIN:-$here/build/bin}
+cfg=""
+seed=1
+out=""
+sets=()
+resume=""
+log=1
+report=1
+while [ $# -gt 0 ]; do
+  case "$1" in
+    -c) cfg=$2; shift 2 ;;
+    -s) seed=$2; shift 2 ;;
+    -o) out=$2; shift 2 ;;
+    --set) sets+=(--set "$2"); shift 2 ;;
+    --resume) resume=$2; shift 2 ;;
+    --no-log) log=0; shift ;;
+    --no-report) report=0; shift ;;
+    -h|--help) sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) echo "run-sim: unknown argument '$1' (see -h)" >&2; exit 1 ;;
+  esac
+done
+[ -z "$cfg" ] && [ -f "$here/config/experiments/3.1-two-joint.ini" ] && cfg=$here/config/experiments/3.1-two-joint.ini
+[ -z "$out" ] && out=$here/runs/sim-$(date +%Y%m%d-%H%M%S)
+for p in hrl-sim hrl-servo hrl-learner hrl-planner; do
+  [ -x "$BIN/$p" ] || { echo "run-sim: $BIN/$p is missing: run make first" >&2; exit 1; }
+done
+if [ "${HRL_IN_NETNS:-0}" != 1 ] && [ "${HRL_NETNS:-private}" != host ]; then
+  echo "run-sim: not inside the private network; use scripts/netns-run.sh $0 (or HRL_NETNS=host)" >&2
+  exit 1
+fi
+mkdir -p "$out"
+out=$(cd "$out" && pwd)
+url=${LCM_URL:-udpm://239.255.76.67:7667?ttl=0}
+common=(--lcm "$url")
+[ -n "$cfg" ] && common+=(-c "$cfg")
+common+=("${sets[@]}")
+learner_resume=()
+planner_resume=()
+if [ -n "$resume" ]; then
+  learner_resume=(--resume "$resume/learner.ckpt")
+  planner_resume=(--resume "$resume/planner.ckpt")
+fi
+
+declare -A pid name
+stop_all() {
+  # the servo first: its SIGTERM handler sends zero-torque commands before it exits
+  for p in servo sim learner planner logger; do
+    [ -n "${pid[$p]:-}" ] && kill -TERM "${pid[$p]}" 2>/dev/null || true
+  done
+  sleep 0.3
+  for p in servo sim learner planner logger; do
+    [ -n "${pid[$p]:-}" ] && kill -KILL "${pid[$p]}" 2>/dev/null || true
+  done
+  wait 2>/dev/null || true
+}
+trap 'echo; echo "run-sim: interrupted, stopping the stack" >&2; stop_all; exit 130' INT TERM
+
+start() { # start NAME CMD... : output to $out/NAME.log
+  local n=$1; shift
+  "$@" >"$out/$n.log" 2>&1 &
+  pid[$n]=$!
+  name[${pid[$n]}]=$n
+}
+
+t0=$(date +%s.%N)
+if [ $log = 1 ]; then
+  start logger lcm-logger -q -f --lcm-url="$url" "$out/log.lcm"
+fi
+start sim "$BIN/hrl-sim" "${common[@]}"
+start servo "$BIN/hrl-servo" "${common[@]}" --mode lockstep
+start learner "$BIN/hrl-learner" "${common[@]}" -s "$seed" -o "$out" "${learner_resume[@]}"
+# the planner waits until it hears the other three, then starts the first trial
+"$BIN/hrl-planner" "${common[@]}" -s "$seed" -o "$out" --progress "${planner_resume[@]}" \
+  2> >(tee "$out/planner.log" >&2) &
+pid[planner]=$!
+name[${pid[planner]}]=planner
+
+# Wait for the first process to end. The planner ending with 0 is the run's normal end: the others
+# follow it (they exit on TRIAL PHASE_DONE). Anything else ending first is a failure.
+status=0
+set +e
+wait -n "${pid[planner]}" "${pid[sim]}" "${pid[servo]}" "${pid[learner]}"
+rc=$?
+set -e
+first=""
+for p in planner sim servo learner; do
+  if ! kill -0 "${pid[$p]}" 2>/dev/null; then first=$p; break; fi
+done
+if [ "$first" = planner ] && [ $rc -eq 0 ]; then
+  for p in sim servo learner; do
+    for _ in $(seq 50); do kill -0 "${pid[$p]}" 2>/dev/null || break; sleep 0.1; done
+    if kill -0 "${pid[$p]}" 2>/dev/null; then
+      echo "run-sim: hrl-$p did not exit after the run ended; stopping it" >&2
+      kill -TERM "${pid[$p]}" 2>/dev/null || true
+    else
+      wait "${pid[$p]}" 2>/dev/null || { echo "run-sim: hrl-$p ended with an error: $(tail -n 1 "$out/$p.log")" >&2; status=1; }
+    fi
+  done
+else
+  echo "run-sim: hrl-$first died first (exit $rc): $(tail -n 2 "$out/$first.log" 2>/dev/null | tr '\n' ' ')" >&2
+  status=1
+fi
+stop_all
+t1=$(date +%s.%N)
+wall=$(awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.1f", b-a}')
+echo "stack_wall_s = $wall" >>"$out/summary.ini" 2>/dev/null || true
+
+if [ $report = 1 ] && [ $log = 1 ] && [ -x "$BIN/hrl-report" ] && [ -s "$out/log.lcm" ]; then
+  "$BIN/hrl-report" -i "$out/log.lcm" -o "$out/report" --every 10 >"$out/report.log" 2>&1 \
+    || echo "run-sim: hrl-report failed (see $out/report.log)" >&2
+fi
+
+echo
+echo "Run folder: $out   (wall time ${wall} s)"
+[ -f "$out/summary.ini" ] && sed -n 's/^\(trials\|successes\|trials_to_10th_success\|simulated_s\|subgoals_per_success\) = /  \1: /p' "$out/summary.ini"
+[ -d "$out/report" ] && echo "  plots: $out/report/*.png"
+cat <<MSG
+Replay the log into lcm-spy:
+  scripts/netns-run.sh bash -c 'make spy & lcm-logplayer $out/log.lcm'
+or read it offline:  build/bin/hrl-report -i $out/log.lcm -o $out/report
+MSG
+exit $status

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# The lockstep invariant: for one config and seed, the multi-process stack over LCM and hrl-train
+# give the same trials bit for bit (results, durations, performance indices, sub-goal sequences:
+# trials.csv holds them with 17 significant digits) and the same final checkpoint bytes.
+# Runs inside the private network (make test wraps it in scripts/netns-run.sh).
+set -euo pipefail
+here=$(cd "$(dirname "$0")/../.." && pwd)
+trials=${TRIALS:-25}
+seed=${SEED:-7}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+"$here/scripts/run-sim.sh" -s "$seed" -o "$work/stack" --set run.max_trials="$trials" --no-report >"$work/stack.out" 2>&1 \
+  || { echo "FAIL: the stack run failed"; tail -n 20 "$work/stack.out"; exit 1; }
+"$here/build/bin/hrl-train" -q -s "$seed" -o "$work/train" --set run.max_trials="$trials"
+n=$(($(wc -l <"$work/train/trials.csv") - 1))
+[ "$n" -eq "$trials" ] || { echo "FAIL: hrl-train ran $n trials, want $trials"; exit 1; }
+fail=0
+diff "$work/stack/trials.csv" "$work/train/trials.csv" >"$work/diff" || { echo "FAIL: trials differ:"; head "$work/diff"; fail=1; }
+for c in learner planner; do
+  cmp "$work/stack/checkpoints/$c.ckpt" "$work/train/checkpoints/$c.ckpt" || { echo "FAIL: $c checkpoints differ"; fail=1; }
+done
+# and a different seed must give different trials, or the comparison above proves nothing
+"$here/build/bin/hrl-train" -q -s $((seed + 1)) -o "$work/other" --set run.max_trials="$trials"
+if cmp -s "$work/train/trials.csv" "$work/other/trials.csv"; then echo "FAIL: seeds $seed and $((seed+1)) gave the same trials"; fail=1; fi
+[ $fail -eq 0 ] && echo "stack == hrl-train over $trials trials (seed $seed): trials.csv and both checkpoints identical"
+[ $fail -eq 0 ] && echo "1 passed, 0 failed" || echo "0 passed, 1 failed"
+exit $fail
