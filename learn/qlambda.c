@@ -244,6 +244,11 @@ int hrl_ql_probs(const hrl_ql_t *q, int cell, double beta, int *actions, double 
 
 int hrl_ql_choose(hrl_ql_t *q, int cell, int T, int *action)
 {
+    return hrl_ql_choose_masked(q, cell, T, NULL, action);
+}
+
+int hrl_ql_choose_masked(hrl_ql_t *q, int cell, int T, const unsigned char *forbid, int *action)
+{
     int acts[HRL_QL_MAX_ACTIONS];
     double p[HRL_QL_MAX_ACTIONS];
     int k = hrl_ql_probs(q, cell, hrl_ql_beta(q, T), acts, p);
@@ -251,15 +256,21 @@ int hrl_ql_choose(hrl_ql_t *q, int cell, int T, int *action)
         if (action) *action = -1;
         return -1;
     }
+    if (forbid) {
+        /* drop the forbidden moves and renormalise; when every move is forbidden, allow all */
+        double s = 0.0;
+        for (int i = 0; i < k; i++) s += forbid[hrl_ql_apply(q, cell, acts[i])] ? 0.0 : p[i];
+        if (s > 0.0)
+            for (int i = 0; i < k; i++) p[i] = forbid[hrl_ql_apply(q, cell, acts[i])] ? 0.0 : p[i] / s;
+    }
     double u = hrl_rng_uniform(&q->rng), c = 0.0;
-    int pick = k - 1;
+    int pick = -1;
     for (int i = 0; i < k; i++) {
         c += p[i];
-        if (u < c) {
-            pick = i;
-            break;
-        }
+        if (p[i] > 0.0) pick = i; /* the last allowed one takes what rounding leaves */
+        if (u < c && p[i] > 0.0) break;
     }
+    if (pick < 0) pick = k - 1;
     if (action) *action = acts[pick];
     return hrl_ql_apply(q, cell, acts[pick]);
 }

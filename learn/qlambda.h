@@ -64,6 +64,9 @@ void hrl_ql_begin_trial(hrl_ql_t *q);                     /* all traces to zero 
 /* Boltzmann choice (7) at `cell`, T upper-level steps into the trial (0 for the first choice):
  * beta = beta_scale M(T). Writes the action, returns the next sub-goal cell (-1 if none valid). */
 int hrl_ql_choose(hrl_ql_t *q, int cell, int T, int *action);
+/* The same choice among the moves whose target cell is not marked in forbid[cells] (NULL: none);
+ * when all are forbidden, among all. */
+int hrl_ql_choose_masked(hrl_ql_t *q, int cell, int T, const unsigned char *forbid, int *action);
 /* P(a | cell) for each valid action, in hrl_ql_actions order, at inverse temperature beta. */
 int hrl_ql_probs(const hrl_ql_t *q, int cell, double beta, int *actions, double *p);
 double hrl_ql_beta(const hrl_ql_t *q, int T);

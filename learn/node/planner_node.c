@@ -20,6 +20,7 @@ int hrl_planner_init(hrl_planner_t *pl, hrl_cfg_t *cfg, uint64_t seed)
     if (n != 3 && !hrl_cfg_error(cfg)) hrl_cfg_fail(cfg, "[planner] start_deg needs 3 values");
     for (int i = 0; i < 3; i++) pl->pp.start_theta[i] = s[i] * HRL_DEG;
     pl->pp.wait_operator = hrl_cfg_bool(cfg, "planner", "wait_operator", false);
+    pl->pp.no_revisit = hrl_cfg_bool(cfg, "upper", "no_revisit", true);
     if (hrl_cfg_error(cfg)) return -1;
     if (pl->tp.variant != HRL_VARIANT_PLAIN) {
         hrl_ql_params_t qp;
@@ -35,6 +36,11 @@ int hrl_planner_init(hrl_planner_t *pl, hrl_cfg_t *cfg, uint64_t seed)
             return -1;
         }
         pl->ndim = qp.dims;
+        if (hrl_ql_cells(pl->ql) > (int)sizeof pl->visited) {
+            hrl_cfg_fail(cfg, "[upper]: the grid has %d cells, at most %d are supported",
+                         hrl_ql_cells(pl->ql), (int)sizeof pl->visited);
+            return -1;
+        }
     } else {
         pl->ndim = 2;
     }
@@ -81,7 +87,10 @@ static void start_trial(hrl_planner_t *pl, hrl_planner_out_t *out)
     if (pl->ql) {
         hrl_ql_begin_trial(pl->ql);
         pl->cell = hrl_ql_start_cell(pl->ql);
-        pl->next = hrl_ql_choose(pl->ql, pl->cell, 0, &pl->action);
+        memset(pl->visited, 0, sizeof pl->visited);
+        pl->visited[pl->cell] = 1;
+        pl->next = hrl_ql_choose_masked(pl->ql, pl->cell, 0, pl->pp.no_revisit ? pl->visited : NULL,
+                                        &pl->action);
         make_subgoal(pl, pl->next, pl->action, pl->next == hrl_ql_goal_cell(pl->ql), &out->subgoal);
         pl->cells[pl->n_cells++] = pl->next;
     } else {
@@ -168,7 +177,9 @@ void hrl_planner_on_event(hrl_planner_t *pl, const hrl_lower_event_t *ev, hrl_pl
         hrl_ql_update(pl->ql, pl->cell, pl->action,
                       hrl_ql_reward(pl->ql, HRL_EV_SUBGOAL, ev->head_height, L), pl->next);
         pl->cell = pl->next;
-        pl->next = hrl_ql_choose(pl->ql, pl->cell, pl->reached, &pl->action);
+        pl->visited[pl->cell] = 1;
+        pl->next = hrl_ql_choose_masked(pl->ql, pl->cell, pl->reached,
+                                        pl->pp.no_revisit ? pl->visited : NULL, &pl->action);
         if (pl->next < 0) { /* nowhere to go: cannot happen on a grid of two or more points */
             end_trial(pl, ev, HRL_TRIAL_T_RESULT_ABORT, out);
             return;

@@ -21,6 +21,8 @@ typedef struct {
     int successes_to_stop;   /* [run] successes: ... or at this many successes (paper: 10) */
     double start_theta[3];   /* rad, [planner] start_deg: the lying start (90, 0, 0) */
     int wait_operator;       /* [planner] wait_operator: a trial starts only on OPERATOR START */
+    int no_revisit;          /* [upper] no_revisit: never choose a cell already visited in this
+                                trial (a deviation from the paper, docs/learning.md) */
 } hrl_planner_params_t;
 
 enum { HRL_PN_IDLE = 0, HRL_PN_RUNNING, HRL_PN_DONE };
@@ -46,6 +48,7 @@ typedef struct {
     int n_cells;
     int32_t cells[HRL_PN_MAX_CELLS];
     int8_t last_result;
+    unsigned char visited[256]; /* cells visited in this trial (no_revisit) */
 } hrl_planner_t;
 
 typedef struct {
