@@ -426,8 +426,12 @@ static void tick(hrl_can_t *d, bool sent)
         if (d->state == ST(RUNNING)) d->state = ST(SAFE);
         return;
     }
-    /* one bus cycle a period: none more when a command or a fault already sent this period's */
+    /* one bus cycle a period: none more when a command or a fault already sent this period's, and
+     * no poll while the last one is unanswered, so a slow robot is not flooded (its silence is the
+     * reply timeout's to judge) */
     if (sent || d->sent_this_period) return;
+    for (int j = 0; j < HRL_CAN_MOTORS; j++)
+        if (d->m[j].pending && d->period - d->m[j].pending_since < d->c.reply_timeout_periods) return;
     if (d->wd == WD(ZERO)) send_all_zero(d);
     else if (d->wd == WD(DAMP)) send_all_damp(d);
 }

@@ -32,7 +32,7 @@ typedef struct {
 int hrl_vcan_params_read(hrl_vcan_params_t *p, hrl_cfg_t *cfg, char *err, size_t errlen);
 void hrl_vcan_params_default(hrl_vcan_params_t *p);
 
-#define HRL_VCAN_TXQ 32
+#define HRL_VCAN_TXQ 64
 
 typedef struct {
     bool motor_mode;

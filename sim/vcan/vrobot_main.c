@@ -165,7 +165,13 @@ int main(int argc, char **argv)
         }
         struct can_frame f;
         int got;
-        while ((got = hrl_can_tp_recv(&tp, &f)) == 1) hrl_vcan_on_frame(&V, &f, now);
+        /* answer each frame before reading the next: a burst must not overflow the robot's queue */
+        while ((got = hrl_can_tp_recv(&tp, &f)) == 1) {
+            hrl_vcan_on_frame(&V, &f, now);
+            struct can_frame o;
+            while (hrl_vcan_take_frame(&V, &o))
+                if (hrl_can_tp_send(&tp, &o) != 1) send_fail++;
+        }
         if (got < 0) {
             if (listen_fd >= 0) { /* the driver left: wait for the next one */
                 if (verbose) fprintf(stderr, "%s: the driver left\n", PROG);
@@ -199,9 +205,10 @@ int main(int argc, char **argv)
     }
     if (verbose || rc)
         fprintf(stderr,
-                "%s: steps %lld, frames rx %lld tx %lld bad %lld, motor timeouts %lld, send failures %lld\n",
+                "%s: steps %lld, frames rx %lld tx %lld bad %lld, queue drops %lld, motor timeouts %lld, "
+                "send failures %lld\n",
                 PROG, (long long)V.steps, (long long)V.frames_rx, (long long)V.frames_tx,
-                (long long)V.frames_bad, (long long)V.timeouts, (long long)send_fail);
+                (long long)V.frames_bad, (long long)V.tx_dropped, (long long)V.timeouts, (long long)send_fail);
     hrl_can_tp_close(&tp);
     if (listen_fd >= 0) {
         close(listen_fd);

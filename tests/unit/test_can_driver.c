@@ -594,7 +594,7 @@ START_TEST(bad_frames_counted)
     /* no complete set, no new state: the first command after the change is the last one taken */
     ck_assert_int_eq(accepted, 1);
     ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
-    ck_assert_int_ge(status(R).frames_bad, 6 + R->c.reply_timeout_periods - 1);
+    ck_assert_int_ge(status(R).frames_bad, 7);
 }
 END_TEST
 

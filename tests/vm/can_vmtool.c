@@ -371,7 +371,7 @@ int main(int argc, char **argv)
                     break;
                 }
             }
-            if (!t_zero) {
+            if (!t_zero || ref_t == 0) {
                 printf("%s: FAIL: no zero-torque frame on the bus after the last command\n", PROG);
                 fail = 1;
             } else {

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# The real SocketCAN path in a VM: a Debian kernel (fetched with apt-get download) under
+# qemu-system-x86_64 -machine q35,accel=tcg with an initramfs of busybox and the project's binaries.
+# Inside (tests/vm/guest-init.sh): a vxcan pair, hrl-vrobot on one end, hrl-can and hrl-servo on the
+# other, LCM on the VM's loopback; the robot held at a posture, hrl-servo killed, the watchdog's
+# zero -> damp -> disabled, hrl-can stopped with SIGTERM. The guest writes its logs as a tar onto a
+# raw disk; this script unpacks them, checks them and prints the figures.
+# Leaves build/can-vm-candump.log and build/can-vm-session.lcm (and build/can-vm-console.log).
+# Skips (exit 0) when the kernel package cannot be had, unless HRL_REQUIRE_VM=1.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+vm=build/vm
+skip() { echo "can_vm: SKIP: $*"; [ "${HRL_REQUIRE_VM:-0}" = 1 ] && { echo "can_vm: HRL_REQUIRE_VM=1: failing"; exit 1; }; exit 0; }
+command -v qemu-system-x86_64 >/dev/null || skip "no qemu-system-x86_64 (scripts/install-deps.sh installs it)"
+for b in build/bin/hrl-can build/bin/hrl-vrobot build/bin/hrl-servo build/tests/can_vmtool; do
+  [ -x "$b" ] || { echo "can_vm: $b not built (make all)"; exit 1; }
+done
+mkdir -p "$vm"
+kdir=$(tests/vm/fetch-kernel.sh "$vm") || skip "the Debian kernel package could not be fetched"
+work=$(mktemp -d "$vm/run.XXXXXX")
+qpid=
+cleanup() { [ -n "$qpid" ] && kill "$qpid" 2>/dev/null; rm -rf "$work"; }
+trap cleanup EXIT
+tests/vm/build-initramfs.sh "$kdir" "$work/initramfs.gz"
+truncate -s 64M "$work/out.img"
+kernel=$(ls "$kdir"/boot/vmlinuz-* | head -1)
+echo "can_vm: booting $(basename "$kernel") under TCG"
+t0=$(date +%s.%N)
+timeout 240 qemu-system-x86_64 -machine q35,accel=tcg -cpu max -smp 2 -m 1024 -nographic -no-reboot \
+  -kernel "$kernel" -initrd "$work/initramfs.gz" \
+  -append "console=ttyS0 panic=-1 quiet loglevel=3 hrl_hold=${HRL_VM_HOLD:-4}" \
+  -drive "file=$work/out.img,format=raw,if=virtio" </dev/null >"$work/console.log" 2>&1 &
+qpid=$!
+qrc=0; wait $qpid || qrc=$?; qpid=
+t1=$(date +%s.%N)
+cp "$work/console.log" build/can-vm-console.log
+grep '^vm: ' "$work/console.log" | tr -d '\r' || true
+echo "can_vm: the VM ran $(echo "$t1 - $t0" | bc) s (qemu exit $qrc)"
+[ $qrc -eq 0 ] || { echo "can_vm: FAIL: qemu exit $qrc (timeout 240 s is 124); console: build/can-vm-console.log"; tail -20 "$work/console.log"; exit 1; }
+mkdir -p "$work/out"
+tar xf "$work/out.img" -C "$work/out" 2>/dev/null || { echo "can_vm: FAIL: the guest wrote no results"; exit 1; }
+cp "$work/out/candump.log" build/can-vm-candump.log
+cp "$work/out/session.lcm" build/can-vm-session.lcm
+fail=0
+[ "$(cat "$work/out/can.rc")" = 0 ] || { echo "can_vm: FAIL: hrl-can exited $(cat "$work/out/can.rc") on SIGTERM"; fail=1; }
+[ "$(cat "$work/out/check.rc")" = 0 ] || { echo "can_vm: FAIL: the checks inside the VM failed"; fail=1; }
+# SIGTERM's last frames: zero torque to each motor, then exit motor mode (FD), as candump saw them
+tail_frames=$(grep ' vxcan0 00[12]#' build/can-vm-candump.log | tail -4 | awk '{print $3}' | tr '\n' ' ')
+echo "can_vm: the driver's last four frames: $tail_frames"
+if ! echo "$tail_frames" | grep -Eq '^001#7FFF7FF0000007FF 002#7FFF7FF0000007FF 001#FFFFFFFFFFFFFFFD 002#FFFFFFFFFFFFFFFD $'; then
+  echo "can_vm: FAIL: shutdown was not zero torque then exit motor mode"; fail=1
+fi
+echo "can_vm: candump log: build/can-vm-candump.log ($(wc -l <build/can-vm-candump.log) frames)"
+echo "can_vm: LCM log:     build/can-vm-session.lcm ($(du -h build/can-vm-session.lcm | cut -f1))"
+[ $fail -eq 0 ] && echo "can_vm: all checks held"
+exit $fail

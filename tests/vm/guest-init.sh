@@ -1,0 +1,59 @@
+#!/bin/sh
+# /init of the VM test's initramfs: loads the CAN modules, makes a vxcan pair, runs the virtual robot
+# on vxcan0 and hrl-can + hrl-servo (clocked, playing a posture) on vxcan1 with LCM on loopback,
+# records the bus with candump and LCM with lcm-logger, kills hrl-servo to let the watchdog act,
+# stops hrl-can with SIGTERM, then writes /out as a tar onto the raw disk /dev/vda and powers off.
+export PATH=/usr/sbin:/usr/bin:/sbin:/bin:/hrl/bin
+/bin/busybox --install -s
+mount -t proc proc /proc
+mount -t sysfs sys /sys
+mount -t devtmpfs dev /dev
+mount -t tmpfs tmp /tmp
+say() { echo "vm: $*"; }
+arg() { sed -n "s/.*\\b$1=\\([^ ]*\\).*/\\1/p" /proc/cmdline; }
+hold=$(arg hrl_hold); hold=${hold:-4}
+
+for m in $(cat /modules/order); do insmod "/modules/$m.ko" || say "insmod $m failed"; done
+ip-full link set lo up
+ip-full route add 224.0.0.0/4 dev lo
+ip-full link add vxcan0 type vxcan peer name vxcan1 || say "cannot make a vxcan pair"
+ip-full link set vxcan0 up
+ip-full link set vxcan1 up
+say "kernel $(uname -r); interfaces: $(ls /sys/class/net | tr '\n' ' ')"
+
+cd /hrl
+rig="--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=false"
+candump -L any >/out/candump.log 2>/out/candump.err &
+cd_pid=$!
+hrl-vrobot -c config/vrobot.ini -i vxcan0 $rig -v 2>/out/vrobot.err &
+vr_pid=$!
+lcm-logger -q /out/session.lcm 2>/out/logger.err &
+lg_pid=$!
+hrl-can -c config/can.ini -i vxcan1 -v >/out/can.out 2>/out/can.err &
+can_pid=$!
+sleep 1
+hrl-servo -c config/servo.ini --mode clocked >/out/servo.out 2>/out/servo.err &
+sv_pid=$!
+can_vmtool posture --hip -20 --knee 10 2>/out/posture.err &
+po_pid=$!
+say "stack up; holding the posture for ${hold} s"
+sleep "$hold"
+say "killing hrl-servo: the watchdog takes over"
+kill -9 $sv_pid
+kill $po_pid
+sleep 1.6
+say "SIGTERM to hrl-can"
+kill $can_pid
+wait $can_pid
+echo "$?" >/out/can.rc
+sleep 0.3
+kill $lg_pid $vr_pid $cd_pid
+wait
+for f in can.err can.out vrobot.err servo.out servo.err; do sed "s/^/vm: $f: /" /out/$f; done
+can_vmtool check --lcm-log /out/session.lcm --candump /out/candump.log --hip -20 --knee 10 --tol 5 \
+  --watchdog --min-states 500 >/out/check.out 2>&1
+echo "$?" >/out/check.rc
+sed 's/^/vm: /' /out/check.out
+(cd /out && tar cf /dev/vda .) && sync
+say "done"
+poweroff -f
