@@ -116,10 +116,14 @@ bench: all $(BENCH_FILES)
 	@for b in $(BENCH_FILES); do echo "== $$b"; $$b || exit 1; done
 	@for s in $(BENCH_SCRIPTS); do echo "== $$s"; scripts/netns-run.sh $$s || exit 1; done
 
+# make run: the paper's Section 3.1 over the whole LCM stack, stopped at 10 stand-ups or RUN_TRIALS
+# trials (the stack runs ~4x real time here: RUN_TRIALS=1000 is the paper's full run, ~15 min).
+RUN_TRIALS ?= 200
+RUN_SEED ?= 1
 run:
 	@scripts/install-deps.sh
 	@$(MAKE) --no-print-directory all
-	scripts/netns-run.sh scripts/run-sim.sh
+	scripts/netns-run.sh scripts/run-sim.sh -s $(RUN_SEED) --set run.max_trials=$(RUN_TRIALS)
 
 install: bins $(JAR)
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/hrl/config $(DESTDIR)$(PREFIX)/share/java
