@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Speed of learning runs, both ways, in the same benchmark run: hrl-train (one process, one core)
+# against the multi-process lockstep stack over LCM (private network), on the same config, seed and
+# number of trials. Prints real-time factors, the stack's messages per second, and the wall time to
+# the 10th success when a run gets there. Figures only. STACK_BENCH_TRIALS (default 60) sets the size.
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+n=${STACK_BENCH_TRIALS:-60}
+seed=${STACK_BENCH_SEED:-1}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+get() { sed -n "s/^$2 = //p" "$1"; }
+
+t0=$(date +%s.%N)
+"$here/build/bin/hrl-train" -q -s "$seed" -o "$work/train" --set run.max_trials="$n"
+t1=$(date +%s.%N)
+"$here/scripts/run-sim.sh" -s "$seed" -o "$work/stack" --set run.max_trials="$n" --no-report >"$work/stack.out" 2>&1
+t2=$(date +%s.%N)
+
+sim_t=$(get "$work/train/summary.ini" simulated_s)
+sim_s=$(get "$work/stack/summary.ini" simulated_s)
+wall_t=$(awk -v a="$t0" -v b="$t1" 'BEGIN{print b-a}')
+wall_s=$(get "$work/stack/summary.ini" wall_s)
+msgs=$(get "$work/train/summary.ini" messages)
+echo "stack speed over $n trials (seed $seed), $(nproc) cores:"
+awk -v st="$sim_t" -v wt="$wall_t" -v ss="$sim_s" -v ws="$wall_s" -v m="$msgs" 'BEGIN{
+  printf "  hrl-train          : %8.1f s simulated in %7.2f s wall  real-time factor %7.1f\n", st, wt, st/wt
+  printf "  lockstep LCM stack : %8.1f s simulated in %7.2f s wall  real-time factor %7.1f\n", ss, ws, ss/ws
+  printf "  stack messages/s   : %8.0f  (%d messages between processes; lcm-logger also receives each)\n", m/ws, m
+  printf "  ratio hrl-train / stack speed: %.1f\n", (st/wt)/(ss/ws) }'
+for w in train stack; do
+  t10=$(get "$work/$w/summary.ini" trials_to_10th_success)
+  if [ -n "$t10" ]; then echo "  $w: 10th success at trial $t10"; else echo "  $w: no 10th success within $n trials"; fi
+done
