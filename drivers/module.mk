@@ -28,3 +28,18 @@ $(CAN_VMTOOL_OBJ): | $(GEN)/.stamp
 unit-tests: $(CAN_VMTOOL)
 
 INTEGRATION_TESTS += tests/integration/can_stack.sh
+
+BENCHES += bench_can
+bench_can_SRCS := bench/bench_can.c
+bench_can_DEPS := vcan drivers common lcmtypes
+
+# The real SocketCAN path in a VM (Debian kernel under qemu TCG): `make test-can-vm` alone, and in
+# make test / make bench when qemu is installed. It skips when the kernel package cannot be fetched,
+# unless HRL_REQUIRE_VM=1.
+.PHONY: test-can-vm
+test-can-vm: $(B)/bin/hrl-can $(B)/bin/hrl-vrobot $(B)/bin/hrl-servo $(CAN_VMTOOL)
+	tests/vm/can_vm.sh
+ifneq ($(shell command -v qemu-system-x86_64 2>/dev/null),)
+INTEGRATION_TESTS += tests/vm/can_vm.sh
+BENCH_SCRIPTS += bench/can_vm.sh
+endif

@@ -28,7 +28,7 @@ echo "can_vm: booting $(basename "$kernel") under TCG"
 t0=$(date +%s.%N)
 timeout 240 qemu-system-x86_64 -machine q35,accel=tcg -cpu max -smp 2 -m 1024 -nographic -no-reboot \
   -kernel "$kernel" -initrd "$work/initramfs.gz" \
-  -append "console=ttyS0 panic=-1 quiet loglevel=3 hrl_hold=${HRL_VM_HOLD:-4}" \
+  -append "console=ttyS0 panic=-1 quiet loglevel=3 hrl_hold=${HRL_VM_HOLD:-8} hrl_period_us=${HRL_VM_PERIOD_US:-4000}" \
   -drive "file=$work/out.img,format=raw,if=virtio" </dev/null >"$work/console.log" 2>&1 &
 qpid=$!
 qrc=0; wait $qpid || qrc=$?; qpid=

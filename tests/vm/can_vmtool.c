@@ -360,23 +360,30 @@ int main(int argc, char **argv)
         printf("%s: bus-to-state latency: n %d, p50 %lld us, p99 %lld us\n", PROG, nb2s,
                (long long)pct(b2s, nb2s, 0.5), (long long)pct(b2s, nb2s, 0.99));
         if (want_wd) {
-            /* the last frame carrying the servo's torque, then the first zero-torque frame */
-            int64_t t_zero = 0;
+            /* Measured on the bus alone: the last frame that carried torque to the first motor (the
+             * servo's last command taken) to the first zero-torque frame after it. */
+            double lsb = (R.t_max - R.t_min) / 4095;
+            int last_torque = -1;
             for (int k = 0; k < nf; k++) {
-                if (fr[k].t < ref_t || fr[k].id != ids[0] || fr[k].dlc != 8) continue;
                 hrl_mit_cmd_t c;
-                if (hrl_mit_decode_cmd(&R, fr[k].d, 8, &c) < 0) continue;
-                if (fabs(c.t) <= (R.t_max - R.t_min) / 4095 && c.kd == 0 && c.kp == 0) {
+                if (fr[k].id != ids[0] || fr[k].dlc != 8 || hrl_mit_decode_cmd(&R, fr[k].d, 8, &c) < 0) continue;
+                if (fabs(c.t) > lsb) last_torque = k;
+            }
+            int64_t t_zero = 0;
+            for (int k = last_torque + 1; last_torque >= 0 && k < nf; k++) {
+                hrl_mit_cmd_t c;
+                if (fr[k].id != ids[0] || fr[k].dlc != 8 || hrl_mit_decode_cmd(&R, fr[k].d, 8, &c) < 0) continue;
+                if (fabs(c.t) <= lsb && c.kd == 0 && c.kp == 0) {
                     t_zero = fr[k].t;
                     break;
                 }
             }
-            if (!t_zero || ref_t == 0) {
-                printf("%s: FAIL: no zero-torque frame on the bus after the last command\n", PROG);
+            if (!t_zero) {
+                printf("%s: FAIL: no zero-torque frame on the bus after the last torque\n", PROG);
                 fail = 1;
             } else {
-                printf("%s: watchdog time to zero torque (last JOINT_COMMAND to the first zero-torque "
-                       "frame on the bus): %.2f ms\n", PROG, (t_zero - ref_t) / 1e3);
+                printf("%s: watchdog time to zero torque on the bus (last torque frame to the first "
+                       "zero-torque frame): %.2f ms\n", PROG, (t_zero - fr[last_torque].t) / 1e3);
             }
         }
         free(c2b);

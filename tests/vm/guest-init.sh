@@ -23,25 +23,30 @@ say "kernel $(uname -r); interfaces: $(ls /sys/class/net | tr '\n' ' ')"
 
 cd /hrl
 rig="--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=false"
+# TCG emulates the CPU some ten times slower than the host: the whole stack runs a 4 ms period here
+# (the sim still steps 1 ms per bus cycle), the watchdog's disable step shortened to fit the test
+period=$(arg hrl_period_us); period=${period:-4000}
+canset="--set can.period_us=$period --set can.wd_disable_periods=250"
+servoset="--set servo.period_us=$period --set servo.max_state_age_us=$((5 * period))"
 candump -L any >/out/candump.log 2>/out/candump.err &
 cd_pid=$!
-hrl-vrobot -c config/vrobot.ini -i vxcan0 $rig -v 2>/out/vrobot.err &
+hrl-vrobot -c config/vrobot.ini -i vxcan0 $rig --set vrobot.can_timeout_us=$((10 * period)) -v 2>/out/vrobot.err &
 vr_pid=$!
 lcm-logger -q /out/session.lcm 2>/out/logger.err &
 lg_pid=$!
-hrl-can -c config/can.ini -i vxcan1 -v >/out/can.out 2>/out/can.err &
+hrl-can -c config/can.ini -i vxcan1 $canset -v >/out/can.out 2>/out/can.err &
 can_pid=$!
 sleep 1
-hrl-servo -c config/servo.ini --mode clocked >/out/servo.out 2>/out/servo.err &
+hrl-servo -c config/servo.ini --mode clocked $servoset >/out/servo.out 2>/out/servo.err &
 sv_pid=$!
 can_vmtool posture --hip -20 --knee 10 2>/out/posture.err &
 po_pid=$!
 say "stack up; holding the posture for ${hold} s"
 sleep "$hold"
 say "killing hrl-servo: the watchdog takes over"
-kill -9 $sv_pid
+kill -9 $sv_pid   # no goodbye: the driver must notice the silence itself
 kill $po_pid
-sleep 1.6
+sleep $(( (5 + 50 + 250) * period / 1000000 + 1 ))
 say "SIGTERM to hrl-can"
 kill $can_pid
 wait $can_pid
