@@ -14,13 +14,16 @@ BUILD_PKGS=(
 )
 VM_PKGS=(qemu-system-x86 busybox-static cpio)
 BENCH_PKGS=(rt-tests stress-ng valgrind)
+# lcm-spy needs a full (not headless) Java runtime and jchart2d; its screenshot test Xvfb, xwd,
+# xwininfo, xdotool and ImageMagick's convert (tools/, tests/integration/tools_spy_screenshot.sh)
+TOOLS_PKGS=(default-jre libjchart2d-java xvfb x11-apps x11-utils xdotool imagemagick)
 
 check_only=0
-want=("${BUILD_PKGS[@]}" "${VM_PKGS[@]}" "${BENCH_PKGS[@]}")
+want=("${BUILD_PKGS[@]}" "${VM_PKGS[@]}" "${BENCH_PKGS[@]}" "${TOOLS_PKGS[@]}")
 for a in "$@"; do
   case "$a" in
     --check) check_only=1 ;;
-    --no-vm) want=("${BUILD_PKGS[@]}" "${BENCH_PKGS[@]}") ;;
+    --no-vm) want=("${BUILD_PKGS[@]}" "${BENCH_PKGS[@]}" "${TOOLS_PKGS[@]}") ;;
     -h|--help) sed -n '2,6p' "$0"; exit 0 ;;
     *) echo "install-deps: unknown option '$a'" >&2; exit 2 ;;
   esac

@@ -18,3 +18,9 @@ hrl-ctl_DEPS := common lcmtypes
 
 INTEGRATION_TESTS += tests/integration/tools_replay.sh tests/integration/tools_ctl.sh \
                      tests/integration/tools_java_decode.sh
+
+# make spy [LCM_URL=...] [LOG=run.lcm]: lcm-spy with the project's types, on the running stack's
+# private network (or a new one, replaying LOG); HRL_NETNS=host for the robot's network.
+.PHONY: spy
+spy: $(JAR)
+	LCM_URL='$(LCM_URL)' tools/spy.sh $(if $(LOG),--replay '$(LOG)' --loop)
