@@ -54,9 +54,10 @@ static void usage(FILE *out)
             "      --period S         refresh period of --watch (default 0.5)\n"
             "      --wait S           how long status listens before printing (default 1.5)\n"
             "      --stale S          age after which a channel is shown as stale (default 2)\n"
-            "      --repeat N         send a command N times with the same seq, 20 ms apart, for a\n"
-            "                         lossy network; receivers act once per (origin, seq)\n"
-            "                         (default 1)\n" HRL_CFG_USAGE
+            "      --repeat N         send the command N times with the same seq, 20 ms apart, for a\n"
+            "                         lossy network (default 1). Only for estop, stop, clear and\n"
+            "                         quit: the receivers do not drop repeats by (origin, seq), so\n"
+            "                         a repeated start or resume could start a second trial\n" HRL_CFG_USAGE
             "  -h, --help             this text\n"
             "Exit status: 0 sent or shown, 1 bad input or LCM unavailable, 2 status heard nothing.\n");
 }
@@ -381,6 +382,8 @@ int main(int argc, char **argv)
         hrl_die(prog, "unknown command '%s' (start, stop, estop, resume, clear, quit, status)",
                 command);
     if (watch && cmd) hrl_die(prog, "--watch goes with status only");
+    if (repeat > 1 && (cmd == HRL_OPERATOR_T_CMD_START || cmd == HRL_OPERATOR_T_CMD_RESUME || !cmd))
+        hrl_die(prog, "--repeat is for estop, stop, clear and quit only (see -h)");
 
     const char *url = hrl_lcm_url(lcm_cli, cfg_url);
     sender_t snd = {0};

@@ -17,6 +17,7 @@ check "unknown command: one-line error, status 1" one_line_error "unknown comman
 check "no command: one-line error" one_line_error "no command" "$CTL"
 check "--watch with a command is refused" one_line_error "status only" "$CTL" --watch start
 check "a bad --set is refused" one_line_error "nosuch" "$CTL" --set nosuch.key=1 status
+check "a repeated start is refused" one_line_error "repeat" "$CTL" --repeat 2 start
 check "a bad --period is refused" one_line_error "period" "$CTL" --period x status --watch
 
 # commands: recorded and decoded
