@@ -89,7 +89,7 @@ BIN_FILES   := $(addprefix $(B)/bin/,$(BINS))
 TEST_FILES  := $(addprefix $(B)/tests/,$(UNIT_TESTS))
 BENCH_FILES := $(addprefix $(B)/bench/,$(BENCHES))
 
-.PHONY: all bins unit-tests run-unit-tests test test-unit test-san test-integration bench run \
+.PHONY: all bins unit-tests run-unit-tests run-integration-tests test test-unit test-san test-integration bench run \
         clean install deps help paper
 all: bins $(JAR) unit-tests
 bins: $(BIN_FILES)
@@ -103,13 +103,22 @@ run-unit-tests: $(TEST_FILES)
 	@fail=0; for t in $(TEST_FILES); do \
 	  CK_FORK=yes CK_VERBOSITY=$${CK_VERBOSITY:-normal} $$t || fail=1; done; exit $$fail
 
+run-integration-tests:
+	@fail=0; for s in $(INTEGRATION_TESTS); do echo "== $$s"; scripts/netns-run.sh $$s || fail=1; done; exit $$fail
+
 test-unit: all
 	$(MAKE) --no-print-directory run-unit-tests
 test-san:
 	$(MAKE) --no-print-directory SAN=1 OPT=-O1 run-unit-tests
 test-integration: all
-	@fail=0; for s in $(INTEGRATION_TESTS); do echo "== $$s"; scripts/netns-run.sh $$s || fail=1; done; exit $$fail
-test: test-unit test-san test-integration
+	$(MAKE) --no-print-directory run-integration-tests
+# one after the other (make -j2 still compiles in parallel): the integration tests run real
+# processes and must not compete with the sanitizer build for the two cores
+test:
+	$(MAKE) --no-print-directory all
+	$(MAKE) --no-print-directory run-unit-tests
+	$(MAKE) --no-print-directory SAN=1 OPT=-O1 run-unit-tests
+	$(MAKE) --no-print-directory run-integration-tests
 	@echo "make test: all suites passed"
 
 bench: all $(BENCH_FILES)
