@@ -9,3 +9,7 @@ hrl-learner_DEPS := learnnode learn common lcmtypes
 BINS += hrl-planner
 hrl-planner_SRCS := learn/node/hrl_planner_main.c
 hrl-planner_DEPS := learnnode learn common lcmtypes
+
+UNIT_TESTS += test_nodes
+test_nodes_SRCS := tests/unit/test_nodes.c
+test_nodes_DEPS := learnnode learn common lcmtypes

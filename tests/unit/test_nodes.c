@@ -1,0 +1,422 @@
+/* Unit tests of the trial logic (learn/node/): the learner node's answers and events (waits for the
+ * sub-goal, reached, fall, time-out, stood, early states), the planner node's lifecycle (first
+ * sub-goal, the next one, the deferred goal update, the run's end, no revisits), and both
+ * checkpoints round-tripping. */
+#include <check.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "learn/node/learner_node.h"
+#include "learn/node/planner_node.h"
+
+#define D (3.14159265358979323846 / 180.0)
+
+static hrl_cfg_t *cfg;
+static hrl_learner_t ln;
+static hrl_learner_out_t lo;
+
+static void lsetup(void)
+{
+    cfg = hrl_cfg_new();
+    ck_assert_int_eq(hrl_learner_init(&ln, cfg, 3), 0);
+}
+static void lteardown(void)
+{
+    hrl_learner_free(&ln);
+    hrl_cfg_free(cfg);
+}
+
+static hrl_robot_state_t state(int32_t trial, int64_t tick, double t0, double t1, double t2)
+{
+    hrl_robot_state_t s;
+    memset(&s, 0, sizeof s);
+    s.trial = trial;
+    s.tick = tick;
+    s.theta[0] = t0 * D;
+    s.theta[1] = t1 * D;
+    s.theta[2] = t2 * D;
+    return s;
+}
+
+static void start(int32_t trial)
+{
+    hrl_trial_t t;
+    memset(&t, 0, sizeof t);
+    t.trial = trial;
+    t.phase = HRL_TRIAL_T_PHASE_START;
+    hrl_learner_on_trial(&ln, &t, &lo);
+}
+
+static void subgoal(int32_t trial, int32_t step, int cell, const double theta_deg[3], int is_final)
+{
+    hrl_subgoal_t sg;
+    memset(&sg, 0, sizeof sg);
+    sg.trial = trial;
+    sg.step = step;
+    sg.cell = cell;
+    sg.is_final = (int8_t)is_final;
+    double th[3] = {theta_deg[0] * D, theta_deg[1] * D, theta_deg[2] * D};
+    hrl_kin_posture(&ln.robot, th, sg.posture);
+    hrl_learner_on_subgoal(&ln, &sg, &lo);
+}
+
+START_TEST(learner_waits_for_its_subgoal)
+{
+    start(1);
+    hrl_robot_state_t s = state(1, 0, 90, 0, 0);
+    hrl_learner_on_state(&ln, &s, &lo);
+    ck_assert_int_eq(lo.has_output, 0); /* no sub-goal yet: the state waits */
+    const double goal[3] = {90, -50, 0};
+    subgoal(1, 0, 11, goal, 0);
+    ck_assert_int_eq(lo.has_output, 1);
+    ck_assert_int_eq(lo.output.tick, 0);
+    ck_assert_int_eq(lo.output.trial, 1);
+    ck_assert_int_eq(lo.output.active, 1);
+    ck_assert_double_eq_tol(lo.output.theta_hat[0], -50 * D, 1e-12);
+    ck_assert_double_eq_tol(lo.output.theta_hat[1], 0.0, 1e-12);
+    /* ticks between learner steps are not answered */
+    s = state(1, 5, 90, 0, 0);
+    hrl_learner_on_state(&ln, &s, &lo);
+    ck_assert_int_eq(lo.has_output + lo.has_event, 0);
+    s = state(1, 10, 90, -1, 0);
+    hrl_learner_on_state(&ln, &s, &lo);
+    ck_assert_int_eq(lo.has_output, 1);
+    ck_assert_int_eq(lo.output.tick, 10);
+    /* a sub-goal for another step or trial is refused */
+    subgoal(1, 3, 7, goal, 0);
+    ck_assert_int_eq(lo.has_output, 0);
+    ck_assert_int_eq(ln.rejected, 1);
+}
+END_TEST
+
+START_TEST(learner_reached_waits_then_answers_with_the_next_module)
+{
+    start(1);
+    const double goal[3] = {90, -50, 0};
+    subgoal(1, 0, 11, goal, 0);
+    hrl_robot_state_t s = state(1, 0, 90, 0, 0);
+    hrl_learner_on_state(&ln, &s, &lo);
+    /* within 10 deg of the sub-goal in (theta_m, theta1, theta2): 5 deg off in theta1 */
+    s = state(1, 10, 90, -45, 0);
+    hrl_learner_on_state(&ln, &s, &lo);
+    ck_assert_int_eq(lo.has_event, 1);
+    ck_assert_int_eq(lo.event.kind, HRL_LOWER_EVENT_T_KIND_REACHED);
+    ck_assert_int_eq(lo.event.step, 0);
+    ck_assert_int_eq(lo.has_output, 0); /* waits for the planner */
+    ck_assert_int_eq(lo.ended, 0);
+    const double next[3] = {90, -100, 0};
+    subgoal(1, 1, 7, next, 0);
+    ck_assert_int_eq(lo.has_output, 1);
+    ck_assert_int_eq(lo.output.tick, 10); /* the answer to the state that reached it */
+    ck_assert_int_eq(lo.output.step, 1);
+    ck_assert_double_eq_tol(lo.output.theta_hat[0], -100 * D, 1e-12);
+    ck_assert_int_eq(hrl_lower_modules(ln.lower), 2);
+}
+END_TEST
+
+START_TEST(learner_fall_after_leaving_the_ground)
+{
+    start(1);
+    const double goal[3] = {60, -100, 0};
+    subgoal(1, 0, 6, goal, 0);
+    hrl_robot_state_t s = state(1, 0, 90, 0, 0);
+    hrl_learner_on_state(&ln, &s, &lo);
+    /* lying: the head is on the ground, but it has never left it: no fall */
+    s = state(1, 10, 90, 0, 0);
+    hrl_learner_on_state(&ln, &s, &lo);
+    ck_assert_int_eq(lo.has_event, 0);
+    /* the trunk lifted 60 deg: the head is 0.35 m up */
+    s = state(1, 20, 90, -60, 0);
+    hrl_learner_on_state(&ln, &s, &lo);
+    ck_assert_int_eq(lo.has_event, 0);
+    /* and back on the ground */
+    s = state(1, 30, 90, 0, 0);
+    hrl_learner_on_state(&ln, &s, &lo);
+    ck_assert_int_eq(lo.has_event, 1);
+    ck_assert_int_eq(lo.event.kind, HRL_LOWER_EVENT_T_KIND_FALL);
+    ck_assert_int_eq(lo.ended, 1);
+    ck_assert_int_eq(lo.has_output, 0);
+    ck_assert(lo.event.perf_index > 0.0);
+    /* nothing more in this trial */
+    s = state(1, 40, 90, 0, 0);
+    hrl_learner_on_state(&ln, &s, &lo);
+    ck_assert_int_eq(lo.has_output + lo.has_event, 0);
+}
+END_TEST
+
+START_TEST(learner_timeout_at_2_T_plus_1)
+{
+    start(1);
+    const double goal[3] = {60, -100, 0};
+    subgoal(1, 0, 6, goal, 0);
+    int64_t tick;
+    for (tick = 0; tick <= 3000; tick += 10) {
+        hrl_robot_state_t s = state(1, tick, 90, 0, 0);
+        hrl_learner_on_state(&ln, &s, &lo);
+        if (lo.has_event) break;
+        ck_assert_int_eq(lo.has_output, 1);
+    }
+    ck_assert_int_eq(lo.event.kind, HRL_LOWER_EVENT_T_KIND_TIMEOUT);
+    ck_assert_int_eq(tick, 2000); /* T = 0 sub-goals reached: 2 (0 + 1) s */
+    ck_assert_int_eq(lo.ended, 1);
+}
+END_TEST
+
+START_TEST(learner_stood_after_holding_the_goal)
+{
+    start(2);
+    const double up[3] = {0, 0, 0};
+    subgoal(2, 0, 12, up, 1);
+    hrl_robot_state_t s = state(2, 0, 3, 0, 0); /* 3 deg from upright: reached at once */
+    hrl_learner_on_state(&ln, &s, &lo);
+    ck_assert_int_eq(lo.has_event, 1);
+    ck_assert_int_eq(lo.event.kind, HRL_LOWER_EVENT_T_KIND_REACHED);
+    subgoal(2, 1, 12, up, 1); /* the planner: hold it */
+    ck_assert_int_eq(ln.holding, 1);
+    ck_assert_int_eq(lo.has_output, 1);
+    int64_t tick;
+    for (tick = 10; tick <= 10000; tick += 10) {
+        s = state(2, tick, 1, 0, 0);
+        hrl_learner_on_state(&ln, &s, &lo);
+        if (lo.has_event) break;
+    }
+    ck_assert_int_eq(lo.event.kind, HRL_LOWER_EVENT_T_KIND_STOOD);
+    ck_assert_int_eq(tick, 4000); /* held 2 (T + 1) = 4 s with T = 1 */
+    ck_assert_int_eq(lo.ended, 1);
+    /* the success set the goal's remembered velocity */
+    double v[3];
+    ck_assert_int_eq(hrl_lower_thetadot_hat(ln.lower, 12, v), 1);
+}
+END_TEST
+
+START_TEST(learner_state_of_next_trial_before_its_start)
+{
+    start(1);
+    hrl_trial_t t;
+    memset(&t, 0, sizeof t);
+    t.trial = 1;
+    t.phase = HRL_TRIAL_T_PHASE_END;
+    hrl_learner_on_trial(&ln, &t, &lo);
+    hrl_robot_state_t s = state(2, 0, 90, 0, 0); /* from the sim, before TRIAL 2 reached us */
+    hrl_learner_on_state(&ln, &s, &lo);
+    ck_assert_int_eq(lo.has_output, 0);
+    start(2);
+    const double goal[3] = {90, -50, 0};
+    subgoal(2, 0, 11, goal, 0);
+    ck_assert_int_eq(lo.has_output, 1);
+    ck_assert_int_eq(lo.output.trial, 2);
+    ck_assert_int_eq(lo.output.tick, 0);
+}
+END_TEST
+
+static size_t save_to(hrl_learner_t *l, char **buf)
+{
+    size_t n;
+    FILE *f = open_memstream(buf, &n);
+    ck_assert_int_eq(hrl_learner_save(l, f), 0);
+    fclose(f);
+    return n;
+}
+
+START_TEST(learner_checkpoint_round_trip)
+{
+    start(1);
+    const double goal[3] = {60, -100, 0};
+    subgoal(1, 0, 6, goal, 0);
+    for (int64_t tick = 0; tick <= 500; tick += 10) {
+        hrl_robot_state_t s = state(1, tick, 90, -0.1 * tick, 0);
+        hrl_learner_on_state(&ln, &s, &lo);
+    }
+    char *a, *b;
+    size_t na = save_to(&ln, &a);
+    hrl_learner_t other;
+    hrl_cfg_t *c2 = hrl_cfg_new();
+    ck_assert_int_eq(hrl_learner_init(&other, c2, 99), 0);
+    FILE *f = fmemopen(a, na, "rb");
+    char err[256];
+    ck_assert_int_eq(hrl_learner_load(&other, f, err, sizeof err), 0);
+    fclose(f);
+    size_t nb = save_to(&other, &b);
+    ck_assert_uint_eq(na, nb);
+    ck_assert(memcmp(a, b, na) == 0);
+    /* a damaged byte is an error, not a learner */
+    a[na / 2] ^= 0x40;
+    f = fmemopen(a, na, "rb");
+    ck_assert_int_eq(hrl_learner_load(&other, f, err, sizeof err), -1);
+    fclose(f);
+    free(a);
+    free(b);
+    hrl_learner_free(&other);
+    hrl_cfg_free(c2);
+}
+END_TEST
+
+/* ---- planner ---------------------------------------------------------------------------------- */
+static hrl_planner_t pl;
+static hrl_planner_out_t po;
+
+static void psetup(void)
+{
+    cfg = hrl_cfg_new();
+    hrl_cfg_set(cfg, "run.max_trials=3");
+    ck_assert_int_eq(hrl_planner_init(&pl, cfg, 5), 0);
+}
+static void pteardown(void)
+{
+    hrl_planner_free(&pl);
+    hrl_cfg_free(cfg);
+}
+
+static void event(int kind, int32_t step, double head)
+{
+    hrl_lower_event_t e;
+    memset(&e, 0, sizeof e);
+    e.trial = pl.trial;
+    e.step = step;
+    e.kind = (int8_t)kind;
+    e.head_height = head;
+    e.t_trial = 1.0;
+    hrl_planner_on_event(&pl, &e, &po);
+}
+
+static int is_neighbour(int a, int b)
+{
+    double X[3], Y[3];
+    hrl_ql_posture(pl.ql, a, X);
+    hrl_ql_posture(pl.ql, b, Y);
+    const hrl_ql_params_t *p = hrl_ql_params(pl.ql);
+    int moved = 0;
+    for (int d = 0; d < 3; d++) {
+        double k = fabs(X[d] - Y[d]) / p->step[d];
+        if (k > 1.0 + 1e-9) return 0;
+        moved |= k > 0.5;
+    }
+    return moved;
+}
+
+START_TEST(planner_first_trial_and_subgoal)
+{
+    hrl_planner_begin(&pl, &po);
+    ck_assert_int_eq(po.has_start, 1);
+    ck_assert_int_eq(po.start.trial, 1);
+    ck_assert_double_eq_tol(po.start.start_theta[0], 90 * D, 1e-12);
+    ck_assert_int_eq(po.has_subgoal, 1);
+    ck_assert_int_eq(po.subgoal.step, 0);
+    ck_assert(is_neighbour(hrl_ql_start_cell(pl.ql), po.subgoal.cell));
+}
+END_TEST
+
+START_TEST(planner_reached_updates_Q_and_picks_the_next)
+{
+    hrl_planner_begin(&pl, &po);
+    int first = po.subgoal.cell, a = pl.action;
+    if (first == hrl_ql_goal_cell(pl.ql)) return; /* cannot be: the goal is 3 steps away */
+    event(HRL_LOWER_EVENT_T_KIND_REACHED, 0, 0.35);
+    /* first update of an all-zero table: Q = alpha_q R, R = 0.25 (Y/L + 1) */
+    double R = 0.25 * (0.35 / 0.70 + 1);
+    ck_assert_double_eq_tol(hrl_ql_Q(pl.ql, hrl_ql_start_cell(pl.ql), a), 0.1 * R, 1e-12);
+    ck_assert_int_eq(po.has_subgoal, 1);
+    ck_assert_int_eq(po.subgoal.step, 1);
+    ck_assert(is_neighbour(first, po.subgoal.cell));
+    ck_assert_int_eq(po.has_end, 0);
+}
+END_TEST
+
+START_TEST(planner_no_revisit_within_a_trial)
+{
+    hrl_planner_begin(&pl, &po);
+    unsigned char seen[64] = {0};
+    seen[hrl_ql_start_cell(pl.ql)] = 1;
+    for (int step = 0; step < 20 && po.has_subgoal; step++) {
+        int c = po.subgoal.cell;
+        if (c == hrl_ql_goal_cell(pl.ql)) break;
+        int fresh = 0;
+        for (int k = 0; k < hrl_ql_cells(pl.ql); k++) fresh |= !seen[k] && is_neighbour(pl.cell, k);
+        if (fresh) ck_assert_msg(!seen[c], "step %d revisits cell %d", step, c);
+        seen[c] = 1;
+        event(HRL_LOWER_EVENT_T_KIND_REACHED, step, 0.1);
+    }
+}
+END_TEST
+
+START_TEST(planner_success_and_the_end_of_the_run)
+{
+    hrl_planner_begin(&pl, &po);
+    event(HRL_LOWER_EVENT_T_KIND_STOOD, 0, 0.7);
+    ck_assert_int_eq(po.has_end, 1);
+    ck_assert_int_eq(po.end.result, HRL_TRIAL_T_RESULT_SUCCESS);
+    ck_assert_int_eq(po.end.successes, 1);
+    ck_assert_int_eq(po.has_start, 1);
+    ck_assert_int_eq(po.start.trial, 2);
+    event(HRL_LOWER_EVENT_T_KIND_FALL, 0, 0.0);
+    ck_assert_int_eq(po.end.result, HRL_TRIAL_T_RESULT_FALL);
+    event(HRL_LOWER_EVENT_T_KIND_TIMEOUT, 0, 0.0);
+    ck_assert_int_eq(po.end.result, HRL_TRIAL_T_RESULT_TIMEOUT);
+    ck_assert_int_eq(po.has_done, 1); /* max_trials = 3 */
+    ck_assert_int_eq(po.has_start, 0);
+    ck_assert_int_eq(hrl_ql_M(pl.ql, 0), 3);
+    /* a stale event after the end changes nothing */
+    event(HRL_LOWER_EVENT_T_KIND_STOOD, 0, 0.7);
+    ck_assert_int_eq(po.has_end + po.has_start + po.has_done, 0);
+}
+END_TEST
+
+START_TEST(planner_checkpoint_round_trip)
+{
+    hrl_planner_begin(&pl, &po);
+    event(HRL_LOWER_EVENT_T_KIND_REACHED, 0, 0.2);
+    event(HRL_LOWER_EVENT_T_KIND_FALL, 1, 0.0);
+    char *a, *b;
+    size_t na, nb;
+    FILE *f = open_memstream(&a, &na);
+    ck_assert_int_eq(hrl_planner_save(&pl, f), 0);
+    fclose(f);
+    hrl_planner_t other;
+    hrl_cfg_t *c2 = hrl_cfg_new();
+    ck_assert_int_eq(hrl_planner_init(&other, c2, 1), 0);
+    char err[256];
+    f = fmemopen(a, na, "rb");
+    ck_assert_int_eq(hrl_planner_load(&other, f, err, sizeof err), 0);
+    fclose(f);
+    ck_assert_int_eq(other.trial, pl.trial);
+    f = open_memstream(&b, &nb);
+    ck_assert_int_eq(hrl_planner_save(&other, f), 0);
+    fclose(f);
+    ck_assert_uint_eq(na, nb);
+    ck_assert(memcmp(a, b, na) == 0);
+    free(a);
+    free(b);
+    hrl_planner_free(&other);
+    hrl_cfg_free(c2);
+}
+END_TEST
+
+int main(void)
+{
+    Suite *s = suite_create("nodes");
+    TCase *l = tcase_create("learner");
+    tcase_add_checked_fixture(l, lsetup, lteardown);
+    tcase_set_timeout(l, 60);
+    tcase_add_test(l, learner_waits_for_its_subgoal);
+    tcase_add_test(l, learner_reached_waits_then_answers_with_the_next_module);
+    tcase_add_test(l, learner_fall_after_leaving_the_ground);
+    tcase_add_test(l, learner_timeout_at_2_T_plus_1);
+    tcase_add_test(l, learner_stood_after_holding_the_goal);
+    tcase_add_test(l, learner_state_of_next_trial_before_its_start);
+    tcase_add_test(l, learner_checkpoint_round_trip);
+    suite_add_tcase(s, l);
+    TCase *p = tcase_create("planner");
+    tcase_add_checked_fixture(p, psetup, pteardown);
+    tcase_add_test(p, planner_first_trial_and_subgoal);
+    tcase_add_test(p, planner_reached_updates_Q_and_picks_the_next);
+    tcase_add_test(p, planner_no_revisit_within_a_trial);
+    tcase_add_test(p, planner_success_and_the_end_of_the_run);
+    tcase_add_test(p, planner_checkpoint_round_trip);
+    suite_add_tcase(s, p);
+    SRunner *r = srunner_create(s);
+    srunner_run_all(r, CK_NORMAL);
+    int failed = srunner_ntests_failed(r);
+    srunner_free(r);
+    return failed ? 1 : 0;
+}
