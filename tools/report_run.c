@@ -113,6 +113,9 @@ static void add_subgoal(hrl_report_t *r, const hrl_subgoal_t *m)
     }
     hrl_report_subgoal_t *g = &t->sg[t->nsg++];
     g->tick = m->tick;
+    /* a later sub-goal follows the lower-level event that ended the one before; a planner that
+     * leaves the tick at 0 would otherwise draw every switch at the trial's start */
+    if (m->step > 0 && t->nev && g->tick < t->ev[t->nev - 1].tick) g->tick = t->ev[t->nev - 1].tick;
     g->step = m->step;
     g->cell = m->cell;
     memcpy(g->posture, m->posture, sizeof g->posture);

@@ -9,6 +9,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "hrl_lower_event_t.h"
 #include "hrl_operator_t.h"
 #include "hrl_robot_state_t.h"
 #include "hrl_subgoal_t.h"
@@ -169,6 +170,27 @@ START_TEST(test_last_success_is_kept)
     ck_assert_uint_eq(r.ntrials, 3);
     ck_assert_int_eq(r.trials[2].n_subgoals, 3);
     ck_assert_int_eq(r.count[HRL_MSG_ROBOT_STATE], 600);
+    hrl_report_free(&r);
+}
+END_TEST
+
+START_TEST(test_subgoal_switch_at_its_event)
+{
+    hrl_report_t r;
+    hrl_report_init(&r, 1);
+    hrl_report_add(&r, buf, enc_subgoal(1, 0, 0));
+    for (int k = 0; k < 100; k++) hrl_report_add(&r, buf, enc_state(1, k, 1.0));
+    hrl_lower_event_t ev;
+    memset(&ev, 0, sizeof ev);
+    ev.tick = 64;
+    ev.trial = 1;
+    ev.kind = HRL_LOWER_EVENT_T_KIND_REACHED;
+    hrl_report_add(&r, buf, hrl_lower_event_t_encode(buf, 0, sizeof buf, &ev));
+    hrl_report_add(&r, buf, enc_subgoal(1, 1, 0)); /* tick left at 0 by the sender */
+    const hrl_report_trace_t *k = hrl_report_finish(&r);
+    ck_assert_uint_eq(k->nsg, 2);
+    ck_assert_int_eq(k->sg[0].tick, 0);
+    ck_assert_int_eq(k->sg[1].tick, 64);
     hrl_report_free(&r);
 }
 END_TEST
@@ -409,6 +431,7 @@ int main(void)
     tcase_add_test(tc, test_csv_row_values);
     tcase_add_test(tc, test_last_success_is_kept);
     tcase_add_test(tc, test_asked_trial_and_fallback);
+    tcase_add_test(tc, test_subgoal_switch_at_its_event);
     tcase_add_test(tc, test_late_and_past_end_packets);
     tcase_add_test(tc, test_unknown_and_undecodable);
     tcase_add_test(tc, test_blocks);
