@@ -132,7 +132,7 @@ echo "Run folder: $out   (wall time ${wall} s)"
 [ -d "$out/report" ] && echo "  plots: $out/report/*.png"
 cat <<MSG
 Replay the log into lcm-spy:
-  scripts/netns-run.sh bash -c 'make spy & lcm-logplayer $out/log.lcm'
+  make spy LOG=$out/log.lcm
 or read it offline:  build/bin/hrl-report -i $out/log.lcm -o $out/report
 MSG
 exit $status

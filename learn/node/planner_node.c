@@ -57,6 +57,8 @@ void hrl_planner_free(hrl_planner_t *pl)
 static void make_subgoal(hrl_planner_t *pl, int cell, int action, int is_final, hrl_subgoal_t *sg)
 {
     memset(sg, 0, sizeof *sg);
+    sg->utime = pl->ev_utime;
+    sg->tick = pl->ev_tick;
     sg->trial = pl->trial;
     sg->step = pl->reached;
     sg->cell = cell;
@@ -73,6 +75,7 @@ static void start_trial(hrl_planner_t *pl, hrl_planner_out_t *out)
 {
     pl->trial++;
     pl->phase = HRL_PN_RUNNING;
+    pl->ev_tick = 0; /* the first sub-goal belongs to tick 0 */
     pl->reached = 0;
     pl->final_reached = 0;
     pl->n_cells = 0;
@@ -160,6 +163,8 @@ void hrl_planner_on_event(hrl_planner_t *pl, const hrl_lower_event_t *ev, hrl_pl
 {
     memset(out, 0, sizeof *out);
     if (pl->phase != HRL_PN_RUNNING || ev->trial != pl->trial) return;
+    pl->ev_utime = ev->utime;
+    pl->ev_tick = ev->tick;
     double L = hrl_robot_total_length(&pl->robot);
     switch (ev->kind) {
     case HRL_LOWER_EVENT_T_KIND_REACHED:

@@ -48,6 +48,7 @@ typedef struct {
     int n_cells;
     int32_t cells[HRL_PN_MAX_CELLS];
     int8_t last_result;
+    int64_t ev_utime, ev_tick; /* of the event being answered: stamped on the SUBGOAL */
     unsigned char visited[256]; /* cells visited in this trial (no_revisit) */
 } hrl_planner_t;
 
