@@ -48,7 +48,12 @@ typedef struct {
 static void simulate(hrl_sim_t *sim, const hrl_servo_params_t *sp, const double th_hat[2], ugen_t *g,
                      double T, run_t *r)
 {
-    static const double lying[3] = {90 * HRL_DEG, 0, 0}, zero[3] = {0, 0, 0};
+    static const double zero[3] = {0, 0, 0};
+    double lying[3] = {90 * HRL_DEG, 0, 0};
+    /* DIAG_START="theta0 theta1 theta2" (deg) starts elsewhere, e.g. upright, to test holding */
+    const char *env = getenv("DIAG_START");
+    if (env && sscanf(env, "%lf %lf %lf", &lying[0], &lying[1], &lying[2]) == 3)
+        for (int i = 0; i < 3; i++) lying[i] *= HRL_DEG;
     hrl_sim_reset(sim, lying, zero);
     for (int c = 0; c < 32; c++) r->min_d[c] = 1e9, r->t_reach[c] = -1;
     r->min_thm = 1e9, r->max_head = 0, r->t_fall = r->t_fall_c = -1;
