@@ -126,8 +126,8 @@ bench: all $(BENCH_FILES)
 	@for s in $(BENCH_SCRIPTS); do echo "== $$s"; scripts/netns-run.sh $$s || exit 1; done
 
 # make run: the paper's Section 3.1 over the whole LCM stack, stopped at 10 stand-ups or RUN_TRIALS
-# trials (the stack runs ~4x real time here: RUN_TRIALS=1000 is the paper's full run, ~15 min).
-RUN_TRIALS ?= 200
+# trials (the stack runs ~3-4x real time here: RUN_TRIALS=1000, the paper's full run, takes ~40 min).
+RUN_TRIALS ?= 100
 RUN_SEED ?= 1
 run:
 	@scripts/install-deps.sh
