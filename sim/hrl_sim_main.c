@@ -144,8 +144,10 @@ int main(int argc, char **argv)
     if (!a.lcm) hrl_die(PROG, "cannot open LCM at '%s'", url);
     hrl_joint_command_t_subscription_t *sc =
         hrl_joint_command_t_subscribe(a.lcm, "JOINT_COMMAND", on_command, &a);
-    /* a command queued behind a newer one is stale: keep only the newest */
-    hrl_joint_command_t_subscription_set_queue_capacity(sc, 1);
+    /* Not capacity 1: LCM drops the arriving message when the queue is full, so one foreign or
+     * undecodable message on JOINT_COMMAND would make the servo's real command be lost and the
+     * lockstep stall. Commands for another tick are rejected by the node, so queueing loses nothing. */
+    hrl_joint_command_t_subscription_set_queue_capacity(sc, 256);
     hrl_trial_t_subscribe(a.lcm, "TRIAL", on_trial, &a);
     hrl_operator_t_subscribe(a.lcm, "OPERATOR", on_operator, &a);
     hrl_proc_signals();
