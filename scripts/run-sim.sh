@@ -98,6 +98,12 @@ set +e
 wait -n "${pid[planner]}" "${pid[sim]}" "${pid[servo]}" "${pid[learner]}"
 rc=$?
 set -e
+# The others exit on TRIAL PHASE_DONE, which the planner publishes before it writes its summary and
+# ends: one of them ending with 0 first is the normal end too, if the planner follows with 0.
+if [ $rc -eq 0 ] && kill -0 "${pid[planner]}" 2>/dev/null; then
+  for _ in $(seq 50); do kill -0 "${pid[planner]}" 2>/dev/null || break; sleep 0.1; done
+  if ! kill -0 "${pid[planner]}" 2>/dev/null; then set +e; wait "${pid[planner]}"; rc=$?; set -e; fi
+fi
 first=""
 for p in planner sim servo learner; do
   if ! kill -0 "${pid[$p]}" 2>/dev/null; then first=$p; break; fi
