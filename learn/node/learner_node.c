@@ -135,6 +135,7 @@ void hrl_learner_on_trial(hrl_learner_t *ln, const hrl_trial_t *t, hrl_learner_o
         ln->perf = 0;
         ln->n_reached = 0;
         ln->has_pending = keep;
+        ln->last_tick = keep ? ln->pending.tick : -1;
         return;
     }
     if (t->trial != ln->trial) return;
@@ -329,13 +330,23 @@ void hrl_learner_on_state(hrl_learner_t *ln, const hrl_robot_state_t *st, hrl_le
         ln->rejected++;
         return;
     }
+    /* A second publisher or a duplicated packet must not give the learner an extra step (or a false
+     * fall) from an old state: within a trial only a newer tick is taken. */
+    int this_trial = st->trial == ln->trial &&
+                     (ln->phase == HRL_LN_RUNNING || ln->phase == HRL_LN_WAIT_SUBGOAL);
+    if (this_trial && st->tick <= ln->last_tick) {
+        ln->rejected++;
+        return;
+    }
     if (ln->phase == HRL_LN_RUNNING && st->trial == ln->trial) {
+        ln->last_tick = st->tick;
         observe(ln, st, out);
         return;
     }
     /* a state of this trial before its first sub-goal, or of the next trial before its start */
     if ((ln->phase == HRL_LN_WAIT_SUBGOAL && st->trial == ln->trial && ln->step == 0) ||
         st->trial > ln->trial) {
+        if (st->trial == ln->trial) ln->last_tick = st->tick;
         ln->pending = *st;
         ln->has_pending = 1;
     }

@@ -67,6 +67,7 @@ typedef struct {
     int n_reached;
     int cells[HRL_LN_MAX_REACHED];
     double thetadot[HRL_LN_MAX_REACHED][3];
+    int64_t last_tick;  /* of the last state of this trial taken: older or repeated ticks are rejected */
     hrl_robot_state_t pending; /* a state that waits for the planner's answer */
     int has_pending;
 
