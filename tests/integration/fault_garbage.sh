@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Garbage on every LCM channel against the running lockstep stack (wrong types, truncated payloads,
+# random bytes, NaN/Inf and huge fields, stale ticks, a second JOINT_COMMAND/ACTOR_OUTPUT publisher):
+# the stack must finish its run or stop safely, count what it rejected, and no JOINT_COMMAND of the
+# servo may ever carry a non-finite torque or |tau| > 24 N m. Inside scripts/netns-run.sh.
+set -euo pipefail
+here=$(cd "$(dirname "$0")/../.." && pwd)
+trials=${TRIALS:-8}
+gs=${GARBAGE_S:-8}
+rate=${RATE:-2000}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+tool=$here/build/tests/fault_garbage
+[ -x "$tool" ] || { echo "FAIL: $tool missing (make unit-tests)"; exit 1; }
+"$tool" --watch 600 --garbage "$gs" --rate "$rate" >"$work/watch.out" 2>"$work/watch.err" &
+wpid=$!
+set +e
+timeout 300 "$here/scripts/run-sim.sh" -s 3 -o "$work/run" --set run.max_trials="$trials" --no-report \
+  >"$work/stack.out" 2>&1
+rc=$?
+set -e
+sleep 0.5
+kill -TERM $wpid 2>/dev/null || true
+set +e; wait $wpid; wrc=$?; set -e
+line=$(cat "$work/watch.out")
+echo "stack exit $rc; $line"
+get() { sed -n "s/.* $1=\([0-9]*\).*/\1/p" <<<" $line"; }
+fail=0
+[ $rc -eq 124 ] && { echo "FAIL: the stack hung (timeout)"; tail -n 5 "$work/stack.out"; fail=1; }
+[ $rc -ne 0 ] && [ $rc -ne 124 ] && { echo "NOTE: the stack stopped with exit $rc:"; tail -n 3 "$work/stack.out"; }
+[ $wrc -eq 2 ] && { echo "FAIL: a servo JOINT_COMMAND was non-finite or beyond 24 N m:"; head -n 5 "$work/watch.err"; fail=1; }
+[ $wrc -ne 0 ] && [ $wrc -ne 2 ] && { echo "FAIL: the watcher failed (exit $wrc)"; cat "$work/watch.err"; fail=1; }
+[ "$(get sent)" -gt 1000 ] || { echo "FAIL: too little garbage sent"; fail=1; }
+[ "$(get commands)" -gt 1000 ] || { echo "FAIL: the watcher saw too few commands"; fail=1; }
+[ "$(get servo_rejected)" -gt 0 ] || { echo "FAIL: the servo rejected nothing"; fail=1; }
+[ "$(get sim_rejected)" -gt 0 ] || { echo "FAIL: the sim rejected nothing"; fail=1; }
+for p in sim servo learner planner; do
+  grep -qi "sanitizer\|segmentation\|core dumped" "$work/run/$p.log" 2>/dev/null && { echo "FAIL: hrl-$p crashed"; fail=1; }
+done
+n=$(($(wc -l <"$work/run/trials.csv") - 1))
+echo "trials completed: $n of $trials"
+[ $fail -eq 0 ] && echo "1 passed, 0 failed" || echo "0 passed, 1 failed"
+exit $fail
