@@ -23,6 +23,25 @@ const char *hrl_can_wd_name(int w)
     return w >= 0 && w < 4 ? n[w] : "?";
 }
 
+const char *hrl_can_fault_name(int c)
+{
+    static const char *const n[] = {"none", "a motor went silent", "a motor error code",
+                                    "motor over-temperature", "the pitch sensor went silent", "bus-off"};
+    return c >= 0 && c < (int)(sizeof n / sizeof n[0]) ? n[c] : "?";
+}
+
+/* Timeouts count time, not tick calls: a driver that stalled and then runs its late periods back to
+ * back must neither fire the watchdog early nor call a motor silent that had no chance to answer. */
+static bool elapsed(const hrl_can_t *d, int64_t since_us, int64_t periods)
+{
+    return d->now - since_us >= periods * d->c.period_us;
+}
+
+static void clock_to(hrl_can_t *d, int64_t now_us)
+{
+    if (now_us > d->now) d->now = now_us;
+}
+
 /* ---- transmit queue ---------------------------------------------------------------------------- */
 
 static void push(hrl_can_t *d, int id, const uint8_t data[8])
@@ -62,7 +81,7 @@ static void ask(hrl_can_t *d, int j)
     m->fresh = false; /* a set is complete when every motor answered its latest request */
     if (!m->pending) {
         m->pending = true;
-        m->pending_since = d->period;
+        m->pending_since = d->now;
     }
     m->asked++;
 }
@@ -145,7 +164,7 @@ static void enter_motor_mode(hrl_can_t *d)
     d->state = ST(RUNNING);
     d->wd = WD(ZERO);
     d->first_cmd_seen = false;
-    d->safe_since = d->period;
+    d->safe_since = d->now;
 }
 
 /* Starts the zero -> damp -> disabled sequence now (e-stop, faults) with `state` shown; a sequence
@@ -157,7 +176,7 @@ static void go_safe(hrl_can_t *d, int8_t state)
     if (d->wd == WD(DISABLED)) return;
     if (d->wd == WD(OK) || was_waiting) {
         d->wd = WD(ZERO);
-        d->safe_since = d->period;
+        d->safe_since = d->now;
         send_all_zero(d);
     }
 }
@@ -173,6 +192,8 @@ void hrl_can_init(hrl_can_t *d, const hrl_can_cfg_t *c, int64_t now_us)
 {
     memset(d, 0, sizeof *d);
     d->c = *c;
+    d->now = now_us;
+    d->pitch_us = now_us;
     d->last_cmd_tick = -1;
     d->last_cmd_us = now_us;
     d->out.theta[0] = NAN;
@@ -258,7 +279,7 @@ static void on_pitch(hrl_can_t *d, const struct can_frame *f)
     }
     double k = p->deg ? M_PI / 180.0 : 1.0;
     double pitch = hrl_can_signal_decode(&p->pitch, f->data) * k;
-    double dt = (double)(d->period - d->pitch_period) * d->c.period_us * 1e-6;
+    double dt = (double)(d->now - d->pitch_us) * 1e-6;
     if (p->rate.length > 0)
         d->pitch_rate = hrl_can_signal_decode(&p->rate, f->data) * k;
     else if (d->have_pitch_prev && dt > 0)
@@ -269,7 +290,7 @@ static void on_pitch(hrl_can_t *d, const struct can_frame *f)
     d->have_pitch_prev = true;
     d->pitch = pitch;
     d->pitch_seen = true;
-    d->pitch_period = d->period;
+    d->pitch_us = d->now;
 }
 
 static void on_error_frame(hrl_can_t *d, const struct can_frame *f)
@@ -289,6 +310,7 @@ static void on_error_frame(hrl_can_t *d, const struct can_frame *f)
 
 void hrl_can_on_frame(hrl_can_t *d, const struct can_frame *f, int64_t now_us)
 {
+    clock_to(d, now_us);
     d->frames_rx++;
     if (f->can_id & CAN_ERR_FLAG) {
         on_error_frame(d, f);
@@ -322,6 +344,7 @@ static double clamp(double x, double lo, double hi) { return x < lo ? lo : x > h
 
 int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *c, int64_t now_us)
 {
+    clock_to(d, now_us);
     /* Fresh means: answers one of the last cmd_window states this driver published, is newer than
      * the last command taken, and belongs to the current trial or a later one. A second publisher
      * answering the same states is a duplicate and loses to the first. */
@@ -336,7 +359,6 @@ int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *c, int64_t now_u
         return 0;
     }
     d->last_cmd_tick = c->tick;
-    d->last_cmd_period = d->period;
     d->last_cmd_us = now_us;
     d->trial = c->trial;
     d->first_cmd_seen = true;
@@ -354,7 +376,7 @@ int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *c, int64_t now_u
 
 void hrl_can_on_operator(hrl_can_t *d, const hrl_operator_t *op, int64_t now_us)
 {
-    (void)now_us;
+    clock_to(d, now_us);
     if (op->command == HRL_OPERATOR_T_CMD_ESTOP) {
         d->estop = true;
         /* a fault keeps its name (CLEAR must re-probe); start-up and bus-off check the flag later */
@@ -373,7 +395,7 @@ void hrl_can_on_operator(hrl_can_t *d, const hrl_operator_t *op, int64_t now_us)
             d->state = ST(RUNNING);
             d->first_cmd_seen = false; /* zero torque until the servo answers again */
             d->wd = WD(ZERO);
-            d->safe_since = d->period;
+            d->safe_since = d->now;
         }
     }
 }
@@ -403,23 +425,23 @@ static void tick(hrl_can_t *d, bool sent)
 
     /* faults first: they start the safe sequence whatever else holds */
     for (int j = 0; j < HRL_CAN_MOTORS; j++)
-        if (d->m[j].pending && d->period - d->m[j].pending_since >= d->c.reply_timeout_periods)
+        if (d->m[j].pending && elapsed(d, d->m[j].pending_since, d->c.reply_timeout_periods))
             fault(d, HRL_CAN_FAULT_SILENT);
-    if (d->wd != WD(DISABLED) && d->period - d->pitch_period >= d->c.pitch.timeout_periods)
+    if (d->wd != WD(DISABLED) && elapsed(d, d->pitch_us, d->c.pitch.timeout_periods))
         fault(d, HRL_CAN_FAULT_PITCH);
 
     int64_t zero = d->c.wd_zero_periods, damp = d->c.wd_damp_periods, off = d->c.wd_disable_periods;
-    if (d->state == ST(RUNNING) && d->wd == WD(OK) && d->period - d->last_cmd_period >= zero) {
+    if (d->state == ST(RUNNING) && d->wd == WD(OK) && elapsed(d, d->last_cmd_us, zero)) {
         d->wd = WD(ZERO);
-        d->safe_since = d->period;
+        d->safe_since = d->now;
     }
     /* before the first command after motor mode, zero torque holds (it also polls the state) */
     bool waiting = d->state == ST(RUNNING) && !d->first_cmd_seen;
-    if (!waiting && d->wd == WD(ZERO) && d->period - d->safe_since >= damp) {
+    if (!waiting && d->wd == WD(ZERO) && elapsed(d, d->safe_since, damp)) {
         d->wd = WD(DAMP);
-        d->safe_since = d->period;
+        d->safe_since = d->now;
     }
-    if (d->wd == WD(DAMP) && d->period - d->safe_since >= off) {
+    if (d->wd == WD(DAMP) && elapsed(d, d->safe_since, off)) {
         d->wd = WD(DISABLED);
         send_all_special(d, HRL_MIT_EXIT);
         clear_pending(d); /* nothing is asked of a disabled motor; its answers to FD still count */
@@ -431,14 +453,14 @@ static void tick(hrl_can_t *d, bool sent)
      * reply timeout's to judge) */
     if (sent || d->sent_this_period) return;
     for (int j = 0; j < HRL_CAN_MOTORS; j++)
-        if (d->m[j].pending && d->period - d->m[j].pending_since < d->c.reply_timeout_periods) return;
+        if (d->m[j].pending && !elapsed(d, d->m[j].pending_since, d->c.reply_timeout_periods)) return;
     if (d->wd == WD(ZERO)) send_all_zero(d);
     else if (d->wd == WD(DAMP)) send_all_damp(d);
 }
 
 void hrl_can_tick(hrl_can_t *d, int64_t now_us)
 {
-    (void)now_us;
+    clock_to(d, now_us);
     d->period++;
     bool sent = d->sent_this_period;
     d->sent_this_period = false;
@@ -467,7 +489,7 @@ void hrl_can_status(const hrl_can_t *d, hrl_can_status_t *s, int64_t now_us)
     s->bus_off_count = d->bus_off_count;
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         const hrl_can_motor_t *m = &d->m[j];
-        bool late = m->pending && d->period - m->pending_since >= d->c.reply_timeout_periods;
+        bool late = m->pending && now_us - m->pending_since >= (int64_t)d->c.reply_timeout_periods * d->c.period_us;
         s->motor_ok[j] = m->answered && !late && m->error == 0;
         s->motor_error[j] = (int8_t)m->error;
         s->motor_temp[j] = m->temp_c;

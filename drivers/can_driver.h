@@ -75,7 +75,7 @@ typedef struct {
     bool answered;   /* since the last start-up began */
     bool fresh;      /* replied since the last published state */
     bool pending;    /* asked and not yet answered */
-    int64_t pending_since;  /* period of the oldest unanswered request */
+    int64_t pending_since;  /* us, time of the oldest unanswered request */
     int asked;       /* requests since the last reply: the reply covers that many periods */
     hrl_mit_unwrap_t uw;
     bool have_pos;
@@ -88,8 +88,9 @@ typedef struct {
     hrl_can_cfg_t c;
     int8_t state;    /* HRL_CAN_STATUS_T_STATE_* */
     int8_t wd;       /* HRL_CAN_STATUS_T_WD_* */
-    int64_t period;  /* periods since init */
-    int64_t safe_since;   /* period the current safe sequence (zero/damp/disable) began */
+    int64_t period;  /* tick calls since init (the start-up probes' rhythm) */
+    int64_t now;     /* us, the latest time any input carried (monotonic in hrl-can) */
+    int64_t safe_since;   /* us, when the current safe sequence (zero/damp/disable) began */
     bool first_cmd_seen;  /* since motor mode was entered */
     bool estop;
     bool shutting_down;
@@ -98,13 +99,13 @@ typedef struct {
 
     hrl_can_motor_t m[HRL_CAN_MOTORS];
     bool pitch_seen;
-    int64_t pitch_period;
+    int64_t pitch_us;     /* time of the last pitch frame */
     double pitch, pitch_rate, pitch_prev;
     bool have_pitch_prev;
     int pitch_since_state;
 
     /* commands */
-    int64_t last_cmd_period, last_cmd_us;
+    int64_t last_cmd_us;
     int64_t last_cmd_tick;
     int32_t trial;
     int64_t tick;    /* ticks of published states: the next state has tick + 1 */
@@ -131,7 +132,8 @@ void hrl_can_on_frame(hrl_can_t *d, const struct can_frame *f, int64_t now_us);
  * NaN/Inf, or not running). */
 int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *cmd, int64_t now_us);
 void hrl_can_on_operator(hrl_can_t *d, const hrl_operator_t *op, int64_t now_us);
-/* The period clock: call once per period. Watchdog, start-up probes, reply and pitch timeouts. */
+/* The period clock: call once per period. Watchdog, start-up probes, reply and pitch timeouts; the
+ * timeouts compare times (n periods = n * period_us), so a late call does not shorten them. */
 void hrl_can_tick(hrl_can_t *d, int64_t now_us);
 /* Queues zero torque then exit motor mode for every motor; further commands are rejected. */
 void hrl_can_shutdown(hrl_can_t *d);
@@ -146,5 +148,6 @@ void hrl_can_status(const hrl_can_t *d, hrl_can_status_t *s, int64_t now_us);
 
 const char *hrl_can_state_name(int state);
 const char *hrl_can_wd_name(int wd);
+const char *hrl_can_fault_name(int cause);
 
 #endif

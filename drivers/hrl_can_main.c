@@ -215,8 +215,9 @@ int main(int argc, char **argv)
         now = hrl_now_us();
         if (a->d.state != last_state || a->d.wd != last_wd) {
             if (verbose)
-                fprintf(stderr, "%s: %s, watchdog %s\n", PROG, hrl_can_state_name(a->d.state),
-                        hrl_can_wd_name(a->d.wd));
+                fprintf(stderr, "%s: %s, watchdog %s%s%s\n", PROG, hrl_can_state_name(a->d.state),
+                        hrl_can_wd_name(a->d.wd), a->d.state == HRL_CAN_STATUS_T_STATE_FAULT ? ": " : "",
+                        a->d.state == HRL_CAN_STATUS_T_STATE_FAULT ? hrl_can_fault_name(a->d.fault_cause) : "");
             last_state = a->d.state;
             last_wd = a->d.wd;
             publish_status(a, now);
@@ -250,8 +251,9 @@ int main(int argc, char **argv)
         if (now >= next) {
             hrl_can_tick(&a->d, now);
             next += period;
-            /* far behind (the process was stopped): keep the phase, do not burst through periods */
-            if (now - next > 10 * period) next = now + period;
+            /* late by a whole period or more: skip the missed ones rather than burst through them
+             * (the driver's timeouts count time, so nothing is lost) */
+            if (next <= now) next = now + period;
         }
     }
 

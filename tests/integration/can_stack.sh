@@ -19,15 +19,16 @@ build/bin/hrl-vrobot -c config/vrobot.ini -i "$bus" "${rig[@]}" --truth VROBOT_T
 vr=$!; pids+=($vr)
 for _ in $(seq 50); do [ -S "$tmp/bus.sock" ] && break; sleep 0.1; done
 lcm-logger -q "$tmp/session.lcm" & lg=$!; pids+=($lg)
-build/bin/hrl-can -c config/can.ini -i "$bus" -v >"$tmp/can.out" 2>"$tmp/can.err" &
+# a shared 2-core machine stalls a process for tens of ms at times: silence means 100 ms here
+build/bin/hrl-can -c config/can.ini -i "$bus" --set can.reply_timeout_periods=100 \
+  --set pitch.timeout_periods=100 -v >"$tmp/can.out" 2>"$tmp/can.err" &
 cn=$!; pids+=($cn)
 sleep 0.5
 build/bin/hrl-servo -c config/servo.ini --mode clocked >"$tmp/servo.out" 2>"$tmp/servo.err" &
 sv=$!; pids+=($sv)
-build/tests/can_vmtool posture --hip -20 --knee 10 2>"$tmp/posture.err" &
-po=$!; pids+=($po)
-sleep 4
-kill $sv $po; wait $sv $po || true
+# the hold: 4000 states (4 s simulated), 30 s of wall time at most
+timeout 30 build/tests/can_vmtool posture --hip -20 --knee 10 --until-states 4000 2>"$tmp/posture.err" || true
+kill $sv; wait $sv || true
 sleep 1.5   # wd_zero 5 + wd_damp 50 + wd_disable 1000 periods
 kill $cn; crc=0; wait $cn || crc=$?
 sleep 0.2; kill $lg $vr; wait $lg $vr 2>/dev/null || true

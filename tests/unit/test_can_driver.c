@@ -412,6 +412,30 @@ START_TEST(watchdog_recovers_on_a_fresh_command)
 }
 END_TEST
 
+START_TEST(late_ticks_do_not_shorten_timeouts)
+{
+    start_running(R);
+    run_commanded(R, 10, 2.0, 2.0);
+    /* the process stalled: its late periods run back to back at one instant */
+    R->now += R->c.period_us;
+    for (int i = 0; i < 3 * R->c.wd_zero_periods; i++) hrl_can_tick(&R->d, R->now);
+    pump(R);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_OK);
+    /* a robot that has not answered yet is not flooded with polls, nor called silent early */
+    R->v.m[0].silent = R->v.m[1].silent = true;
+    periods(R, R->c.wd_zero_periods);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_ZERO);
+    int64_t tx = R->d.frames_tx;
+    R->now += R->c.period_us;
+    for (int i = 0; i < 3 * R->c.reply_timeout_periods; i++) hrl_can_tick(&R->d, R->now);
+    pump(R);
+    ck_assert_int_le(R->d.frames_tx - tx, 2);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    periods(R, R->c.reply_timeout_periods);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+}
+END_TEST
+
 START_TEST(estop_goes_straight_to_zero)
 {
     start_running(R);
@@ -708,7 +732,8 @@ int main(void)
         T(nonfinite_and_bad_mode_rejected), T(state_matches_the_robot),
         T(rates_follow_a_constant_velocity), T(position_tracks_turns),
         T(foreign_stale_and_duplicate_commands_rejected), T(watchdog_zero_damp_disable),
-        T(watchdog_recovers_on_a_fresh_command), T(estop_goes_straight_to_zero),
+        T(watchdog_recovers_on_a_fresh_command), T(late_ticks_do_not_shorten_timeouts),
+        T(estop_goes_straight_to_zero),
         T(estop_during_startup_holds_motor_mode), T(silent_motor_is_a_fault),
         T(motor_error_code_is_a_fault), T(over_temperature_is_a_fault),
         T(pitch_sensor_loss_is_a_fault), T(error_frames_bus_off_and_restart), T(bad_frames_counted),

@@ -6,7 +6,8 @@
 # zero -> damp -> disabled, hrl-can stopped with SIGTERM. The guest writes its logs as a tar onto a
 # raw disk; this script unpacks them, checks them and prints the figures.
 # Leaves build/can-vm-candump.log and build/can-vm-session.lcm (and build/can-vm-console.log).
-# Skips (exit 0) when the kernel package cannot be had, unless HRL_REQUIRE_VM=1.
+# HRL_VM_HOLD: states (simulated ms) the posture is held, 2500; HRL_VM_PERIOD_US: the stack's period in
+# the VM, 4000. Skips (exit 0) when the kernel package cannot be had, unless HRL_REQUIRE_VM=1.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 vm=build/vm
@@ -28,7 +29,7 @@ echo "can_vm: booting $(basename "$kernel") under TCG"
 t0=$(date +%s.%N)
 timeout 240 qemu-system-x86_64 -machine q35,accel=tcg -cpu max -smp 2 -m 1024 -nographic -no-reboot \
   -kernel "$kernel" -initrd "$work/initramfs.gz" \
-  -append "console=ttyS0 panic=-1 quiet loglevel=3 hrl_hold=${HRL_VM_HOLD:-8} hrl_period_us=${HRL_VM_PERIOD_US:-4000}" \
+  -append "console=ttyS0 panic=-1 quiet loglevel=3 hrl_hold=${HRL_VM_HOLD:-2500} hrl_period_us=${HRL_VM_PERIOD_US:-4000}" \
   -drive "file=$work/out.img,format=raw,if=virtio" </dev/null >"$work/console.log" 2>&1 &
 qpid=$!
 qrc=0; wait $qpid || qrc=$?; qpid=

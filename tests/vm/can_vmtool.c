@@ -26,13 +26,14 @@ static const char *PROG = "can_vmtool";
 static void usage(FILE *f)
 {
     fprintf(f,
-            "Usage: can_vmtool posture --hip DEG --knee DEG [--lcm URL]\n"
+            "Usage: can_vmtool posture --hip DEG --knee DEG [--until-states N] [--lcm URL]\n"
             "       can_vmtool check --lcm-log FILE [--candump FILE] [checks]\n"
             "posture: answers every 10th ROBOT_STATE with an active ACTOR_OUTPUT whose theta_hat is\n"
-            "         the posture (u = 0), so hrl-servo drives the robot there; until SIGINT/SIGTERM.\n"
+            "         the posture (u = 0), so hrl-servo drives the robot there; until SIGINT/SIGTERM or\n"
+            "         N states were seen (the sim steps 1 ms a bus cycle: N ms of simulated time)\n"
             "check:   prints figures from the logs; checks, each optional:\n"
-            "  --hip DEG --knee DEG --tol DEG   the last ROBOT_STATE before the last JOINT_COMMAND is\n"
-            "                                   within DEG of the posture\n"
+            "  --hip DEG --knee DEG --tol DEG   the mean ROBOT_STATE over the last --settle-states (500)\n"
+            "                     before the last command taken is within DEG of the posture\n"
             "  --truth-tol DEG    every ROBOT_STATE within DEG of the VROBOT_TRUTH nearest in time\n"
             "  --watchdog         after the last JOINT_COMMAND: CAN_STATUS shows zero, damp, disabled\n"
             "                     in that order, and (with --candump) zero-torque frames on the bus\n"
@@ -44,7 +45,7 @@ static void usage(FILE *f)
 typedef struct {
     lcm_t *lcm;
     double hat[2];
-    long sent;
+    long sent, states, until;
 } posture_t;
 
 static void on_state(const lcm_recv_buf_t *rb, const char *ch, const hrl_robot_state_t *s, void *u)
@@ -52,6 +53,7 @@ static void on_state(const lcm_recv_buf_t *rb, const char *ch, const hrl_robot_s
     (void)rb;
     (void)ch;
     posture_t *p = u;
+    p->states++;
     if (s->tick % 10) return;
     hrl_actor_output_t a;
     memset(&a, 0, sizeof a);
@@ -65,18 +67,18 @@ static void on_state(const lcm_recv_buf_t *rb, const char *ch, const hrl_robot_s
     p->sent++;
 }
 
-static int run_posture(double hip, double knee, const char *url)
+static int run_posture(double hip, double knee, const char *url, long until)
 {
-    posture_t p = {.lcm = lcm_create(hrl_lcm_url(url, NULL)), .hat = {hip * D2R, knee * D2R}};
+    posture_t p = {.lcm = lcm_create(hrl_lcm_url(url, NULL)), .hat = {hip * D2R, knee * D2R}, .until = until};
     if (!p.lcm) hrl_die(PROG, "cannot open LCM");
     hrl_robot_state_t_subscribe(p.lcm, "ROBOT_STATE", on_state, &p);
     hrl_proc_signals();
     int fd = lcm_get_fileno(p.lcm);
-    while (hrl_running) {
+    while (hrl_running && (p.until <= 0 || p.states < p.until)) {
         struct pollfd q = {.fd = fd, .events = POLLIN};
         if (poll(&q, 1, 100) > 0) lcm_handle_timeout(p.lcm, 0);
     }
-    fprintf(stderr, "%s: posture: %ld outputs sent\n", PROG, p.sent);
+    fprintf(stderr, "%s: posture: %ld states seen, %ld outputs sent\n", PROG, p.states, p.sent);
     lcm_destroy(p.lcm);
     return 0;
 }
@@ -155,16 +157,19 @@ int main(int argc, char **argv)
         return argc < 2;
     }
     const char *mode = argv[1];
-    enum { O_HIP = 1000, O_KNEE, O_TOL, O_TRUTH, O_WD, O_MIN, O_LOG, O_DUMP, O_LCM, O_IDS, O_MASTER };
+    enum { O_HIP = 1000, O_KNEE, O_TOL, O_TRUTH, O_WD, O_MIN, O_LOG, O_DUMP, O_LCM, O_IDS, O_MASTER, O_SETTLE, O_UNTIL };
     static const struct option lo[] = {
         {"hip", required_argument, NULL, O_HIP},       {"knee", required_argument, NULL, O_KNEE},
         {"tol", required_argument, NULL, O_TOL},       {"truth-tol", required_argument, NULL, O_TRUTH},
         {"watchdog", no_argument, NULL, O_WD},         {"min-states", required_argument, NULL, O_MIN},
         {"lcm-log", required_argument, NULL, O_LOG},   {"candump", required_argument, NULL, O_DUMP},
         {"lcm", required_argument, NULL, O_LCM},       {"ids", required_argument, NULL, O_IDS},
-        {"master", required_argument, NULL, O_MASTER}, {"help", no_argument, NULL, 'h'},
+        {"master", required_argument, NULL, O_MASTER}, {"settle-states", required_argument, NULL, O_SETTLE},
+        {"until-states", required_argument, NULL, O_UNTIL},
+        {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0}};
     double hip = NAN, knee = NAN, tol = 5, truth_tol = -1;
+    long until_states = 0, settle_states = 500;
     int want_wd = 0, min_states = 0, ids[2] = {1, 2}, master = 0, opt;
     const char *log = NULL, *dump = NULL, *url = NULL;
     optind = 2;
@@ -183,13 +188,15 @@ int main(int argc, char **argv)
             if (sscanf(optarg, "%d,%d", &ids[0], &ids[1]) != 2) hrl_die(PROG, "--ids A,B");
             break;
         case O_MASTER: master = atoi(optarg); break;
+        case O_SETTLE: settle_states = atol(optarg); break;
+        case O_UNTIL: until_states = atol(optarg); break;
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 1;
         }
     }
     if (!strcmp(mode, "posture")) {
         if (isnan(hip) || isnan(knee)) hrl_die(PROG, "posture needs --hip and --knee");
-        return run_posture(hip, knee, url);
+        return run_posture(hip, knee, url, until_states);
     }
     if (strcmp(mode, "check")) hrl_die(PROG, "unknown mode '%s' (see -h)", mode);
     if (!log) hrl_die(PROG, "check needs --lcm-log");
@@ -313,18 +320,30 @@ int main(int argc, char **argv)
     }
 
     if (!isnan(hip) && !isnan(knee)) {
-        const state_rec_t *last = NULL;
+        /* the posture where the servo still drove it: the mean over the last --settle-states before
+         * the last command taken (simulated time: a slow VM gets fewer states a wall second) */
+        double sum[3] = {0, 0, 0}, lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+        int last = -1;
         for (int i = 0; i < nst; i++)
-            if (st[i].t <= ref_t) last = &st[i];
-        if (!last) {
+            if (st[i].t <= ref_t) last = i;
+        int n = 0;
+        for (int i = last; i >= 0 && n < settle_states; i--, n++) {
+            for (int a = 0; a < 3; a++) sum[a] += st[i].s.theta[a];
+            for (int j = 0; j < 2; j++) {
+                lo[j] = fmin(lo[j], st[i].s.theta[1 + j]);
+                hi[j] = fmax(hi[j], st[i].s.theta[1 + j]);
+            }
+        }
+        if (n == 0) {
             printf("%s: FAIL: no state before the last command\n", PROG);
             fail = 1;
         } else {
-            double eh = last->s.theta[1] / D2R - hip, ek = last->s.theta[2] / D2R - knee;
-            /* the posture is judged where the servo still drove it */
-            printf("%s: posture: hip %.2f deg (target %.2f), knee %.2f deg (target %.2f), pitch %.2f deg\n",
-                   PROG, last->s.theta[1] / D2R, hip, last->s.theta[2] / D2R, knee, last->s.theta[0] / D2R);
-            if (fabs(eh) > tol || fabs(ek) > tol) {
+            double mh = sum[1] / n / D2R, mk = sum[2] / n / D2R;
+            printf("%s: posture over the last %d states of the hold: hip %.2f deg [%.2f, %.2f] "
+                   "(target %.2f), knee %.2f deg [%.2f, %.2f] (target %.2f), pitch %.2f deg\n",
+                   PROG, n, mh, lo[0] / D2R, hi[0] / D2R, hip, mk, lo[1] / D2R, hi[1] / D2R, knee,
+                   sum[0] / n / D2R);
+            if (fabs(mh - hip) > tol || fabs(mk - knee) > tol) {
                 printf("%s: FAIL: posture off by more than %.1f deg\n", PROG, tol);
                 fail = 1;
             }

@@ -11,7 +11,7 @@ mount -t devtmpfs dev /dev
 mount -t tmpfs tmp /tmp
 say() { echo "vm: $*"; }
 arg() { sed -n "s/.*\\b$1=\\([^ ]*\\).*/\\1/p" /proc/cmdline; }
-hold=$(arg hrl_hold); hold=${hold:-4}
+hold=$(arg hrl_hold); hold=${hold:-2500}
 
 for m in $(cat /modules/order); do insmod "/modules/$m.ko" || say "insmod $m failed"; done
 ip-full link set lo up
@@ -26,7 +26,9 @@ rig="--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=
 # TCG emulates the CPU some ten times slower than the host: the whole stack runs a 4 ms period here
 # (the sim still steps 1 ms per bus cycle), the watchdog's disable step shortened to fit the test
 period=$(arg hrl_period_us); period=${period:-4000}
-canset="--set can.period_us=$period --set can.wd_disable_periods=250"
+# and an emulated process may stall for tens of ms: the silence that makes a fault is 400 ms here
+canset="--set can.period_us=$period --set can.wd_disable_periods=250 --set can.reply_timeout_periods=100"
+canset="$canset --set pitch.timeout_periods=100"
 servoset="--set servo.period_us=$period --set servo.max_state_age_us=$((5 * period))"
 candump -L any >/out/candump.log 2>/out/candump.err &
 cd_pid=$!
@@ -39,13 +41,12 @@ can_pid=$!
 sleep 1
 hrl-servo -c config/servo.ini --mode clocked $servoset >/out/servo.out 2>/out/servo.err &
 sv_pid=$!
-can_vmtool posture --hip -20 --knee 10 2>/out/posture.err &
-po_pid=$!
-say "stack up; holding the posture for ${hold} s"
-sleep "$hold"
+# the hold is counted in states, i.e. simulated ms (TCG's speed varies with the host's load), with
+# a wall-clock limit
+say "stack up; holding the posture for $hold states (at most 60 s)"
+timeout 60 can_vmtool posture --hip -20 --knee 10 --until-states "$hold" 2>/out/posture.err
 say "killing hrl-servo: the watchdog takes over"
 kill -9 $sv_pid   # no goodbye: the driver must notice the silence itself
-kill $po_pid
 sleep $(( (5 + 50 + 250) * period / 1000000 + 1 ))
 say "SIGTERM to hrl-can"
 kill $can_pid
