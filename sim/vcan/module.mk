@@ -6,3 +6,7 @@ vcan_SRCS := sim/vcan/vcan.c
 BINS += hrl-vrobot
 hrl-vrobot_SRCS := sim/vcan/vrobot_main.c
 hrl-vrobot_DEPS := sim vcan drivers common lcmtypes
+
+UNIT_TESTS += test_can_vrobot
+test_can_vrobot_SRCS := tests/unit/test_can_vrobot.c
+test_can_vrobot_DEPS := vcan drivers common lcmtypes

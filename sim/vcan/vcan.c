@@ -209,7 +209,8 @@ void hrl_vcan_poll(hrl_vcan_t *v, int64_t now_us)
             v->timeouts++;
         }
     }
-    /* a motor that went quiet does not hold the other one's cycle for ever */
-    if (v->cycle_open && now_us - v->first_fresh_us >= to) step(v, now_us);
+    /* a motor that went quiet does not hold the other one's cycle for ever: after half its timeout
+     * the plant steps with what each motor holds (the waiting command is still live then) */
+    if (v->cycle_open && now_us - v->first_fresh_us >= to / 2) step(v, now_us);
     if (now_us - v->last_pitch_us >= v->p.pitch_idle_us) send_pitch(v, now_us);
 }

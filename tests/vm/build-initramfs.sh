@@ -11,7 +11,7 @@ root=$(mktemp -d); trap 'rm -rf "$root"' EXIT
 mkdir -p "$root"/{bin,sbin,usr/bin,usr/sbin,proc,sys,dev,tmp,out,modules,hrl/bin,etc}
 
 busybox=$(command -v busybox)
-file -L "$busybox" | grep -q 'statically linked' || { echo "build-initramfs: $busybox is not static (install busybox-static)" >&2; exit 1; }
+if ldd "$busybox" >/dev/null 2>&1; then echo "build-initramfs: $busybox is not static (install busybox-static)" >&2; exit 1; fi
 cp "$busybox" "$root/bin/busybox"
 ln -s busybox "$root/bin/sh"   # /init runs before busybox --install
 

@@ -36,7 +36,7 @@ qrc=0; wait $qpid || qrc=$?; qpid=
 t1=$(date +%s.%N)
 cp "$work/console.log" build/can-vm-console.log
 grep '^vm: ' "$work/console.log" | tr -d '\r' || true
-echo "can_vm: the VM ran $(echo "$t1 - $t0" | bc) s (qemu exit $qrc)"
+echo "can_vm: the VM ran $(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.1f", b - a }') s (qemu exit $qrc)"
 [ $qrc -eq 0 ] || { echo "can_vm: FAIL: qemu exit $qrc (timeout 240 s is 124); console: build/can-vm-console.log"; tail -20 "$work/console.log"; exit 1; }
 mkdir -p "$work/out"
 tar xf "$work/out.img" -C "$work/out" 2>/dev/null || { echo "can_vm: FAIL: the guest wrote no results"; exit 1; }
