@@ -356,13 +356,15 @@ int main(int argc, char **argv)
         hrl_mit_range_t R;
         hrl_mit_range_default(&R);
         /* command-to-bus: each JOINT_COMMAND (as the logger received it) to the next frame for the
-         * first motor; bus-to-state: the last motor reply before each ROBOT_STATE to that state */
+         * first motor, if it comes before the next command; bus-to-state: the last motor reply before each ROBOT_STATE to that state */
         int64_t *c2b = malloc(sizeof(int64_t) * (size_t)(ncmd + 1));
         int64_t *b2s = malloc(sizeof(int64_t) * (size_t)(nst + 1));
         int nc2b = 0, nb2s = 0;
         for (int i = 0, k = 0; i < ncmd; i++) {
             while (k < nf && (fr[k].t < cmd_t[i] || fr[k].id != ids[0])) k++;
-            if (k < nf && fr[k].t - cmd_t[i] < 100000) c2b[nc2b++] = fr[k].t - cmd_t[i];
+            /* a command answered by no frame before the next command was rejected (a duplicate) */
+            if (k < nf && (i + 1 == ncmd || fr[k].t < cmd_t[i + 1]) && fr[k].t - cmd_t[i] < 100000)
+                c2b[nc2b++] = fr[k].t - cmd_t[i];
         }
         for (int i = 0, k = -1; i < nst; i++) {
             int m = k;
