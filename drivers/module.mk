@@ -42,4 +42,9 @@ test-can-vm: $(B)/bin/hrl-can $(B)/bin/hrl-vrobot $(B)/bin/hrl-servo $(CAN_VMTOO
 ifneq ($(shell command -v qemu-system-x86_64 2>/dev/null),)
 INTEGRATION_TESTS += tests/vm/can_vm.sh
 BENCH_SCRIPTS += bench/can_vm.sh
+# integration tests run in a namespace without network: the kernel package is fetched before, here
+.PHONY: can-vm-kernel
+can-vm-kernel:
+	@tests/vm/fetch-kernel.sh build/vm >/dev/null || echo "can-vm-kernel: no kernel package: the VM test will skip"
+test-integration bench: can-vm-kernel
 endif
