@@ -77,3 +77,33 @@ int hrl_lcm_wait(lcm_t *lcm, int timeout_ms)
     if (rc == 0) return 0;
     return lcm_handle_timeout(lcm, 0) < 0 ? -1 : 1;
 }
+
+int hrl_test_drop(const char *channel)
+{
+    static int parsed;
+    static struct {
+        char ch[32];
+        long every, count;
+    } rule[16];
+    static int nrule;
+    if (!parsed) {
+        parsed = 1;
+        const char *env = getenv("HRL_TEST_DROP");
+        char buf[512];
+        snprintf(buf, sizeof buf, "%s", env ? env : "");
+        for (char *sv = NULL, *t = strtok_r(buf, ",", &sv); t && nrule < 16; t = strtok_r(NULL, ",", &sv)) {
+            char *eq = strchr(t, '=');
+            if (!eq) continue;
+            *eq = 0;
+            long n = strtol(eq + 1, NULL, 10);
+            if (n < 1) continue;
+            snprintf(rule[nrule].ch, sizeof rule[nrule].ch, "%s", t);
+            rule[nrule].every = n;
+            rule[nrule].count = 0;
+            nrule++;
+        }
+    }
+    for (int i = 0; i < nrule; i++)
+        if (!strcmp(rule[i].ch, channel)) return ++rule[i].count % rule[i].every == 0;
+    return 0;
+}

@@ -28,6 +28,15 @@ const char *hrl_lcm_url(const char *cli, const char *from_config);
 typedef struct _lcm_t lcm_t;
 int hrl_lcm_wait(lcm_t *lcm, int timeout_ms);
 
+/* Lockstep over UDP survives a lost datagram by resending: a process that waits longer than this
+ * for its answer publishes its last message again, and every process answers a repeated message
+ * with the answer it gave before (docs/stack.md). */
+#define HRL_RESEND_US 100000
+
+/* Fault injection for tests: HRL_TEST_DROP="CHANNEL=N[,CHANNEL=N...]" makes this return 1 for every
+ * N-th message the process publishes on CHANNEL (the caller then does not send it). */
+int hrl_test_drop(const char *channel);
+
 int64_t hrl_now_us(void);      /* CLOCK_MONOTONIC, us */
 int64_t hrl_wall_us(void);     /* CLOCK_REALTIME, us */
 

@@ -284,6 +284,7 @@ void hrl_servo_on_trial(hrl_servo_t *s, const hrl_trial_t *t)
 {
     switch (t->phase) {
     case HRL_TRIAL_T_PHASE_START:
+        if (s->have_state && t->trial <= s->st.trial && !s->p.clocked) break; /* resent, or old */
         s->restart = 1;
         if (s->pending) s->pending_ended = 1;
         break;

@@ -54,6 +54,9 @@ typedef struct {
     lcm_t *lcm;
     hrl_servo_t servo;
     int publish_fail;
+    hrl_joint_command_t last; /* lockstep: a repeated state gets this again */
+    int have_last;
+    int64_t resends;
 } app_t;
 
 /* Histograms live here, not on the stack: 12 KB each, reset in place. */
@@ -61,6 +64,11 @@ static hrl_lat_hist_t lat_interval, lat_total;
 
 static void publish_cmd(app_t *a, const hrl_joint_command_t *cmd)
 {
+    if (cmd != &a->last) {
+        a->last = *cmd;
+        a->have_last = 1;
+    }
+    if (hrl_test_drop("JOINT_COMMAND")) return;
     if (hrl_joint_command_t_publish(a->lcm, "JOINT_COMMAND", cmd) != 0) a->publish_fail++;
 }
 
@@ -69,7 +77,15 @@ static void on_state(const lcm_recv_buf_t *rb, const char *ch, const hrl_robot_s
     (void)rb, (void)ch;
     app_t *a = u;
     hrl_joint_command_t cmd;
-    if (hrl_servo_on_state_at(&a->servo, msg, hrl_now_us(), &cmd) == 1) publish_cmd(a, &cmd);
+    int r = hrl_servo_on_state_at(&a->servo, msg, hrl_now_us(), &cmd);
+    if (r == 1) {
+        publish_cmd(a, &cmd);
+    } else if (r < 0 && !a->servo.p.clocked && a->have_last && msg->trial == a->last.trial &&
+               msg->tick == a->last.tick) {
+        /* the plant resent a state we answered: our command was lost on the way */
+        a->resends++;
+        publish_cmd(a, &a->last);
+    }
 }
 
 static void on_actor(const lcm_recv_buf_t *rb, const char *ch, const hrl_actor_output_t *msg, void *u)

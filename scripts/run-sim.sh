@@ -58,12 +58,22 @@ if [ -n "$resume" ]; then
 fi
 
 declare -A pid name
+stop_logger() {
+  [ -n "${pid[logger]:-}" ] || return 0
+  sleep 0.3 # what is still in flight reaches the log
+  kill -INT "${pid[logger]}" 2>/dev/null || true
+  for _ in $(seq 30); do kill -0 "${pid[logger]}" 2>/dev/null || break; sleep 0.1; done
+}
 stop_all() {
   # the servo first: its SIGTERM handler sends zero-torque commands before it exits
+  for p in servo sim learner planner; do
+    [ -n "${pid[$p]:-}" ] && kill -TERM "${pid[$p]}" 2>/dev/null || true
+  done
+  stop_logger
   for p in servo sim learner planner logger; do
     [ -n "${pid[$p]:-}" ] && kill -TERM "${pid[$p]}" 2>/dev/null || true
   done
-  sleep 0.3
+  sleep 0.2
   for p in servo sim learner planner logger; do
     [ -n "${pid[$p]:-}" ] && kill -KILL "${pid[$p]}" 2>/dev/null || true
   done
@@ -80,7 +90,13 @@ start() { # start NAME CMD... : output to $out/NAME.log
 
 t0=$(date +%s.%N)
 if [ $log = 1 ]; then
-  start logger lcm-logger -q -f --lcm-url="$url" "$out/log.lcm"
+  # lcm-logger drops what does not fit its short queue: it must not wait for the CPU behind the
+  # stack, so it runs SCHED_FIFO where allowed, with a larger socket buffer
+  prio=()
+  chrt -f 20 true 2>/dev/null && prio=(chrt -f 20)
+  sep='?'; case "$url" in *\?*) sep='&' ;; esac
+  start logger "${prio[@]}" lcm-logger -q -f --lcm-url="${url}${sep}recv_buf_size=4194304" "$out/log.lcm"
+  sleep 0.3
 fi
 start sim "$BIN/hrl-sim" "${common[@]}"
 start servo "$BIN/hrl-servo" "${common[@]}" --mode lockstep

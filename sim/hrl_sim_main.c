@@ -51,11 +51,21 @@ typedef struct {
     int64_t last_status_wall_us;
     uint8_t buf[1024];
     int publish_fail;
+    hrl_robot_state_t last;  /* the last state published: resent while its command does not come */
+    int have_last;
+    int64_t last_pub_us;
+    int64_t resends;
 } app_t;
 
 /* Encodes into a buffer of our own: no allocation per published state. */
 static void publish_state(app_t *a, const hrl_robot_state_t *s)
 {
+    if (s != &a->last) {
+        a->last = *s;
+        a->have_last = 1;
+    }
+    a->last_pub_us = hrl_now_us();
+    if (hrl_test_drop("ROBOT_STATE")) return;
     int n = hrl_robot_state_t_encode(a->buf, 0, sizeof a->buf, s);
     if (n < 0 || lcm_publish(a->lcm, "ROBOT_STATE", a->buf, n) != 0) a->publish_fail++;
 }
@@ -165,7 +175,7 @@ int main(int argc, char **argv)
     int fd = lcm_get_fileno(a.lcm), rc = 0;
     while (hrl_running && !a.done) {
         struct pollfd pf = {.fd = fd, .events = POLLIN};
-        int r = poll(&pf, 1, 100);
+        int r = poll(&pf, 1, 20);
         if (r < 0) {
             if (errno == EINTR) continue;
             hrl_warn(PROG, "poll: %s", strerror(errno));
@@ -177,10 +187,17 @@ int main(int argc, char **argv)
             rc = 1;
             break;
         }
+        /* lockstep over UDP: a state whose command does not come was perhaps lost on the way */
+        if (a.have_last && a.node.active && hrl_now_us() - a.last_pub_us >= HRL_RESEND_US) {
+            a.resends++;
+            publish_state(&a, &a.last);
+        }
         /* idle (no commands): still say we are alive, once a second of wall time */
         if (hrl_now_us() - a.last_status_wall_us >= 1000000) publish_status(&a);
     }
     publish_status(&a);
+    if (a.resends) fprintf(stderr, "%s: %lld states resent (no command within %d ms)\n", PROG,
+                           (long long)a.resends, HRL_RESEND_US / 1000);
     if (a.publish_fail) hrl_warn(PROG, "%d messages could not be published", a.publish_fail);
     lcm_destroy(a.lcm);
     hrl_sim_node_free(&a.node);

@@ -38,12 +38,52 @@ typedef struct {
     int done;
     int64_t last_status_us;
     int fatal;
+    /* what we last said, to say it again when the plant resends the state it answered */
+    hrl_lower_event_t last_event;
+    hrl_actor_output_t last_output;
+    int have_event, have_output;
+    int64_t resends;
+    int32_t prev_trial; /* the last state received: the same one again is the plant resending */
+    int64_t prev_tick;
 } app_t;
+
+static void send_event(app_t *a, const hrl_lower_event_t *e)
+{
+    if (!hrl_test_drop("LOWER_EVENT")) hrl_lower_event_t_publish(a->lcm, "LOWER_EVENT", e);
+}
+
+static void send_output(app_t *a, const hrl_actor_output_t *o)
+{
+    if (!hrl_test_drop("ACTOR_OUTPUT")) hrl_actor_output_t_publish(a->lcm, "ACTOR_OUTPUT", o);
+}
 
 static void publish(app_t *a, const hrl_learner_out_t *o)
 {
-    if (o->has_event) hrl_lower_event_t_publish(a->lcm, "LOWER_EVENT", &o->event);
-    if (o->has_output) hrl_actor_output_t_publish(a->lcm, "ACTOR_OUTPUT", &o->output);
+    if (o->has_event) {
+        a->last_event = o->event;
+        a->have_event = 1;
+        send_event(a, &o->event);
+    }
+    if (o->has_output) {
+        a->last_output = o->output;
+        a->have_output = 1;
+        send_output(a, &o->output);
+    }
+}
+
+/* A repeated state means the plant did not get its command: our answer may have been lost. */
+static int answer_again(app_t *a, const hrl_robot_state_t *m)
+{
+    int r = 0;
+    if (a->have_output && a->last_output.trial == m->trial && a->last_output.tick == m->tick) {
+        send_output(a, &a->last_output);
+        r = 1;
+    } else if (a->have_event && a->last_event.trial == m->trial && a->last_event.tick == m->tick) {
+        send_event(a, &a->last_event);
+        r = 1;
+    }
+    a->resends += r;
+    return r;
 }
 
 static int write_ckpt(FILE *f, void *ctx) { return hrl_learner_save(ctx, f); }
@@ -72,6 +112,16 @@ static void on_state(const lcm_recv_buf_t *rb, const char *ch, const hrl_robot_s
 {
     (void)rb, (void)ch;
     app_t *a = u;
+    int repeat = m->trial == a->prev_trial && m->tick == a->prev_tick;
+    a->prev_trial = m->trial;
+    a->prev_tick = m->tick;
+    if (answer_again(a, m)) return;
+    if (repeat && a->ln.phase == HRL_LN_WAIT_SUBGOAL && a->have_event) {
+        /* stuck before a sub-goal that never came: the planner may not have had our last event */
+        a->resends++;
+        send_event(a, &a->last_event);
+        return;
+    }
     hrl_learner_out_t o;
     hrl_learner_on_state(&a->ln, m, &o);
     publish(a, &o);
@@ -135,6 +185,7 @@ int main(int argc, char **argv)
     if (optind < argc) hrl_die(prog, "unexpected argument '%s' (see -h)", argv[optind]);
 
     static app_t a;
+    a.prev_trial = -1;
     if (hrl_learner_init(&a.ln, cfg, seed) < 0)
         hrl_die(prog, "%s", hrl_cfg_error(cfg) ? hrl_cfg_error(cfg) : "cannot create the learner");
     const char *cfg_url = hrl_cfg_string(cfg, "lcm", "url", NULL);
@@ -174,6 +225,7 @@ int main(int argc, char **argv)
         if (hrl_now_us() - a.last_status_us > 200000) status(&a);
     }
     status(&a);
+    if (a.resends) fprintf(stderr, "%s: %lld answers resent\n", prog, (long long)a.resends);
     hrl_robot_state_t_unsubscribe(a.lcm, s1);
     hrl_subgoal_t_unsubscribe(a.lcm, s2);
     hrl_trial_t_unsubscribe(a.lcm, s3);

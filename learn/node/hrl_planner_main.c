@@ -49,6 +49,14 @@ typedef struct {
     int done, fatal, progress, tty;
     int64_t t0_us;
     FILE *trials;
+    /* the last event answered and the answer, to give it again when the event is resent */
+    hrl_lower_event_t last_ev;
+    int have_ev;
+    hrl_planner_out_t last_out;
+    int32_t last_cells[HRL_PN_MAX_CELLS];
+    int have_out;
+    int64_t last_heard_us; /* last LOWER_EVENT: a long silence may mean our last answer was lost */
+    int64_t resends;
 } app_t;
 
 static int write_ckpt(FILE *f, void *ctx) { return hrl_planner_save(ctx, f); }
@@ -86,10 +94,30 @@ static void progress(app_t *a, int final)
         fprintf(stderr, "%s\n", line);
 }
 
+static void send_trial(app_t *a, const hrl_trial_t *t)
+{
+    if (!hrl_test_drop("TRIAL")) hrl_trial_t_publish(a->lcm, "TRIAL", t);
+}
+
+static void send_subgoal(app_t *a, const hrl_subgoal_t *s)
+{
+    if (!hrl_test_drop("SUBGOAL")) hrl_subgoal_t_publish(a->lcm, "SUBGOAL", s);
+}
+
+/* The answer again, as it was: no checkpoint, no progress, no counting. */
+static void publish_again(app_t *a, const hrl_planner_out_t *o)
+{
+    a->resends++;
+    if (o->has_end) send_trial(a, &o->end);
+    if (o->has_done) send_trial(a, &o->done);
+    if (o->has_start) send_trial(a, &o->start);
+    if (o->has_subgoal) send_subgoal(a, &o->subgoal);
+}
+
 static void publish(app_t *a, const hrl_planner_out_t *o)
 {
     if (o->has_end) {
-        hrl_trial_t_publish(a->lcm, "TRIAL", &o->end);
+        send_trial(a, &o->end);
         checkpoint(a);
         if (a->trials) {
             hrl_planner_trials_line(&o->end, a->trials);
@@ -98,19 +126,49 @@ static void publish(app_t *a, const hrl_planner_out_t *o)
         progress(a, 0);
     }
     if (o->has_done) {
-        hrl_trial_t_publish(a->lcm, "TRIAL", &o->done);
+        /* the last word of the run: said three times, since nobody answers it */
+        for (int i = 0; i < 3; i++) send_trial(a, &o->done);
         a->done = 1;
     }
-    if (o->has_start) hrl_trial_t_publish(a->lcm, "TRIAL", &o->start);
-    if (o->has_subgoal) hrl_subgoal_t_publish(a->lcm, "SUBGOAL", &o->subgoal);
+    if (o->has_start) send_trial(a, &o->start);
+    if (o->has_subgoal) send_subgoal(a, &o->subgoal);
+}
+
+/* Keeps what was just said, to say it again (see on_event and the main loop). */
+static void remember(app_t *a, const hrl_planner_out_t *o)
+{
+    if (!(o->has_end || o->has_subgoal || o->has_start || o->has_done)) return;
+    a->last_out = *o;
+    a->have_out = 1;
+    if (o->has_end) { /* its cells point into the planner, which moves on */
+        int n = o->end.n_cells < HRL_PN_MAX_CELLS ? o->end.n_cells : HRL_PN_MAX_CELLS;
+        memcpy(a->last_cells, o->end.cells, n * sizeof(int32_t));
+        a->last_out.end.cells = a->last_cells;
+        a->last_out.end.n_cells = n;
+    }
+}
+
+static int same_event(const hrl_lower_event_t *x, const hrl_lower_event_t *y)
+{
+    return x->trial == y->trial && x->step == y->step && x->kind == y->kind && x->tick == y->tick;
 }
 
 static void on_event(const lcm_recv_buf_t *rb, const char *ch, const hrl_lower_event_t *m, void *u)
 {
     (void)rb, (void)ch;
     app_t *a = u;
+    a->last_heard_us = hrl_now_us();
+    if (a->have_ev && same_event(&a->last_ev, m)) {
+        if (a->have_out) publish_again(a, &a->last_out);
+        return;
+    }
     hrl_planner_out_t o;
     hrl_planner_on_event(&a->pl, m, &o);
+    if (o.has_end || o.has_subgoal || o.has_start || o.has_done) {
+        a->last_ev = *m;
+        a->have_ev = 1;
+        remember(a, &o);
+    }
     publish(a, &o);
 }
 
@@ -255,15 +313,24 @@ int main(int argc, char **argv)
     if (hrl_running) {
         hrl_planner_out_t o;
         hrl_planner_begin(&a.pl, &o);
+        remember(&a, &o);
         publish(&a, &o);
     }
+    a.last_heard_us = hrl_now_us();
     while (hrl_running && !a.done && !a.fatal) {
         if (hrl_lcm_wait(a.lcm, 100) < 0) {
             fprintf(stderr, "%s: LCM receive failed\n", prog);
             a.fatal = 1;
         }
+        /* nothing heard for a while during a trial: our last word may have been lost (its
+         * repetition is ignored by everyone who had it) */
+        if (a.have_out && a.pl.phase == HRL_PN_RUNNING && hrl_now_us() - a.last_heard_us > 2000000) {
+            publish_again(&a, &a.last_out);
+            a.last_heard_us = hrl_now_us();
+        }
     }
     progress(&a, 1);
+    if (a.resends) fprintf(stderr, "%s: %lld answers resent\n", prog, (long long)a.resends);
     if (!a.done && !a.fatal) {
         /* interrupted: tell the others the run is over, so nothing waits on us */
         hrl_trial_t t;

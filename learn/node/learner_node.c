@@ -123,6 +123,7 @@ void hrl_learner_on_trial(hrl_learner_t *ln, const hrl_trial_t *t, hrl_learner_o
 {
     memset(out, 0, sizeof *out);
     if (t->phase == HRL_TRIAL_T_PHASE_START) {
+        if (t->trial == ln->trial && ln->phase != HRL_LN_IDLE) return; /* resent */
         int keep = ln->has_pending && ln->pending.trial == t->trial;
         ln->phase = HRL_LN_WAIT_SUBGOAL;
         ln->trial = t->trial;
@@ -375,7 +376,7 @@ void hrl_learner_status(const hrl_learner_t *ln, hrl_learner_status_t *s)
 }
 
 #define LN_MAGIC "HRLN"
-#define LN_VERSION 1
+#define LN_VERSION 2 /* 2: no transport counters (rejected) in the learned state */
 
 int hrl_learner_save(const hrl_learner_t *ln, FILE *f)
 {
@@ -384,7 +385,6 @@ int hrl_learner_save(const hrl_learner_t *ln, FILE *f)
     hrl_wbuf_i32(&w, ln->tp.variant);
     hrl_wbuf_i32(&w, ln->trial);
     hrl_wbuf_i64(&w, ln->steps);
-    hrl_wbuf_i64(&w, ln->rejected);
     int rc = hrl_ser_write_block(f, LN_MAGIC, LN_VERSION, &w);
     hrl_wbuf_free(&w);
     if (rc < 0) return -1;
@@ -401,7 +401,6 @@ int hrl_learner_load(hrl_learner_t *ln, FILE *f, char *err, size_t errlen)
     int variant = hrl_rbuf_i32(&r);
     int32_t trial = hrl_rbuf_i32(&r);
     int64_t steps = hrl_rbuf_i64(&r);
-    int64_t rejected = hrl_rbuf_i64(&r);
     int bad = r.err;
     free(buf);
     if (bad) {
@@ -426,7 +425,6 @@ int hrl_learner_load(hrl_learner_t *ln, FILE *f, char *err, size_t errlen)
     }
     ln->trial = trial;
     ln->steps = steps;
-    ln->rejected = rejected;
     ln->phase = HRL_LN_IDLE;
     return 0;
 }
