@@ -54,6 +54,10 @@ void hrl_planner_free(hrl_planner_t *pl)
     pl->ql = NULL;
 }
 
+/* Trials that count for the run's measures: an aborted one keeps its number (every trial number is
+ * used once, so a repeated TRIAL start is recognisably a repeat) but does not count. */
+static long counted(const hrl_planner_t *pl) { return (long)pl->trial - pl->aborted; }
+
 static void make_subgoal(hrl_planner_t *pl, int cell, int action, int is_final, hrl_subgoal_t *sg)
 {
     memset(sg, 0, sizeof *sg);
@@ -107,7 +111,7 @@ void hrl_planner_begin(hrl_planner_t *pl, hrl_planner_out_t *out)
 {
     memset(out, 0, sizeof *out);
     if (pl->phase != HRL_PN_IDLE) return;
-    if (pl->trial >= pl->pp.max_trials || pl->successes >= pl->pp.successes_to_stop) {
+    if (counted(pl) >= pl->pp.max_trials || pl->successes >= pl->pp.successes_to_stop) {
         pl->phase = HRL_PN_DONE; /* resumed from a finished run */
         memset(&out->done, 0, sizeof out->done);
         out->done.trial = pl->trial;
@@ -123,10 +127,11 @@ static void end_trial(hrl_planner_t *pl, const hrl_lower_event_t *ev, int result
                       hrl_planner_out_t *out)
 {
     if (pl->ql && result != HRL_TRIAL_T_RESULT_ABORT) hrl_ql_end_trial(pl->ql, pl->reached);
+    if (result == HRL_TRIAL_T_RESULT_ABORT) pl->aborted++;
     if (result == HRL_TRIAL_T_RESULT_SUCCESS) {
         pl->successes++;
         pl->sum_subgoals_success += pl->reached;
-        if (pl->successes == pl->pp.successes_to_stop) pl->trial_of_10th = pl->trial;
+        if (pl->successes == pl->pp.successes_to_stop) pl->trial_of_10th = counted(pl);
     }
     pl->sim_time += ev ? ev->t_trial : 0.0;
     pl->last_result = (int8_t)result;
@@ -146,7 +151,7 @@ static void end_trial(hrl_planner_t *pl, const hrl_lower_event_t *ev, int result
     out->has_end = 1;
     pl->phase = HRL_PN_IDLE;
 
-    if (pl->trial >= pl->pp.max_trials || pl->successes >= pl->pp.successes_to_stop) {
+    if (counted(pl) >= pl->pp.max_trials || pl->successes >= pl->pp.successes_to_stop) {
         pl->phase = HRL_PN_DONE;
         memset(&out->done, 0, sizeof out->done);
         out->done.utime = t->utime;
@@ -233,8 +238,6 @@ void hrl_planner_on_operator(hrl_planner_t *pl, const hrl_operator_t *op, hrl_pl
             pl->pp.wait_operator = 1; /* after a stop, the next trial waits for the operator */
             end_trial(pl, NULL, HRL_TRIAL_T_RESULT_ABORT, out);
             pl->pp.wait_operator = wait;
-            pl->trial--; /* an aborted trial does not count */
-            out->end.trial = pl->trial + 1;
         }
         return;
     default:
@@ -243,7 +246,7 @@ void hrl_planner_on_operator(hrl_planner_t *pl, const hrl_operator_t *op, hrl_pl
 }
 
 #define PN_MAGIC "HRLP"
-#define PN_VERSION 1
+#define PN_VERSION 2 /* 2: aborted trials */
 
 int hrl_planner_save(const hrl_planner_t *pl, FILE *f)
 {
@@ -253,6 +256,7 @@ int hrl_planner_save(const hrl_planner_t *pl, FILE *f)
     hrl_wbuf_i32(&w, pl->trial);
     hrl_wbuf_i32(&w, pl->successes);
     hrl_wbuf_i32(&w, pl->trial_of_10th);
+    hrl_wbuf_i32(&w, pl->aborted);
     hrl_wbuf_f64(&w, pl->sim_time);
     hrl_wbuf_f64(&w, pl->sum_subgoals_success);
     int rc = hrl_ser_write_block(f, PN_MAGIC, PN_VERSION, &w);
@@ -270,6 +274,7 @@ int hrl_planner_load(hrl_planner_t *pl, FILE *f, char *err, size_t errlen)
     hrl_rbuf_init(&r, buf, len);
     int variant = hrl_rbuf_i32(&r);
     int32_t trial = hrl_rbuf_i32(&r), successes = hrl_rbuf_i32(&r), t10 = hrl_rbuf_i32(&r);
+    int32_t aborted = hrl_rbuf_i32(&r);
     double sim_time = hrl_rbuf_f64(&r), sum_sg = hrl_rbuf_f64(&r);
     int bad = r.err;
     free(buf);
@@ -291,6 +296,7 @@ int hrl_planner_load(hrl_planner_t *pl, FILE *f, char *err, size_t errlen)
     pl->trial = trial;
     pl->successes = successes;
     pl->trial_of_10th = t10;
+    pl->aborted = aborted;
     pl->sim_time = sim_time;
     pl->sum_subgoals_success = sum_sg;
     pl->phase = HRL_PN_IDLE;
@@ -304,7 +310,8 @@ int hrl_planner_write_summary(const hrl_planner_t *pl, FILE *f, unsigned long lo
     fprintf(f, "[summary]\n");
     fprintf(f, "variant = %s\n", variants[pl->tp.variant]);
     fprintf(f, "seed = %llu\n", seed);
-    fprintf(f, "trials = %d\n", pl->trial);
+    fprintf(f, "trials = %ld\n", counted(pl));
+    fprintf(f, "aborted = %d\n", pl->aborted);
     fprintf(f, "successes = %d\n", pl->successes);
     if (pl->trial_of_10th > 0)
         fprintf(f, "trials_to_10th_success = %d\n", pl->trial_of_10th);
@@ -322,12 +329,12 @@ int hrl_planner_write_summary(const hrl_planner_t *pl, FILE *f, unsigned long lo
 void hrl_planner_progress(const hrl_planner_t *pl, double wall_s, char *buf, size_t n)
 {
     static const char *const results[] = {"-", "success", "fall", "time-out", "abort"};
-    double rate = wall_s > 0 ? pl->trial / wall_s : 0;
-    long left = pl->pp.max_trials - pl->trial;
+    double rate = wall_s > 0 ? counted(pl) / wall_s : 0;
+    long left = pl->pp.max_trials - counted(pl);
     double eta = rate > 0 ? left / rate : 0;
     int r = pl->last_result >= 0 && pl->last_result <= 4 ? pl->last_result : 0;
     snprintf(buf, n, "trial %5d  successes %2d/%d  last %-8s  sim %6.0f s  %5.1f trials/s  ETA <= %4.0f s",
-             pl->trial, pl->successes, pl->pp.successes_to_stop, results[r], pl->sim_time, rate, eta);
+             (int)counted(pl), pl->successes, pl->pp.successes_to_stop, results[r], pl->sim_time, rate, eta);
 }
 
 void hrl_planner_trials_header(FILE *f)

@@ -37,7 +37,8 @@ typedef struct {
     int phase;
     int32_t trial;           /* trials started so far (the current one's number) */
     int32_t successes;
-    int32_t trial_of_10th;   /* trial of the successes_to_stop-th success, 0 before */
+    int32_t trial_of_10th;   /* counted trials up to the successes_to_stop-th success, 0 before */
+    int32_t aborted;         /* trials stopped by the operator: numbered, not counted */
     double sim_time;         /* s, simulated time of all ended trials */
     double sum_subgoals_success; /* sub-goals over successful trials, for the mean */
 

@@ -362,6 +362,30 @@ START_TEST(planner_success_and_the_end_of_the_run)
 }
 END_TEST
 
+START_TEST(planner_abort_keeps_numbers_unique_and_does_not_count)
+{
+    hrl_planner_begin(&pl, &po);
+    hrl_operator_t op;
+    memset(&op, 0, sizeof op);
+    op.command = HRL_OPERATOR_T_CMD_STOP;
+    hrl_planner_on_operator(&pl, &op, &po);
+    ck_assert_int_eq(po.has_end, 1);
+    ck_assert_int_eq(po.end.result, HRL_TRIAL_T_RESULT_ABORT);
+    ck_assert_int_eq(po.end.trial, 1);
+    ck_assert_int_eq(po.has_start, 0); /* after a stop the next trial waits for the operator */
+    op.command = HRL_OPERATOR_T_CMD_START;
+    hrl_planner_on_operator(&pl, &op, &po);
+    ck_assert_int_eq(po.has_start, 1);
+    ck_assert_int_eq(po.start.trial, 2); /* a new number: a repeated START is always a repeat */
+    event(HRL_LOWER_EVENT_T_KIND_FALL, 0, 0.0);
+    event(HRL_LOWER_EVENT_T_KIND_FALL, 0, 0.0);
+    ck_assert_int_eq(po.has_done, 0); /* 2 counted trials of max 3: the abort did not count */
+    event(HRL_LOWER_EVENT_T_KIND_FALL, 0, 0.0);
+    ck_assert_int_eq(po.has_done, 1);
+    ck_assert_int_eq(po.done.trial, 4);
+}
+END_TEST
+
 START_TEST(planner_checkpoint_round_trip)
 {
     hrl_planner_begin(&pl, &po);
@@ -412,6 +436,7 @@ int main(void)
     tcase_add_test(p, planner_reached_updates_Q_and_picks_the_next);
     tcase_add_test(p, planner_no_revisit_within_a_trial);
     tcase_add_test(p, planner_success_and_the_end_of_the_run);
+    tcase_add_test(p, planner_abort_keeps_numbers_unique_and_does_not_count);
     tcase_add_test(p, planner_checkpoint_round_trip);
     suite_add_tcase(s, p);
     SRunner *r = srunner_create(s);

@@ -303,15 +303,19 @@ START_TEST(lockstep_tick0_after_phase_start)
     for (int k = 1; k <= 20; k++)
         if (on_state(0, k, 0, 0) == 0 && k < 20) ck_assert_int_eq(on_actor(0, k, 0, 0), 1);
     ck_assert(hrl_servo_waiting(&S)); /* tick 20 */
-    trial_msg(0, HRL_TRIAL_T_PHASE_START);
+    trial_msg(0, HRL_TRIAL_T_PHASE_START); /* a repeated START of the running trial: ignored */
+    ck_assert(hrl_servo_waiting(&S));
+    ck_assert_int_eq(on_state(0, 0, 0, 0), -1); /* so tick 0 again is an old state */
+    trial_msg(0, HRL_TRIAL_T_PHASE_END);
+    trial_msg(1, HRL_TRIAL_T_PHASE_START); /* a restart has a new trial number */
     ck_assert(!hrl_servo_waiting(&S));
-    ck_assert_int_eq(on_state(0, 0, 0, 0), 0); /* same trial number, tick 0: a restart, not old */
+    ck_assert_int_eq(on_state(1, 0, 0, 0), 0);
     ck_assert_int_eq(S.dropped, 1);
     ck_assert_int_eq(S.have_out, 0); /* the old trial's output is not carried over */
-    ck_assert_int_eq(on_actor(0, 0, 0, 0), 1);
+    ck_assert_int_eq(on_actor(1, 0, 0, 0), 1);
     /* without a PHASE_START, tick 0 again is just an old state */
-    for (int k = 1; k < 5; k++) on_state(0, k, 0, 0);
-    ck_assert_int_eq(on_state(0, 0, 0, 0), -1);
+    for (int k = 1; k < 5; k++) on_state(1, k, 0, 0);
+    ck_assert_int_eq(on_state(1, 0, 0, 0), -1);
 }
 END_TEST
 

@@ -135,9 +135,10 @@ START_TEST(modes_zero_and_damp)
     t.start_theta_dot[1] = 3.0;
     double rate[2];
     for (int mode = 0; mode < 2; mode++) {
+        t.trial = 1 + mode; /* each start has its own trial number: a repeated one is ignored */
         hrl_sim_node_on_trial(&N, &t, &S);
         for (int k = 0; k < 20; k++) {
-            hrl_joint_command_t c = cmd(k, 1, 5, 5); /* tau ignored in these modes */
+            hrl_joint_command_t c = cmd(k, 1 + mode, 5, 5); /* tau ignored in these modes */
             c.mode = mode ? HRL_JOINT_COMMAND_T_MODE_DAMP : HRL_JOINT_COMMAND_T_MODE_ZERO;
             c.kd[0] = c.kd[1] = 2.0;
             ck_assert_int_eq(hrl_sim_node_on_command(&N, &c, &S), 1);
