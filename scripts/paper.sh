@@ -1,0 +1,204 @@
+#!/usr/bin/env bash
+# Runs every experiment of the paper (config/experiments/) as independent hrl-train processes, one
+# per (experiment, seed), N at a time. Resumable: a run whose folder holds summary.ini is done and is
+# skipped; a run is written into <seed>.part and renamed only when hrl-train exited 0.
+set -euo pipefail
+
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+SELF="$ROOT/scripts/paper.sh"
+EXPDIR="$ROOT/config/experiments"
+
+usage() {
+    cat <<'EOF'
+Usage: scripts/paper.sh [options]
+Runs the paper's experiments with hrl-train, one process per (experiment, seed), into
+OUT/<experiment>/s<seed>/ (trials.csv, summary.ini, config.ini, checkpoints/, train.log, and
+log.lcm for the seeds of --log-seeds). Phase 1: every experiment learnt from scratch. Phase 2:
+4-transfer, started from the checkpoints of the 3.1 runs that reached 10 successes (none: it is
+skipped and OUT/4-transfer/SKIPPED says why). Runs already done (summary.ini) are skipped.
+
+Experiments (config/experiments/):
+  3.1-two-joint  3.2-d25  3.2-d30  3.2-d50  3.3-plain  3.4-no-rsub  4-scratch  4-transfer
+
+Options:
+  -o, --out DIR        output folder (default: runs/paper)
+  -j, --jobs N         runs at a time (default: the number of cores)
+      --quick          smoke version: 2 seeds, 30 trials per run (into runs/paper-quick
+                       unless -o is given)
+      --seeds N        seeds 1..N (default 10, the paper's 10 runs)
+      --trials N       at most N trials per run (default: each config's max_trials)
+      --only LIST      comma-separated experiments (default: all)
+      --log-seeds LIST comma-separated seeds that write log.lcm (default 1; "none" for none)
+      --bin PATH       hrl-train (default: build/bin/hrl-train)
+      --list           print the runs of --phase, one "EXPERIMENT SEED" a line, and exit
+      --phase 1|2      with --list or --run-index (default: both, in order)
+      --run-index K    run only the K-th line (1-based) of --list --phase P (a Slurm array task)
+      --run-one E S    run experiment E with seed S (what the parallel workers call)
+  -h, --help           this text
+Exit status: 0 when every run ended with exit 0 (or was done already), 1 otherwise.
+EOF
+}
+
+die() { echo "paper.sh: $*" >&2; exit 1; }
+
+OUT="" JOBS=$(nproc 2>/dev/null || echo 2) SEEDS=10 TRIALS="" ONLY="" LOG_SEEDS=1 QUICK=0
+BIN="$ROOT/build/bin/hrl-train" LIST=0 PHASE="" RUN_INDEX="" RUN_ONE=()
+while [ $# -gt 0 ]; do
+    case "$1" in
+    -o|--out) OUT=${2:?-o needs a folder}; shift ;;
+    -j|--jobs) JOBS=${2:?-j needs a number}; shift ;;
+    --quick) QUICK=1 ;;
+    --seeds) SEEDS=${2:?--seeds needs a number}; shift ;;
+    --trials) TRIALS=${2:?--trials needs a number}; shift ;;
+    --only) ONLY=${2:?--only needs a list}; shift ;;
+    --log-seeds) LOG_SEEDS=${2:?--log-seeds needs a list}; shift ;;
+    --bin) BIN=${2:?--bin needs a path}; shift ;;
+    --list) LIST=1 ;;
+    --phase) PHASE=${2:?--phase needs 1 or 2}; shift ;;
+    --run-index) RUN_INDEX=${2:?--run-index needs a number}; shift ;;
+    --run-one) RUN_ONE=("${2:?--run-one needs E S}" "${3:?--run-one needs E S}"); shift 2 ;;
+    -h|--help) usage; exit 0 ;;
+    *) die "unknown argument '$1' (see -h)" ;;
+    esac
+    shift
+done
+num() { [[ "$2" =~ ^[1-9][0-9]*$ ]] || die "$1 $2: not a positive integer"; }
+num -j "$JOBS"; num --seeds "$SEEDS"
+[ -z "$TRIALS" ] || num --trials "$TRIALS"
+[ -z "$RUN_INDEX" ] || num --run-index "$RUN_INDEX"
+[ -z "$PHASE" ] || [ "$PHASE" = 1 ] || [ "$PHASE" = 2 ] || die "--phase $PHASE: must be 1 or 2"
+if [ "$QUICK" = 1 ]; then
+    SEEDS=2
+    [ -n "$TRIALS" ] || TRIALS=30
+    [ -n "$OUT" ] || OUT="$ROOT/runs/paper-quick"
+fi
+[ -n "$OUT" ] || OUT="$ROOT/runs/paper"
+[ -x "$BIN" ] || die "$BIN: not built (make bins)"
+
+# name | config files (in order) | what it starts from
+EXPERIMENTS="
+3.1-two-joint|3.1-two-joint.ini|scratch
+3.2-d25|3.2-one-joint-d25.ini|scratch
+3.2-d30|3.2-one-joint-d30.ini|scratch
+3.2-d50|3.2-one-joint-d50.ini|scratch
+3.3-plain|3.3-plain.ini|scratch
+3.4-no-rsub|3.4-no-rsub.ini|scratch
+4-scratch|hardware-model.ini 4-hardware.ini|scratch
+4-transfer|hardware-model.ini 4-hardware.ini|3.1-two-joint
+"
+exp_field() { # exp_field NAME FIELD(2|3)
+    echo "$EXPERIMENTS" | awk -F'|' -v n="$1" -v f="$2" '$1 == n { print $f; found = 1 } END { exit !found }'
+}
+wanted() { [ -z "$ONLY" ] || [[ ",$ONLY," == *",$1,"* ]]; }
+if [ -n "$ONLY" ]; then
+    for e in ${ONLY//,/ }; do exp_field "$e" 2 >/dev/null || die "--only: no experiment '$e'"; done
+fi
+
+ini_get() { # ini_get FILE KEY: the value of KEY (any section), empty if absent
+    awk -F' *= *' -v k="$2" '$1 == k { print $2; exit }' "$1" 2>/dev/null || true
+}
+# a source run reached the paper's success criterion (10 stand-ups)
+source_ok() { [ -n "$(ini_get "$1/summary.ini" trials_to_10th_success)" ]; }
+
+list_runs() { # list_runs PHASE
+    local name files from s
+    while IFS='|' read -r name files from; do
+        [ -n "$name" ] && wanted "$name" || continue
+        if [ "$from" = scratch ]; then
+            [ "$1" = 1 ] || continue
+            for s in $(seq 1 "$SEEDS"); do echo "$name $s"; done
+        else
+            [ "$1" = 2 ] || continue
+            for s in $(seq 1 "$SEEDS"); do
+                if source_ok "$OUT/$from/s$s"; then echo "$name $s"; fi
+            done
+        fi
+    done <<<"$EXPERIMENTS"
+}
+
+run_one() { # run_one EXPERIMENT SEED
+    local name=$1 seed=$2 files from dir part args=() f
+    files=$(exp_field "$name" 2) || die "no experiment '$name'"
+    from=$(exp_field "$name" 3)
+    dir="$OUT/$name/s$seed"
+    part="$dir.part"
+    if [ -f "$dir/summary.ini" ]; then echo "skip $name seed $seed (done)"; return 0; fi
+    rm -rf "$part"
+    mkdir -p "$part"
+    for f in $files; do args+=(-c "$EXPDIR/$f"); done
+    args+=(-q -s "$seed" -o "$part")
+    [[ ",$LOG_SEEDS," == *",$seed,"* ]] || args+=(--no-log)
+    local limit=${TRIALS:-}
+    if [ "$from" != scratch ]; then
+        local src="$OUT/$from/s$seed"
+        source_ok "$src" || die "$name seed $seed: $src did not reach 10 successes"
+        if "$BIN" -h | grep -q -- '--transfer'; then
+            # learned state from the checkpoint, parameters from the config, counters from 0
+            args+=(--transfer "$src/checkpoints")
+        else
+            # This hrl-train's --resume restores the checkpoint's learning parameters and run
+            # counters too: the trial and success limits are moved past the source run's, and
+            # the report says the hardware learning parameters were not applied.
+            local t0 s0 cfg_max
+            t0=$(ini_get "$src/summary.ini" trials)
+            s0=$(ini_get "$src/summary.ini" successes)
+            cfg_max=$(ini_get "$EXPDIR/4-hardware.ini" max_trials)
+            limit=$((t0 + ${TRIALS:-$cfg_max}))
+            args+=(--resume "$src/checkpoints" --set "run.successes=$((s0 + 10))")
+            printf 'source_trials = %s\nsource_successes = %s\n' "$t0" "$s0" >"$part/RESUMED_WITH_CHECKPOINT_PARAMS"
+        fi
+        echo "$src" >"$part/SOURCE"
+    fi
+    [ -z "$limit" ] || args+=(--set "run.max_trials=$limit")
+    echo "start $name seed $seed"
+    if "$BIN" "${args[@]}" 2>"$part/train.log"; then
+        rm -rf "$dir"
+        mv "$part" "$dir"
+        echo "done  $name seed $seed: $(ini_get "$dir/summary.ini" trials) trials, $(ini_get "$dir/summary.ini" successes) successes, $(ini_get "$dir/summary.ini" wall_s) s"
+    else
+        echo "FAIL  $name seed $seed (see $part/train.log): $(tail -n 1 "$part/train.log")" >&2
+        return 1
+    fi
+}
+
+common=(-o "$OUT" --seeds "$SEEDS" --log-seeds "$LOG_SEEDS" --bin "$BIN")
+[ -z "$TRIALS" ] || common+=(--trials "$TRIALS")
+[ -z "$ONLY" ] || common+=(--only "$ONLY")
+
+if [ ${#RUN_ONE[@]} -eq 2 ]; then run_one "${RUN_ONE[@]}"; exit; fi
+mkdir -p "$OUT"
+if [ "$LIST" = 1 ]; then
+    for p in ${PHASE:-1 2}; do list_runs "$p"; done
+    exit 0
+fi
+if [ -n "$RUN_INDEX" ]; then
+    line=$(list_runs "${PHASE:-1}" | sed -n "${RUN_INDEX}p")
+    [ -n "$line" ] || die "--run-index $RUN_INDEX: phase ${PHASE:-1} has $(list_runs "${PHASE:-1}" | wc -l) runs"
+    run_one $line
+    exit
+fi
+
+# The workers are this script's children in its process group: a signal to the group (Ctrl-C,
+# make's SIGINT) stops every run; killed runs stay .part and are redone next time.
+trap 'echo "paper.sh: stopped" >&2; trap - TERM; kill -TERM 0 2>/dev/null; exit 130' INT TERM
+fail=0
+for p in ${PHASE:-1 2}; do
+    t0=$(date +%s.%N)
+    runs=$(list_runs "$p")
+    n=$(printf '%s' "$runs" | grep -c . || true)
+    echo "phase $p: $n runs, $JOBS at a time, into $OUT"
+    if [ "$p" = 2 ] && wanted 4-transfer && [ "$n" = 0 ]; then
+        mkdir -p "$OUT/4-transfer"
+        echo "no 3.1 run reached 10 successes: nothing to transfer" >"$OUT/4-transfer/SKIPPED"
+        echo "phase 2: skipped (no successful 3.1 run)"
+    elif [ "$p" = 2 ]; then
+        rm -f "$OUT/4-transfer/SKIPPED"
+    fi
+    if [ "$n" -gt 0 ]; then
+        printf '%s\n' "$runs" | xargs -P "$JOBS" -L 1 "$SELF" "${common[@]}" --run-one || fail=1
+    fi
+    t1=$(date +%s.%N)
+    printf '%s phase=%s runs=%s jobs=%s wall_s=%.1f host=%s cores=%s\n' "$(date -u +%FT%TZ)" "$p" "$n" "$JOBS" \
+        "$(echo "$t1 - $t0" | awk '{ print $1 - $3 }')" "$(hostname)" "$(nproc)" >>"$OUT/wall.log"
+done
+exit $fail
