@@ -25,6 +25,7 @@ void hrl_robot_default(hrl_robot_t *r)
     r->joint_min[1] = -160 * HRL_DEG; /* knee */
     r->joint_max[1] = 160 * HRL_DEG;
     r->gravity = 9.81;
+    r->joint_sign[0] = r->joint_sign[1] = 1.0;
 }
 
 static void read_link(hrl_cfg_t *cfg, const char *name, hrl_link_t *l)
@@ -58,6 +59,13 @@ int hrl_robot_from_config(hrl_robot_t *r, hrl_cfg_t *cfg)
     r->joint_min[1] = hrl_cfg_deg(cfg, "robot", "knee_min_deg", r->joint_min[1] / HRL_DEG, -180, 0);
     r->joint_max[1] = hrl_cfg_deg(cfg, "robot", "knee_max_deg", r->joint_max[1] / HRL_DEG, 0, 180);
     r->gravity = hrl_cfg_double(cfg, "robot", "gravity", r->gravity, 0.0, 100.0);
+    /* a reading of the paper's joint signs (docs/feasibility-standup.md), not a hardware choice */
+    static const char *const sk[2] = {"hip_sign", "knee_sign"};
+    for (int j = 0; j < 2; j++) {
+        long v = hrl_cfg_int(cfg, "robot", sk[j], (long)r->joint_sign[j], -1, 1);
+        if (v == 0) hrl_cfg_fail(cfg, "[robot] %s must be 1 or -1", sk[j]);
+        r->joint_sign[j] = v < 0 ? -1.0 : 1.0;
+    }
     return hrl_cfg_error(cfg) ? -1 : 0;
 }
 
@@ -78,10 +86,17 @@ void hrl_kin_link_angles(const double theta[3], double phi[3])
     phi[HRL_TRUNK] = theta[0] + theta[2] + theta[1];
 }
 
+void hrl_kin_link_angles_r(const hrl_robot_t *r, const double theta[3], double phi[3])
+{
+    phi[HRL_SHANK] = theta[0];
+    phi[HRL_THIGH] = theta[0] + r->joint_sign[1] * theta[2];
+    phi[HRL_TRUNK] = phi[HRL_THIGH] + r->joint_sign[0] * theta[1];
+}
+
 void hrl_kin_pose(const hrl_robot_t *r, const double theta[3], hrl_pose_t *p)
 {
     double phi[3];
-    hrl_kin_link_angles(theta, phi);
+    hrl_kin_link_angles_r(r, theta, phi);
     const double *base[3];
     double *tip[3];
     p->ankle[0] = p->ankle[1] = 0.0;
@@ -184,6 +199,7 @@ void hrl_kin_gravity_torques(const hrl_robot_t *r, const double theta[3], double
     double m_hip = tr->mass * (p.com_link[HRL_TRUNK][0] - p.hip[0]);
     double m_knee = m_hip + tr->mass * (p.hip[0] - p.knee[0]) +
                     th->mass * (p.com_link[HRL_THIGH][0] - p.knee[0]);
-    tau[0] = -g * m_hip;
-    tau[1] = -g * m_knee;
+    /* a flipped joint raises its angle by turning the distal link toward -phi */
+    tau[0] = -g * m_hip * r->joint_sign[0];
+    tau[1] = -g * m_knee * r->joint_sign[1];
 }

@@ -34,6 +34,8 @@ typedef struct {
     double joint_min[2];  /* rad, hip and knee limits (mechanical stops in the sim) */
     double joint_max[2];
     double gravity;       /* m/s^2 */
+    double joint_sign[2]; /* hip, knee: +1 the convention above; -1 reads that joint the other way
+                             (e.g. knee: thigh = theta0 - theta2), kinematics and sim alike */
 } hrl_robot_t;
 
 /* Table 3 defaults and the geometry chosen here (docs/model.md). */
@@ -74,7 +76,11 @@ void hrl_kin_foot_corners(const hrl_robot_t *r, double theta0, double c[4][2]);
 /* Gravity torques at hip and knee (N m) that hold `theta` still with the foot fixed: the joint
  * torques a static posture needs, from the model's own kinematics. Sign: torque on the distal link. */
 void hrl_kin_gravity_torques(const hrl_robot_t *r, const double theta[3], double tau[2]);
-/* Joint angles from the shank angle out: absolute link angles (trunk, thigh, shank), rad. */
+/* Joint angles from the shank angle out: absolute link angles (trunk, thigh, shank), rad, with the
+ * default joint signs (+1, +1). */
 void hrl_kin_link_angles(const double theta[3], double phi[3]);
+/* The same with the model's joint_sign: thigh = theta0 + s2 theta2, trunk = thigh + s1 theta1. Also
+ * maps joint rates to link rates. */
+void hrl_kin_link_angles_r(const hrl_robot_t *r, const double theta[3], double phi[3]);
 
 #endif

@@ -129,8 +129,8 @@ static void place(hrl_sim_t *s, const double theta[3], const double theta_dot[3]
                   const double ankle[2], const double va[2])
 {
     double phi[3], phid[3];
-    hrl_kin_link_angles(theta, phi);
-    hrl_kin_link_angles(theta_dot, phid);
+    hrl_kin_link_angles_r(&s->p.robot, theta, phi);
+    hrl_kin_link_angles_r(&s->p.robot, theta_dot, phid);
     static const int order[3] = {HRL_SHANK, HRL_THIGH, HRL_TRUNK};
     double base[2] = {ankle[0], ankle[1]}, vb[2] = {va[0], va[1]};
     for (int k = 0; k < 3; k++) {
@@ -217,12 +217,13 @@ static void truth_joints(const hrl_sim_t *s, double th[3], double thd[3])
 {
     double phi[3], phid[3];
     for (int i = 0; i < 3; i++) phi[i] = body_phi(s->body[i]), phid[i] = body_phidot(s->body[i]);
+    const double *sg = s->p.robot.joint_sign;
     th[0] = phi[HRL_SHANK];
-    th[2] = wrap(phi[HRL_THIGH] - phi[HRL_SHANK]);
-    th[1] = wrap(phi[HRL_TRUNK] - phi[HRL_THIGH]);
+    th[2] = sg[1] * wrap(phi[HRL_THIGH] - phi[HRL_SHANK]);
+    th[1] = sg[0] * wrap(phi[HRL_TRUNK] - phi[HRL_THIGH]);
     thd[0] = phid[HRL_SHANK];
-    thd[2] = phid[HRL_THIGH] - phid[HRL_SHANK];
-    thd[1] = phid[HRL_TRUNK] - phid[HRL_THIGH];
+    thd[2] = sg[1] * (phid[HRL_THIGH] - phid[HRL_SHANK]);
+    thd[1] = sg[0] * (phid[HRL_TRUNK] - phid[HRL_THIGH]);
 }
 
 /* Takes one sample of every sensor (noise, quantum), stores it, and forms the delayed outputs.
@@ -326,8 +327,9 @@ static void make_world(hrl_sim_t *s, const double theta[3], const double theta_d
         double a[2];
         link_point(s, distal[j], 0.0, a);
         dJointSetHingeAnchor(s->joint[j], a[0], a[1], 0);
-        /* axis -z: positive torque turns the distal link toward +phi */
-        dJointSetHingeAxis(s->joint[j], 0, 0, -1);
+        /* axis -z: positive torque turns the distal link toward +phi; a flipped joint sign flips
+         * the axis, so the hinge angle, its stops and a positive torque all follow theta_j */
+        dJointSetHingeAxis(s->joint[j], 0, 0, -r->joint_sign[j]);
         /* soft stops: ERP and CFM of a spring-damper (kp, kd) integrated with step dt */
         double hk = p->dt * p->stop_kp + p->stop_kd;
         dJointSetHingeParam(s->joint[j], dParamLoStop, r->joint_min[j]);
