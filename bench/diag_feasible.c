@@ -25,6 +25,7 @@ static double h_ground = 0.05, h_leave = 0.10, reach = 10.0, tbase = 2.0, hold_s
 static double ugrid[MAXU][2];
 static int nu;
 static long nsims;
+static int verbose; /* -c: print the state every 50 ms */
 static double best_thm = 1e9; /* smallest |theta_m| seen before any fall with the head > 0.3 m, deg */
 
 typedef struct { /* what restores the sim where a sub-goal was reached */
@@ -111,6 +112,9 @@ static int segment(snap_t *s, int cell, const double u[2], double deadline, int 
             head_left |= head > h_leave;
             hip_left |= hip > h_leave;
             if ((head_left && head < h_ground) || (hip_left && hip < h_ground)) return -1;
+            if (verbose && k % 50 == 0)
+                printf("  t=%.2f goal %2d X=(%6.1f,%7.1f,%6.1f) head %.3f hip %.3f\n", t, cell, X[0], X[1],
+                       X[2], head, hip);
             if (fabs(X[0]) < *min_thm) *min_thm = fabs(X[0]);
             /* folded heaps (knee at its stop, head on the ground) also have theta_m ~ 0: count
              * only postures with the head up */
@@ -157,6 +161,9 @@ static int hold(snap_t *s, const double u[2], int restore, double *t_up)
         head_left |= head > h_leave;
         hip_left |= hip > h_leave;
         *t_up = k * 0.001;
+        if (verbose && k % 250 == 0)
+            printf("  hold t+%.2f X=(%6.1f,%7.1f,%6.1f) head %.3f hip %.3f contacts 0x%x\n", k * 0.001,
+                   X[0] / HRL_DEG, X[1] / HRL_DEG, X[2] / HRL_DEG, head, hip, (unsigned)st.contacts);
         if ((head_left && head < h_ground) || (hip_left && hip < h_ground)) return 0;
         if (st.contacts & (HRL_ROBOT_STATE_T_CONTACT_HEAD | HRL_ROBOT_STATE_T_CONTACT_HIP)) return 0;
         if (fabs(X[0]) >= up_thm * HRL_DEG) return 0;
@@ -218,7 +225,8 @@ static void usage(void)
             "  -d max sub-goals (6), -b beam width per depth (16), -p at most this many beam nodes per\n"
             "  cell (2), -S rank beam nodes by grid moves left to the goal first (default: by the\n"
             "  cell's theta_m, then arrival time, then speed), -V rank slow arrivals (joint-rate norm)\n"
-            "  before the cell's theta_m, -u/-k comma lists of u values per joint (-2,-1,0,1,2 and -2,-1,0,1,2).\n");
+            "  before the cell's theta_m, -c CELL:UH:UK,...[,:UH:UK] replays one chain (last: the hold\n"
+            "  u) printing the state every 50 ms, -u/-k comma lists of u values per joint (-2,-1,0,1,2 and -2,-1,0,1,2).\n");
     exit(1);
 }
 
@@ -235,6 +243,7 @@ int main(int argc, char **argv)
 {
     hrl_cfg_t *cfg = hrl_cfg_new();
     int depth = 6, beam = 16, per_cell = 2, score_dist = 0, score_slow = 0;
+    const char *chain = NULL;
     double uh[16] = {-2, -1, 0, 1, 2}, uk[16] = {-2, -1, 0, 1, 2};
     int nuh = 5, nuk = 5;
     for (int i = 1; i < argc; i++) {
@@ -244,6 +253,8 @@ int main(int argc, char **argv)
             depth = atoi(argv[++i]);
         } else if (!strcmp(argv[i], "-b") && i + 1 < argc) {
             beam = atoi(argv[++i]);
+        } else if (!strcmp(argv[i], "-c") && i + 1 < argc) {
+            chain = argv[++i];
         } else if (!strcmp(argv[i], "-V")) {
             score_slow = 1;
         } else if (!strcmp(argv[i], "-S")) {
@@ -305,6 +316,35 @@ int main(int argc, char **argv)
         printf("check: gravity torques (%.2f, %.2f) N m hold (20,-70,15) deg: drift %.2g rad in 0.5 s\n",
                tau[0], tau[1], worst);
         hrl_sim_free(w);
+    }
+
+    if (chain) { /* "CELL:UHIP:UKNEE,..." then the hold u as a last ":UHIP:UKNEE" entry */
+        node_t nd;
+        memset(&nd, 0, sizeof nd);
+        char buf[512];
+        snprintf(buf, sizeof buf, "%s", chain);
+        double hu[2] = {0, 0};
+        for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
+            int c;
+            double a, b;
+            if (tok[0] == ':' && sscanf(tok, ":%lf:%lf", &a, &b) == 2) {
+                hu[0] = a, hu[1] = b;
+            } else if (sscanf(tok, "%d:%lf:%lf", &c, &a, &b) == 3 && c >= 0 && c < NCELL && nd.n < MAXD &&
+                       nu < MAXU) {
+                ugrid[nu][0] = a, ugrid[nu][1] = b;
+                nd.cell[nd.n] = c, nd.ui[nd.n] = nu++, nd.n++;
+            } else {
+                usage();
+            }
+        }
+        ugrid[nu][0] = hu[0], ugrid[nu][1] = hu[1];
+        verbose = 1;
+        int stood;
+        double tup = 0;
+        int k = replay(&nd, nu, &stood, &tup);
+        printf("chain: %d/%d sub-goals reached, stood %d (upright %.2f s of %.0f)\n", k, nd.n, stood, tup,
+               hold_s);
+        return 0;
     }
 
     static node_t cur[MAXBEAM], next[MAXBEAM * 26 * 4];
