@@ -1,0 +1,316 @@
+#!/usr/bin/env bash
+# Starts the hardware stack on the robot's RT-Linux computer (hrl-can, hrl-servo clocked, hrl-learner,
+# hrl-planner waiting for the operator, lcm-logger), each with its SCHED_FIFO priority and CPU from
+# config, learning resumed from a simulated run's checkpoints (paper Section 4). It first checks
+# what it needs and says exactly what is missing. If any process dies the others are stopped (the
+# servo first: zero torque; then hrl-can: zero torque, motors out of motor mode) and it says which
+# died and why; Ctrl-C stops everything the same way. Runs on the robot's (host) network.
+#
+# Usage: scripts/run-robot.sh --resume DIR [-i IFACE] [-c FILE] [--set SEC.KEY=VAL ...] [-o DIR]
+#                             [--dry-run]
+#   --resume DIR  learner.ckpt and planner.ckpt to start from: a run folder or its checkpoints/
+#   -i IFACE      CAN interface (default: [can] interface of the config, can0), or unix:PATH
+#   -c FILE       the hardware config (default config/robot-hw.ini); [rt] <proc>_priority and
+#                 <proc>_cpu (proc: can servo learner planner logger) are this script's keys
+#   --set S.K=V   override a config value (the script's [rt] keys here, the rest for every process)
+#   -o DIR        run folder (default runs/robot-YYYYmmdd-HHMMSS)
+#   --dry-run     run the checks, print the commands it would run, exit 0
+#   env BIN=dir where the programs are (default build/bin); LCM_URL overrides [lcm] url
+#   Then place the robot lying flat and start each trial with `hrl-ctl start` (docs/operating.md).
+set -euo pipefail
+prog=run-robot
+here=$(cd "$(dirname "$0")/.." && pwd)
+BIN=${BIN:-$here/build/bin}
+cfg=$here/config/robot-hw.ini
+iface=""
+sets=()
+resume=""
+out=""
+dry=0
+die() { echo "$prog: $*" >&2; exit 1; }
+need_arg() { [ $# -ge 2 ] && [ -n "$2" ] || die "$1 needs a value (see -h)"; }
+while [ $# -gt 0 ]; do
+  case "$1" in
+    -i) need_arg "$@"; iface=$2; shift 2 ;;
+    -c) need_arg "$@"; cfg=$2; shift 2 ;;
+    --set) need_arg "$@"; sets+=("$2"); shift 2 ;;
+    --resume) need_arg "$@"; resume=$2; shift 2 ;;
+    -o) need_arg "$@"; out=$2; shift 2 ;;
+    --dry-run) dry=1; shift ;;
+    -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) die "unknown argument '$1' (see -h)" ;;
+  esac
+done
+for s in "${sets[@]}"; do
+  [[ $s =~ ^[A-Za-z0-9_]+\.[A-Za-z0-9_]+=.*$ ]] || die "--set '$s': expected SEC.KEY=VALUE"
+done
+
+# ---- config: read as inih does (last value wins, [config] include = file relative to its file)
+flatten() { # flatten FILE DEPTH: "sec<TAB>key<TAB>value" lines in reading order
+  local f=$1 depth=$2 dir sec key val
+  [ "$depth" -le 8 ] || die "$f: includes nested too deep"
+  dir=$(dirname "$f")
+  while IFS=$'\t' read -r sec key val; do
+    if [ "$sec" = config ] && [ "$key" = include ]; then
+      case "$val" in /*) ;; *) val=$dir/$val ;; esac
+      [ -r "$val" ] || die "$f: included file $val is missing"
+      flatten "$val" $((depth + 1))
+    else
+      printf '%s\t%s\t%s\n' "$sec" "$key" "$val"
+    fi
+  done < <(awk '
+    { sub(/\r$/, "") }
+    /^[ \t]*[;#]/ || /^[ \t]*$/ { next }
+    /^[ \t]*\[/ { s = $0; sub(/^[ \t]*\[/, "", s); sub(/\].*$/, "", s); sec = s; next }
+    { line = $0; sub(/[ \t];.*$/, "", line); i = index(line, "="); if (!i) next
+      k = substr(line, 1, i - 1); v = substr(line, i + 1)
+      gsub(/^[ \t]+|[ \t]+$/, "", k); gsub(/^[ \t]+|[ \t]+$/, "", v)
+      printf "%s\t%s\t%s\n", sec, k, v }' "$f")
+}
+own_file_keys() { # the script's keys are read from the -c file itself only
+  awk '{ sub(/\r$/, "") } /^[ \t]*\[/ { s = $0; sub(/^[ \t]*\[/, "", s); sub(/\].*$/, "", s); next }
+       s == "rt" { line = $0; sub(/[ \t];.*$/, "", line); i = index(line, "="); if (!i) next
+         k = substr(line, 1, i - 1); v = substr(line, i + 1)
+         gsub(/^[ \t]+|[ \t]+$/, "", k); gsub(/^[ \t]+|[ \t]+$/, "", v)
+         if (k ~ /^(can|servo|learner|planner|logger)_(priority|cpu)$/) printf "%s\t%s\t%s\n", s, k, v }' "$1"
+}
+is_script_key() { [ "$1" = rt ] && [[ $2 =~ ^(can|servo|learner|planner|logger)_(priority|cpu)$ ]]; }
+cfg_lines=""
+script_lines=""
+cfg_get() { # cfg_get SEC KEY DEFAULT: --set first, then the config, then DEFAULT
+  local v="" s found=0
+  for s in "${sets[@]}"; do
+    [ "${s%%=*}" = "$1.$2" ] && { v=${s#*=}; found=1; }
+  done
+  if [ $found = 0 ]; then
+    if is_script_key "$1" "$2"; then
+      v=$(printf '%s' "$script_lines" | awk -F'\t' -v s="$1" -v k="$2" '$1 == s && $2 == k { v = $3; f = 1 } END { if (f) print v; else exit 1 }') && found=1
+    else
+      v=$(printf '%s' "$cfg_lines" | awk -F'\t' -v s="$1" -v k="$2" '$1 == s && $2 == k { v = $3; f = 1 } END { if (f) print v; else exit 1 }') && found=1
+    fi
+  fi
+  [ $found = 1 ] && printf '%s' "$v" || printf '%s' "$3"
+}
+
+# ---- checks: every problem found is listed, one line each, before giving up
+problems=()
+problem() { problems+=("$*"); }
+
+cfg_ok=0
+if [ ! -f "$cfg" ] || [ ! -r "$cfg" ]; then
+  problem "config $cfg is missing (-c FILE; the template is config/robot-hw.ini)"
+else
+  cfg=$(cd "$(dirname "$cfg")" && pwd)/$(basename "$cfg")
+  cfg_lines=$(flatten "$cfg" 0)
+  script_lines=$(own_file_keys "$cfg")
+  cfg_ok=1
+fi
+
+nproc=$(nproc 2>/dev/null || echo 1)
+declare -A prio cpu
+for p in can servo learner planner logger; do
+  prio[$p]=$(cfg_get rt "${p}_priority" 0)
+  cpu[$p]=$(cfg_get rt "${p}_cpu" -1)
+  lo=0; [ $p = can ] || [ $p = servo ] && lo=1
+  [ $cfg_ok = 1 ] || continue # its keys are unknown, not wrong
+  if ! [[ ${prio[$p]} =~ ^[0-9]+$ ]] || [ "${prio[$p]}" -lt $lo ] || [ "${prio[$p]}" -gt 89 ]; then
+    problem "[rt] ${p}_priority = '${prio[$p]}': expected $lo..89"
+  fi
+  if ! [[ ${cpu[$p]} =~ ^-?[0-9]+$ ]] || [ "${cpu[$p]}" -lt -1 ]; then
+    problem "[rt] ${p}_cpu = '${cpu[$p]}': expected a CPU number or -1 (any)"
+  elif [ "${cpu[$p]}" -ge "$nproc" ]; then
+    problem "[rt] ${p}_cpu = ${cpu[$p]}: this machine has CPUs 0..$((nproc - 1))"
+  fi
+done
+
+for p in hrl-can hrl-servo hrl-learner hrl-planner; do
+  [ -x "$BIN/$p" ] || problem "$BIN/$p is missing: run make (or set BIN=dir)"
+done
+for t in lcm-logger chrt taskset setsid ip; do
+  command -v "$t" >/dev/null 2>&1 || problem "$t is not installed (scripts/install-deps.sh)"
+done
+
+if [ -z "$resume" ]; then
+  problem "no checkpoint to resume from: --resume DIR (a simulated run's folder or its checkpoints/, e.g. runs/sim-a/checkpoints)"
+else
+  ckpt=$resume
+  [ -f "$ckpt/checkpoints/learner.ckpt" ] && ckpt=$ckpt/checkpoints
+  for f in learner.ckpt planner.ckpt; do
+    [ -r "$ckpt/$f" ] || problem "--resume $resume: $ckpt/$f is missing"
+  done
+  [ -d "$ckpt" ] && ckpt=$(cd "$ckpt" && pwd)
+fi
+
+if chrt -f 1 true 2>/dev/null; then :; else
+  problem "no permission for real-time scheduling (chrt -f 1 true failed): run as root, or give the user rtprio (/etc/security/limits.conf: @realtime - rtprio 89) or CAP_SYS_NICE"
+fi
+
+[ -n "$iface" ] || iface=$(cfg_get can interface can0)
+check_can() {
+  local dev=$1 info
+  if [ "${HRL_ROBOT_SKIP_CAN_CHECK:-0}" = 1 ]; then
+    echo "# $prog: HRL_ROBOT_SKIP_CAN_CHECK=1: the CAN interface $dev is not checked (tests only)"
+    return 0
+  fi
+  case "$dev" in
+    unix:*) [ -S "${dev#unix:}" ] || problem "virtual robot socket ${dev#unix:} does not exist: start hrl-vrobot first"; return 0 ;;
+  esac
+  if ! info=$(ip -details link show "$dev" 2>&1); then
+    local ns=""
+    [ "${HRL_IN_NETNS:-0}" = 1 ] && ns=" (this is a private network namespace: run on the host network, not in netns-run.sh)"
+    problem "CAN interface $dev does not exist: plug in the adapter / load its driver, or -i IFACE ('ip -br link' lists them)$ns"
+    return 0
+  fi
+  if ! grep -q 'link/can' <<<"$info"; then
+    problem "$dev is not a CAN interface ($(grep -o 'link/[a-z0-9]*' <<<"$info" | head -n 1)); -i names the CAN one"
+    return 0
+  fi
+  local flags state bitrate
+  flags=$(sed -n '1s/^[^<]*<\([^>]*\)>.*/\1/p' <<<"$info")
+  state=$(sed -n 's/.*can state \([A-Z-]*\).*/\1/p' <<<"$info" | head -n 1)
+  bitrate=$(sed -n 's/.*bitrate \([0-9]*\).*/\1/p' <<<"$info" | head -n 1)
+  local setup="ip link set $dev down; ip link set $dev type can bitrate 1000000 restart-ms 100; ip link set $dev up"
+  if ! [[ ,$flags, == *,UP,* ]]; then
+    problem "CAN interface $dev is down: $setup"
+  elif [ "$state" != ERROR-ACTIVE ]; then
+    problem "CAN interface $dev is in state ${state:-unknown}, not ERROR-ACTIVE: check wiring, 120 ohm termination and motor power (ip -s -d link show $dev)"
+  fi
+  if [ "$bitrate" != 1000000 ]; then
+    problem "CAN interface $dev has bitrate ${bitrate:-unset}, the motors need 1000000: $setup"
+  fi
+}
+check_can "$iface"
+
+if [ ${#problems[@]} -gt 0 ]; then
+  for m in "${problems[@]}"; do echo "$prog: $m" >&2; done
+  exit 1
+fi
+
+# ---- the commands
+url=${LCM_URL:-$(cfg_get lcm url "udpm://239.255.76.67:7667?ttl=0")}
+[ -z "$out" ] && out=$here/runs/robot-$(date +%Y%m%d-%H%M%S)
+case "$out" in /*) ;; *) out=$PWD/$out ;; esac
+stack_cfg=$out/stack.ini # the config without this script's keys, which the processes would refuse
+fwd=()
+for s in "${sets[@]}"; do
+  k=${s%%=*}
+  is_script_key "${k%%.*}" "${k#*.}" || fwd+=(--set "$s")
+done
+common=(-c "$stack_cfg" --lcm "$url" "${fwd[@]}")
+sched() { # sched PROC: its prefix, into the array named by PROC: setsid [taskset -c N] [chrt -f N]
+  local -n c=cmd_$1
+  c=(setsid)
+  [ "${cpu[$1]}" -ge 0 ] && c+=(taskset -c "${cpu[$1]}")
+  [ "${prio[$1]}" -gt 0 ] && c+=(chrt -f "${prio[$1]}")
+  return 0
+}
+sep='?'; case "$url" in *\?*) sep='&' ;; esac
+order=(logger can servo learner planner) # started in this order
+for p in "${order[@]}"; do sched "$p"; done
+cmd_logger+=(lcm-logger -q -f "--lcm-url=${url}${sep}recv_buf_size=4194304" "$out/log.lcm")
+cmd_can+=("$BIN/hrl-can" "${common[@]}" -i "$iface" --realtime --priority "${prio[can]}")
+cmd_servo+=("$BIN/hrl-servo" "${common[@]}" --mode clocked --realtime --priority "${prio[servo]}"
+  --cpu "${cpu[servo]}")
+cmd_learner+=("$BIN/hrl-learner" "${common[@]}" -o "$out" --resume "$ckpt/learner.ckpt")
+# --wait-for knows sim, servo and learner only: hrl-can's health is for the operator to read in
+# `hrl-ctl status` (its CAN line) before the first start, which wait_operator waits for
+cmd_planner+=("$BIN/hrl-planner" "${common[@]}" -o "$out" --resume "$ckpt/planner.ckpt"
+  --wait-for servo,learner --progress)
+show() { local -n c=cmd_$1; local q; printf -v q '%q ' "${c[@]}"; echo "${q% }"; }
+
+if [ $dry = 1 ]; then
+  echo "# $prog --dry-run: checks passed; LCM $url; CAN $iface; run folder $out"
+  echo "# $stack_cfg will be $cfg without the [rt] *_priority/*_cpu keys, its includes made absolute"
+  for p in "${order[@]}"; do show "$p"; done
+  exit 0
+fi
+
+mkdir -p "$out"
+# a copy the processes read: the script's own keys dropped, relative includes made absolute
+awk -v dir="$(dirname "$cfg")" '
+  { raw = $0; sub(/\r$/, "", raw) }
+  raw ~ /^[ \t]*\[/ { s = raw; sub(/^[ \t]*\[/, "", s); sub(/\].*$/, "", s); sec = s; print raw; next }
+  { line = raw; sub(/[ \t];.*$/, "", line); i = index(line, "=")
+    k = i ? substr(line, 1, i - 1) : ""; v = i ? substr(line, i + 1) : ""
+    gsub(/^[ \t]+|[ \t]+$/, "", k); gsub(/^[ \t]+|[ \t]+$/, "", v) }
+  sec == "rt" && k ~ /^(can|servo|learner|planner|logger)_(priority|cpu)$/ { next }
+  sec == "config" && k == "include" && v !~ /^\// { print "include = " dir "/" v; next }
+  { print raw }' "$cfg" >"$stack_cfg"
+for p in "${order[@]}"; do show "$p"; done >"$out/commands.txt"
+
+declare -A pid
+alive() { [ -n "${pid[$1]:-}" ] && kill -0 "${pid[$1]}" 2>/dev/null; }
+stop_one() { # stop_one PROC SIGNAL SECONDS: signal it, wait for it to exit, kill it if it does not
+  local p=$1 i
+  alive "$p" || return 0
+  kill -"$2" "${pid[$p]}" 2>/dev/null || true
+  for ((i = 0; i < $3 * 10; i++)); do alive "$p" || return 0; sleep 0.1; done
+  echo "$prog: hrl-$p did not exit within $3 s of SIG$2; killing it" >&2
+  kill -KILL "${pid[$p]}" 2>/dev/null || true
+}
+stop_all() {
+  # The servo first: its SIGTERM handler sends zero-torque commands. Then hrl-can, once the servo
+  # is gone, so nothing commands torque after it: its SIGTERM zeroes the torque and takes the
+  # motors out of motor mode. The learning side after, the logger last, to record all of it.
+  stop_one servo TERM 2
+  stop_one can TERM 2
+  stop_one learner TERM 3
+  stop_one planner TERM 3
+  if alive logger; then sleep 0.3; stop_one logger INT 3; fi # what is still in flight reaches the log
+  wait 2>/dev/null || true
+}
+why() { # why RC: how a process ended
+  if [ "$1" -gt 128 ]; then echo "killed by SIG$(kill -l $(($1 - 128)) 2>/dev/null || echo $(($1 - 128)))"
+  else echo "exit status $1"; fi
+}
+trap 'echo; echo "$prog: interrupted, stopping the stack (servo, hrl-can, learner, planner, logger)" >&2; stop_all; exit 130' INT TERM
+
+start() { # start PROC: output into PROC.log, its own session so that a Ctrl-C reaches only us
+  local p=$1
+  local -n c=cmd_$p
+  if [ "$p" = planner ]; then
+    "${c[@]}" 2> >(tee "$out/$p.log" >&2) &
+  else
+    "${c[@]}" >"$out/$p.log" 2>&1 &
+  fi
+  pid[$p]=$!
+}
+echo "$prog: run folder $out, LCM $url, CAN $iface, resuming from $ckpt" >&2
+start logger
+sleep 0.3
+start can
+start servo
+start learner
+start planner
+echo "$prog: stack started; place the robot lying flat, then: $BIN/hrl-ctl --lcm '$url' start" >&2
+
+# The first to end decides. The planner ending with 0 is the run's normal end (its trial limit or
+# successes); the learner (and the servo) exit 0 on the TRIAL PHASE_DONE the planner sends just
+# before it ends, so one of them ending 0 first is normal if the planner follows with 0.
+set +e
+wait -n "${pid[logger]}" "${pid[can]}" "${pid[servo]}" "${pid[learner]}" "${pid[planner]}"
+rc=$?
+set -e
+first=""
+for p in planner learner servo can logger; do alive $p || { first=$p; break; }; done
+if [ "$rc" -eq 0 ] && [ -n "$first" ] && [ "$first" != planner ] && [ "$first" != can ] && [ "$first" != logger ]; then
+  for _ in $(seq 50); do alive planner || break; sleep 0.1; done
+  if ! alive planner; then set +e; wait "${pid[planner]}"; rc=$?; set -e; first=planner; fi
+fi
+status=0
+if [ "$first" = planner ] && [ "$rc" -eq 0 ]; then
+  echo "$prog: the run ended (hrl-planner exited 0); stopping the stack" >&2
+else
+  label=hrl-$first; [ "$first" = logger ] && label=lcm-logger
+  echo "$prog: $label died first ($(why "$rc")): $(tail -n 2 "$out/$first.log" 2>/dev/null | tr '\n' ' ')" >&2
+  echo "$prog: stopping the others: servo first (zero torque), then hrl-can (zero torque, motor mode off)" >&2
+  status=1
+fi
+stop_all
+if [ -x "$BIN/hrl-report" ] && [ -s "$out/log.lcm" ]; then
+  "$BIN/hrl-report" -i "$out/log.lcm" -o "$out/report" --every 10 >"$out/report.log" 2>&1 \
+    || echo "$prog: hrl-report failed (see $out/report.log)" >&2
+fi
+echo "Run folder: $out (log.lcm, checkpoints/, <process>.log, commands.txt, stack.ini)"
+echo "Resume this run later with --resume $out/checkpoints"
+exit $status
