@@ -123,9 +123,10 @@ int main(int argc, char **argv)
         hrl_planner_progress(&t.pl, wall, line, sizeof line);
         fprintf(stderr, "%s%s\n", pc.tty ? "\r" : "", line);
     }
+    /* the run's own error first: on a full disk the summary fails too, and would hide the cause */
+    if (rc < 0) fprintf(stderr, "%s: %s\n", prog, t.err);
     if (hrl_train_write_summary(&t, wall) < 0) hrl_die(prog, "%s/summary.ini: cannot write", out);
     if (rc < 0) {
-        fprintf(stderr, "%s: %s\n", prog, t.err);
         hrl_train_free(&t);
         return 1;
     }
