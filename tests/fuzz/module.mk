@@ -9,3 +9,4 @@ $(FAULT_GARBAGE): $(FAULT_GARBAGE_OBJ) $(call libfiles,common lcmtypes)
 	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
 unit-tests: $(FAULT_GARBAGE)
 INTEGRATION_TESTS += tests/integration/fault_garbage.sh
+INTEGRATION_TESTS += tests/integration/fault_kill.sh tests/integration/fault_disk.sh
