@@ -69,6 +69,7 @@ $SIG{INT} = sub { note("$t/order", "$n INT"); exit 0; };
 my $dies = "";
 if (open(my $d, "<", "$t/dies")) { $dies = <$d> // ""; chomp $dies; }
 if ($dies eq $n) { sleep 1; print STDERR "$n: motor 2 reply timeout (stand-in failure)\n"; exit 1; }
+if ($dies eq "$n:0") { sleep 1; print STDERR "$n: run over\n"; exit 0; }
 sleep 1 for 1 .. 30;
 exit 3;
 EOF
@@ -174,6 +175,18 @@ check "run folder: stack.ini without the script's keys, commands.txt, each proce
   grep -q '^wait_operator = true' '$T/run1/stack.ini' && ! grep -q '_priority' '$T/run1/stack.ini' &&
   grep -q '^include = /.*/config/can.ini' '$T/run1/stack.ini'"
 check "nothing left running" bash -c "! pgrep -f '$T/bi[n]/' >/dev/null"
+
+# the normal end: the planner exits 0 (trial limit, successes or hrl-ctl quit)
+echo hrl-planner:0 >"$T/dies"
+: >"$T/order"
+set +e
+run env HRL_ROBOT_SKIP_CAN_CHECK=1 "$S" -i can0 --resume "$T/sim" -o "$T/run3" >"$T/run3.out" 2>"$T/run3.err"
+rc=$?
+set -e
+check "the planner ending with 0: the run ended, status 0 (rc $rc)" \
+  bash -c "[ $rc -eq 0 ] && grep -q 'the run ended (hrl-planner exited 0)' '$T/run3.err' && ! grep -q 'died' '$T/run3.err'"
+printf 'hrl-servo TERM\nhrl-can TERM\nhrl-learner TERM\nlcm-logger INT\n' >"$T/order.want"
+check "then servo, hrl-can, learner, the logger last ($(tr '\n' ',' <"$T/order"))" cmp -s "$T/order" "$T/order.want"
 
 # the real programs accept the copy of config/robot-hw.ini the script gives them
 cfgok() { # cfgok PROG ARGS...: the program reads the config and runs for 1.5 s without a config error
