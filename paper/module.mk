@@ -8,7 +8,7 @@ PAPER_ARGS ?=
 .PHONY: paper-quick
 paper: $(B)/bin/hrl-train $(B)/bin/hrl-report
 	@st=0; scripts/paper.sh -o $(PAPER_OUT) -j $(PAPER_JOBS) --bin $(B)/bin/hrl-train $(PAPER_ARGS) || st=1; \
-	  scripts/paper-report.sh -i $(PAPER_OUT) -o docs/results.md || st=1; exit $$st
+	  scripts/paper-report.sh -i $(PAPER_OUT) -o docs/results.md --keep docs/results/earlier.md || st=1; exit $$st
 paper-quick: $(B)/bin/hrl-train $(B)/bin/hrl-report
 	@st=0; scripts/paper.sh --quick -o runs/paper-quick -j $(PAPER_JOBS) --bin $(B)/bin/hrl-train $(PAPER_ARGS) || st=1; \
 	  scripts/paper-report.sh -i runs/paper-quick -o runs/paper-quick/report/results.md \

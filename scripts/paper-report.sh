@@ -8,7 +8,7 @@ ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 
 usage() {
     cat <<'EOF'
-Usage: scripts/paper-report.sh [-i RUNS] [-o REPORT.md] [--png-dir DIR] [--no-logs] [--title T]
+Usage: scripts/paper-report.sh [-i RUNS] [-o REPORT.md] [--png-dir DIR] [--no-logs] [--title T] [--keep FILE]
 Reads RUNS/<experiment>/s<seed>/ (written by scripts/paper.sh) and writes REPORT.md with a table
 per experiment (runs reaching 10 successes, trials to the 10th success, simulated minutes,
 sub-goals per stand-up: ours beside the paper's), the paper's qualitative findings checked
@@ -20,12 +20,13 @@ Options:
       --png-dir DIR   plots (default: results/ beside the report)
       --no-logs       do not run hrl-report on the logged runs (no stick-figure/joint plots)
       --title T       first heading (default: "Results beside the paper's")
+      --keep FILE     append FILE as "Earlier measurements" (earlier results kept, not re-run)
   -h, --help          this text
 EOF
 }
 die() { echo "paper-report.sh: $*" >&2; exit 1; }
 
-RUNS="$ROOT/runs/paper" OUT="$ROOT/docs/results.md" PNG="" LOGS=1 TITLE="Results beside the paper's"
+RUNS="$ROOT/runs/paper" OUT="$ROOT/docs/results.md" PNG="" LOGS=1 TITLE="Results beside the paper's" KEEP=""
 while [ $# -gt 0 ]; do
     case "$1" in
     -i|--runs) RUNS=${2:?-i needs a folder}; shift ;;
@@ -33,11 +34,13 @@ while [ $# -gt 0 ]; do
     --png-dir) PNG=${2:?--png-dir needs a folder}; shift ;;
     --no-logs) LOGS=0 ;;
     --title) TITLE=${2:?--title needs a text}; shift ;;
+    --keep) KEEP=${2:?--keep needs a file}; shift ;;
     -h|--help) usage; exit 0 ;;
     *) die "unknown argument '$1' (see -h)" ;;
     esac
     shift
 done
+[ -z "$KEEP" ] || [ -f "$KEEP" ] || die "--keep $KEEP: no such file"
 [ -d "$RUNS" ] || die "$RUNS: no such folder (run scripts/paper.sh first)"
 command -v gnuplot >/dev/null || die "gnuplot not installed (scripts/install-deps.sh)"
 [ -n "$PNG" ] || PNG="$(dirname "$OUT")/results"
@@ -328,6 +331,27 @@ echo "| experiment | paper | ours | verdict |"
 echo "| --- | --- | --- | --- |"
 cat "$TMP/bar.md"
 echo
+echo "## Discussion"
+echo
+alls=$(awk '{ s += $5 } END { print s + 0 }' "$TMP/summary.tsv")
+if [ "$alls" = 0 ]; then
+    echo "No run of any experiment made a single successful stand-up, so every experiment misses the"
+    echo "paper's success rate (3.4 aside, where the paper has none either) and none of its findings"
+    echo "can be tested yet (UNDECIDED above): the learning"
+    echo "does not work on this model (why: docs/investigation-standup.md). The tables still show what"
+    echo "the runs reached (the sub-goals by theta_m), which is where the learning stops."
+else
+    echo "Where ours meets or misses the paper, experiment by experiment: the bar table above;"
+    echo "the findings table says which of the paper's conclusions the data supports."
+fi
+echo
+echo "Deviations from the paper as printed, always in force (docs/learning.md): \`[upper] no_revisit = true\`"
+echo "(the upper level never chooses a cell it has visited in the trial: with the paper's free choice it"
+echo "learns to shuttle between two reachable lying postures); reward (22) with cos(theta_m) instead of"
+echo "the printed sin(theta_m), which would reward lying; learning rates per 10 ms step. Section 4's"
+echo "\"real robot\" is a model (docs/experiments.md), so 4-transfer measures transfer to a perturbed"
+echo "simulation, not to hardware."
+echo
 echo "## Wall time"
 echo
 if [ -f "$RUNS/wall.log" ]; then
@@ -344,5 +368,8 @@ echo "Sum of the runs' own wall times: $allwall s (one core each). This report: 
 echo
 } >"$TMP/tail.md"
 
+if [ -n "$KEEP" ]; then
+    { echo "## Earlier measurements (kept, not re-run by make paper)"; echo; cat "$KEEP"; echo; } >>"$TMP/tail.md"
+fi
 cat "$TMP/head.md" "$TMP/body.md" "$TMP/tail.md" >"$OUT"
 echo "paper-report.sh: wrote $OUT and $(ls "$PNG"/*.png 2>/dev/null | wc -l) plots in $PNG"
