@@ -116,6 +116,17 @@ list_runs() { # list_runs PHASE
     done <<<"$EXPERIMENTS"
 }
 
+# a run is complete when it used its trials or reached its successes (an exit 0 alone is not
+# enough: a run stopped by a signal may end normally and write its summary early)
+complete() {
+    local t s mt ms
+    t=$(ini_get "$1/summary.ini" trials); s=$(ini_get "$1/summary.ini" successes)
+    mt=$(ini_get "$1/config.ini" max_trials); ms=$(ini_get "$1/config.ini" successes)
+    [ -n "$t" ] && [ -n "$mt" ] && { [ "$t" -ge "$mt" ] || [ "$s" -ge "$ms" ]; } && return 0
+    echo "paper.sh: $1: ended after $t of $mt trials with $s of $ms successes: not complete" >>"$1/train.log"
+    return 1
+}
+
 run_one() { # run_one EXPERIMENT SEED
     local name=$1 seed=$2 files from dir part args=() f
     files=$(exp_field "$name" 2) || die "no experiment '$name'"
@@ -151,7 +162,7 @@ run_one() { # run_one EXPERIMENT SEED
     fi
     [ -z "$limit" ] || args+=(--set "run.max_trials=$limit")
     echo "start $name seed $seed"
-    if "$BIN" "${args[@]}" 2>"$part/train.log"; then
+    if "$BIN" "${args[@]}" 2>"$part/train.log" && complete "$part"; then
         rm -rf "$dir"
         mv "$part" "$dir"
         echo "done  $name seed $seed: $(ini_get "$dir/summary.ini" trials) trials, $(ini_get "$dir/summary.ini" successes) successes, $(ini_get "$dir/summary.ini" wall_s) s"
@@ -178,9 +189,20 @@ if [ -n "$RUN_INDEX" ]; then
     exit
 fi
 
-# The workers are this script's children in its process group: a signal to the group (Ctrl-C,
-# make's SIGINT) stops every run; killed runs stay .part and are redone next time.
-trap 'echo "paper.sh: stopped" >&2; trap - TERM; kill -TERM 0 2>/dev/null; exit 130' INT TERM
+# The workers run in their own process group (job control), so a stop ends exactly them: TERM,
+# then KILL after 2 s (hrl-train finishes its run on TERM); killed runs stay .part, redone next time.
+set -m
+xpid=""
+stop() {
+    echo "paper.sh: stopped" >&2
+    if [ -n "$xpid" ]; then
+        kill -TERM -- "-$xpid" 2>/dev/null || true
+        sleep 2
+        kill -KILL -- "-$xpid" 2>/dev/null || true
+    fi
+    exit 130
+}
+trap stop INT TERM
 fail=0
 for p in ${PHASE:-1 2}; do
     t0=$(date +%s.%N)
@@ -195,7 +217,11 @@ for p in ${PHASE:-1 2}; do
         rm -f "$OUT/4-transfer/SKIPPED"
     fi
     if [ "$n" -gt 0 ]; then
-        printf '%s\n' "$runs" | xargs -P "$JOBS" -L 1 "$SELF" "${common[@]}" --run-one || fail=1
+        printf '%s\n' "$runs" >"$OUT/.runs-phase$p"
+        xargs -a "$OUT/.runs-phase$p" -P "$JOBS" -L 1 "$SELF" "${common[@]}" --run-one &
+        xpid=$!
+        wait "$xpid" || fail=1
+        xpid=""
     fi
     t1=$(date +%s.%N)
     printf '%s phase=%s runs=%s jobs=%s wall_s=%.1f host=%s cores=%s\n' "$(date -u +%FT%TZ)" "$p" "$n" "$JOBS" \
