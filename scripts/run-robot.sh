@@ -139,6 +139,23 @@ else
     [ -r "$ckpt/$f" ] || problem "--resume $resume: $ckpt/$f is missing"
   done
   [ -d "$ckpt" ] && ckpt=$(cd "$ckpt" && pwd)
+  # The planner counts the resumed run's trials and successes against [run] max_trials and
+  # successes (they are not restarted for the hardware): a finished simulated run would end the
+  # hardware run at once. Its summary.ini, when there, tells.
+  for sum in "$ckpt/summary.ini" "$ckpt/../summary.ini"; do
+    [ -r "$sum" ] || continue
+    done_trials=$(sed -n 's/^trials = \([0-9]*\)$/\1/p' "$sum" | tail -n 1)
+    done_succ=$(sed -n 's/^successes = \([0-9]*\)$/\1/p' "$sum" | tail -n 1)
+    max_trials=$(cfg_get run max_trials 1000)
+    want_succ=$(cfg_get run successes 10)
+    if [ -n "$done_trials" ] && [ "$done_trials" -ge "$max_trials" ] 2>/dev/null; then
+      problem "the checkpoint's run has $done_trials trials and the planner counts them against [run] max_trials = $max_trials: it would stop at once; --set run.max_trials=$((done_trials + max_trials)) for $max_trials more"
+    fi
+    if [ -n "$done_succ" ] && [ "$done_succ" -ge "$want_succ" ] 2>/dev/null; then
+      problem "the checkpoint's run has $done_succ successes and the planner counts them against [run] successes = $want_succ: it would stop at once; --set run.successes=$((done_succ + want_succ)) for $want_succ more"
+    fi
+    break
+  done
 fi
 
 if chrt -f 1 true 2>/dev/null; then :; else
@@ -269,7 +286,9 @@ start() { # start PROC: output into PROC.log, its own session so that a Ctrl-C r
   local p=$1
   local -n c=cmd_$p
   if [ "$p" = planner ]; then
-    "${c[@]}" 2> >(tee "$out/$p.log" >&2) &
+    # tee stays in our process group: it ignores the terminal's Ctrl-C, or the planner's next
+    # progress line would meet a closed pipe before its turn to stop
+    "${c[@]}" 2> >(trap '' INT; exec tee "$out/$p.log" >&2) &
   else
     "${c[@]}" >"$out/$p.log" 2>&1 &
   fi
@@ -288,11 +307,12 @@ echo "$prog: stack started; place the robot lying flat, then: $BIN/hrl-ctl --lcm
 # successes); the learner (and the servo) exit 0 on the TRIAL PHASE_DONE the planner sends just
 # before it ends, so one of them ending 0 first is normal if the planner follows with 0.
 set +e
-wait -n "${pid[logger]}" "${pid[can]}" "${pid[servo]}" "${pid[learner]}" "${pid[planner]}"
+wait -n -p ended "${pid[logger]}" "${pid[can]}" "${pid[servo]}" "${pid[learner]}" "${pid[planner]}"
 rc=$?
 set -e
 first=""
-for p in planner learner servo can logger; do alive $p || { first=$p; break; }; done
+for p in planner learner servo can logger; do [ "${pid[$p]}" = "${ended:-}" ] && first=$p; done
+[ -n "$first" ] || for p in planner learner servo can logger; do alive $p || { first=$p; break; }; done
 if [ "$rc" -eq 0 ] && [ -n "$first" ] && [ "$first" != planner ] && [ "$first" != can ] && [ "$first" != logger ]; then
   for _ in $(seq 50); do alive planner || break; sleep 0.1; done
   if ! alive planner; then set +e; wait "${pid[planner]}"; rc=$?; set -e; first=planner; fi
