@@ -231,8 +231,10 @@ cmd_servo+=("$BIN/hrl-servo" "${common[@]}" --mode clocked --realtime --priority
 cmd_learner+=("$BIN/hrl-learner" "${common[@]}" -o "$out" --resume "$ckpt/learner.ckpt")
 # --wait-for knows sim, servo and learner only: hrl-can's health is for the operator to read in
 # `hrl-ctl status` (its CAN line) before the first start, which wait_operator waits for
+# shellcheck disable=SC2054 # servo,learner is one argument
 cmd_planner+=("$BIN/hrl-planner" "${common[@]}" -o "$out" --resume "$ckpt/planner.ckpt"
   --wait-for servo,learner --progress)
+# shellcheck disable=SC2178 # c is a name reference to an array
 show() { local -n c=cmd_$1; local q; printf -v q '%q ' "${c[@]}"; echo "${q% }"; }
 
 if [ $dry = 1 ]; then
@@ -284,6 +286,7 @@ trap 'echo; echo "$prog: interrupted, stopping the stack (servo, hrl-can, learne
 
 start() { # start PROC: output into PROC.log, its own session so that a Ctrl-C reaches only us
   local p=$1
+  # shellcheck disable=SC2178
   local -n c=cmd_$p
   if [ "$p" = planner ]; then
     # tee stays in our process group: it ignores the terminal's Ctrl-C, or the planner's next
