@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# Runs the libFuzzer targets for S seconds each from a seed corpus (config files, real checkpoints
+# from a short hrl-train run, a few encoded message records). Corpora grow in build/fuzz/corpus/;
+# a crash leaves its input in build/fuzz/crash-*/ and fails the run.
+# Usage: tests/fuzz/run.sh SECONDS TARGET...   (make fuzz-short, make fuzz-long, make soak)
+set -euo pipefail
+here=$(cd "$(dirname "$0")/../.." && pwd)
+secs=${1:?seconds}
+shift
+fz=$here/build/fuzz
+mkdir -p "$fz/corpus"
+seed_ckpt() { # learner and planner checkpoints of a 5-trial run, whole and split at the first block
+  local c=$fz/corpus/fuzz_ckpt d
+  [ -d "$c" ] && return 0
+  mkdir -p "$c"
+  d=$(mktemp -d)
+  "$here/build/bin/hrl-train" -q -s 1 -o "$d" --no-log --set run.max_trials=5 >/dev/null
+  python3 - "$d/checkpoints" "$c" <<'PY'
+import struct, sys, os
+src, out = sys.argv[1], sys.argv[2]
+def rest(b):  # what follows the first framed block: magic, version, u64 length, payload, crc32
+    n = struct.unpack_from('<Q', b, 8)[0]
+    return b[16 + n + 4:]
+ln = open(os.path.join(src, 'learner.ckpt'), 'rb').read()
+pl = open(os.path.join(src, 'planner.ckpt'), 'rb').read()
+for name, sel, body in [('lower', 0, rest(ln)), ('ql', 1, rest(pl)), ('learner', 2, ln), ('planner', 3, pl)]:
+    open(os.path.join(out, name), 'wb').write(bytes([sel]) + body)
+PY
+  rm -rf "$d"
+}
+seed_config() {
+  local c=$fz/corpus/fuzz_config
+  [ -d "$c" ] && return 0
+  mkdir -p "$c"
+  for f in "$here"/config/*.ini "$here"/config/experiments/*.ini; do
+    [ -f "$f" ] && { cat "$f"; printf '\0sim.step_s=0.001\0servo.k_deg=nan\0[x]=1'; } >"$c/$(basename "$f")"
+  done
+}
+seed_nodes() {
+  local c=$fz/corpus/fuzz_nodes
+  [ -d "$c" ] && return 0
+  mkdir -p "$c"
+  # an empty input runs the stack's own first trial; a few records of each type
+  : >"$c/empty"
+  local k
+  for k in 0 1 2 3 4 5 6; do printf "\\x0$k\\x40%064d" 0 >"$c/zero$k"; done
+}
+fail=0
+for t in "$@"; do
+  case $t in fuzz_ckpt) seed_ckpt ;; fuzz_config) seed_config ;; fuzz_nodes) seed_nodes ;; esac
+  mkdir -p "$fz/crash-$t"
+  out=$fz/$t.log
+  set +e
+  (cd "$fz/crash-$t" && "$fz/$t" -max_total_time="$secs" -timeout=20 -rss_limit_mb=2048 -max_len=4096 \
+    -print_final_stats=1 "$fz/corpus/$t" >"$out" 2>&1)
+  rc=$?
+  set -e
+  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$out")
+  cov=$(grep -o 'cov: [0-9]*' "$out" | tail -n 1)
+  echo "$t: ${secs} s, ${runs:-?} runs, ${cov:-cov: ?}, corpus $(ls "$fz/corpus/$t" | wc -l), exit $rc"
+  if [ $rc -ne 0 ]; then
+    fail=1
+    grep -m 3 -E "ERROR|runtime error|bad JOINT_COMMAND|SUMMARY" "$out" || tail -n 5 "$out"
+  fi
+done
+exit $fail
