@@ -31,6 +31,8 @@ static void usage(FILE *f)
             "  -s, --seed N           random seed (default 1)\n"
             "  -o, --out DIR          checkpoints in DIR/checkpoints/planner.ckpt, DIR/summary.ini at the end\n"
             "      --resume FILE      start from this planner checkpoint\n"
+            "      --new-run          with --resume: keep the learned state, count trials and successes\n"
+            "                         from zero (learning on the robot from a simulated run)\n"
             "      --wait-for LIST    comma list of sim,servo,learner to hear before starting\n"
             "                         (default sim,servo,learner; 'none' starts at once)\n"
             "      --wait-s S         give up waiting after S seconds (default 30)\n"
@@ -208,6 +210,7 @@ int main(int argc, char **argv)
                                          {"seed", required_argument, NULL, 's'},
                                          {"out", required_argument, NULL, 'o'},
                                          {"resume", required_argument, NULL, 'R'},
+                                         {"new-run", no_argument, NULL, 'N'},
                                          {"wait-for", required_argument, NULL, 'W'},
                                          {"wait-s", required_argument, NULL, 'T'},
                                          {"progress", no_argument, NULL, 'P'},
@@ -220,6 +223,7 @@ int main(int argc, char **argv)
     a.seed = 1;
     const char *out_dir = NULL, *resume = NULL, *url = NULL, *wait_for = "sim,servo,learner";
     double wait_s = 30;
+    int new_run = 0;
     int c;
     while ((c = getopt_long(argc, argv, "c:s:o:h", opts, NULL)) != -1) {
         int r = hrl_cfg_option(cfg, c, optarg);
@@ -233,6 +237,7 @@ int main(int argc, char **argv)
             break;
         case 'o': out_dir = optarg; break;
         case 'R': resume = optarg; break;
+        case 'N': new_run = 1; break;
         case 'W': wait_for = optarg; break;
         case 'T':
             wait_s = strtod(optarg, &end);
@@ -245,6 +250,7 @@ int main(int argc, char **argv)
         }
     }
     if (optind < argc) hrl_die(prog, "unexpected argument '%s' (see -h)", argv[optind]);
+    if (new_run && !resume) hrl_die(prog, "--new-run needs --resume");
     int need_sim = 0, need_servo = 0, need_learner = 0;
     if (strcmp(wait_for, "none")) {
         char buf[256];
@@ -268,6 +274,7 @@ int main(int argc, char **argv)
         char err[512];
         if (hrl_planner_load(&a.pl, f, err, sizeof err) < 0) hrl_die(prog, "%s: %s", resume, err);
         fclose(f);
+        if (new_run) hrl_planner_new_run(&a.pl);
     }
     if (out_dir) {
         snprintf(a.dir, sizeof a.dir, "%s", out_dir);

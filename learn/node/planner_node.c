@@ -351,3 +351,14 @@ void hrl_planner_trials_line(const hrl_trial_t *end, FILE *f)
     for (int i = 0; i < end->n_cells; i++) fprintf(f, "%s%d", i ? " " : "", end->cells[i]);
     fputc('\n', f);
 }
+
+void hrl_planner_new_run(hrl_planner_t *pl)
+{
+    pl->trial = 0;
+    pl->successes = 0;
+    pl->trial_of_10th = 0;
+    pl->aborted = 0;
+    pl->sim_time = 0.0;
+    pl->sum_subgoals_success = 0.0;
+    pl->phase = HRL_PN_IDLE;
+}

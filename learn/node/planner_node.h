@@ -67,6 +67,11 @@ void hrl_planner_begin(hrl_planner_t *pl, hrl_planner_out_t *out);
 void hrl_planner_on_event(hrl_planner_t *pl, const hrl_lower_event_t *ev, hrl_planner_out_t *out);
 void hrl_planner_on_operator(hrl_planner_t *pl, const hrl_operator_t *op, hrl_planner_out_t *out);
 
+/* A new run on top of a loaded learned state (the paper's Section 4: hardware learning from a
+ * simulated run): the run's counters (trials, successes, simulated time) start again from zero;
+ * Q, traces and M(T) stay as learned. */
+void hrl_planner_new_run(hrl_planner_t *pl);
+
 int hrl_planner_save(const hrl_planner_t *pl, FILE *f);
 int hrl_planner_load(hrl_planner_t *pl, FILE *f, char *err, size_t errlen);
 
