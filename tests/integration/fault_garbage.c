@@ -39,9 +39,11 @@ static void usage(FILE *f)
             "      --garbage S      for the first S seconds also publish garbage (default 0: none)\n"
             "      --rate HZ        garbage messages per second (default 2000)\n"
             "      --seed N         garbage RNG seed (default 1)\n"
+            "      --start-now      send garbage at once (default: after the first ROBOT_STATE)\n"
             "      --kinds MASK     bit mask of garbage kinds (default 0x3f, all): 1 wrong type,\n"
             "                       2 truncated, 4 random bytes, 8 NaN/Inf/huge fields, 16 stale ticks,\n"
-            "                       32 a second JOINT_COMMAND publisher\n"
+            "                       32 a second JOINT_COMMAND publisher, 64 TRIAL/OPERATOR with an\n"
+            "                       oversized length field (not in the default: LCM 1.3.1 leaks on it)\n"
             "Prints one line `commands=N bad=N forged=N servo_rejected=N sim_rejected=N sent=N ...`.\n"
             "Exit status: 0 if no servo JOINT_COMMAND was non-finite or beyond 24 N m, 2 if one was,\n"
             "1 on bad input.\n",
@@ -107,12 +109,12 @@ static double junk_double(hrl_rng_t *g)
 }
 
 typedef struct {
-    long long sent, wrong_type, truncated, random_bytes, nonfinite, stale, second_pub;
+    long long sent, wrong_type, truncated, random_bytes, nonfinite, stale, second_pub, oversized;
 } sent_t;
 
 /* One garbage message on a random channel, of a random kind. The messages that the stack might act on
  * (stale states and outputs, a second command publisher) use the last tick and trial seen. */
-static unsigned kinds_mask = 0x3f;
+static unsigned kinds_mask = 0x3f; /* kind 6 (bit 64) is not in the default: see below */
 static void send_garbage(lcm_t *lcm, hrl_rng_t *g, const watch_t *w, sent_t *s)
 {
     static const char *const chans[] = {"ROBOT_STATE", "JOINT_COMMAND", "ACTOR_OUTPUT", "SUBGOAL", "TRIAL",
@@ -121,7 +123,7 @@ static void send_garbage(lcm_t *lcm, hrl_rng_t *g, const watch_t *w, sent_t *s)
     const int nch = sizeof chans / sizeof chans[0];
     uint8_t buf[512];
     int kind;
-    do kind = (int)(hrl_rng_u64(g) % 6);
+    do kind = (int)(hrl_rng_u64(g) % 7);
     while (!(kinds_mask & (1u << kind)));
     const char *ch = chans[hrl_rng_u64(g) % nch];
     hrl_robot_state_t st;
@@ -199,6 +201,26 @@ static void send_garbage(lcm_t *lcm, hrl_rng_t *g, const watch_t *w, sent_t *s)
         lcm_publish(lcm, "ACTOR_OUTPUT", buf, n);
         s->stale += 2;
         break;
+    case 6: { /* a TRIAL and an OPERATOR whose array/string length claims 100 kB, then cut short:
+               * LCM 1.3.1's decoder mallocs the claimed length and its handler never frees it */
+        hrl_operator_t op;
+        memset(&op, 0, sizeof op);
+        op.origin = (char *)"x";
+        n = hrl_operator_t_encode(buf, 0, sizeof buf, &op);
+        const int32_t claim = 100000;
+        buf[8 + 13] = (uint8_t)(claim >> 24), buf[8 + 14] = (uint8_t)(claim >> 16);
+        buf[8 + 15] = (uint8_t)(claim >> 8), buf[8 + 16] = (uint8_t)claim;
+        lcm_publish(lcm, "OPERATOR", buf, n);
+        hrl_trial_t tr;
+        memset(&tr, 0, sizeof tr);
+        tr.trial = -1000; /* never a real trial, should it decode */
+        n = hrl_trial_t_encode(buf, 0, sizeof buf, &tr);
+        buf[8 + 94] = (uint8_t)(claim >> 24), buf[8 + 95] = (uint8_t)(claim >> 16);
+        buf[8 + 96] = (uint8_t)(claim >> 8), buf[8 + 97] = (uint8_t)claim;
+        lcm_publish(lcm, "TRIAL", buf, n);
+        s->oversized += 2;
+        break;
+    }
     default: /* a second publisher of commands: a full-torque command for a past tick */
         jc.utime = FORGED_UTIME;
         jc.tick = w->tick > 0 ? w->tick - 1 : 0;
@@ -221,11 +243,12 @@ int main(int argc, char **argv)
                                          {"rate", required_argument, NULL, 'r'},
                                          {"seed", required_argument, NULL, 's'},
                                          {"kinds", required_argument, NULL, 'k'},
+                                         {"start-now", no_argument, NULL, 'n'},
                                          {NULL, 0, NULL, 0}};
     const char *url = NULL;
     double watch_s = 0, garbage_s = 0, rate = 2000;
     unsigned long long seed = 1;
-    int c;
+    int c, start_now = 0;
     while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
         char *end = NULL;
         switch (c) {
@@ -235,7 +258,8 @@ int main(int argc, char **argv)
         case 'g': garbage_s = strtod(optarg, &end); break;
         case 'r': rate = strtod(optarg, &end); break;
         case 's': seed = strtoull(optarg, &end, 0); break;
-        case 'k': kinds_mask = (unsigned)strtoul(optarg, &end, 0) & 0x3f; break;
+        case 'n': start_now = 1; break;
+        case 'k': kinds_mask = (unsigned)strtoul(optarg, &end, 0) & 0x7f; break;
         default: usage(stderr); return 1;
         }
         if (end && (*end || end == optarg)) hrl_die(PROG, "'%s': not a number", optarg);
@@ -260,7 +284,7 @@ int main(int argc, char **argv)
     while (hrl_running) {
         int64_t now = hrl_now_us();
         if (now - t0 > (int64_t)(watch_s * 1e6)) break;
-        int garbage = w.have_state && now - t0 < (int64_t)(garbage_s * 1e6);
+        int garbage = (w.have_state || start_now) && now - t0 < (int64_t)(garbage_s * 1e6);
         if (garbage) {
             while (next <= now) {
                 send_garbage(lcm, &g, &w, &s);
@@ -275,10 +299,10 @@ int main(int argc, char **argv)
     while (lcm_handle_timeout(lcm, 50) > 0) {}
     printf("commands=%lld bad=%lld zero_mode=%lld forged_seen=%lld servo_rejected=%lld sim_rejected=%lld "
            "servo_status=%lld sim_status=%lld sent=%lld wrong_type=%lld truncated=%lld random=%lld "
-           "nonfinite=%lld stale=%lld second_pub=%lld\n",
+           "nonfinite=%lld stale=%lld second_pub=%lld oversized=%lld\n",
            w.commands, w.bad, w.zero_mode, w.forged, w.servo_rejected, w.sim_rejected, w.servo_status,
            w.sim_status, s.sent, s.wrong_type, s.truncated, s.random_bytes, s.nonfinite, s.stale,
-           s.second_pub);
+           s.second_pub, s.oversized);
     lcm_destroy(lcm);
     return w.bad ? 2 : 0;
 }
