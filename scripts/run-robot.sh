@@ -7,8 +7,10 @@
 # died and why; Ctrl-C stops everything the same way. Runs on the robot's (host) network.
 #
 # Usage: scripts/run-robot.sh --resume DIR [-i IFACE] [-c FILE] [--set SEC.KEY=VAL ...] [-o DIR]
-#                             [--dry-run]
-#   --resume DIR  learner.ckpt and planner.ckpt to start from: a run folder or its checkpoints/
+#                             [--continue] [--dry-run]
+#   --resume DIR  learner.ckpt and planner.ckpt to start from: a run folder or its checkpoints/;
+#                 the hardware run keeps the learned state and counts its trials from zero
+#   --continue    count on from the checkpoint's trials instead (an interrupted hardware run)
 #   -i IFACE      CAN interface (default: [can] interface of the config, can0), or unix:PATH
 #   -c FILE       the hardware config (default config/robot-hw.ini); [rt] <proc>_priority and
 #                 <proc>_cpu (proc: can servo learner planner logger) are this script's keys
@@ -23,6 +25,7 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 BIN=${BIN:-$here/build/bin}
 cfg=$here/config/robot-hw.ini
 iface=""
+continue_run=0
 sets=()
 resume=""
 out=""
@@ -35,6 +38,7 @@ while [ $# -gt 0 ]; do
     -c) need_arg "$@"; cfg=$2; shift 2 ;;
     --set) need_arg "$@"; sets+=("$2"); shift 2 ;;
     --resume) need_arg "$@"; resume=$2; shift 2 ;;
+    --continue) continue_run=1; shift ;;
     -o) need_arg "$@"; out=$2; shift 2 ;;
     --dry-run) dry=1; shift ;;
     -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
@@ -139,10 +143,10 @@ else
     [ -r "$ckpt/$f" ] || problem "--resume $resume: $ckpt/$f is missing"
   done
   [ -d "$ckpt" ] && ckpt=$(cd "$ckpt" && pwd)
-  # The planner counts the resumed run's trials and successes against [run] max_trials and
-  # successes (they are not restarted for the hardware): a finished simulated run would end the
-  # hardware run at once. Its summary.ini, when there, tells.
+  # With --continue the planner counts on from the checkpoint's trials and successes: a run that
+  # already used its limits would stop at once. Its summary.ini, when there, tells.
   for sum in "$ckpt/summary.ini" "$ckpt/../summary.ini"; do
+    [ $continue_run = 1 ] || break
     [ -r "$sum" ] || continue
     done_trials=$(sed -n 's/^trials = \([0-9]*\)$/\1/p' "$sum" | tail -n 1)
     done_succ=$(sed -n 's/^successes = \([0-9]*\)$/\1/p' "$sum" | tail -n 1)
@@ -234,6 +238,8 @@ cmd_learner+=("$BIN/hrl-learner" "${common[@]}" -o "$out" --resume "$ckpt/learne
 # shellcheck disable=SC2054 # servo,learner is one argument
 cmd_planner+=("$BIN/hrl-planner" "${common[@]}" -o "$out" --resume "$ckpt/planner.ckpt"
   --wait-for servo,learner --progress)
+# a new run on the robot from the simulated learned state (Section 4), unless continuing one
+[ $continue_run = 1 ] || cmd_planner+=(--new-run)
 # shellcheck disable=SC2178 # c is a name reference to an array
 show() { local -n c=cmd_$1; local q; printf -v q '%q ' "${c[@]}"; echo "${q% }"; }
 

@@ -105,9 +105,9 @@ check "a missing binary: named" one_line_error "$T/partial/hrl-can is missing" \
 mkdir -p "$T/done/checkpoints"
 cp "$T/sim/checkpoints/"*.ckpt "$T/done/checkpoints/"
 printf '[summary]\ntrials = 300\nsuccesses = 4\n' >"$T/done/summary.ini"
-check "a checkpoint past [run] max_trials (the planner would stop at once): said, with the fix" \
+check "--continue from a checkpoint past [run] max_trials (the planner would stop at once): said, with the fix" \
   one_line_error "has 300 trials and the planner counts them against [run] max_trials = 200: it would stop at once; --set run.max_trials=500" \
-  run env HRL_ROBOT_SKIP_CAN_CHECK=1 "$S" --resume "$T/done" --dry-run
+  run env HRL_ROBOT_SKIP_CAN_CHECK=1 "$S" --resume "$T/done" --continue --dry-run
 check "a missing config: named" one_line_error "config $T/no.ini is missing" \
   run env HRL_ROBOT_SKIP_CAN_CHECK=1 "$S" -c "$T/no.ini" --resume "$T/sim" --dry-run
 check "a CPU this machine lacks: named" one_line_error "[rt] servo_cpu = 64: this machine has CPUs" \
