@@ -161,6 +161,8 @@ run_one() { # run_one EXPERIMENT SEED
         echo "$src" >"$part/SOURCE"
     fi
     [ -z "$limit" ] || args+=(--set "run.max_trials=$limit")
+    # which program made the run (build/bin/ may be rebuilt while a long make paper runs)
+    sha256sum "$BIN" | cut -c1-12 >"$part/BINARY"
     echo "start $name seed $seed"
     if "$BIN" "${args[@]}" 2>"$part/train.log" && complete "$part"; then
         rm -rf "$dir"
@@ -172,6 +174,13 @@ run_one() { # run_one EXPERIMENT SEED
     fi
 }
 
+if [ ${#RUN_ONE[@]} -eq 0 ] && [ "$LIST" = 0 ] && [ -z "$RUN_INDEX" ]; then
+    # every run of this invocation uses one copy of the program, whatever is rebuilt meanwhile
+    mkdir -p "$OUT/.bin"
+    snap="$OUT/.bin/hrl-train-$(sha256sum "$BIN" | cut -c1-12)"
+    [ -x "$snap" ] || { cp "$BIN" "$snap.tmp" && mv "$snap.tmp" "$snap"; }
+    BIN=$snap
+fi
 common=(-o "$OUT" --seeds "$SEEDS" --log-seeds "$LOG_SEEDS" --bin "$BIN")
 [ -z "$TRIALS" ] || common+=(--trials "$TRIALS")
 [ -z "$ONLY" ] || common+=(--only "$ONLY")
@@ -224,7 +233,7 @@ for p in ${PHASE:-1 2}; do
         xpid=""
     fi
     t1=$(date +%s.%N)
-    printf '%s phase=%s runs=%s jobs=%s wall_s=%.1f host=%s cores=%s\n' "$(date -u +%FT%TZ)" "$p" "$n" "$JOBS" \
-        "$(echo "$t1 - $t0" | awk '{ print $1 - $3 }')" "$(hostname)" "$(nproc)" >>"$OUT/wall.log"
+    printf '%s phase=%s runs=%s jobs=%s wall_s=%.1f host=%s cores=%s binary=%s\n' "$(date -u +%FT%TZ)" "$p" "$n" "$JOBS" \
+        "$(echo "$t1 - $t0" | awk '{ print $1 - $3 }')" "$(hostname)" "$(nproc)" "${BIN##*/}" >>"$OUT/wall.log"
 done
 exit $fail
