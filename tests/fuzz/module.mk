@@ -48,3 +48,7 @@ else
 fuzz-build fuzz-short fuzz-long:
 	@echo "fuzz: $(FUZZ_CC)/$(FUZZ_CXX) not found (scripts/install-deps.sh installs clang); skipped"
 endif
+
+# make soak: the long runs (bench/soak.sh), never in CI
+soak: all $(if $(HAVE_FUZZ),fuzz-build)
+	scripts/netns-run.sh bench/soak.sh
