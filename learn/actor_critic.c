@@ -21,7 +21,7 @@ struct hrl_ac {
     int have_prev;
     long updates;
     /* derived from p, never saved */
-    double gamma, rho, trace_gain, rho_n, noise_gain, lr_c, lr_a;
+    double gamma, rho, trace_gain, rho_n, noise_gain, noise_sd, lr_c, lr_a;
 };
 
 void hrl_ac_params_default(hrl_ac_params_t *p)
@@ -42,6 +42,7 @@ void hrl_ac_params_default(hrl_ac_params_t *p)
     p->mu_rate = 0.0087;
     p->e_max = 0.0;
     p->a_min = 0.4;
+    p->noise_scale = HRL_AC_NOISE_UNIT;
 }
 
 int hrl_ac_params_read(hrl_ac_params_t *p, hrl_cfg_t *cfg, const char *sec)
@@ -63,6 +64,8 @@ int hrl_ac_params_read(hrl_ac_params_t *p, hrl_cfg_t *cfg, const char *sec)
     p->mu_rate = hrl_cfg_double(cfg, sec, "mu_rate", p->mu_rate, 1e-6, 1e3);
     p->e_max = hrl_cfg_double(cfg, sec, "e_max", p->e_max, 0.0, 1e9);
     p->a_min = hrl_cfg_double(cfg, sec, "a_min", p->a_min, 0.0, 1.0);
+    static const char *const scales[] = {"unit", "white", NULL};
+    p->noise_scale = hrl_cfg_choice(cfg, sec, "noise_scale", scales, p->noise_scale);
     return hrl_cfg_error(cfg) ? -1 : 0;
 }
 
@@ -81,7 +84,8 @@ static void derive(hrl_ac_t *ac)
     ac->rho = exp(-p->dt / p->kappa);
     ac->trace_gain = p->kappa * (1.0 - ac->rho); /* exact integral of b held over one step */
     ac->rho_n = exp(-p->dt / p->tau_n);
-    ac->noise_gain = sqrt(1.0 - ac->rho_n * ac->rho_n); /* unit stationary variance */
+    ac->noise_sd = p->noise_scale == HRL_AC_NOISE_WHITE ? sqrt(1.0 / (2.0 * p->tau_n)) : 1.0;
+    ac->noise_gain = ac->noise_sd * sqrt(1.0 - ac->rho_n * ac->rho_n); /* stationary sd noise_sd */
     ac->lr_c = p->alpha_c * (p->rate_per_second ? p->dt : 1.0);
     ac->lr_a = p->alpha_a * (p->rate_per_second ? p->dt : 1.0);
 }
@@ -141,7 +145,7 @@ void hrl_ac_free(hrl_ac_t *ac)
 void hrl_ac_begin(hrl_ac_t *ac, hrl_rng_t *rng)
 {
     memset(ac->e, 0, sizeof(double) * (size_t)ac->p.capacity);
-    for (int j = 0; j < ac->nu; j++) ac->n[j] = hrl_rng_gauss(rng);
+    for (int j = 0; j < ac->nu; j++) ac->n[j] = ac->noise_sd * hrl_rng_gauss(rng);
     ac->have_prev = 0;
     ac->sigma_prev = 0.0;
     ac->amax_prev = 0.0;
@@ -265,6 +269,7 @@ void hrl_ac_params_write(const hrl_ac_params_t *p, hrl_wbuf_t *w)
     hrl_wbuf_f64(w, p->mu_rate);
     hrl_wbuf_f64(w, p->e_max);
     hrl_wbuf_f64(w, p->a_min);
+    hrl_wbuf_i32(w, p->noise_scale);
 }
 
 void hrl_ac_params_readbuf(hrl_ac_params_t *p, hrl_rbuf_t *r)
@@ -285,6 +290,7 @@ void hrl_ac_params_readbuf(hrl_ac_params_t *p, hrl_rbuf_t *r)
     p->mu_rate = hrl_rbuf_f64(r);
     p->e_max = hrl_rbuf_f64(r);
     p->a_min = hrl_rbuf_f64(r);
+    p->noise_scale = hrl_rbuf_i32(r);
 }
 
 void hrl_ac_write(const hrl_ac_t *ac, hrl_wbuf_t *w)

@@ -48,7 +48,13 @@ typedef struct {
     double mu_angle, mu_rate; /* 1/deg and s/deg, as the paper gives them: inverse widths for the
                                  angle and rate inputs (converted to 1/rad, s/rad inside) */
     double e_max, a_min;     /* allocation thresholds (A.3); e_max in value units */
+    int noise_scale;         /* HRL_AC_NOISE_*: the stationary size of n (docs/learning.md) */
 } hrl_ac_params_t;
+
+/* n's stationary standard deviation: 1 (UNIT), or that of the continuous-time filter
+ * tau_n dn/dt = -n + N driven by unit white noise, sqrt(1 / (2 tau_n)) = 2.24 at tau_n = 0.1 s
+ * (WHITE). */
+enum { HRL_AC_NOISE_UNIT = 0, HRL_AC_NOISE_WHITE = 1 };
 
 /* The paper's values (Section 2.3, Appendix A, Section 3.1). */
 void hrl_ac_params_default(hrl_ac_params_t *p);

@@ -10,7 +10,7 @@
 #include "learn/serial.h"
 
 #define LOWER_MAGIC "HRLL"
-#define LOWER_VERSION 1
+#define LOWER_VERSION 2 /* 2: noise_scale */
 
 struct hrl_lower {
     hrl_lower_params_t p;

@@ -245,7 +245,7 @@ void hrl_planner_on_operator(hrl_planner_t *pl, const hrl_operator_t *op, hrl_pl
     }
 }
 
-#define PN_MAGIC "HRLP"
+#define PN_MAGIC "HRLU" /* "HRLP" is the plain learner's */
 #define PN_VERSION 2 /* 2: aborted trials */
 
 int hrl_planner_save(const hrl_planner_t *pl, FILE *f)

@@ -245,6 +245,26 @@ START_TEST(noise_unit_variance)
 }
 END_TEST
 
+START_TEST(noise_white_scale)
+{
+    /* noise_scale = white: the filter driven by unit white noise, stationary sd sqrt(1/(2 tau_n)) */
+    P.noise_scale = HRL_AC_NOISE_WHITE;
+    hrl_ac_t *ac = one_unit(0, 0);
+    hrl_rng_t rng;
+    hrl_rng_seed(&rng, 9);
+    hrl_ac_begin(ac, &rng);
+    double x[2] = {0, 0}, s2 = 0;
+    const int N = 200000;
+    hrl_ac_out_t o;
+    for (int k = 0; k < N; k++) {
+        hrl_ac_step(ac, x, 0, 1.0, &rng, &o);
+        s2 += o.n[0] * o.n[0];
+    }
+    ck_assert_double_eq_tol(s2 / N, 1.0 / (2.0 * 0.1), 0.25); /* 5, within 5 standard errors */
+    hrl_ac_free(ac);
+}
+END_TEST
+
 /* ---- the 1-D point mass: x = (p, v), reach |p| < 0.05 from p = -1, force saturated at 2 ---- */
 enum { PM_REACHED = 1, PM_FELL = -1, PM_TIMEOUT = 0 };
 
@@ -392,6 +412,7 @@ int main(void)
     tcase_add_test(tc, terminal_and_timeout);
     tcase_add_test(tc, allocation_timing);
     tcase_add_test(tc, noise_unit_variance);
+    tcase_add_test(tc, noise_white_scale);
     suite_add_tcase(s, tc);
     TCase *tl = tcase_create("learning");
     tcase_set_timeout(tl, 120);
