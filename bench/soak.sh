@@ -14,8 +14,9 @@ seed=${SOAK_SEED:-1}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fail=0
+# a process may end between the check and the read: 0 then, never an error (set -e)
 rss() { awk '/^VmRSS/{print $2}' "/proc/$1/status" 2>/dev/null || echo 0; }
-fds() { ls "/proc/$1/fd" 2>/dev/null | wc -l; }
+fds() { { ls "/proc/$1/fd" 2>/dev/null || true; } | wc -l; }
 
 # ---- hrl-train: one process, every trial, no log (the log alone would be gigabytes) -------------
 # run.successes=1000000 never stops early: all SOAK_TRIALS trials run (the paper stops at 10 stand-ups)
@@ -27,7 +28,7 @@ r0=$(rss $tp); f0=$(fds $tp); t0=$(date +%s)
 rl=$r0; fl=$f0; n=0
 while kill -0 $tp 2>/dev/null; do
   r=$(rss $tp); f=$(fds $tp)
-  [ "$r" -gt 0 ] && rl=$r && fl=$f
+  if [ "${r:-0}" -gt 0 ] && [ "$f" -gt 0 ]; then rl=$r; fl=$f; fi
   n=$(($(wc -l <"$work/train/trials.csv" 2>/dev/null || echo 1) - 1))
   sleep 1
 done
