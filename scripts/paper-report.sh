@@ -136,8 +136,11 @@ while IFS='|' read -r name title p_ok p_n p_t10 p_min p_sg; do
     allwall=$(awk -v a="$allwall" -v b="$w_sum" 'BEGIN { print a + b }')
     fmt() { [ "$1" = - ] && echo "-" || echo "$1 +- $2 [$3-$4]"; }
     echo "Finished runs: $nruns (seeds $(awk '{ printf "%s%s", (NR > 1) ? "," : "", $1 }' "$TMP/$name.runs")), up to $limit trials each.${unfinished:+ Unfinished (not counted): $unfinished.}"
-    bins=$(cat "$dir"/s*/BINARY 2>/dev/null | sort | uniq -c | awk '{ printf "%s%s (%d runs)", (NR > 1) ? ", " : "", $2, $1 }')
-    [ -z "$bins" ] || echo "hrl-train (sha256 prefix): $bins."
+    bins=$( (cat "$dir"/s*/BINARY 2>/dev/null || true) | sort | uniq -c | awk '{ printf "%s%s (%d runs)", (NR > 1) ? ", " : "", $2, $1 }')
+    unrec=0
+    for d in "$dir"/s*; do [[ "$d" == *.part ]] || [ ! -f "$d/summary.ini" ] || [ -f "$d/BINARY" ] || unrec=$((unrec + 1)); done
+    [ "$unrec" = 0 ] || bins="${bins:+$bins, }not recorded ($unrec runs)"
+    echo "hrl-train (sha256 prefix): $bins."
     if ls "$dir"/s*/RESUMED_WITH_CHECKPOINT_PARAMS >/dev/null 2>&1; then
         echo
         echo "**Caveat:** these runs were started with \`hrl-train --resume\`, which restores the checkpoint's"

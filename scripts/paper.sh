@@ -41,6 +41,7 @@ EOF
 
 die() { echo "paper.sh: $*" >&2; exit 1; }
 
+ARGS_GIVEN="$*"
 OUT="" JOBS=$(nproc 2>/dev/null || echo 2) SEEDS=10 TRIALS="" ONLY="" LOG_SEEDS=1 QUICK=0
 BIN="$ROOT/build/bin/hrl-train" LIST=0 PHASE="" RUN_INDEX="" RUN_ONE=()
 while [ $# -gt 0 ]; do
@@ -235,5 +236,6 @@ for p in ${PHASE:-1 2}; do
     t1=$(date +%s.%N)
     printf '%s phase=%s runs=%s jobs=%s wall_s=%.1f host=%s cores=%s binary=%s\n' "$(date -u +%FT%TZ)" "$p" "$n" "$JOBS" \
         "$(echo "$t1 - $t0" | awk '{ print $1 - $3 }')" "$(hostname)" "$(nproc)" "${BIN##*/}" >>"$OUT/wall.log"
+    echo "    args: ${ARGS_GIVEN:-(none)}" >>"$OUT/wall.log"
 done
 exit $fail
