@@ -196,7 +196,11 @@ static int decode(int type, const uint8_t *p, size_t n, msg_t *m, char *strbuf)
         r = hrl_operator_t_decode(buf, 0, (int)(8 + n), &o);
         if (r < 0) return 0;
         m->u.op = o;
-        snprintf(strbuf, 64, "%s", o.origin ? o.origin : "");
+        /* LCM does not check that a decoded string ends in NUL: copy by its length field */
+        int32_t sl = be32(p + 13);
+        size_t k = o.origin ? strnlen(o.origin, sl < 63 ? (size_t)sl : 63) : 0;
+        memcpy(strbuf, o.origin ? o.origin : "", k);
+        strbuf[k] = 0;
         m->u.op.origin = strbuf;
         hrl_operator_t_decode_cleanup(&o);
         return 1;
