@@ -143,10 +143,10 @@ while IFS='|' read -r name title p_ok p_n p_t10 p_min p_sg; do
     echo "hrl-train (sha256 prefix): $bins."
     if ls "$dir"/s*/RESUMED_WITH_CHECKPOINT_PARAMS >/dev/null 2>&1; then
         echo
-        echo "**Caveat:** these runs were started with \`hrl-train --resume\`, which restores the checkpoint's"
-        echo "learning parameters and counters: the paper's hardware parameters (alpha 0.05, sigma 0.3/0.05,"
-        echo "m1 0, m2 150) did **not** take effect. The trial and success limits were moved past the"
-        echo "source run's; trials are counted from the transfer's start. Needs \`hrl-train --transfer\`."
+        echo "**Caveat:** these runs were started with \`hrl-train --resume\` (with \`--new-run\` where it"
+        echo "exists), which restores the checkpoint's learning parameters with the learned state: the paper's"
+        echo "hardware parameters (alpha 0.05, sigma 0.3/0.05, m1 0, m2 150) did **not** take effect. Trials are"
+        echo "counted from the transfer's start. Needs hrl-train to take the parameters from the config."
     fi
     echo
     echo "| measure | paper | ours |"

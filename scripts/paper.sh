@@ -144,9 +144,15 @@ run_one() { # run_one EXPERIMENT SEED
     if [ "$from" != scratch ]; then
         local src="$OUT/$from/s$seed"
         source_ok "$src" || die "$name seed $seed: $src did not reach 10 successes"
-        if "$BIN" -h | grep -q -- '--transfer'; then
+        local help
+        help=$("$BIN" -h)
+        if grep -q -- '--transfer' <<<"$help"; then
             # learned state from the checkpoint, parameters from the config, counters from 0
             args+=(--transfer "$src/checkpoints")
+        elif grep -q -- '--new-run' <<<"$help"; then
+            # counters from 0, but the learner's parameters are still the checkpoint's
+            args+=(--resume "$src/checkpoints" --new-run)
+            printf 'new_run = true\n' >"$part/RESUMED_WITH_CHECKPOINT_PARAMS"
         else
             # This hrl-train's --resume restores the checkpoint's learning parameters and run
             # counters too: the trial and success limits are moved past the source run's, and

@@ -45,7 +45,11 @@ sed -i 's/^trials_to_10th_success =.*/trials_to_10th_success = 5/' "$tr/3.1-two-
 [ "$("$P" -o "$tr" --seeds 1 --list --phase 2)" = "4-transfer 1" ] || bad "--list --phase 2 does not list the transfer"
 "$P" -o "$tr" --seeds 1 --trials 3 --only 4-transfer >"$work/p3.out" 2>&1 || { bad "transfer run failed"; cat "$work/p3.out"; }
 t="$tr/4-transfer/s1"
-[ "$(head -n 2 "$t/trials.csv" | tail -n 1 | cut -d, -f1)" = 6 ] || bad "the transfer did not continue from the source's trial 5"
+# hrl-train --resume --new-run counts from trial 1; a plain --resume continues at the source's 6
+first=6
+"$here/build/bin/hrl-train" -h | grep -q -- '--new-run' && first=1
+[ "$(head -n 2 "$t/trials.csv" | tail -n 1 | cut -d, -f1)" = "$first" ] || bad "the transfer's first trial is not $first"
+cmp -s "$t/trials.csv" "$runs/3.1-two-joint/s1/trials.csv" && bad "the transfer repeated the source run" || true
 [ "$(($(wc -l <"$t/trials.csv") - 1))" = 3 ] || bad "the transfer did not run 3 trials"
 # and with no successful source: skipped, said so
 "$P" -o "$runs" --seeds 1 --only 4-transfer >"$work/p4.out" 2>&1 || bad "paper.sh with nothing to transfer failed"
