@@ -351,3 +351,13 @@ fail:
     hrl_ac_free(ac);
     return NULL;
 }
+
+void hrl_ac_set_params(hrl_ac_t *ac, const hrl_ac_params_t *p)
+{
+    hrl_ac_params_t q = *p;
+    q.capacity = ac->p.capacity;
+    q.mu_angle = ac->p.mu_angle;
+    q.mu_rate = ac->p.mu_rate;
+    ac->p = q;
+    derive(ac);
+}

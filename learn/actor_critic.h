@@ -88,6 +88,10 @@ void hrl_ac_step(hrl_ac_t *ac, const double *x, double r, double sigma_s, hrl_rn
  * update = 0 for a time-out (no update). Does nothing when no step was taken since begin. */
 void hrl_ac_end(hrl_ac_t *ac, double r, double r_final, int update);
 
+/* Learning parameters of a loaded module replaced (a transfer: the learned nets stay). The sizes
+ * (capacity, the input widths mu) are kept from the module: they shape what was learned. */
+void hrl_ac_set_params(hrl_ac_t *ac, const hrl_ac_params_t *p);
+
 int hrl_ac_nx(const hrl_ac_t *ac);
 int hrl_ac_nu(const hrl_ac_t *ac);
 int hrl_ac_units(const hrl_ac_t *ac);

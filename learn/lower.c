@@ -321,3 +321,12 @@ out:
     free(buf);
     return l;
 }
+
+void hrl_lower_set_params(hrl_lower_t *l, const hrl_lower_params_t *p)
+{
+    int max_modules = l->p.max_modules;
+    l->p = *p;
+    l->p.max_modules = max_modules;
+    for (int i = 0; i < max_modules; i++) hrl_ac_set_params(l->pool[i], &p->ac);
+    l->p.ac = *hrl_ac_params(l->pool[0]);
+}

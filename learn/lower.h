@@ -74,6 +74,10 @@ typedef struct {
 } hrl_lower_counters_t;
 void hrl_lower_counters(const hrl_lower_t *l, hrl_lower_counters_t *c);
 
+/* A transfer: the schedule, rewards and every module's learning parameters from p; the modules'
+ * nets, the remembered velocities and the RNG stay; the pool size and net sizes are kept. */
+void hrl_lower_set_params(hrl_lower_t *l, const hrl_lower_params_t *p);
+
 /* Whole state: params, every module (nets, traces, noise), thetadot_hat, RNG, counters. */
 int hrl_lower_save(const hrl_lower_t *l, FILE *f);
 hrl_lower_t *hrl_lower_load(FILE *f, char *err, size_t errlen);

@@ -159,3 +159,10 @@ hrl_plain_t *hrl_plain_load(FILE *f, char *err, size_t errlen)
     }
     return pl;
 }
+
+void hrl_plain_set_params(hrl_plain_t *pl, const hrl_plain_params_t *p)
+{
+    pl->p = *p;
+    hrl_ac_set_params(pl->ac, &p->ac);
+    pl->p.ac = *hrl_ac_params(pl->ac);
+}

@@ -44,6 +44,9 @@ double hrl_plain_reward(const hrl_plain_t *pl, double y, double L, double theta_
                         const double theta01[2], const double thetadot01[2]);
 double hrl_plain_reward_fall(const hrl_plain_t *pl);
 
+/* A transfer: learning parameters from p, the learned nets and the RNG stay. */
+void hrl_plain_set_params(hrl_plain_t *pl, const hrl_plain_params_t *p);
+
 int hrl_plain_save(const hrl_plain_t *pl, FILE *f);
 hrl_plain_t *hrl_plain_load(FILE *f, char *err, size_t errlen);
 

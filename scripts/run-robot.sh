@@ -232,7 +232,10 @@ cmd_logger+=(lcm-logger -q -f "--lcm-url=${url}${sep}recv_buf_size=4194304" "$ou
 cmd_can+=("$BIN/hrl-can" "${common[@]}" -i "$iface" --realtime --priority "${prio[can]}")
 cmd_servo+=("$BIN/hrl-servo" "${common[@]}" --mode clocked --realtime --priority "${prio[servo]}"
   --cpu "${cpu[servo]}")
-cmd_learner+=("$BIN/hrl-learner" "${common[@]}" -o "$out" --resume "$ckpt/learner.ckpt")
+# a new run on the robot takes the simulated learned state with the hardware's learning parameters
+learner_load=--transfer
+[ $continue_run = 1 ] && learner_load=--resume
+cmd_learner+=("$BIN/hrl-learner" "${common[@]}" -o "$out" "$learner_load" "$ckpt/learner.ckpt")
 # --wait-for knows sim, servo and learner only: hrl-can's health is for the operator to read in
 # `hrl-ctl status` (its CAN line) before the first start, which wait_operator waits for
 # shellcheck disable=SC2054 # servo,learner is one argument

@@ -26,6 +26,8 @@ static void usage(FILE *f)
             "  -s, --seed N           random seed (default 1)\n"
             "  -o, --out DIR          write checkpoints to DIR/checkpoints/learner.ckpt (default: none)\n"
             "      --resume FILE      start from this learner checkpoint\n"
+            "      --transfer FILE    its learned state with this run's learning parameters (the config's):\n"
+            "                         learning on the robot from a simulated run (paper Section 4)\n"
             "      --lcm URL          LCM URL (default [lcm] url, $LCM_DEFAULT_URL, or " HRL_LCM_DEFAULT_URL ")\n"
             "  -h, --help             this text\n"
             "\nConfig sections read: [run] [trial] [robot] [lower] (or [plain]) [lcm].\n");
@@ -156,6 +158,7 @@ int main(int argc, char **argv)
                                          {"seed", required_argument, NULL, 's'},
                                          {"out", required_argument, NULL, 'o'},
                                          {"resume", required_argument, NULL, 'R'},
+                                         {"transfer", required_argument, NULL, 'T'},
                                          {"lcm", required_argument, NULL, 'L'},
                                          {"help", no_argument, NULL, 'h'},
                                          {NULL, 0, NULL, 0}};
@@ -163,6 +166,7 @@ int main(int argc, char **argv)
     if (!cfg) hrl_die(prog, "out of memory");
     unsigned long long seed = 1;
     const char *out_dir = NULL, *resume = NULL, *url = NULL;
+    int transfer = 0;
     int c;
     while ((c = getopt_long(argc, argv, "c:s:o:h", opts, NULL)) != -1) {
         int r = hrl_cfg_option(cfg, c, optarg);
@@ -177,6 +181,7 @@ int main(int argc, char **argv)
         }
         case 'o': out_dir = optarg; break;
         case 'R': resume = optarg; break;
+        case 'T': resume = optarg, transfer = 1; break;
         case 'L': url = optarg; break;
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 1;
@@ -195,7 +200,9 @@ int main(int argc, char **argv)
         FILE *f = fopen(resume, "rb");
         if (!f) hrl_die(prog, "--resume %s: cannot open", resume);
         char err[512];
-        if (hrl_learner_load(&a.ln, f, err, sizeof err) < 0) hrl_die(prog, "%s: %s", resume, err);
+        int rc = transfer ? hrl_learner_load_transfer(&a.ln, f, err, sizeof err)
+                          : hrl_learner_load(&a.ln, f, err, sizeof err);
+        if (rc < 0) hrl_die(prog, "%s: %s", resume, err);
         fclose(f);
     }
     if (out_dir) {

@@ -391,6 +391,19 @@ int hrl_learner_save(const hrl_learner_t *ln, FILE *f)
     return ln->lower ? hrl_lower_save(ln->lower, f) : hrl_plain_save(ln->plain, f);
 }
 
+int hrl_learner_load_transfer(hrl_learner_t *ln, FILE *f, char *err, size_t errlen)
+{
+    hrl_lower_params_t lp;
+    hrl_plain_params_t pp;
+    if (ln->lower) lp = *hrl_lower_params(ln->lower);
+    if (ln->plain) pp = *hrl_plain_params(ln->plain);
+    if (hrl_learner_load(ln, f, err, errlen) < 0) return -1;
+    if (ln->lower) hrl_lower_set_params(ln->lower, &lp);
+    if (ln->plain) hrl_plain_set_params(ln->plain, &pp);
+    ln->steps = 0;
+    return 0;
+}
+
 int hrl_learner_load(hrl_learner_t *ln, FILE *f, char *err, size_t errlen)
 {
     uint8_t *buf;

@@ -98,6 +98,9 @@ void hrl_learner_status(const hrl_learner_t *ln, hrl_learner_status_t *s);
 /* The whole learned state (lower level or plain learner) to/from a checkpoint file. */
 int hrl_learner_save(const hrl_learner_t *ln, FILE *f);
 int hrl_learner_load(hrl_learner_t *ln, FILE *f, char *err, size_t errlen);
+/* The same for a transfer (the paper's Section 4): the learned state from the file, every learning
+ * parameter (rates, noise schedule, rewards) from the configuration this learner was made with. */
+int hrl_learner_load_transfer(hrl_learner_t *ln, FILE *f, char *err, size_t errlen);
 
 /* Upper-level posture from a state: (theta_m, theta1, theta2), or 2 coordinates one-joint. */
 void hrl_learner_posture(const hrl_learner_t *ln, const double theta[3], double *X);

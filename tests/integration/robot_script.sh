@@ -147,7 +147,7 @@ check "hrl-can: CPU 1, SCHED_FIFO 88 (--set), --realtime, -i vcan7" \
 check "hrl-servo: CPU 1, SCHED_FIFO 80, clocked, --cpu 1" \
   has "^setsid taskset -c 1 chrt -f 80 $T/bin/hrl-servo " "--mode clocked --realtime --priority 80 --cpu 1"
 check "hrl-learner: CPU 0, SCHED_FIFO 55, resumed" \
-  has "^setsid taskset -c 0 chrt -f 55 $T/bin/hrl-learner " "--resume $T/sim/checkpoints/learner.ckpt"
+  has "^setsid taskset -c 0 chrt -f 55 $T/bin/hrl-learner " "--transfer $T/sim/checkpoints/learner.ckpt"
 check "hrl-planner: any CPU (no taskset), SCHED_FIFO 40, resumed, waits for servo and learner" \
   has "^setsid chrt -f 40 $T/bin/hrl-planner " "--resume $T/sim/checkpoints/planner.ckpt --wait-for servo\\\\,learner"
 check "lcm-logger: CPU 0, not real-time (priority 0), into the run folder" \

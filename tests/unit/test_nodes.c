@@ -252,6 +252,42 @@ START_TEST(learner_checkpoint_round_trip)
 }
 END_TEST
 
+START_TEST(learner_transfer_keeps_what_was_learned_takes_new_rates)
+{
+    start(1);
+    const double goal[3] = {60, -100, 0};
+    subgoal(1, 0, 6, goal, 0);
+    for (int64_t tick = 0; tick <= 500; tick += 10) {
+        hrl_robot_state_t s = state(1, tick, 90, -0.1 * tick, 0);
+        hrl_learner_on_state(&ln, &s, &lo);
+    }
+    char *a;
+    size_t na = save_to(&ln, &a);
+    double x[6] = {1.5, -0.5, 0.1, 0.2, -0.3, 0.0}, f0[2], f1[2];
+    double v0 = hrl_ac_value(hrl_lower_find(ln.lower, 6), x, f0);
+    hrl_learner_t hw;
+    hrl_cfg_t *c2 = hrl_cfg_new();
+    hrl_cfg_set(c2, "lower.alpha_a=0.05");
+    hrl_cfg_set(c2, "lower.sigma1=0.3");
+    ck_assert_int_eq(hrl_learner_init(&hw, c2, 1), 0);
+    FILE *f = fmemopen(a, na, "rb");
+    char err[256];
+    ck_assert_int_eq(hrl_learner_load_transfer(&hw, f, err, sizeof err), 0);
+    fclose(f);
+    const hrl_lower_params_t *lp = hrl_lower_params(hw.lower);
+    ck_assert_double_eq(lp->ac.alpha_a, 0.05);
+    ck_assert_double_eq(lp->sigma1, 0.3);
+    hrl_ac_t *m = hrl_lower_find(hw.lower, 6);
+    ck_assert_ptr_nonnull(m);
+    ck_assert_double_eq(hrl_ac_params(m)->alpha_a, 0.05);
+    double v1 = hrl_ac_value(m, x, f1);
+    ck_assert(v0 == v1 && f0[0] == f1[0] && f0[1] == f1[1]); /* the nets are the learned ones */
+    free(a);
+    hrl_learner_free(&hw);
+    hrl_cfg_free(c2);
+}
+END_TEST
+
 /* ---- planner ---------------------------------------------------------------------------------- */
 static hrl_planner_t pl;
 static hrl_planner_out_t po;
@@ -429,6 +465,7 @@ int main(void)
     tcase_add_test(l, learner_stood_after_holding_the_goal);
     tcase_add_test(l, learner_state_of_next_trial_before_its_start);
     tcase_add_test(l, learner_checkpoint_round_trip);
+    tcase_add_test(l, learner_transfer_keeps_what_was_learned_takes_new_rates);
     suite_add_tcase(s, l);
     TCase *p = tcase_create("planner");
     tcase_add_checked_fixture(p, psetup, pteardown);

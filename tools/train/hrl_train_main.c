@@ -28,7 +28,9 @@ static void usage(FILE *f)
             "  -o, --out DIR          run folder (required)\n"
             "      --resume DIR       continue from DIR/learner.ckpt and DIR/planner.ckpt\n"
             "      --new-run          with --resume: keep the learned state, count trials and successes\n"
-            "                         from zero (the paper's Section 4 transfer)\n"
+            "                         from zero\n"
+            "      --transfer DIR     the learned state of DIR's checkpoints with this run's learning\n"
+            "                         parameters (the config's), counted from zero: Section 4's transfer\n"
             "      --log-every N      log every N-th ROBOT_STATE and JOINT_COMMAND (default 10: 100 Hz;\n"
             "                         1 logs all of the 1 kHz traffic); other channels are all logged\n"
             "      --no-log           no log.lcm\n"
@@ -60,6 +62,7 @@ int main(int argc, char **argv)
                                          {"out", required_argument, NULL, 'o'},
                                          {"resume", required_argument, NULL, 'R'},
                                          {"new-run", no_argument, NULL, 'W'},
+                                         {"transfer", required_argument, NULL, 'T'},
                                          {"log-every", required_argument, NULL, 'E'},
                                          {"no-log", no_argument, NULL, 'N'},
                                          {"quiet", no_argument, NULL, 'q'},
@@ -69,7 +72,7 @@ int main(int argc, char **argv)
     if (!cfg) hrl_die(prog, "out of memory");
     unsigned long long seed = 0;
     int have_seed = 0, log_every = 10, no_log = 0, new_run = 0;
-    const char *out = NULL, *resume = NULL;
+    const char *out = NULL, *resume = NULL, *transfer = NULL;
     prog_ctx_t pc = {0, isatty(2), 0};
     int c;
     char *end;
@@ -86,6 +89,7 @@ int main(int argc, char **argv)
         case 'o': out = optarg; break;
         case 'R': resume = optarg; break;
         case 'W': new_run = 1; break;
+        case 'T': transfer = optarg; break;
         case 'E':
             log_every = (int)strtol(optarg, &end, 10);
             if (*end || end == optarg || log_every < 1) hrl_die(prog, "--log-every %s: not a positive integer", optarg);
@@ -117,7 +121,9 @@ int main(int argc, char **argv)
     snprintf(p, sizeof p, "%s/config.ini", out);
     if (hrl_cfg_dump(cfg, p) < 0) hrl_die(prog, "%s: cannot write", p);
     if (new_run && !resume) hrl_die(prog, "--new-run needs --resume");
-    if (resume && hrl_train_resume(&t, resume) < 0) hrl_die(prog, "%s", t.err);
+    if (resume && transfer) hrl_die(prog, "--resume and --transfer exclude each other");
+    if (resume && hrl_train_resume(&t, resume, 0) < 0) hrl_die(prog, "%s", t.err);
+    if (transfer && hrl_train_resume(&t, transfer, 1) < 0) hrl_die(prog, "%s", t.err);
     if (new_run) hrl_planner_new_run(&t.pl);
 
     hrl_proc_signals();

@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 
 #include "common/atomic_file.h"
+#include "common/proc.h"
 
 enum {
     HRL_TM_STATE = 1, HRL_TM_CMD, HRL_TM_ACTOR, HRL_TM_SUBGOAL, HRL_TM_EVENT, HRL_TM_TRIAL,
@@ -247,7 +248,7 @@ int hrl_train_init(hrl_train_t *t, hrl_cfg_t *cfg, unsigned long long seed, cons
     return 0;
 }
 
-static int load_one(const char *dir, const char *name, hrl_train_t *t, int planner)
+static int load_one(const char *dir, const char *name, hrl_train_t *t, int planner, int transfer)
 {
     char path[4200], err[512];
     snprintf(path, sizeof path, "%s/%s", dir, name);
@@ -256,17 +257,20 @@ static int load_one(const char *dir, const char *name, hrl_train_t *t, int plann
         snprintf(t->err, sizeof t->err, "%s: cannot open: %s", path, strerror(errno));
         return -1;
     }
-    int rc = planner ? hrl_planner_load(&t->pl, f, err, sizeof err)
-                     : hrl_learner_load(&t->ln, f, err, sizeof err);
+    int rc = planner    ? hrl_planner_load(&t->pl, f, err, sizeof err)
+             : transfer ? hrl_learner_load_transfer(&t->ln, f, err, sizeof err)
+                        : hrl_learner_load(&t->ln, f, err, sizeof err);
     fclose(f);
     if (rc < 0) snprintf(t->err, sizeof t->err, "%s: %s", path, err);
     return rc;
 }
 
-int hrl_train_resume(hrl_train_t *t, const char *ckpt_dir)
+int hrl_train_resume(hrl_train_t *t, const char *ckpt_dir, int transfer)
 {
-    if (load_one(ckpt_dir, "learner.ckpt", t, 0) < 0) return -1;
-    return load_one(ckpt_dir, "planner.ckpt", t, 1);
+    if (load_one(ckpt_dir, "learner.ckpt", t, 0, transfer) < 0) return -1;
+    if (load_one(ckpt_dir, "planner.ckpt", t, 1, transfer) < 0) return -1;
+    if (transfer) hrl_planner_new_run(&t->pl);
+    return 0;
 }
 
 int hrl_train_run(hrl_train_t *t, long max_trials_now, void (*progress)(hrl_train_t *, void *),
@@ -277,6 +281,11 @@ int hrl_train_run(hrl_train_t *t, long max_trials_now, void (*progress)(hrl_trai
     planner_out(t, &po);
     long ended = 0;
     while (t->q_len > 0 && !t->done && !t->fatal) {
+        if (!hrl_running) { /* SIGINT/SIGTERM: stop here; what ended is checkpointed already */
+            snprintf(t->err, sizeof t->err, "interrupted after %d trials", t->pl.trial - 1);
+            t->fatal = 1;
+            break;
+        }
         hrl_train_msg_t *m = &t->q[t->q_head];
         t->q_head = (t->q_head + 1) % HRL_TRAIN_QUEUE;
         t->q_len--;

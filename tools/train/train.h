@@ -56,8 +56,9 @@ typedef struct {
  * dir is not NULL. 0, or -1 with the reason in t->err (or in cfg). */
 int hrl_train_init(hrl_train_t *t, hrl_cfg_t *cfg, unsigned long long seed, const char *dir,
                    int log_every);
-/* Loads learner.ckpt and planner.ckpt from a checkpoint folder. */
-int hrl_train_resume(hrl_train_t *t, const char *ckpt_dir);
+/* Loads learner.ckpt and planner.ckpt from a checkpoint folder. transfer: keep this run's learning
+ * parameters (from its config) and count the run from zero (the paper's Section 4). */
+int hrl_train_resume(hrl_train_t *t, const char *ckpt_dir, int transfer);
 /* Runs until the planner ends the run, or max_trials_now more trials (0: no limit) have ended.
  * progress(ctx) is called at every trial end. Returns 0, or -1 (t->err). */
 int hrl_train_run(hrl_train_t *t, long max_trials_now, void (*progress)(hrl_train_t *, void *),
