@@ -11,6 +11,12 @@
 int hrl_atomic_write(const char *path, int (*write)(FILE *f, void *ctx), void *ctx, char *err,
                      size_t errlen)
 {
+    return hrl_atomic_write_keep(path, NULL, write, ctx, err, errlen);
+}
+
+int hrl_atomic_write_keep(const char *path, const char *keep, int (*write)(FILE *f, void *ctx),
+                          void *ctx, char *err, size_t errlen)
+{
     char tmp[4096];
     if (snprintf(tmp, sizeof tmp, "%s.tmp.%d", path, (int)getpid()) >= (int)sizeof tmp) {
         snprintf(err, errlen, "%s: path too long", path);
@@ -33,6 +39,19 @@ int hrl_atomic_write(const char *path, int (*write)(FILE *f, void *ctx), void *c
         snprintf(err, errlen, "%s: write failed: %s", path, saved ? strerror(saved) : "error");
         unlink(tmp);
         return -1;
+    }
+    if (keep) {
+        /* killed between these two steps, keep and path are both the old version: still a pair */
+        if (unlink(keep) != 0 && errno != ENOENT) {
+            snprintf(err, errlen, "%s: %s", keep, strerror(errno));
+            unlink(tmp);
+            return -1;
+        }
+        if (link(path, keep) != 0 && errno != ENOENT) {
+            snprintf(err, errlen, "%s: link: %s", keep, strerror(errno));
+            unlink(tmp);
+            return -1;
+        }
     }
     if (rename(tmp, path) != 0) {
         snprintf(err, errlen, "%s: rename: %s", path, strerror(errno));

@@ -11,4 +11,9 @@
 int hrl_atomic_write(const char *path, int (*write)(FILE *f, void *ctx), void *ctx, char *err,
                      size_t errlen);
 
+/* The same, keeping the file it replaces as `keep` (a hard link made before the rename), so that
+ * the previous version stays whole and loadable too. keep may be NULL. */
+int hrl_atomic_write_keep(const char *path, const char *keep, int (*write)(FILE *f, void *ctx),
+                          void *ctx, char *err, size_t errlen);
+
 #endif

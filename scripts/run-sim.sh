@@ -53,8 +53,9 @@ common+=("${sets[@]}")
 learner_resume=()
 planner_resume=()
 if [ -n "$resume" ]; then
-  learner_resume=(--resume "$resume/learner.ckpt")
-  planner_resume=(--resume "$resume/planner.ckpt")
+  # the folder: each process takes the newest checkpoint of the newest pair saved at one trial
+  learner_resume=(--resume "$resume")
+  planner_resume=(--resume "$resume")
 fi
 
 declare -A pid name

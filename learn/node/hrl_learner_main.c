@@ -11,6 +11,7 @@
 
 #include "common/atomic_file.h"
 #include "common/proc.h"
+#include "learn/node/ckpt.h"
 #include "learn/node/learner_node.h"
 
 static const char *prog = "hrl-learner";
@@ -25,7 +26,8 @@ static void usage(FILE *f)
             "\nOptions:\n" HRL_CFG_USAGE
             "  -s, --seed N           random seed (default 1)\n"
             "  -o, --out DIR          write checkpoints to DIR/checkpoints/learner.ckpt (default: none)\n"
-            "      --resume FILE      start from this learner checkpoint\n"
+            "      --resume PATH      start from this learner checkpoint, or from a checkpoints folder\n"
+            "                         (the newest learner checkpoint that pairs with a planner one)\n"
             "      --transfer FILE    its learned state with this run's learning parameters (the config's):\n"
             "                         learning on the robot from a simulated run (paper Section 4)\n"
             "      --lcm URL          LCM URL (default [lcm] url, $LCM_DEFAULT_URL, or " HRL_LCM_DEFAULT_URL ")\n"
@@ -94,7 +96,7 @@ static void checkpoint(app_t *a)
 {
     if (!a->ckpt[0]) return;
     char err[512];
-    if (hrl_atomic_write(a->ckpt, write_ckpt, &a->ln, err, sizeof err) < 0) {
+    if (hrl_ckpt_write(a->ckpt, "learner", write_ckpt, &a->ln, err, sizeof err) < 0) {
         /* learning must not go on unsaved: stop, the planner's safe state follows */
         fprintf(stderr, "%s: checkpoint: %s\n", prog, err);
         a->fatal = 1;
@@ -196,6 +198,13 @@ int main(int argc, char **argv)
     const char *cfg_url = hrl_cfg_string(cfg, "lcm", "url", NULL);
     static const char *const owned[] = {"run", "trial", "lower", "plain", "lcm", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
+    char picked[4200], unused[4200], perr[512];
+    struct stat sb;
+    if (resume && stat(resume, &sb) == 0 && S_ISDIR(sb.st_mode)) {
+        if (hrl_ckpt_pick(resume, picked, unused, sizeof picked, perr, sizeof perr) < 0)
+            hrl_die(prog, "%s", perr);
+        resume = picked;
+    }
     if (resume) {
         FILE *f = fopen(resume, "rb");
         if (!f) hrl_die(prog, "--resume %s: cannot open", resume);
@@ -209,7 +218,7 @@ int main(int argc, char **argv)
         snprintf(a.ckpt, sizeof a.ckpt, "%s/checkpoints", out_dir);
         mkdir(out_dir, 0777);
         if (mkdir(a.ckpt, 0777) < 0 && errno != EEXIST) hrl_die(prog, "%s: cannot create", a.ckpt);
-        snprintf(a.ckpt, sizeof a.ckpt, "%s/checkpoints/learner.ckpt", out_dir);
+        snprintf(a.ckpt, sizeof a.ckpt, "%s/checkpoints", out_dir);
     }
     a.lcm = lcm_create(hrl_lcm_url(url, cfg_url));
     if (!a.lcm) hrl_die(prog, "cannot open LCM at %s", hrl_lcm_url(url, cfg_url));

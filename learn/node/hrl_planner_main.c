@@ -15,6 +15,7 @@
 #include "hrl_learner_status_t.h"
 #include "hrl_servo_status_t.h"
 #include "hrl_sim_status_t.h"
+#include "learn/node/ckpt.h"
 #include "learn/node/planner_node.h"
 
 static const char *prog = "hrl-planner";
@@ -30,7 +31,8 @@ static void usage(FILE *f)
             "\nOptions:\n" HRL_CFG_USAGE
             "  -s, --seed N           random seed (default 1)\n"
             "  -o, --out DIR          checkpoints in DIR/checkpoints/planner.ckpt, DIR/summary.ini at the end\n"
-            "      --resume FILE      start from this planner checkpoint\n"
+            "      --resume PATH      start from this planner checkpoint, or from a checkpoints folder\n"
+            "                         (the newest planner checkpoint that pairs with a learner one)\n"
             "      --new-run          with --resume: keep the learned state, count trials and successes\n"
             "                         from zero (learning on the robot from a simulated run)\n"
             "      --wait-for LIST    comma list of sim,servo,learner to hear before starting\n"
@@ -61,14 +63,15 @@ typedef struct {
     int64_t resends;
 } app_t;
 
-static int write_ckpt(FILE *f, void *ctx) { return hrl_planner_save(ctx, f); }
 
-static void checkpoint(app_t *a)
+/* The state at the trial's end (o->snapshot), not the live one: the next trial has begun. */
+static void checkpoint(app_t *a, const hrl_planner_out_t *o)
 {
     if (!a->dir[0]) return;
     char path[4200], err[512];
-    snprintf(path, sizeof path, "%s/checkpoints/planner.ckpt", a->dir);
-    if (hrl_atomic_write(path, write_ckpt, &a->pl, err, sizeof err) < 0) {
+    snprintf(path, sizeof path, "%s/checkpoints", a->dir);
+    hrl_ckpt_bytes_t b = {o->snapshot, o->snapshot_len};
+    if (!o->snapshot || hrl_ckpt_write(path, "planner", hrl_ckpt_write_bytes, &b, err, sizeof err) < 0) {
         fprintf(stderr, "%s: checkpoint: %s\n", prog, err);
         a->fatal = 1;
     }
@@ -120,7 +123,7 @@ static void publish(app_t *a, const hrl_planner_out_t *o)
 {
     if (o->has_end) {
         send_trial(a, &o->end);
-        checkpoint(a);
+        checkpoint(a, o);
         if (a->trials) {
             hrl_planner_trials_line(&o->end, a->trials);
             fflush(a->trials);
@@ -268,6 +271,13 @@ int main(int argc, char **argv)
     const char *cfg_url = hrl_cfg_string(cfg, "lcm", "url", NULL);
     static const char *const owned[] = {"run", "trial", "upper", "planner", "lcm", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
+    char picked[4200], unused[4200], perr[512];
+    struct stat sb;
+    if (resume && stat(resume, &sb) == 0 && S_ISDIR(sb.st_mode)) {
+        if (hrl_ckpt_pick(resume, unused, picked, sizeof picked, perr, sizeof perr) < 0)
+            hrl_die(prog, "%s", perr);
+        resume = picked;
+    }
     if (resume) {
         FILE *f = fopen(resume, "rb");
         if (!f) hrl_die(prog, "--resume %s: cannot open", resume);

@@ -100,6 +100,8 @@ int hrl_learner_save(const hrl_learner_t *ln, FILE *f);
 int hrl_learner_load(hrl_learner_t *ln, FILE *f, char *err, size_t errlen);
 /* The same for a transfer (the paper's Section 4): the learned state from the file, every learning
  * parameter (rates, noise schedule, rewards) from the configuration this learner was made with. */
+/* The trial number a learner checkpoint was saved at, or -1. */
+int hrl_learner_ckpt_trial(FILE *f);
 int hrl_learner_load_transfer(hrl_learner_t *ln, FILE *f, char *err, size_t errlen);
 
 /* Upper-level posture from a state: (theta_m, theta1, theta2), or 2 coordinates one-joint. */

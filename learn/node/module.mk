@@ -1,6 +1,6 @@
 # learn/node/: the trial logic of the lower and upper levels as pure nodes, and their processes.
 LIBS += learnnode
-learnnode_SRCS := learn/node/learner_node.c learn/node/planner_node.c
+learnnode_SRCS := learn/node/learner_node.c learn/node/planner_node.c learn/node/ckpt.c
 
 BINS += hrl-learner
 hrl-learner_SRCS := learn/node/hrl_learner_main.c

@@ -50,6 +50,8 @@ int hrl_planner_init(hrl_planner_t *pl, hrl_cfg_t *cfg, uint64_t seed)
 
 void hrl_planner_free(hrl_planner_t *pl)
 {
+    free(pl->snap);
+    pl->snap = NULL;
     hrl_ql_free(pl->ql);
     pl->ql = NULL;
 }
@@ -123,6 +125,25 @@ void hrl_planner_begin(hrl_planner_t *pl, hrl_planner_out_t *out)
     if (!pl->pp.wait_operator) start_trial(pl, out);
 }
 
+static void snapshot(hrl_planner_t *pl, hrl_planner_out_t *out)
+{
+    free(pl->snap);
+    pl->snap = NULL;
+    pl->snap_len = 0;
+    FILE *f = open_memstream(&pl->snap, &pl->snap_len);
+    if (f) {
+        int rc = hrl_planner_save(pl, f);
+        fclose(f);
+        if (rc < 0) {
+            free(pl->snap);
+            pl->snap = NULL;
+            pl->snap_len = 0;
+        }
+    }
+    out->snapshot = pl->snap;
+    out->snapshot_len = pl->snap_len;
+}
+
 static void end_trial(hrl_planner_t *pl, const hrl_lower_event_t *ev, int result,
                       hrl_planner_out_t *out)
 {
@@ -150,6 +171,7 @@ static void end_trial(hrl_planner_t *pl, const hrl_lower_event_t *ev, int result
     t->cells = pl->cells;
     out->has_end = 1;
     pl->phase = HRL_PN_IDLE;
+    snapshot(pl, out);
 
     if (counted(pl) >= pl->pp.max_trials || pl->successes >= pl->pp.successes_to_stop) {
         pl->phase = HRL_PN_DONE;
@@ -361,4 +383,19 @@ void hrl_planner_new_run(hrl_planner_t *pl)
     pl->sim_time = 0.0;
     pl->sum_subgoals_success = 0.0;
     pl->phase = HRL_PN_IDLE;
+}
+
+int hrl_planner_ckpt_trial(FILE *f)
+{
+    uint8_t *buf;
+    size_t len;
+    char err[128];
+    if (hrl_ser_read_block(f, PN_MAGIC, PN_VERSION, &buf, &len, err, sizeof err) < 0) return -1;
+    hrl_rbuf_t r;
+    hrl_rbuf_init(&r, buf, len);
+    hrl_rbuf_i32(&r);
+    int32_t trial = hrl_rbuf_i32(&r);
+    int bad = r.err;
+    free(buf);
+    return bad ? -1 : trial;
 }

@@ -50,6 +50,8 @@ typedef struct {
     int32_t cells[HRL_PN_MAX_CELLS];
     int8_t last_result;
     int64_t ev_utime, ev_tick; /* of the event being answered: stamped on the SUBGOAL */
+    char *snap;                /* the checkpoint taken at the last trial's end (see out.snapshot) */
+    size_t snap_len;
     unsigned char visited[256]; /* cells visited in this trial (no_revisit) */
 } hrl_planner_t;
 
@@ -57,6 +59,10 @@ typedef struct {
     int has_end, has_start, has_subgoal, has_done;
     hrl_trial_t end, start, done; /* cells of `end` point into the planner: copy before the next call */
     hrl_subgoal_t subgoal;
+    /* with has_end: the planner's checkpoint as it was at that trial's end, before the next trial
+     * began (its first choice draws from the RNG): what a resume must start from */
+    const char *snapshot;
+    size_t snapshot_len;
 } hrl_planner_out_t;
 
 int hrl_planner_init(hrl_planner_t *pl, hrl_cfg_t *cfg, uint64_t seed);
@@ -73,6 +79,8 @@ void hrl_planner_on_operator(hrl_planner_t *pl, const hrl_operator_t *op, hrl_pl
 void hrl_planner_new_run(hrl_planner_t *pl);
 
 int hrl_planner_save(const hrl_planner_t *pl, FILE *f);
+/* The trial number a checkpoint file was saved at (its first block), or -1. */
+int hrl_planner_ckpt_trial(FILE *f);
 int hrl_planner_load(hrl_planner_t *pl, FILE *f, char *err, size_t errlen);
 
 

@@ -3,8 +3,9 @@
 # supervisor): what the servo and the sim do, timed. Part 2: under scripts/run-sim.sh, killed
 # mid-trial and at a trial boundary, then restarted with --resume from the run folder's checkpoints;
 # the resumed run must finish, and its final checkpoints are compared (cmp) with those of an
-# uninterrupted hrl-train run with the same seed and trial count. They differ today for two known
-# reasons (docs/reliability.md): that is a failure with STRICT=1, a printed KNOWN line otherwise.
+# uninterrupted hrl-train run with the same seed and trial count: they must be identical (the planner
+# saves its state at the trial's end, before the next trial draws; a resume takes the newest pair of
+# checkpoints saved at the same trial). STRICT=0 only reports a difference.
 # Inside scripts/netns-run.sh.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/../.." && pwd)
@@ -125,7 +126,7 @@ part2() { # part2 learner|planner mid|boundary
   ok "$victim killed $when: the run resumed from its checkpoints and finished ($resumed more trials)"
   if [ $same = 1 ]; then
     ok "$victim killed $when: final checkpoints and trials identical to the uninterrupted run"
-  elif [ "${STRICT:-0}" = 1 ]; then
+  elif [ "${STRICT:-1}" = 1 ]; then
     bad "$victim killed $when: final state differs from the uninterrupted run"
   else
     echo "KNOWN: $victim killed $when: final state differs from the uninterrupted run (docs/reliability.md; STRICT=1 fails)"

@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 
 #include "common/atomic_file.h"
+#include "learn/node/ckpt.h"
 #include "common/proc.h"
 
 enum {
@@ -53,14 +54,13 @@ static void push_trial(hrl_train_t *t, const hrl_trial_t *tr)
 }
 
 static int save_learner(FILE *f, void *ctx) { return hrl_learner_save(ctx, f); }
-static int save_planner(FILE *f, void *ctx) { return hrl_planner_save(ctx, f); }
 
 static void checkpoint(hrl_train_t *t, const char *name, int (*w)(FILE *, void *), void *ctx)
 {
     if (!t->dir[0]) return;
     char path[4200], err[512];
-    snprintf(path, sizeof path, "%s/checkpoints/%s", t->dir, name);
-    if (hrl_atomic_write(path, w, ctx, err, sizeof err) < 0) {
+    snprintf(path, sizeof path, "%s/checkpoints", t->dir);
+    if (hrl_ckpt_write(path, name, w, ctx, err, sizeof err) < 0) {
         snprintf(t->err, sizeof t->err, "checkpoint: %s", err);
         t->fatal = 1;
     }
@@ -71,7 +71,9 @@ static void planner_out(hrl_train_t *t, const hrl_planner_out_t *o)
     /* the same publication order as hrl-planner */
     if (o->has_end) {
         push_trial(t, &o->end);
-        checkpoint(t, "planner.ckpt", save_planner, &t->pl);
+        /* the state at the trial's end, as hrl-planner saves it */
+        hrl_ckpt_bytes_t b = {o->snapshot, o->snapshot_len};
+        if (o->snapshot) checkpoint(t, "planner", hrl_ckpt_write_bytes, &b);
         if (t->trials) {
             hrl_planner_trials_line(&o->end, t->trials);
             fflush(t->trials);
@@ -96,7 +98,7 @@ static void learner_out(hrl_train_t *t, const hrl_learner_out_t *o)
         hrl_train_msg_t *m = push(t, HRL_TM_ACTOR);
         if (m) m->u.actor = o->output;
     }
-    if (o->ended) checkpoint(t, "learner.ckpt", save_learner, &t->ln);
+    if (o->ended) checkpoint(t, "learner", save_learner, &t->ln);
     if (o->has_output && t->ln.steps % t->ln.tp.status_every == 0) {
         hrl_train_msg_t *m = push(t, HRL_TM_LSTATUS);
         if (m) hrl_learner_status(&t->ln, &m->u.lstatus);
@@ -248,10 +250,9 @@ int hrl_train_init(hrl_train_t *t, hrl_cfg_t *cfg, unsigned long long seed, cons
     return 0;
 }
 
-static int load_one(const char *dir, const char *name, hrl_train_t *t, int planner, int transfer)
+static int load_one(const char *path, hrl_train_t *t, int planner, int transfer)
 {
-    char path[4200], err[512];
-    snprintf(path, sizeof path, "%s/%s", dir, name);
+    char err[512];
     FILE *f = fopen(path, "rb");
     if (!f) {
         snprintf(t->err, sizeof t->err, "%s: cannot open: %s", path, strerror(errno));
@@ -267,8 +268,10 @@ static int load_one(const char *dir, const char *name, hrl_train_t *t, int plann
 
 int hrl_train_resume(hrl_train_t *t, const char *ckpt_dir, int transfer)
 {
-    if (load_one(ckpt_dir, "learner.ckpt", t, 0, transfer) < 0) return -1;
-    if (load_one(ckpt_dir, "planner.ckpt", t, 1, transfer) < 0) return -1;
+    char lp[4200], pp[4200];
+    if (hrl_ckpt_pick(ckpt_dir, lp, pp, sizeof lp, t->err, sizeof t->err) < 0) return -1;
+    if (load_one(lp, t, 0, transfer) < 0) return -1;
+    if (load_one(pp, t, 1, transfer) < 0) return -1;
     if (transfer) hrl_planner_new_run(&t->pl);
     return 0;
 }

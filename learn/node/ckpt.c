@@ -1,0 +1,61 @@
+/* Checkpoint pairs: rotation on write, the matching pair on resume. */
+#include "learn/node/ckpt.h"
+
+#include <stdio.h>
+#include <string.h>
+
+#include "common/atomic_file.h"
+#include "learn/node/learner_node.h"
+#include "learn/node/planner_node.h"
+
+int hrl_ckpt_write(const char *dir, const char *name, int (*write)(FILE *f, void *ctx), void *ctx,
+                   char *err, size_t errlen)
+{
+    char path[4200], keep[4200];
+    snprintf(path, sizeof path, "%s/%s.ckpt", dir, name);
+    snprintf(keep, sizeof keep, "%s/%s.prev.ckpt", dir, name);
+    return hrl_atomic_write_keep(path, keep, write, ctx, err, errlen);
+}
+
+int hrl_ckpt_write_bytes(FILE *f, void *ctx)
+{
+    const hrl_ckpt_bytes_t *b = ctx;
+    return b->n && fwrite(b->p, 1, b->n, f) != b->n ? -1 : 0;
+}
+
+static int trial_of(const char *path, int planner)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return -1;
+    int t = planner ? hrl_planner_ckpt_trial(f) : hrl_learner_ckpt_trial(f);
+    fclose(f);
+    return t;
+}
+
+int hrl_ckpt_pick(const char *dir, char *learner, char *planner, size_t n, char *err, size_t errlen)
+{
+    static const char *const L[2] = {"learner.ckpt", "learner.prev.ckpt"};
+    static const char *const P[2] = {"planner.ckpt", "planner.prev.ckpt"};
+    char lp[2][4200], pp[2][4200];
+    int lt[2], pt[2];
+    for (int i = 0; i < 2; i++) {
+        snprintf(lp[i], sizeof lp[i], "%s/%s", dir, L[i]);
+        snprintf(pp[i], sizeof pp[i], "%s/%s", dir, P[i]);
+        lt[i] = trial_of(lp[i], 0);
+        pt[i] = trial_of(pp[i], 1);
+    }
+    int best = -1, bi = 0, bj = 0;
+    for (int i = 0; i < 2; i++)
+        for (int j = 0; j < 2; j++)
+            if (lt[i] >= 0 && lt[i] == pt[j] && lt[i] > best) best = lt[i], bi = i, bj = j;
+    if (best < 0) {
+        snprintf(err, errlen,
+                 "%s: no learner and planner checkpoints of the same trial (learner %d/%d, planner "
+                 "%d/%d; -1: missing or unreadable)",
+                 dir, lt[0], lt[1], pt[0], pt[1]);
+        return -1;
+    }
+    snprintf(learner, n, "%s", lp[bi]);
+    snprintf(planner, n, "%s", pp[bj]);
+    return 0;
+}

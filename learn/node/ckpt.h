@@ -1,0 +1,24 @@
+/* The run's checkpoint pair: learner.ckpt and planner.ckpt in one folder, each written atomically at
+ * every trial's end with the version before kept as *.prev.ckpt. The two processes write theirs
+ * independently, so a kill can leave one a trial ahead of the other; a resume takes the newest
+ * pair saved at the same trial. */
+#ifndef HRL_LEARN_NODE_CKPT_H
+#define HRL_LEARN_NODE_CKPT_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+/* Writes DIR/NAME.ckpt (keeping DIR/NAME.prev.ckpt) with write(f, ctx). 0 or -1 (err). */
+int hrl_ckpt_write(const char *dir, const char *name, int (*write)(FILE *f, void *ctx), void *ctx,
+                   char *err, size_t errlen);
+/* The paths of the newest learner and planner checkpoints of DIR saved at the same trial.
+ * 0, or -1 with the reason (none there, or no matching pair). */
+int hrl_ckpt_pick(const char *dir, char *learner, char *planner, size_t n, char *err, size_t errlen);
+/* A bytes writer for hrl_ckpt_write: ctx is a hrl_ckpt_bytes_t. */
+typedef struct {
+    const void *p;
+    size_t n;
+} hrl_ckpt_bytes_t;
+int hrl_ckpt_write_bytes(FILE *f, void *ctx);
+
+#endif
