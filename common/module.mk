@@ -1,3 +1,7 @@
 # common/: robot model and kinematics, config loading, LCM and RT helpers, RNG.
 LIBS += common
 common_SRCS := $(wildcard common/*.c)
+
+UNIT_TESTS += test_lcm_safe
+test_lcm_safe_SRCS := tests/unit/test_lcm_safe.c
+test_lcm_safe_DEPS := common lcmtypes

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "common/config.h"
+#include "common/lcm_safe.h"
 #include "common/proc.h"
 #include "common/rt.h"
 #include "control/servo.h"
@@ -273,8 +274,8 @@ int main(int argc, char **argv)
         hrl_robot_state_t_subscribe(app.lcm, "ROBOT_STATE", on_state, &app);
     hrl_actor_output_t_subscription_t *s_actor =
         hrl_actor_output_t_subscribe(app.lcm, "ACTOR_OUTPUT", on_actor, &app);
-    hrl_operator_t_subscription_t *s_op = hrl_operator_t_subscribe(app.lcm, "OPERATOR", on_operator, &app);
-    hrl_trial_t_subscription_t *s_trial = hrl_trial_t_subscribe(app.lcm, "TRIAL", on_trial, &app);
+    lcm_subscription_t *s_op = hrl_subscribe_operator(app.lcm, "OPERATOR", on_operator, &app);
+    lcm_subscription_t *s_trial = hrl_subscribe_trial(app.lcm, "TRIAL", on_trial, &app);
     if (!s_state || !s_actor || !s_op || !s_trial) hrl_die(PROG, "LCM subscribe failed");
     if (params.clocked) {
         /* latest value only: a queued old state is a stale state */
@@ -317,8 +318,8 @@ int main(int argc, char **argv)
 
     hrl_robot_state_t_unsubscribe(app.lcm, s_state);
     hrl_actor_output_t_unsubscribe(app.lcm, s_actor);
-    hrl_operator_t_unsubscribe(app.lcm, s_op);
-    hrl_trial_t_unsubscribe(app.lcm, s_trial);
+    lcm_unsubscribe(app.lcm, s_op);
+    lcm_unsubscribe(app.lcm, s_trial);
     lcm_destroy(app.lcm);
     hrl_cfg_free(cfg);
     return rc;

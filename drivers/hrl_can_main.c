@@ -13,6 +13,7 @@
 #include <time.h>
 
 #include "common/config.h"
+#include "common/lcm_safe.h"
 #include "common/proc.h"
 #include "common/rt.h"
 #include "drivers/can_driver.h"
@@ -191,7 +192,7 @@ int main(int argc, char **argv)
     if (!a->lcm) hrl_die(PROG, "cannot open LCM at %s", url);
     hrl_joint_command_t_subscription_t *s_cmd =
         hrl_joint_command_t_subscribe(a->lcm, "JOINT_COMMAND", on_command, a);
-    hrl_operator_t_subscription_t *s_op = hrl_operator_t_subscribe(a->lcm, "OPERATOR", on_operator, a);
+    lcm_subscription_t *s_op = hrl_subscribe_operator(a->lcm, "OPERATOR", on_operator, a);
     if (!s_cmd || !s_op) hrl_die(PROG, "LCM subscribe failed");
     /* only the latest command matters; an older one queued behind it is stale by definition */
     hrl_joint_command_t_subscription_set_queue_capacity(s_cmd, 1);
@@ -275,7 +276,7 @@ int main(int argc, char **argv)
            (long long)a->d.tx_dropped, (long long)a->send_errors, a->send_errors ? ", last: " : "",
            a->send_errors ? strerror(a->last_errno) : "");
     hrl_joint_command_t_unsubscribe(a->lcm, s_cmd);
-    hrl_operator_t_unsubscribe(a->lcm, s_op);
+    lcm_unsubscribe(a->lcm, s_op);
     lcm_destroy(a->lcm);
     hrl_can_tp_close(&a->tp);
     hrl_cfg_free(cfg);

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "common/config.h"
+#include "common/lcm_safe.h"
 #include "common/proc.h"
 #include "sim/sim_node.h"
 
@@ -158,8 +159,8 @@ int main(int argc, char **argv)
      * undecodable message on JOINT_COMMAND would make the servo's real command be lost and the
      * lockstep stall. Commands for another tick are rejected by the node, so queueing loses nothing. */
     hrl_joint_command_t_subscription_set_queue_capacity(sc, 256);
-    hrl_trial_t_subscribe(a.lcm, "TRIAL", on_trial, &a);
-    hrl_operator_t_subscribe(a.lcm, "OPERATOR", on_operator, &a);
+    hrl_subscribe_trial(a.lcm, "TRIAL", on_trial, &a);
+    hrl_subscribe_operator(a.lcm, "OPERATOR", on_operator, &a);
     hrl_proc_signals();
 
     a.last_wall_us = a.last_status_wall_us = hrl_now_us();

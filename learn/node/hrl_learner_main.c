@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 
 #include "common/atomic_file.h"
+#include "common/lcm_safe.h"
 #include "common/proc.h"
 #include "learn/node/ckpt.h"
 #include "learn/node/learner_node.h"
@@ -224,11 +225,11 @@ int main(int argc, char **argv)
     if (!a.lcm) hrl_die(prog, "cannot open LCM at %s", hrl_lcm_url(url, cfg_url));
     hrl_robot_state_t_subscription_t *s1 = hrl_robot_state_t_subscribe(a.lcm, "ROBOT_STATE", on_state, &a);
     hrl_subgoal_t_subscription_t *s2 = hrl_subgoal_t_subscribe(a.lcm, "SUBGOAL", on_subgoal, &a);
-    hrl_trial_t_subscription_t *s3 = hrl_trial_t_subscribe(a.lcm, "TRIAL", on_trial, &a);
+    lcm_subscription_t *s3 = hrl_subscribe_trial(a.lcm, "TRIAL", on_trial, &a);
     /* lockstep: every message counts, none may be dropped by a short queue */
     hrl_robot_state_t_subscription_set_queue_capacity(s1, 10000);
     hrl_subgoal_t_subscription_set_queue_capacity(s2, 1000);
-    hrl_trial_t_subscription_set_queue_capacity(s3, 1000);
+    lcm_subscription_set_queue_capacity(s3, 1000);
 
     hrl_proc_signals();
     while (hrl_running && !a.done && !a.fatal) {
@@ -244,7 +245,7 @@ int main(int argc, char **argv)
     if (a.resends) fprintf(stderr, "%s: %lld answers resent\n", prog, (long long)a.resends);
     hrl_robot_state_t_unsubscribe(a.lcm, s1);
     hrl_subgoal_t_unsubscribe(a.lcm, s2);
-    hrl_trial_t_unsubscribe(a.lcm, s3);
+    lcm_unsubscribe(a.lcm, s3);
     lcm_destroy(a.lcm);
     hrl_learner_free(&a.ln);
     hrl_cfg_free(cfg);

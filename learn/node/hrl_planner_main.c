@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "common/atomic_file.h"
+#include "common/lcm_safe.h"
 #include "common/proc.h"
 #include "hrl_learner_status_t.h"
 #include "hrl_servo_status_t.h"
@@ -301,7 +302,7 @@ int main(int argc, char **argv)
     a.lcm = lcm_create(hrl_lcm_url(url, cfg_url));
     if (!a.lcm) hrl_die(prog, "cannot open LCM at %s", hrl_lcm_url(url, cfg_url));
     hrl_lower_event_t_subscription_t *s1 = hrl_lower_event_t_subscribe(a.lcm, "LOWER_EVENT", on_event, &a);
-    hrl_operator_t_subscription_t *s2 = hrl_operator_t_subscribe(a.lcm, "OPERATOR", on_operator, &a);
+    lcm_subscription_t *s2 = hrl_subscribe_operator(a.lcm, "OPERATOR", on_operator, &a);
     hrl_lower_event_t_subscription_set_queue_capacity(s1, 1000);
     hrl_sim_status_t_subscription_t *w1 = hrl_sim_status_t_subscribe(a.lcm, "SIM_STATUS", on_sim, &a);
     hrl_servo_status_t_subscription_t *w2 = hrl_servo_status_t_subscribe(a.lcm, "SERVO_STATUS", on_servo, &a);
@@ -366,7 +367,7 @@ int main(int argc, char **argv)
     }
     if (a.trials) fclose(a.trials);
     hrl_lower_event_t_unsubscribe(a.lcm, s1);
-    hrl_operator_t_unsubscribe(a.lcm, s2);
+    lcm_unsubscribe(a.lcm, s2);
     lcm_destroy(a.lcm);
     hrl_planner_free(&a.pl);
     hrl_cfg_free(cfg);
