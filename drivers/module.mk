@@ -46,5 +46,5 @@ BENCH_SCRIPTS += bench/can_vm.sh
 .PHONY: can-vm-kernel
 can-vm-kernel:
 	@tests/vm/fetch-kernel.sh build/vm >/dev/null || echo "can-vm-kernel: no kernel package: the VM test will skip"
-test-integration bench: can-vm-kernel
+test-integration run-integration-tests bench: can-vm-kernel
 endif
