@@ -10,7 +10,10 @@
 #   -c FILE     experiment config (default: the paper's Section 3.1, config/experiments/3.1-two-joint.ini)
 #   -s SEED     random seed (default 1)
 #   -o DIR      run folder (default runs/sim-YYYYmmdd-HHMMSS)
-#   --resume D  continue learning from D/learner.ckpt and D/planner.ckpt
+#   --resume D  continue learning from the checkpoints folder D (the newest learner/planner pair)
+#   Scheduling from the config: [rt] <proc>_priority (SCHED_FIFO 1..89, 0: none) and <proc>_cpu
+#   (-1: any) for proc = sim servo learner planner logger; the processes get the config without
+#   these keys. Defaults: none, the logger SCHED_FIFO 20 where allowed.
 #   env BIN=dir where the programs are (default build/bin); LCM_URL overrides the LCM URL
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -27,11 +30,11 @@ while [ $# -gt 0 ]; do
     -c) cfg=$2; shift 2 ;;
     -s) seed=$2; shift 2 ;;
     -o) out=$2; shift 2 ;;
-    --set) sets+=(--set "$2"); shift 2 ;;
+    --set) sets+=("$2"); shift 2 ;;
     --resume) resume=$2; shift 2 ;;
     --no-log) log=0; shift ;;
     --no-report) report=0; shift ;;
-    -h|--help) sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "run-sim: unknown argument '$1' (see -h)" >&2; exit 1 ;;
   esac
 done
@@ -46,10 +49,58 @@ if [ "${HRL_IN_NETNS:-0}" != 1 ] && [ "${HRL_NETNS:-private}" != host ]; then
 fi
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
+: >"$out/commands.txt"
 url=${LCM_URL:-udpm://239.255.76.67:7667?ttl=0}
+
+die() { echo "run-sim: $*" >&2; exit 1; }
+for s in "${sets[@]}"; do
+  [[ $s =~ ^[A-Za-z0-9_]+\.[A-Za-z0-9_]+=.*$ ]] || die "--set '$s': expected SEC.KEY=VALUE"
+done
+# shellcheck source=scripts/lib/stack-config.sh
+. "$here/scripts/lib/stack-config.sh"
+cfg_lines=""
+script_lines=""
+if [ -n "$cfg" ]; then
+  [ -r "$cfg" ] || die "config $cfg is missing"
+  cfg=$(cd "$(dirname "$cfg")" && pwd)/$(basename "$cfg")
+  cfg_lines=$(flatten "$cfg" 0)
+  script_lines=$(own_file_keys "$cfg")
+fi
+declare -A prio cpu
+nproc=$(nproc 2>/dev/null || echo 1)
+for p in sim servo learner planner logger; do
+  d=0; [ $p = logger ] && chrt -f 20 true 2>/dev/null && d=20
+  prio[$p]=$(cfg_get rt "${p}_priority" $d)
+  cpu[$p]=$(cfg_get rt "${p}_cpu" -1)
+  [[ ${prio[$p]} =~ ^[0-9]+$ ]] && [ "${prio[$p]}" -le 89 ] || die "[rt] ${p}_priority = '${prio[$p]}': expected 0..89"
+  [[ ${cpu[$p]} =~ ^-?[0-9]+$ ]] && [ "${cpu[$p]}" -ge -1 ] && [ "${cpu[$p]}" -lt "$nproc" ] \
+    || die "[rt] ${p}_cpu = '${cpu[$p]}': expected -1 (any) or a CPU in 0..$((nproc - 1))"
+  if [ "${prio[$p]}" -gt 0 ] && ! chrt -f "${prio[$p]}" true 2>/dev/null; then
+    die "[rt] ${p}_priority = ${prio[$p]}: no permission for SCHED_FIFO here (run as root or give rtprio)"
+  fi
+done
+sched() { # sched PROC: [taskset -c N] [chrt -f N], the prefix of that process's command
+  local r=()
+  [ "${cpu[$1]}" -ge 0 ] && r+=(taskset -c "${cpu[$1]}")
+  [ "${prio[$1]}" -gt 0 ] && r+=(chrt -f "${prio[$1]}")
+  [ ${#r[@]} -eq 0 ] || printf '%s\n' "${r[@]}"
+}
+mapfile -t pre_sim < <(sched sim)
+mapfile -t pre_servo < <(sched servo)
+mapfile -t pre_learner < <(sched learner)
+mapfile -t pre_planner < <(sched planner)
+mapfile -t pre_logger < <(sched logger)
+fwd=()
+for s in "${sets[@]}"; do
+  k=${s%%=*}
+  is_script_key "${k%%.*}" "${k#*.}" || fwd+=(--set "$s")
+done
 common=(--lcm "$url")
-[ -n "$cfg" ] && common+=(-c "$cfg")
-common+=("${sets[@]}")
+if [ -n "$cfg" ]; then
+  write_stack_cfg "$cfg" "$out/stack.ini"
+  common+=(-c "$out/stack.ini")
+fi
+common+=("${fwd[@]}")
 learner_resume=()
 planner_resume=()
 if [ -n "$resume" ]; then
@@ -82,8 +133,9 @@ stop_all() {
 }
 trap 'echo; echo "run-sim: interrupted, stopping the stack" >&2; stop_all; exit 130' INT TERM
 
-start() { # start NAME CMD... : output to $out/NAME.log
+start() { # start NAME CMD... : output to $out/NAME.log, the command line to commands.txt
   local n=$1; shift
+  printf '%s: %s\n' "$n" "$*" >>"$out/commands.txt"
   "$@" >"$out/$n.log" 2>&1 &
   pid[$n]=$!
   name[${pid[$n]}]=$n
@@ -92,18 +144,17 @@ start() { # start NAME CMD... : output to $out/NAME.log
 t0=$(date +%s.%N)
 if [ $log = 1 ]; then
   # lcm-logger drops what does not fit its short queue: it must not wait for the CPU behind the
-  # stack, so it runs SCHED_FIFO where allowed, with a larger socket buffer
-  prio=()
-  chrt -f 20 true 2>/dev/null && prio=(chrt -f 20)
+  # stack, so it runs SCHED_FIFO where allowed (the default), with a larger socket buffer
   sep='?'; case "$url" in *\?*) sep='&' ;; esac
-  start logger "${prio[@]}" lcm-logger -q -f --lcm-url="${url}${sep}recv_buf_size=4194304" "$out/log.lcm"
+  start logger "${pre_logger[@]}" lcm-logger -q -f --lcm-url="${url}${sep}recv_buf_size=4194304" "$out/log.lcm"
   sleep 0.3
 fi
-start sim "$BIN/hrl-sim" "${common[@]}"
-start servo "$BIN/hrl-servo" "${common[@]}" --mode lockstep
-start learner "$BIN/hrl-learner" "${common[@]}" -s "$seed" -o "$out" "${learner_resume[@]}"
+start sim "${pre_sim[@]}" "$BIN/hrl-sim" "${common[@]}"
+start servo "${pre_servo[@]}" "$BIN/hrl-servo" "${common[@]}" --mode lockstep
+start learner "${pre_learner[@]}" "$BIN/hrl-learner" "${common[@]}" -s "$seed" -o "$out" "${learner_resume[@]}"
 # the planner waits until it hears the other three, then starts the first trial
-"$BIN/hrl-planner" "${common[@]}" -s "$seed" -o "$out" --progress "${planner_resume[@]}" \
+printf 'planner: %s\n' "${pre_planner[*]} $BIN/hrl-planner ${common[*]} -s $seed -o $out --progress ${planner_resume[*]}" >>"$out/commands.txt"
+"${pre_planner[@]}" "$BIN/hrl-planner" "${common[@]}" -s "$seed" -o "$out" --progress "${planner_resume[@]}" \
   2> >(tee "$out/planner.log" >&2) &
 pid[planner]=$!
 name[${pid[planner]}]=planner

@@ -1,0 +1,66 @@
+# Shared by the start scripts: read an INI config as inih does (last value wins; [config] include =
+# file, relative to its file), with the scripts' own keys [rt] <proc>_priority and <proc>_cpu
+# (proc: sim can servo learner planner logger), which no process reads: they are taken from the -c
+# file itself (or --set) and left out of the copy the processes get (write_stack_cfg).
+# Expects: die(), the array sets (SEC.KEY=VALUE), and sets cfg_lines/script_lines itself.
+# shellcheck shell=bash
+flatten() { # flatten FILE DEPTH: "sec<TAB>key<TAB>value" lines in reading order
+  local f=$1 depth=$2 dir sec key val
+  [ "$depth" -le 8 ] || die "$f: includes nested too deep"
+  dir=$(dirname "$f")
+  while IFS=$'\t' read -r sec key val; do
+    if [ "$sec" = config ] && [ "$key" = include ]; then
+      case "$val" in /*) ;; *) val=$dir/$val ;; esac
+      [ -r "$val" ] || die "$f: included file $val is missing"
+      flatten "$val" $((depth + 1))
+    else
+      printf '%s\t%s\t%s\n' "$sec" "$key" "$val"
+    fi
+  done < <(awk '
+    { sub(/\r$/, "") }
+    /^[ \t]*[;#]/ || /^[ \t]*$/ { next }
+    /^[ \t]*\[/ { s = $0; sub(/^[ \t]*\[/, "", s); sub(/\].*$/, "", s); sec = s; next }
+    { line = $0; sub(/[ \t];.*$/, "", line); i = index(line, "="); if (!i) next
+      k = substr(line, 1, i - 1); v = substr(line, i + 1)
+      gsub(/^[ \t]+|[ \t]+$/, "", k); gsub(/^[ \t]+|[ \t]+$/, "", v)
+      printf "%s\t%s\t%s\n", sec, k, v }' "$f")
+}
+own_file_keys() { # the script's keys are read from the -c file itself only
+  awk '{ sub(/\r$/, "") } /^[ \t]*\[/ { s = $0; sub(/^[ \t]*\[/, "", s); sub(/\].*$/, "", s); next }
+       s == "rt" { line = $0; sub(/[ \t];.*$/, "", line); i = index(line, "="); if (!i) next
+         k = substr(line, 1, i - 1); v = substr(line, i + 1)
+         gsub(/^[ \t]+|[ \t]+$/, "", k); gsub(/^[ \t]+|[ \t]+$/, "", v)
+         if (k ~ /^(sim|can|servo|learner|planner|logger)_(priority|cpu)$/) printf "%s\t%s\t%s\n", s, k, v }' "$1"
+}
+is_script_key() { [ "$1" = rt ] && [[ $2 =~ ^(sim|can|servo|learner|planner|logger)_(priority|cpu)$ ]]; }
+cfg_lines=""
+script_lines=""
+cfg_get() { # cfg_get SEC KEY DEFAULT: --set first, then the config, then DEFAULT
+  local v="" s found=0
+  for s in "${sets[@]}"; do
+    [ "${s%%=*}" = "$1.$2" ] && { v=${s#*=}; found=1; }
+  done
+  if [ $found = 0 ]; then
+    if is_script_key "$1" "$2"; then
+      v=$(printf '%s' "$script_lines" | awk -F'\t' -v s="$1" -v k="$2" '$1 == s && $2 == k { v = $3; f = 1 } END { if (f) print v; else exit 1 }') && found=1
+    else
+      v=$(printf '%s' "$cfg_lines" | awk -F'\t' -v s="$1" -v k="$2" '$1 == s && $2 == k { v = $3; f = 1 } END { if (f) print v; else exit 1 }') && found=1
+    fi
+  fi
+  [ $found = 1 ] && printf '%s' "$v" || printf '%s' "$3"
+}
+
+
+# write_stack_cfg IN OUT: the copy the processes read, the scripts' keys dropped, relative
+# includes made absolute
+write_stack_cfg() {
+awk -v dir="$(dirname "$1")" '
+  { raw = $0; sub(/\r$/, "", raw) }
+  raw ~ /^[ \t]*\[/ { s = raw; sub(/^[ \t]*\[/, "", s); sub(/\].*$/, "", s); sec = s; print raw; next }
+  { line = raw; sub(/[ \t];.*$/, "", line); i = index(line, "=")
+    k = i ? substr(line, 1, i - 1) : ""; v = i ? substr(line, i + 1) : ""
+    gsub(/^[ \t]+|[ \t]+$/, "", k); gsub(/^[ \t]+|[ \t]+$/, "", v) }
+  sec == "rt" && k ~ /^(sim|can|servo|learner|planner|logger)_(priority|cpu)$/ { next }
+  sec == "config" && k == "include" && v !~ /^\// { print "include = " dir "/" v; next }
+  { print raw }' "$1" >"$2"
+}
