@@ -215,3 +215,18 @@ void hrl_rbuf_rng(hrl_rbuf_t *r, hrl_rng_t *g)
     g->spare = hrl_rbuf_f64(r);
     g->has_spare = hrl_rbuf_i32(r) != 0;
 }
+
+int64_t hrl_ser_peek_i32(FILE *f, const char magic[4], uint32_t version, int index)
+{
+    uint8_t *buf;
+    size_t len;
+    char err[128];
+    if (hrl_ser_read_block(f, magic, version, &buf, &len, err, sizeof err) < 0) return -1;
+    hrl_rbuf_t r;
+    hrl_rbuf_init(&r, buf, len);
+    int32_t v = 0;
+    for (int i = 0; i <= index; i++) v = hrl_rbuf_i32(&r);
+    int bad = r.err;
+    free(buf);
+    return bad ? -1 : v;
+}

@@ -49,6 +49,10 @@ void hrl_rbuf_f64s(hrl_rbuf_t *r, double *v, size_t n);
 void hrl_rbuf_bytes(hrl_rbuf_t *r, void *p, size_t n);
 void hrl_rbuf_rng(hrl_rbuf_t *r, hrl_rng_t *g);
 
+/* The index-th 32-bit field of the first block of f (checked whole as by hrl_ser_read_block), when
+ * the block starts with 32-bit fields; -1 when unreadable. For headers such as a trial number. */
+int64_t hrl_ser_peek_i32(FILE *f, const char magic[4], uint32_t version, int index);
+
 uint32_t hrl_crc32(uint32_t crc, const void *p, size_t n); /* crc = 0 to start */
 
 /* Writes one framed block. 0, or -1 (write error or the buffer ran out of memory). */

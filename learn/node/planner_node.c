@@ -387,15 +387,7 @@ void hrl_planner_new_run(hrl_planner_t *pl)
 
 int hrl_planner_ckpt_trial(FILE *f)
 {
-    uint8_t *buf;
-    size_t len;
-    char err[128];
-    if (hrl_ser_read_block(f, PN_MAGIC, PN_VERSION, &buf, &len, err, sizeof err) < 0) return -1;
-    hrl_rbuf_t r;
-    hrl_rbuf_init(&r, buf, len);
-    hrl_rbuf_i32(&r);
-    int32_t trial = hrl_rbuf_i32(&r);
-    int bad = r.err;
-    free(buf);
-    return bad ? -1 : trial;
+    /* the header's second field, after the variant */
+    int64_t t = hrl_ser_peek_i32(f, PN_MAGIC, PN_VERSION, 1);
+    return t < 0 ? -1 : (int)t;
 }
