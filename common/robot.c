@@ -123,11 +123,16 @@ void hrl_kin_pose(const hrl_robot_t *r, const double theta[3], hrl_pose_t *p)
     p->com[1] = cz / m;
 }
 
+double hrl_kin_pose_theta_m(const hrl_pose_t *p)
+{
+    return atan2(p->com[0] - p->ankle[0], p->com[1] - p->ankle[1]);
+}
+
 double hrl_kin_theta_m(const hrl_robot_t *r, const double theta[3])
 {
     hrl_pose_t p;
     hrl_kin_pose(r, theta, &p);
-    return atan2(p.com[0] - p.ankle[0], p.com[1] - p.ankle[1]);
+    return hrl_kin_pose_theta_m(&p);
 }
 
 void hrl_kin_posture(const hrl_robot_t *r, const double theta[3], double X[3])

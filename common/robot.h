@@ -55,6 +55,8 @@ typedef struct {
 
 /* theta = (theta0, theta1, theta2), rad. */
 void hrl_kin_pose(const hrl_robot_t *r, const double theta[3], hrl_pose_t *p);
+/* theta_m of a pose already computed (the same value as hrl_kin_theta_m). */
+double hrl_kin_pose_theta_m(const hrl_pose_t *p);
 /* theta_m: angle from vertical of the ankle-to-centre-of-mass line, rad (lying pi/2, upright 0). */
 double hrl_kin_theta_m(const hrl_robot_t *r, const double theta[3]);
 /* The upper-level posture X = (theta_m, theta1, theta2), rad. */

@@ -1,8 +1,10 @@
 /* Checkpoint pairs: rotation on write, the matching pair on resume. */
 #include "learn/node/ckpt.h"
 
+#include <errno.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "common/atomic_file.h"
 #include "learn/node/learner_node.h"
@@ -58,4 +60,31 @@ int hrl_ckpt_pick(const char *dir, char *learner, char *planner, size_t n, char 
     snprintf(learner, n, "%s", lp[bi]);
     snprintf(planner, n, "%s", pp[bj]);
     return 0;
+}
+
+int hrl_ckpt_mkdir(const char *dir, char *ckdir, size_t n, char *err, size_t errlen)
+{
+    snprintf(ckdir, n, "%s/checkpoints", dir);
+    const char *steps[2] = {dir, ckdir};
+    for (int i = 0; i < 2; i++)
+        if (mkdir(steps[i], 0777) < 0 && errno != EEXIST) {
+            snprintf(err, errlen, "%s: cannot create: %s", steps[i], strerror(errno));
+            return -1;
+        }
+    return 0;
+}
+
+FILE *hrl_ckpt_open(const char *resume, int planner, char *path, size_t n, char *err, size_t errlen)
+{
+    struct stat sb;
+    if (stat(resume, &sb) == 0 && S_ISDIR(sb.st_mode)) {
+        char lp[4200], pp[4200];
+        if (hrl_ckpt_pick(resume, lp, pp, sizeof lp, err, errlen) < 0) return NULL;
+        snprintf(path, n, "%s", planner ? pp : lp);
+    } else {
+        snprintf(path, n, "%s", resume);
+    }
+    FILE *f = fopen(path, "rb");
+    if (!f) snprintf(err, errlen, "--resume %s: cannot open: %s", path, strerror(errno));
+    return f;
 }

@@ -14,6 +14,13 @@ int hrl_ckpt_write(const char *dir, const char *name, int (*write)(FILE *f, void
 /* The paths of the newest learner and planner checkpoints of DIR saved at the same trial.
  * 0, or -1 with the reason (none there, or no matching pair). */
 int hrl_ckpt_pick(const char *dir, char *learner, char *planner, size_t n, char *err, size_t errlen);
+/* Makes the run folder DIR and DIR/checkpoints (fine if they exist); the latter's path in ckdir.
+ * 0, or -1 (err). */
+int hrl_ckpt_mkdir(const char *dir, char *ckdir, size_t n, char *err, size_t errlen);
+/* Opens the checkpoint to resume from: `resume` itself when it is a file, or, when it is a
+ * checkpoints folder, the learner's (planner = 0) or planner's file of its newest matching pair.
+ * The path opened goes to path. NULL, with the reason in err, when it cannot. */
+FILE *hrl_ckpt_open(const char *resume, int planner, char *path, size_t n, char *err, size_t errlen);
 /* A bytes writer for hrl_ckpt_write: ctx is a hrl_ckpt_bytes_t. */
 typedef struct {
     const void *p;

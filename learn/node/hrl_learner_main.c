@@ -199,28 +199,18 @@ int main(int argc, char **argv)
     const char *cfg_url = hrl_cfg_string(cfg, "lcm", "url", NULL);
     static const char *const owned[] = {"run", "trial", "lower", "plain", "lcm", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
-    char picked[4200], unused[4200], perr[512];
-    struct stat sb;
-    if (resume && stat(resume, &sb) == 0 && S_ISDIR(sb.st_mode)) {
-        if (hrl_ckpt_pick(resume, picked, unused, sizeof picked, perr, sizeof perr) < 0)
-            hrl_die(prog, "%s", perr);
-        resume = picked;
-    }
+    char err[512];
     if (resume) {
-        FILE *f = fopen(resume, "rb");
-        if (!f) hrl_die(prog, "--resume %s: cannot open", resume);
-        char err[512];
+        char path[4200];
+        FILE *f = hrl_ckpt_open(resume, 0, path, sizeof path, err, sizeof err);
+        if (!f) hrl_die(prog, "%s", err);
         int rc = transfer ? hrl_learner_load_transfer(&a.ln, f, err, sizeof err)
                           : hrl_learner_load(&a.ln, f, err, sizeof err);
-        if (rc < 0) hrl_die(prog, "%s: %s", resume, err);
         fclose(f);
+        if (rc < 0) hrl_die(prog, "%s: %s", path, err);
     }
-    if (out_dir) {
-        snprintf(a.ckpt, sizeof a.ckpt, "%s/checkpoints", out_dir);
-        mkdir(out_dir, 0777);
-        if (mkdir(a.ckpt, 0777) < 0 && errno != EEXIST) hrl_die(prog, "%s: cannot create", a.ckpt);
-        snprintf(a.ckpt, sizeof a.ckpt, "%s/checkpoints", out_dir);
-    }
+    if (out_dir && hrl_ckpt_mkdir(out_dir, a.ckpt, sizeof a.ckpt, err, sizeof err) < 0)
+        hrl_die(prog, "%s", err);
     a.lcm = lcm_create(hrl_lcm_url(url, cfg_url));
     if (!a.lcm) hrl_die(prog, "cannot open LCM at %s", hrl_lcm_url(url, cfg_url));
     hrl_robot_state_t_subscription_t *s1 = hrl_robot_state_t_subscribe(a.lcm, "ROBOT_STATE", on_state, &a);

@@ -272,27 +272,20 @@ int main(int argc, char **argv)
     const char *cfg_url = hrl_cfg_string(cfg, "lcm", "url", NULL);
     static const char *const owned[] = {"run", "trial", "upper", "planner", "lcm", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
-    char picked[4200], unused[4200], perr[512];
-    struct stat sb;
-    if (resume && stat(resume, &sb) == 0 && S_ISDIR(sb.st_mode)) {
-        if (hrl_ckpt_pick(resume, unused, picked, sizeof picked, perr, sizeof perr) < 0)
-            hrl_die(prog, "%s", perr);
-        resume = picked;
-    }
+    char err[512];
     if (resume) {
-        FILE *f = fopen(resume, "rb");
-        if (!f) hrl_die(prog, "--resume %s: cannot open", resume);
-        char err[512];
-        if (hrl_planner_load(&a.pl, f, err, sizeof err) < 0) hrl_die(prog, "%s: %s", resume, err);
+        char path[4200];
+        FILE *f = hrl_ckpt_open(resume, 1, path, sizeof path, err, sizeof err);
+        if (!f) hrl_die(prog, "%s", err);
+        int rc = hrl_planner_load(&a.pl, f, err, sizeof err);
         fclose(f);
+        if (rc < 0) hrl_die(prog, "%s: %s", path, err);
         if (new_run) hrl_planner_new_run(&a.pl);
     }
     if (out_dir) {
         snprintf(a.dir, sizeof a.dir, "%s", out_dir);
         char ck[4200];
-        snprintf(ck, sizeof ck, "%s/checkpoints", out_dir);
-        mkdir(out_dir, 0777);
-        if (mkdir(ck, 0777) < 0 && errno != EEXIST) hrl_die(prog, "%s: cannot create", ck);
+        if (hrl_ckpt_mkdir(out_dir, ck, sizeof ck, err, sizeof err) < 0) hrl_die(prog, "%s", err);
         snprintf(ck, sizeof ck, "%s/trials.csv", out_dir);
         a.trials = fopen(ck, resume ? "a" : "w");
         if (!a.trials) hrl_die(prog, "%s: cannot create: %s", ck, strerror(errno));

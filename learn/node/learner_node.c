@@ -202,11 +202,15 @@ static void observe(hrl_learner_t *ln, const hrl_robot_state_t *st, hrl_learner_
     const hrl_trial_params_t *tp = &ln->tp;
     double t = st->tick * 0.001;
     double X[3], x[6];
-    hrl_learner_posture(ln, st->theta, X);
+    hrl_pose_t pose; /* once per step: the posture and both heights come from it */
+    hrl_kin_pose(&ln->robot, st->theta, &pose);
+    X[0] = hrl_kin_pose_theta_m(&pose);
+    X[1] = st->theta[1];
+    X[2] = st->theta[2]; /* unused one-joint (ndim 2) */
     state_vector(ln, st, x);
     double ankle = hrl_kin_ankle_height(&ln->robot, st->theta);
-    double head_h = hrl_kin_head_height(&ln->robot, st->theta, ankle);
-    double hip_h = hrl_kin_hip_height(&ln->robot, st->theta, ankle);
+    double head_h = ankle + pose.head[1];
+    double hip_h = ankle + pose.hip[1];
     if (st->tick > 0) ln->perf += head_h * tp->dt;
 
     int head_down, hip_down;

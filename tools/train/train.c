@@ -224,15 +224,7 @@ int hrl_train_init(hrl_train_t *t, hrl_cfg_t *cfg, unsigned long long seed, cons
     if (dir) {
         snprintf(t->dir, sizeof t->dir, "%s", dir);
         char p[4200];
-        if (mkdir(dir, 0777) < 0 && errno != EEXIST) {
-            snprintf(t->err, sizeof t->err, "%s: cannot create: %s", dir, strerror(errno));
-            return -1;
-        }
-        snprintf(p, sizeof p, "%s/checkpoints", dir);
-        if (mkdir(p, 0777) < 0 && errno != EEXIST) {
-            snprintf(t->err, sizeof t->err, "%s: cannot create: %s", p, strerror(errno));
-            return -1;
-        }
+        if (hrl_ckpt_mkdir(dir, p, sizeof p, t->err, sizeof t->err) < 0) return -1;
         snprintf(p, sizeof p, "%s/log.lcm", dir);
         t->log = lcm_eventlog_create(p, "w");
         if (!t->log) {
