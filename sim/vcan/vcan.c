@@ -214,3 +214,37 @@ void hrl_vcan_poll(hrl_vcan_t *v, int64_t now_us)
     if (v->cycle_open && now_us - v->first_fresh_us >= to / 2) step(v, now_us);
     if (now_us - v->last_pitch_us >= v->p.pitch_idle_us) send_pitch(v, now_us);
 }
+
+int hrl_vcan_control(hrl_vcan_t *v, const char *line, char *err, size_t errlen)
+{
+    char key[16] = "";
+    int j = -1, n = 0;
+    double x = 0;
+    if (sscanf(line, " motor %d %15s %lf %n", &j, key, &x, &n) == 3 && line[n] == 0) {
+        if (j < 0 || j >= HRL_CAN_MOTORS) {
+            snprintf(err, errlen, "no motor %d (0 hip, 1 knee)", j);
+            return -1;
+        }
+        hrl_vcan_motor_t *m = &v->m[j];
+        bool on = x != 0;
+        if (!strcmp(key, "silent")) m->silent = on;
+        else if (!strcmp(key, "short")) m->short_reply = on;
+        else if (!strcmp(key, "error") && x >= 0 && x <= 255 && x == (int)x) m->error = (int)x;
+        else {
+            snprintf(err, errlen, "motor %d: '%s %g': want silent 0|1, short 0|1 or error 0..255", j, key, x);
+            return -1;
+        }
+        return 0;
+    }
+    if (sscanf(line, " pitch %15s %lf %n", key, &x, &n) == 2 && line[n] == 0 && !strcmp(key, "silent")) {
+        v->pitch_silent = x != 0;
+        return 0;
+    }
+    if (sscanf(line, " temp %lf %n", &x, &n) == 1 && line[n] == 0 && x >= -40 && x <= 200) {
+        v->p.temp_c = x;
+        return 0;
+    }
+    snprintf(err, errlen, "control '%s': want 'motor J silent|short 0|1', 'motor J error CODE', "
+             "'pitch silent 0|1' or 'temp DEG_C'", line);
+    return -1;
+}

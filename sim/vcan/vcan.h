@@ -69,5 +69,9 @@ void hrl_vcan_poll(hrl_vcan_t *v, int64_t now_us);
 int hrl_vcan_take_frame(hrl_vcan_t *v, struct can_frame *f);
 /* The joint state the motors and sensor would report now (from the plant): motor side. */
 void hrl_vcan_motor_state(const hrl_vcan_t *v, int j, double *p, double *vel);
+/* Runtime fault injection for tests (hrl-vrobot --control): one command line,
+ *   motor J silent 0|1    motor J error CODE    motor J short 0|1    pitch silent 0|1    temp DEG_C
+ * (J = 0 hip, 1 knee; CODE = HRL_MIT_ERR_*). 0 when applied, -1 with a one-line reason in err. */
+int hrl_vcan_control(hrl_vcan_t *v, const char *line, char *err, size_t errlen);
 
 #endif

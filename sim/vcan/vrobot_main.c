@@ -3,12 +3,14 @@
  * has no CAN. One sim step per bus cycle, so the stack runs the CAN path without hardware. */
 #define _GNU_SOURCE
 #include <errno.h>
+#include <fcntl.h>
 #include <getopt.h>
 #include <lcm/lcm.h>
 #include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "common/config.h"
@@ -37,6 +39,11 @@ static void usage(FILE *f)
             "      --truth CHANNEL    also publish the sim's exact state as robot_state_t on this LCM\n"
             "                         channel after every step (for the tests; off by default)\n"
             "      --lcm URL          LCM URL for --truth (default: [lcm] url, $LCM_DEFAULT_URL, %s)\n"
+            "      --control FIFO     test-only fault injection at run time: reads command lines from\n"
+            "                         this FIFO (made if missing): 'motor J silent 0|1', 'motor J error\n"
+            "                         CODE' (the 8-byte reply's error code, 0 clears), 'motor J short\n"
+            "                         0|1' (5-byte replies), 'pitch silent 0|1', 'temp DEG_C'; J = 0 hip,\n"
+            "                         1 knee. Each applied line is echoed on stderr with its wall time.\n"
             "  -v, --verbose          a line on stderr when a peer connects or leaves, and at exit\n"
             "\n"
             "Config sections: [vrobot] (interface, start_deg, can_timeout_us, extended_reply, temp_c,\n"
@@ -44,6 +51,35 @@ static void usage(FILE *f)
             "[pitch]), and the sim's [robot], [sim], [sensors]; see config/vrobot.ini.\n"
             "SIGINT/SIGTERM: exit. Exit status: 0 after a signal, 1 on bad input or a bus failure.\n",
             HRL_LCM_DEFAULT_URL);
+}
+
+/* The --control FIFO: opened read-write, so it never reports end-of-file while no writer has it
+ * open (a poll loop would spin on POLLHUP otherwise); lines may arrive in pieces. */
+typedef struct {
+    int fd;
+    char line[256];
+    size_t len;
+} control_t;
+
+static void control_read(control_t *c, hrl_vcan_t *v)
+{
+    char buf[256];
+    ssize_t n = read(c->fd, buf, sizeof buf);
+    for (ssize_t i = 0; i < n; i++) {
+        if (buf[i] != '\n') {
+            if (c->len + 1 < sizeof c->line) c->line[c->len++] = buf[i];
+            continue;
+        }
+        c->line[c->len] = 0;
+        c->len = 0;
+        char err[256];
+        int64_t t = hrl_wall_us();
+        if (hrl_vcan_control(v, c->line, err, sizeof err) < 0)
+            hrl_warn(PROG, "%s", err);
+        else
+            fprintf(stderr, "%s: control at %lld.%06lld: %s\n", PROG, (long long)(t / 1000000),
+                    (long long)(t % 1000000), c->line);
+    }
 }
 
 typedef struct {
@@ -78,17 +114,18 @@ static hrl_vcan_t V; /* large: static */
 
 int main(int argc, char **argv)
 {
-    enum { OPT_LCM = 2000, OPT_TRUTH };
+    enum { OPT_LCM = 2000, OPT_TRUTH, OPT_CONTROL };
     static const struct option longopts[] = {
         {"help", no_argument, NULL, 'h'}, HRL_CFG_LONG_OPTIONS,
         {"interface", required_argument, NULL, 'i'},
         {"truth", required_argument, NULL, OPT_TRUTH},
         {"lcm", required_argument, NULL, OPT_LCM},
+        {"control", required_argument, NULL, OPT_CONTROL},
         {"verbose", no_argument, NULL, 'v'},
         {NULL, 0, NULL, 0}};
     hrl_cfg_t *cfg = hrl_cfg_new();
     if (!cfg) hrl_die(PROG, "out of memory");
-    const char *if_cli = NULL, *truth = NULL, *lcm_cli = NULL;
+    const char *if_cli = NULL, *truth = NULL, *lcm_cli = NULL, *control = NULL;
     int verbose = 0, opt;
     while ((opt = getopt_long(argc, argv, "hc:i:v", longopts, NULL)) != -1) {
         int r = hrl_cfg_option(cfg, opt, optarg);
@@ -99,6 +136,7 @@ int main(int argc, char **argv)
         case 'i': if_cli = optarg; break;
         case OPT_TRUTH: truth = optarg; break;
         case OPT_LCM: lcm_cli = optarg; break;
+        case OPT_CONTROL: control = optarg; break;
         case 'v': verbose = 1; break;
         default: usage(stderr); return 1;
         }
@@ -140,6 +178,19 @@ int main(int argc, char **argv)
         if (hrl_can_tp_open(&tp, ifname, ids, HRL_CAN_MOTORS, 0, 0, err, sizeof err) < 0)
             hrl_die(PROG, "%s", err);
     }
+    control_t ctl = {.fd = -1};
+    bool made_fifo = false;
+    if (control) {
+        struct stat st;
+        if (stat(control, &st) < 0) {
+            if (mkfifo(control, 0600) < 0) hrl_die(PROG, "--control %s: mkfifo: %s", control, strerror(errno));
+            made_fifo = true;
+        } else if (!S_ISFIFO(st.st_mode)) {
+            hrl_die(PROG, "--control %s: not a FIFO", control);
+        }
+        ctl.fd = open(control, O_RDWR | O_NONBLOCK | O_CLOEXEC);
+        if (ctl.fd < 0) hrl_die(PROG, "--control %s: %s", control, strerror(errno));
+    }
     hrl_proc_signals();
     hrl_vcan_init(&V, &vp, (hrl_vcan_plant_t){&plant, plant_step, plant_read}, hrl_now_us());
     int64_t steps_seen = 0, send_fail = 0, seq = 0;
@@ -147,8 +198,9 @@ int main(int argc, char **argv)
     uint8_t buf[512];
 
     while (hrl_running) {
-        struct pollfd p[2];
+        struct pollfd p[3];
         int n = 0;
+        if (ctl.fd >= 0) p[n++] = (struct pollfd){.fd = ctl.fd, .events = POLLIN};
         if (tp.fd >= 0) p[n++] = (struct pollfd){.fd = tp.fd, .events = POLLIN};
         if (listen_fd >= 0 && tp.fd < 0) p[n++] = (struct pollfd){.fd = listen_fd, .events = POLLIN};
         int r = poll(p, (nfds_t)n, 1);
@@ -158,6 +210,7 @@ int main(int argc, char **argv)
             break;
         }
         int64_t now = hrl_now_us();
+        if (ctl.fd >= 0 && r > 0 && (p[0].revents & POLLIN)) control_read(&ctl, &V);
         if (listen_fd >= 0 && tp.fd < 0) {
             if (hrl_can_tp_accept_unix(&tp, listen_fd) > 0 && verbose)
                 fprintf(stderr, "%s: a driver connected\n", PROG);
@@ -210,6 +263,8 @@ int main(int argc, char **argv)
                 PROG, (long long)V.steps, (long long)V.frames_rx, (long long)V.frames_tx,
                 (long long)V.frames_bad, (long long)V.tx_dropped, (long long)V.timeouts, (long long)send_fail);
     hrl_can_tp_close(&tp);
+    if (ctl.fd >= 0) close(ctl.fd);
+    if (made_fifo) unlink(control);
     if (listen_fd >= 0) {
         close(listen_fd);
         unlink(ifname + 5);
