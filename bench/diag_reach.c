@@ -190,8 +190,8 @@ int main(int argc, char **argv)
                 double uu[2] = {Tk < g.T0 ? g.u0[0] : 0, Tk < g.T0 ? g.u0[1] : 0};
                 hrl_servo_law(&sp, th, uu, q, qd, tau);
                 if (open_loop && Tk < g.T0) tau[0] = uu[0], tau[1] = uu[1];
-                printf("t=%.2f theta_m=%6.1f th1=%7.1f th2=%6.1f head=%.3f hip=%.3f tau=(%6.1f,%6.1f)\n",
-                       Tk, X[0] / HRL_DEG, X[1] / HRL_DEG, X[2] / HRL_DEG, tr.head_z, tr.hip_z, tau[0],
+                printf("t=%.2f theta_m=%6.1f th0=%6.1f th1=%7.1f th2=%6.1f head=%.3f hip=%.3f tau=(%6.1f,%6.1f)\n",
+                       Tk, X[0] / HRL_DEG, tr.theta[0] / HRL_DEG, X[1] / HRL_DEG, X[2] / HRL_DEG, tr.head_z, tr.hip_z, tau[0],
                        tau[1]);
             }
             printf("over %g s: min |theta_m| %.1f, t_fall_kin %.2f, closest approach (deg) to cells:", T,

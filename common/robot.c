@@ -8,13 +8,13 @@
 void hrl_robot_default(hrl_robot_t *r)
 {
     /* Table 3. Centres of mass at mid-link; inertias read as about the centre of mass. One capsule
-     * radius for all links and a heel as long as that radius: lying (90, 0, 0) deg then rests on
-     * every link and the heel at once, an exact equilibrium (docs/model.md). */
+     * radius for all links. The robot lies face down and stands up through a pike (hip_sign -1), on
+     * a foot 0.20 m long centred at the ankle (docs/model.md, docs/standup.md). */
     r->link[HRL_TRUNK] = (hrl_link_t){0.40, 0.85, 0.064, 0.20, 0.03};
     r->link[HRL_THIGH] = (hrl_link_t){0.15, 3.5, 0.11, 0.075, 0.03};
     r->link[HRL_SHANK] = (hrl_link_t){0.15, 0.46, 0.011, 0.075, 0.03};
     r->foot_toe = 0.10;
-    r->foot_heel = 0.03;
+    r->foot_heel = 0.10;
     r->foot_thick = 0.03; /* not thinner than the shank radius, or the capsule pokes through the sole */
     r->foot_mass = 0.0;
     r->friction = 1.0;
@@ -25,7 +25,22 @@ void hrl_robot_default(hrl_robot_t *r)
     r->joint_min[1] = -160 * HRL_DEG; /* knee */
     r->joint_max[1] = 160 * HRL_DEG;
     r->gravity = 9.81;
-    r->joint_sign[0] = r->joint_sign[1] = 1.0;
+    r->joint_sign[0] = -1.0; /* the hip folds toward the ground side: lying face down */
+    r->joint_sign[1] = 1.0;
+    /* the rest state of this model lying face down under the servo's hold of (0, 0): measured
+     * (tests/unit/test_sim.c checks that it stays put) */
+    r->lying[0] = 106.9 * HRL_DEG;
+    r->lying[1] = 8.5 * HRL_DEG;
+    r->lying[2] = -8.4 * HRL_DEG;
+}
+
+void hrl_robot_supine(hrl_robot_t *r)
+{
+    hrl_robot_default(r);
+    r->foot_heel = 0.03; /* = the capsule radius: lying rests on every link and the heel at once */
+    r->joint_sign[0] = 1.0;
+    r->lying[0] = 90 * HRL_DEG;
+    r->lying[1] = r->lying[2] = 0.0;
 }
 
 static void read_link(hrl_cfg_t *cfg, const char *name, hrl_link_t *l)
@@ -66,6 +81,10 @@ int hrl_robot_from_config(hrl_robot_t *r, hrl_cfg_t *cfg)
         if (v == 0) hrl_cfg_fail(cfg, "[robot] %s must be 1 or -1", sk[j]);
         r->joint_sign[j] = v < 0 ? -1.0 : 1.0;
     }
+    double ly[3] = {r->lying[0] / HRL_DEG, r->lying[1] / HRL_DEG, r->lying[2] / HRL_DEG};
+    if (hrl_cfg_doubles(cfg, "robot", "lying_deg", ly, 3, ly, 3) != 3 && !hrl_cfg_error(cfg))
+        hrl_cfg_fail(cfg, "[robot] lying_deg needs 3 values (theta0, theta1, theta2 in deg)");
+    for (int i = 0; i < 3; i++) r->lying[i] = ly[i] * HRL_DEG;
     return hrl_cfg_error(cfg) ? -1 : 0;
 }
 

@@ -36,10 +36,16 @@ typedef struct {
     double gravity;       /* m/s^2 */
     double joint_sign[2]; /* hip, knee: +1 the convention above; -1 reads that joint the other way
                              (e.g. knee: thigh = theta0 - theta2), kinematics and sim alike */
+    double lying[3];      /* rad, (theta0, theta1, theta2) of the robot lying at rest, where every
+                             trial starts: the paper's (90, 0, 0) deg, moved by the foot it rests on
+                             and the servo's hold of the straight joints (docs/model.md) */
 } hrl_robot_t;
 
 /* Table 3 defaults and the geometry chosen here (docs/model.md). */
 void hrl_robot_default(hrl_robot_t *r);
+/* The first reading (docs/standup.md): lying on the back (hip_sign 1), heel 0.03 m, lying at
+ * (90, 0, 0) deg. Kept for comparison; the geometry tests' hand-computed values use it. */
+void hrl_robot_supine(hrl_robot_t *r);
 /* Reads section [robot] over the defaults. Returns 0, or -1 with the error recorded in cfg. */
 int hrl_robot_from_config(hrl_robot_t *r, hrl_cfg_t *cfg);
 

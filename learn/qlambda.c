@@ -33,6 +33,7 @@ void hrl_ql_params_default(hrl_ql_params_t *p)
     p->lambda = 0.9;
     p->alpha_q = 0.1;
     p->beta_scale = 0.2;
+    p->q_init = 0.0;
     p->use_rsub = 1;
     p->start[0] = 90.0 * HRL_DEG; /* lying; the other coordinates 0 */
 }
@@ -46,6 +47,7 @@ int hrl_ql_params_from_config(hrl_ql_params_t *p, hrl_cfg_t *cfg)
     p->lambda = hrl_cfg_double(cfg, s, "lambda", p->lambda, 0.0, 1.0);
     p->alpha_q = hrl_cfg_double(cfg, s, "alpha_q", p->alpha_q, 0.0, 1.0);
     p->beta_scale = hrl_cfg_double(cfg, s, "beta_scale", p->beta_scale, 0.0, 1e6);
+    p->q_init = hrl_cfg_double(cfg, s, "q_init", p->q_init, -1e6, 1e6);
     p->use_rsub = hrl_cfg_bool(cfg, s, "rsub", true);
     static const char *const nm[3] = {"theta_m", "theta1", "theta2"};
     static const double def[3][3] = {{0, 90, 30}, {-150, 0, 50}, {0, 25, 25}};
@@ -106,7 +108,11 @@ static hrl_ql_t *alloc_ql(const hrl_ql_params_t *p)
 hrl_ql_t *hrl_ql_new(const hrl_ql_params_t *p, uint64_t seed)
 {
     hrl_ql_t *q = alloc_ql(p);
-    if (q) hrl_rng_seed(&q->rng, seed);
+    if (!q) return NULL;
+    hrl_rng_seed(&q->rng, seed);
+    for (int c = 0; c < q->ncells; c++)
+        for (int a = 0; a < q->nact; a++)
+            if (hrl_ql_apply(q, c, a) >= 0) q->Q[(size_t)c * q->nact + a] = p->q_init;
     return q;
 }
 

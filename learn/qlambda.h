@@ -27,6 +27,8 @@ typedef struct {
     double step[HRL_QL_MAX_DIMS];
     double gamma, lambda, alpha_q;
     double beta_scale;            /* beta = beta_scale * M(T) */
+    double q_init;                /* ours: Q of every valid pair before learning (paper: 0); only
+                                     hrl_ql_new uses it, a loaded table keeps its values */
     int use_rsub;                 /* 0 drops Rsub (Section 3.4) */
     double start[HRL_QL_MAX_DIMS]; /* rad: the lying posture (90, 0, 0) deg */
     double goal[HRL_QL_MAX_DIMS];  /* rad: upright (0, 0, 0) */

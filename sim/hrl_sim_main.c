@@ -167,9 +167,8 @@ int main(int argc, char **argv)
     a.next_status_us = (int64_t)p.status_every_ms * 1000;
     publish_status(&a);
     if (start) {
-        const double lying[3] = {90 * HRL_DEG, 0, 0};
         hrl_robot_state_t s;
-        hrl_sim_node_start(&a.node, lying, 0, &s);
+        hrl_sim_node_start(&a.node, p.robot.lying, 0, &s);
         publish_state(&a, &s);
     }
 

@@ -14,13 +14,17 @@ int hrl_planner_init(hrl_planner_t *pl, hrl_cfg_t *cfg, uint64_t seed)
     if (hrl_robot_from_config(&pl->robot, cfg) < 0) return -1;
     pl->pp.max_trials = pl->tp.max_trials;
     pl->pp.successes_to_stop = pl->tp.successes_to_stop;
-    static const double start_deg[3] = {90, 0, 0};
+    const double start_deg[3] = {pl->robot.lying[0] / HRL_DEG, pl->robot.lying[1] / HRL_DEG,
+                                 pl->robot.lying[2] / HRL_DEG};
     double s[3];
     int n = hrl_cfg_doubles(cfg, "planner", "start_deg", s, 3, start_deg, 3);
     if (n != 3 && !hrl_cfg_error(cfg)) hrl_cfg_fail(cfg, "[planner] start_deg needs 3 values");
     for (int i = 0; i < 3; i++) pl->pp.start_theta[i] = s[i] * HRL_DEG;
     pl->pp.wait_operator = hrl_cfg_bool(cfg, "planner", "wait_operator", false);
     pl->pp.no_revisit = hrl_cfg_bool(cfg, "upper", "no_revisit", true);
+    double oc[16];
+    pl->pp.n_oracle = hrl_cfg_doubles(cfg, "planner", "oracle", oc, 16, NULL, 0);
+    for (int i = 0; i < pl->pp.n_oracle; i++) pl->pp.oracle[i] = (int)oc[i];
     if (hrl_cfg_error(cfg)) return -1;
     if (pl->tp.variant != HRL_VARIANT_PLAIN) {
         hrl_ql_params_t qp;
@@ -54,6 +58,19 @@ void hrl_planner_free(hrl_planner_t *pl)
     pl->snap = NULL;
     hrl_ql_free(pl->ql);
     pl->ql = NULL;
+}
+
+/* The Boltzmann choice (7), or the oracle's cell for step T when one is configured and legal. */
+static int choose(hrl_planner_t *pl, int T)
+{
+    const unsigned char *forbid = pl->pp.no_revisit ? pl->visited : NULL;
+    unsigned char only[256];
+    if (T < pl->pp.n_oracle) {
+        int want = pl->pp.oracle[T];
+        for (int c = 0; c < (int)sizeof only; c++) only[c] = c != want;
+        forbid = only;
+    }
+    return hrl_ql_choose_masked(pl->ql, pl->cell, T, forbid, &pl->action);
 }
 
 /* Trials that count for the run's measures: an aborted one keeps its number (every trial number is
@@ -98,8 +115,7 @@ static void start_trial(hrl_planner_t *pl, hrl_planner_out_t *out)
         pl->cell = hrl_ql_start_cell(pl->ql);
         memset(pl->visited, 0, sizeof pl->visited);
         pl->visited[pl->cell] = 1;
-        pl->next = hrl_ql_choose_masked(pl->ql, pl->cell, 0, pl->pp.no_revisit ? pl->visited : NULL,
-                                        &pl->action);
+        pl->next = choose(pl, 0);
         make_subgoal(pl, pl->next, pl->action, pl->next == hrl_ql_goal_cell(pl->ql), &out->subgoal);
         pl->cells[pl->n_cells++] = pl->next;
     } else {
@@ -210,8 +226,7 @@ void hrl_planner_on_event(hrl_planner_t *pl, const hrl_lower_event_t *ev, hrl_pl
                       hrl_ql_reward(pl->ql, HRL_EV_SUBGOAL, ev->head_height, L), pl->next);
         pl->cell = pl->next;
         pl->visited[pl->cell] = 1;
-        pl->next = hrl_ql_choose_masked(pl->ql, pl->cell, pl->reached,
-                                        pl->pp.no_revisit ? pl->visited : NULL, &pl->action);
+        pl->next = choose(pl, pl->reached);
         if (pl->next < 0) { /* nowhere to go: cannot happen on a grid of two or more points */
             end_trial(pl, ev, HRL_TRIAL_T_RESULT_ABORT, out);
             return;

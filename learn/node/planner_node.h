@@ -23,6 +23,9 @@ typedef struct {
     int wait_operator;       /* [planner] wait_operator: a trial starts only on OPERATOR START */
     int no_revisit;          /* [upper] no_revisit: never choose a cell already visited in this
                                 trial (a deviation from the paper, docs/learning.md) */
+    int n_oracle;            /* [planner] oracle: a diagnostic, not a learner. The first n_oracle */
+    int oracle[16];          /* choices of every trial are forced to these cells (when they are
+                                neighbours); Q(lambda) still learns from what happens */
 } hrl_planner_params_t;
 
 enum { HRL_PN_IDLE = 0, HRL_PN_RUNNING, HRL_PN_DONE };

@@ -16,9 +16,18 @@ static hrl_cfg_t *cfg;
 static hrl_learner_t ln;
 static hrl_learner_out_t lo;
 
+/* The states below are hand-made for the supine reading (hrl_robot_supine) */
+static void supine(hrl_cfg_t *c)
+{
+    hrl_cfg_set(c, "robot.hip_sign=1");
+    hrl_cfg_set(c, "robot.foot_heel=0.03");
+    hrl_cfg_set(c, "robot.lying_deg=90,0,0");
+}
+
 static void lsetup(void)
 {
     cfg = hrl_cfg_new();
+    supine(cfg);
     ck_assert_int_eq(hrl_learner_init(&ln, cfg, 3), 0);
 }
 static void lteardown(void)
@@ -295,6 +304,7 @@ static hrl_planner_out_t po;
 static void psetup(void)
 {
     cfg = hrl_cfg_new();
+    supine(cfg);
     hrl_cfg_set(cfg, "run.max_trials=3");
     ck_assert_int_eq(hrl_planner_init(&pl, cfg, 5), 0);
 }

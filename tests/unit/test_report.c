@@ -111,7 +111,7 @@ START_TEST(test_csv_rows_match_headers)
     ck_assert_int_ge(fd, 0);
     close(fd);
     hrl_robot_t robot;
-    hrl_robot_default(&robot);
+    hrl_robot_supine(&robot);
     hrl_synth_opts_t o;
     hrl_synth_defaults(&o);
     o.trials = 2;
@@ -270,7 +270,7 @@ END_TEST
 START_TEST(test_stick_on_ground)
 {
     hrl_robot_t robot;
-    hrl_robot_default(&robot);
+    hrl_robot_supine(&robot);
     const double L = hrl_robot_total_length(&robot);
     hrl_report_stick_t s;
     double up[3] = {0, 0, 0};
@@ -372,7 +372,7 @@ START_TEST(test_outputs_from_synthetic_log)
     char dir[] = "/tmp/test_report_dir_XXXXXX";
     ck_assert_ptr_nonnull(mkdtemp(dir));
     hrl_robot_t robot;
-    hrl_robot_default(&robot);
+    hrl_robot_supine(&robot);
     hrl_synth_opts_t o;
     hrl_synth_defaults(&o);
     o.trials = 3;

@@ -15,7 +15,7 @@
 #define M_TOT 4.81
 
 static hrl_robot_t R;
-static void setup(void) { hrl_robot_default(&R); }
+static void setup(void) { hrl_robot_supine(&R); }
 
 START_TEST(table3_defaults)
 {

@@ -15,7 +15,11 @@
 static const double ZERO3[3] = {0, 0, 0}, ZERO2[2] = {0, 0};
 
 static hrl_sim_params_t P;
-static void setup(void) { hrl_sim_params_default(&P); }
+static void setup(void)
+{
+    hrl_sim_params_default(&P);
+    hrl_robot_supine(&P.robot); /* the hand-computed values below are for this reading */
+}
 
 static void run(hrl_sim_t *s, int n, const double tau[2])
 {
@@ -183,6 +187,112 @@ START_TEST(energy_without_contact_or_damping)
     ck_assert_double_lt(max_joint, 160 * D);    /* stops never touched */
     ck_assert_double_le(worst, 0.01 * (e0 - e_rest));
     hrl_sim_free(s);
+}
+END_TEST
+
+/* The default model (docs/standup.md): lying face down on the 0.10 m heel, standing up through a
+ * pike. These use hrl_sim_params_default as it is, not the supine reading of the tests above. */
+static void pd_run(hrl_sim_t *s, const double target[2], int steps, hrl_sim_truth_t *max_dev_from,
+                   double *max_dev)
+{
+    const double k = 0.26 / D, b = 0.017 / D;
+    hrl_robot_state_t m;
+    hrl_sim_truth_t t;
+    if (max_dev) *max_dev = 0;
+    for (int n = 0; n < steps; n++) {
+        hrl_sim_read(s, &m);
+        /* the servo law of eq. 18 with u = 0: the PD through the saturating sigmoid */
+        double tau[2];
+        for (int j = 0; j < 2; j++) {
+            double pd = k * (target[j] - m.theta[1 + j]) - b * m.theta_dot[1 + j];
+            tau[j] = 24.0 * (2 / M_PI) * atan(M_PI / 2 * pd / 24.0);
+        }
+        hrl_sim_step(s, tau);
+        if (max_dev) {
+            hrl_sim_truth(s, &t);
+            for (int i = 0; i < 3; i++)
+                if (fabs(t.theta[i] - max_dev_from->theta[i]) > *max_dev)
+                    *max_dev = fabs(t.theta[i] - max_dev_from->theta[i]);
+        }
+    }
+}
+
+START_TEST(default_lying_is_a_rest_state)
+{
+    hrl_sim_params_t p;
+    hrl_sim_params_default(&p);
+    hrl_sim_t *s = hrl_sim_new(&p);
+    hrl_sim_reset(s, p.robot.lying, ZERO3);
+    hrl_sim_truth_t t0, t;
+    hrl_sim_truth(s, &t0);
+    /* on the heel (foot) and the head at once */
+    ck_assert(t0.contacts & HRL_ROBOT_STATE_T_CONTACT_FOOT);
+    ck_assert(t0.contacts & HRL_ROBOT_STATE_T_CONTACT_HEAD);
+    const double straight[2] = {0, 0};
+    double dev;
+    pd_run(s, straight, 2000, &t0, &dev);
+    hrl_sim_truth(s, &t);
+    ck_assert_double_lt(dev, 0.3 * D); /* the servo's hold of (0, 0) keeps it where it is */
+    ck_assert_double_lt(t.head_z, 0.05);
+    ck_assert_double_lt(t.hip_z, 0.05);
+    /* the paper's nominal (90, 0, 0) is not at rest on this foot: it drops onto it */
+    const double nominal[3] = {90 * D, 0, 0};
+    hrl_sim_reset(s, nominal, ZERO3);
+    hrl_sim_truth(s, &t0);
+    pd_run(s, straight, 1000, &t0, &dev);
+    ck_assert_double_gt(dev, 5 * D);
+    hrl_sim_free(s);
+}
+END_TEST
+
+START_TEST(default_upright_holds_both_ways)
+{
+    /* The 0.10 m heel: leaning 8 deg toward +x (where the supine reading's 0.03 m heel let it fall
+     * back) it now stays up, and so it does leaning 8 deg toward the toes; at 25 deg it falls. */
+    hrl_sim_params_t p;
+    hrl_sim_params_default(&p);
+    hrl_sim_t *s = hrl_sim_new(&p);
+    const double leans[4] = {8, -8, 25, -25};
+    const double straight[2] = {0, 0};
+    for (int i = 0; i < 4; i++) {
+        const double th[3] = {leans[i] * D, 0, 0};
+        hrl_sim_reset(s, th, ZERO3);
+        pd_run(s, straight, 3000, NULL, NULL);
+        hrl_sim_truth_t t;
+        hrl_sim_truth(s, &t);
+        if (i < 2)
+            ck_assert_double_gt(t.head_z, 0.7);
+        else
+            ck_assert_double_lt(t.head_z, 0.2);
+    }
+    hrl_sim_free(s);
+}
+END_TEST
+
+START_TEST(default_pike_unfolds_with_pd)
+{
+    /* Standing in the pike (shank vertical, hip folded -150 deg, head on the ground) the servo's PD
+     * alone towards (-50, 0) lifts the head and stands balanced with the foot flat; with the supine
+     * reading's short heel the same falls back to lying (docs/standup.md). */
+    for (int model = 0; model < 2; model++) {
+        hrl_sim_params_t p;
+        hrl_sim_params_default(&p);
+        if (model) p.robot.foot_heel = 0.03;
+        hrl_sim_t *s = hrl_sim_new(&p);
+        const double pike[3] = {0, -150 * D, 0};
+        hrl_sim_reset(s, pike, ZERO3);
+        const double half[2] = {-50 * D, 0};
+        pd_run(s, half, 2000, NULL, NULL);
+        hrl_sim_truth_t t;
+        hrl_sim_truth(s, &t);
+        if (!model) {
+            ck_assert_double_gt(t.head_z, 0.4);
+            ck_assert_double_lt(fabs(t.theta[0]), 1 * D);
+        } else {
+            ck_assert_double_lt(t.head_z, 0.05);
+        }
+        hrl_sim_free(s);
+    }
 }
 END_TEST
 
@@ -517,6 +627,9 @@ int main(void)
     tcase_add_test(v, joint_signs_and_stops);
     tcase_add_test(v, contacts_when_dropped_and_folded);
     tcase_add_test(v, upright_holds_with_pd);
+    tcase_add_test(v, default_lying_is_a_rest_state);
+    tcase_add_test(v, default_upright_holds_both_ways);
+    tcase_add_test(v, default_pike_unfolds_with_pd);
     tcase_add_test(v, full_torque_fold_rolls_up);
     tcase_add_test(v, sensors_noise_delay_rates);
     suite_add_tcase(su, v);

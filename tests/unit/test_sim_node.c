@@ -16,6 +16,7 @@ static void setup(void)
 {
     hrl_sim_params_t p;
     hrl_sim_params_default(&p);
+    hrl_robot_supine(&p.robot);
     ck_assert_int_eq(hrl_sim_node_init(&N, &p), 0);
 }
 static void teardown(void) { hrl_sim_node_free(&N); }
@@ -109,6 +110,7 @@ START_TEST(bad_commands_rejected_not_applied)
     hrl_sim_node_t ref;
     hrl_sim_params_t p;
     hrl_sim_params_default(&p);
+    hrl_robot_supine(&p.robot);
     hrl_sim_node_init(&ref, &p);
     hrl_robot_state_t r;
     hrl_sim_node_on_trial(&ref, &t, &r);
@@ -184,6 +186,7 @@ START_TEST(two_nodes_bit_for_bit)
     hrl_sim_node_t b;
     hrl_sim_params_t p;
     hrl_sim_params_default(&p);
+    hrl_robot_supine(&p.robot);
     p.noise[HRL_SENSOR_PITCH] = 0.2 * D;
     hrl_sim_node_free(&N);
     hrl_sim_node_init(&N, &p);
