@@ -10,7 +10,7 @@
 #include "learn/serial.h"
 
 #define LOWER_MAGIC "HRLL"
-#define LOWER_VERSION 2 /* 2: noise_scale */
+#define LOWER_VERSION 3 /* 2: noise_scale; 3: sigma_schedule and the modules' uses */
 
 struct hrl_lower {
     hrl_lower_params_t p;
@@ -20,6 +20,7 @@ struct hrl_lower {
     int *cell;          /* [max_modules] sub-goal cell of each module in use */
     int *has_hat;       /* [max_modules] */
     double (*hat)[3];   /* [max_modules] remembered thetadot_hat, rad/s */
+    long *uses;         /* [max_modules] trials in which the module has taken control */
     hrl_rng_t rng;
     long successes, pool_refused;
 };
@@ -53,6 +54,8 @@ int hrl_lower_params_from_config(hrl_lower_params_t *p, hrl_cfg_t *cfg)
     p->m1 = hrl_cfg_int(cfg, s, "m1", p->m1, 0, 100000000);
     p->m2 = hrl_cfg_int(cfg, s, "m2", p->m2, p->m1, 100000000); /* the ramp needs m2 >= m1 */
     p->sigma_fixed = hrl_cfg_double(cfg, s, "sigma_fixed", p->sigma_fixed, 0.0, 100.0);
+    static const char *const sched[] = {"trials", "module", NULL};
+    p->sigma_per_module = hrl_cfg_choice(cfg, s, "sigma_schedule", sched, p->sigma_per_module);
     p->s_theta = hrl_cfg_deg(cfg, s, "s_theta", 30.0, 1e-3, 1e4);
     p->s_thetadot = hrl_cfg_deg(cfg, s, "s_thetadot", 60.0, 1e-3, 1e5);
     p->eta = hrl_cfg_double(cfg, s, "eta", p->eta, 0.0, 1.0);
@@ -78,7 +81,8 @@ static hrl_lower_t *alloc_lower(const hrl_lower_params_t *p, int nx, int nu, int
     l->cell = calloc(m, sizeof *l->cell);
     l->has_hat = calloc(m, sizeof *l->has_hat);
     l->hat = calloc(m, sizeof *l->hat);
-    if (!l->pool || !l->cell || !l->has_hat || !l->hat) goto fail;
+    l->uses = calloc(m, sizeof *l->uses);
+    if (!l->pool || !l->cell || !l->has_hat || !l->hat || !l->uses) goto fail;
     if (make_modules)
         for (size_t i = 0; i < m; i++)
             if (!(l->pool[i] = hrl_ac_new(&l->p.ac, nx, nu))) goto fail;
@@ -104,6 +108,7 @@ void hrl_lower_free(hrl_lower_t *l)
     free(l->cell);
     free(l->has_hat);
     free(l->hat);
+    free(l->uses);
     free(l);
 }
 
@@ -134,6 +139,7 @@ hrl_ac_t *hrl_lower_module(hrl_lower_t *l, int cell)
     i = l->nmod++;
     l->cell[i] = cell;
     l->has_hat[i] = 0;
+    l->uses[i] = 0;
     return l->pool[i];
 }
 
@@ -143,6 +149,23 @@ int hrl_lower_module_cell(const hrl_lower_t *l, int i)
     return (i >= 0 && i < l->nmod) ? l->cell[i] : -1;
 }
 hrl_rng_t *hrl_lower_rng(hrl_lower_t *l) { return &l->rng; }
+
+void hrl_lower_begin(hrl_lower_t *l, int cell)
+{
+    int i = slot_of(l, cell);
+    if (i >= 0) l->uses[i]++;
+}
+
+long hrl_lower_uses(const hrl_lower_t *l, int cell)
+{
+    int i = slot_of(l, cell);
+    return i < 0 ? 0 : l->uses[i];
+}
+
+double hrl_lower_sigma_at(const hrl_lower_t *l, int cell, long trial, int is_final)
+{
+    return hrl_lower_sigma_s(l, l->p.sigma_per_module ? hrl_lower_uses(l, cell) : trial, is_final);
+}
 
 double hrl_lower_sigma_s(const hrl_lower_t *l, long m, int is_final)
 {
@@ -227,6 +250,7 @@ static void write_params(const hrl_lower_params_t *p, hrl_wbuf_t *w)
     hrl_wbuf_f64(w, p->fall_reward);
     hrl_wbuf_f64(w, p->reach);
     hrl_wbuf_i32(w, p->max_modules);
+    hrl_wbuf_i32(w, p->sigma_per_module);
 }
 
 static void read_params(hrl_lower_params_t *p, hrl_rbuf_t *r)
@@ -245,6 +269,7 @@ static void read_params(hrl_lower_params_t *p, hrl_rbuf_t *r)
     p->fall_reward = hrl_rbuf_f64(r);
     p->reach = hrl_rbuf_f64(r);
     p->max_modules = hrl_rbuf_i32(r);
+    p->sigma_per_module = hrl_rbuf_i32(r) != 0;
 }
 
 int hrl_lower_save(const hrl_lower_t *l, FILE *f)
@@ -262,6 +287,7 @@ int hrl_lower_save(const hrl_lower_t *l, FILE *f)
         hrl_wbuf_i32(&w, l->cell[i]);
         hrl_wbuf_i32(&w, l->has_hat[i]);
         hrl_wbuf_f64s(&w, l->hat[i], 3);
+        hrl_wbuf_i64(&w, l->uses[i]);
         hrl_ac_write(l->pool[i], &w);
     }
     int rc = hrl_ser_write_block(f, LOWER_MAGIC, LOWER_VERSION, &w);
@@ -298,6 +324,7 @@ hrl_lower_t *hrl_lower_load(FILE *f, char *err, size_t errlen)
         l->cell[i] = hrl_rbuf_i32(&r);
         l->has_hat[i] = hrl_rbuf_i32(&r) != 0;
         hrl_rbuf_f64s(&r, l->hat[i], 3);
+        l->uses[i] = (long)hrl_rbuf_i64(&r);
         if (!(l->pool[i] = hrl_ac_read(&r, err, errlen))) goto bad;
         if (hrl_ac_nx(l->pool[i]) != nx || hrl_ac_nu(l->pool[i]) != nu) {
             snprintf(err, errlen, "lower-level checkpoint damaged (module %d dimensions)", i);

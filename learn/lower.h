@@ -21,6 +21,8 @@ typedef struct {
     double sigma0, sigma1, sigma2; /* (21): final sub-goal; before m1; from m2 on */
     long m1, m2;          /* trials */
     double sigma_fixed;   /* > 0: sigma = sigma_fixed always, no schedule nor V modulation (3.4) */
+    int sigma_per_module; /* ours (sigma_schedule = module): m in (21) counts the trials in which
+                             that module took control, not the run's trials (paper: trials) */
     double s_theta;       /* rad, width of (19) */
     double s_thetadot;    /* rad/s, width of (20) */
     double eta;           /* thetadot_hat <- eta thetadot_hat + (1 - eta) thetadot */
@@ -51,6 +53,12 @@ hrl_rng_t *hrl_lower_rng(hrl_lower_t *l);                  /* pass this to hrl_a
 /* (21) at trial m (the caller's count, first trial 1); is_final: the sub-goal is the upright goal.
  * With sigma_fixed > 0 returns sigma_fixed (and modules then do not modulate by V). */
 double hrl_lower_sigma_s(const hrl_lower_t *l, long trial, int is_final);
+/* A module takes control (once per sub-goal of a trial): counts its uses. */
+void hrl_lower_begin(hrl_lower_t *l, int cell);
+long hrl_lower_uses(const hrl_lower_t *l, int cell);
+/* (21) for the module of `cell` at the run's trial `trial`: m is the trial, or the module's uses
+ * with sigma_schedule = module. */
+double hrl_lower_sigma_at(const hrl_lower_t *l, int cell, long trial, int is_final);
 /* (19) in upper-level coordinates X = (theta_m, theta1[, theta2]), ndim 3 or 2. */
 double hrl_lower_reward_track(const hrl_lower_t *l, const double *X, const double *Xhat, int ndim);
 /* (20) on reaching `cell` with joint-space rates thetadot[nx/2]; 0 before that cell's first

@@ -157,7 +157,7 @@ static void act(hrl_learner_t *ln, const hrl_robot_state_t *st, double r, hrl_le
     if (ln->plain)
         sigma_s = hrl_plain_sigma_s(ln->plain, ln->trial);
     else
-        sigma_s = hrl_lower_sigma_s(ln->lower, ln->trial, ln->is_final);
+        sigma_s = hrl_lower_sigma_at(ln->lower, ln->cell, ln->trial, ln->is_final);
     hrl_ac_out_t o;
     hrl_ac_step(ln->ac, x, r, sigma_s, rng_of(ln), &o);
     ln->steps++;
@@ -315,6 +315,7 @@ void hrl_learner_on_subgoal(hrl_learner_t *ln, const hrl_subgoal_t *sg, hrl_lear
         return;
     }
     hrl_ac_begin(ln->ac, rng_of(ln));
+    if (!ln->plain && !ln->holding) hrl_lower_begin(ln->lower, sg->cell);
     ln->phase = HRL_LN_RUNNING;
     if (ln->has_pending && ln->pending.trial == ln->trial) {
         ln->has_pending = 0;

@@ -138,6 +138,47 @@ static hrl_lower_t *mk(int nx, int nu, int maxmod)
     return l;
 }
 
+START_TEST(sigma_schedule_per_module)
+{
+    /* sigma_schedule = module: m of (21) is the module's own count of trials in control */
+    hrl_lower_params_t p;
+    hrl_lower_params_default(&p);
+    p.max_modules = 2;
+    p.ac.capacity = 10;
+    p.sigma_per_module = 1;
+    hrl_lower_t *l = hrl_lower_new(&p, 6, 2, 3);
+    ck_assert_ptr_nonnull(hrl_lower_module(l, 4));
+    ck_assert_ptr_nonnull(hrl_lower_module(l, 9));
+    for (int k = 0; k < 450; k++) hrl_lower_begin(l, 4);
+    ck_assert_int_eq(hrl_lower_uses(l, 4), 450);
+    ck_assert_int_eq(hrl_lower_uses(l, 9), 0);
+    ck_assert_int_eq(hrl_lower_uses(l, 5), 0); /* no module */
+    ck_assert_double_eq_tol(hrl_lower_sigma_at(l, 4, 2000, 0), 0.3, 1e-15);
+    ck_assert_double_eq(hrl_lower_sigma_at(l, 9, 2000, 0), 0.5); /* a new module explores */
+    ck_assert_double_eq(hrl_lower_sigma_at(l, 9, 2000, 1), 0.01);
+    /* the counts survive a checkpoint */
+    char *buf;
+    size_t len;
+    FILE *f = open_memstream(&buf, &len);
+    ck_assert_int_eq(hrl_lower_save(l, f), 0);
+    fclose(f);
+    f = fmemopen(buf, len, "rb");
+    char err[128];
+    hrl_lower_t *c = hrl_lower_load(f, err, sizeof err);
+    fclose(f);
+    ck_assert_ptr_nonnull(c);
+    ck_assert_int_eq(hrl_lower_uses(c, 4), 450);
+    ck_assert_double_eq_tol(hrl_lower_sigma_at(c, 4, 2000, 0), 0.3, 1e-15);
+    /* the paper's schedule ignores the counts */
+    p.sigma_per_module = 0;
+    hrl_lower_set_params(l, &p);
+    ck_assert_double_eq(hrl_lower_sigma_at(l, 4, 2000, 0), 0.1);
+    hrl_lower_free(c);
+    hrl_lower_free(l);
+    free(buf);
+}
+END_TEST
+
 START_TEST(sigma_schedule_breakpoints)
 {
     hrl_lower_t *l = mk(6, 2, 2);
@@ -359,6 +400,7 @@ int main(void)
     tcase_add_test(tc, config_file_matches_defaults);
     tcase_add_test(tc, config_overrides_and_errors);
     tcase_add_test(tc, sigma_schedule_breakpoints);
+    tcase_add_test(tc, sigma_schedule_per_module);
     tcase_add_test(tc, rewards_at_edges);
     tcase_add_test(tc, module_pool);
     tcase_add_test(tc, save_load_continues_exactly);

@@ -353,6 +353,26 @@ START_TEST(planner_first_trial_and_subgoal)
 }
 END_TEST
 
+START_TEST(planner_oracle_forces_the_first_choices)
+{
+    /* [planner] oracle = 11, 7: the diagnostic's cells come first, whatever Q says; then Boltzmann */
+    hrl_planner_free(&pl);
+    hrl_cfg_set(cfg, "planner.oracle=11,7");
+    ck_assert_int_eq(hrl_planner_init(&pl, cfg, 5), 0);
+    hrl_planner_begin(&pl, &po);
+    for (int trial = 0; trial < 2; trial++) { /* the fall ends a trial and starts the next */
+        ck_assert_int_eq(po.subgoal.cell, 11);
+        event(HRL_LOWER_EVENT_T_KIND_REACHED, 0, 0.1);
+        ck_assert_int_eq(po.subgoal.cell, 7);
+        event(HRL_LOWER_EVENT_T_KIND_REACHED, 1, 0.1);
+        ck_assert(is_neighbour(7, po.subgoal.cell));
+        event(HRL_LOWER_EVENT_T_KIND_FALL, 2, 0.0);
+        ck_assert_int_eq(po.has_end, 1);
+        ck_assert_int_eq(po.has_start, 1);
+    }
+}
+END_TEST
+
 START_TEST(planner_reached_updates_Q_and_picks_the_next)
 {
     hrl_planner_begin(&pl, &po);
@@ -481,6 +501,7 @@ int main(void)
     tcase_add_checked_fixture(p, psetup, pteardown);
     tcase_add_test(p, planner_first_trial_and_subgoal);
     tcase_add_test(p, planner_reached_updates_Q_and_picks_the_next);
+    tcase_add_test(p, planner_oracle_forces_the_first_choices);
     tcase_add_test(p, planner_no_revisit_within_a_trial);
     tcase_add_test(p, planner_success_and_the_end_of_the_run);
     tcase_add_test(p, planner_abort_keeps_numbers_unique_and_does_not_count);

@@ -22,6 +22,29 @@ static hrl_ql_params_t two_by_two(void)
     return p;
 }
 
+START_TEST(q_init_sets_every_valid_pair)
+{
+    hrl_ql_params_t p = two_by_two();
+    p.q_init = 0.75;
+    hrl_ql_t *q = hrl_ql_new(&p, 1);
+    ck_assert_ptr_nonnull(q);
+    int n = 0;
+    for (int c = 0; c < hrl_ql_cells(q); c++) {
+        int acts[8], to[8];
+        int k = hrl_ql_actions(q, c, acts, to);
+        for (int i = 0; i < k; i++, n++) ck_assert_double_eq(hrl_ql_Q(q, c, acts[i]), 0.75);
+    }
+    ck_assert_int_eq(n, 4 * 3); /* 2 x 2 grid: every cell has 3 neighbours */
+    /* the update moves from there as from any value: Q += alpha_q (R - Q) on a first visit */
+    int c0 = hrl_ql_start_cell(q), acts[8], to[8];
+    hrl_ql_actions(q, c0, acts, to);
+    hrl_ql_begin_trial(q);
+    hrl_ql_update(q, c0, acts[0], 0.0, -1);
+    ck_assert_double_eq_tol(hrl_ql_Q(q, c0, acts[0]), 0.75 - 0.1 * 0.75, 1e-12);
+    hrl_ql_free(q);
+}
+END_TEST
+
 START_TEST(grid_two_joint)
 {
     hrl_ql_params_t p;
@@ -320,6 +343,7 @@ int main(void)
     Suite *s = suite_create("qlambda");
     TCase *tc = tcase_create("qlambda");
     tcase_add_test(tc, grid_two_joint);
+    tcase_add_test(tc, q_init_sets_every_valid_pair);
     tcase_add_test(tc, grid_one_joint_and_bad_ranges);
     tcase_add_test(tc, update_sequence_by_hand);
     tcase_add_test(tc, boltzmann_and_M);
