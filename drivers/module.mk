@@ -29,6 +29,17 @@ unit-tests: $(CAN_VMTOOL)
 
 INTEGRATION_TESTS += tests/integration/can_stack.sh
 
+# The bus between hrl-can and hrl-vrobot for the CAN fault tests (flood, faults, bus-off, e-stop):
+# built with the unit tests into build/tests, never installed.
+CAN_TAP := $(B)/tests/can_tap
+CAN_TAP_OBJ := $(call obj,tests/integration/can_tap.c)
+$(CAN_TAP): $(CAN_TAP_OBJ) $(call libfiles,drivers common lcmtypes)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
+$(CAN_TAP_OBJ): | $(GEN)/.stamp
+-include $(CAN_TAP_OBJ:.o=.d)
+unit-tests: $(CAN_TAP)
+
 BENCHES += bench_can
 bench_can_SRCS := bench/bench_can.c
 bench_can_DEPS := vcan drivers common lcmtypes
