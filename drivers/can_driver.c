@@ -363,6 +363,7 @@ int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *c, int64_t now_u
     d->trial = c->trial;
     d->first_cmd_seen = true;
     d->wd = WD(OK);
+    d->step_due = false;
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         if (c->mode == HRL_JOINT_COMMAND_T_MODE_TORQUE)
             send_cmd(d, j, clamp(c->tau[j], -d->c.tau_max, d->c.tau_max), 0.0);
@@ -434,12 +435,14 @@ static void tick(hrl_can_t *d, bool sent)
     if (d->state == ST(RUNNING) && d->wd == WD(OK) && elapsed(d, d->last_cmd_us, zero)) {
         d->wd = WD(ZERO);
         d->safe_since = d->now;
+        d->step_due = true;
     }
     /* before the first command after motor mode, zero torque holds (it also polls the state) */
     bool waiting = d->state == ST(RUNNING) && !d->first_cmd_seen;
     if (!waiting && d->wd == WD(ZERO) && elapsed(d, d->safe_since, damp)) {
         d->wd = WD(DAMP);
         d->safe_since = d->now;
+        d->step_due = true;
     }
     if (d->wd == WD(DAMP) && elapsed(d, d->safe_since, off)) {
         d->wd = WD(DISABLED);
@@ -452,8 +455,14 @@ static void tick(hrl_can_t *d, bool sent)
      * no poll while the last one is unanswered, so a slow robot is not flooded (its silence is the
      * reply timeout's to judge) */
     if (sent || d->sent_this_period) return;
-    for (int j = 0; j < HRL_CAN_MOTORS; j++)
+    /* A new step is not a poll: its frames go out at once, also while a motor has not answered,
+     * else the motors still listening keep the last torque until the reply timeout (found by
+     * tests/integration/fault_can.sh: a silent motor stopped the states, the watchdog went to
+     * zero and sent nothing for 20 periods, then went straight on to damping). */
+    bool due = d->step_due;
+    for (int j = 0; j < HRL_CAN_MOTORS && !due; j++)
         if (d->m[j].pending && !elapsed(d, d->m[j].pending_since, d->c.reply_timeout_periods)) return;
+    d->step_due = false;
     if (d->wd == WD(ZERO)) send_all_zero(d);
     else if (d->wd == WD(DAMP)) send_all_damp(d);
 }

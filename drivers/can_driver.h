@@ -95,6 +95,7 @@ typedef struct {
     bool estop;
     bool shutting_down;
     bool sent_this_period;
+    bool step_due;        /* a new watchdog step (zero, damp) whose frames have not gone out yet */
     int8_t fault_cause;   /* HRL_CAN_FAULT_* */
 
     hrl_can_motor_t m[HRL_CAN_MOTORS];

@@ -514,6 +514,36 @@ START_TEST(silent_motor_is_a_fault)
 }
 END_TEST
 
+/* The watchdog's zero step must reach the motors still listening at once, not wait for the one
+ * that stopped answering (it used to send nothing until the reply timeout, then damp). */
+START_TEST(watchdog_zero_reaches_the_listening_motor_while_one_is_silent)
+{
+    start_running(R);
+    run_commanded(R, 10, 3.0, 3.0);
+    ck_assert(fabs(R->v.m[1].cmd.t) > 1.0);
+    R->v.m[0].silent = true;
+    command(R, 3.0, 3.0); /* the last command: the silent motor never answers it, so no new state */
+    int nlog = R->nlog;
+    periods(R, R->c.wd_zero_periods + 1);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_ZERO);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING); /* no fault yet */
+    ck_assert(fabs(R->v.m[1].cmd.t) <= LSB_T(R->c.motor[1].range) && R->v.m[1].cmd.kd == 0);
+    int zero = 0;
+    for (int i = nlog; i < R->nlog; i++) {
+        hrl_mit_cmd_t c;
+        if (hrl_mit_decode_special(R->log[i].data, 8) == HRL_MIT_NONE &&
+            hrl_mit_decode_cmd(&R->c.motor[1].range, R->log[i].data, 8, &c) == 0 &&
+            (int)R->log[i].can_id == R->c.motor[1].id && fabs(c.t) <= LSB_T(R->c.motor[1].range))
+            zero++;
+    }
+    ck_assert_int_eq(zero, 1); /* once: the step, not a poll every period to a silent robot */
+    /* the damp step goes out at its time as well */
+    periods(R, R->c.wd_damp_periods);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_DAMP);
+    ck_assert(R->v.m[1].cmd.kd > 0);
+}
+END_TEST
+
 START_TEST(motor_error_code_is_a_fault)
 {
     start_running(R);
@@ -735,6 +765,7 @@ int main(void)
         T(watchdog_recovers_on_a_fresh_command), T(late_ticks_do_not_shorten_timeouts),
         T(estop_goes_straight_to_zero),
         T(estop_during_startup_holds_motor_mode), T(silent_motor_is_a_fault),
+        T(watchdog_zero_reaches_the_listening_motor_while_one_is_silent),
         T(motor_error_code_is_a_fault), T(over_temperature_is_a_fault),
         T(pitch_sensor_loss_is_a_fault), T(error_frames_bus_off_and_restart), T(bad_frames_counted),
         T(random_frames_crash_nothing), T(shutdown_zero_then_exit), T(config_reads_and_checks),
