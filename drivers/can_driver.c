@@ -308,6 +308,17 @@ static void on_error_frame(hrl_can_t *d, const struct can_frame *f)
     }
 }
 
+/* What the probes' answers say about the motors before motor mode is entered (the fault checks of
+ * on_reply do not act during start-up). */
+static int startup_fault(const hrl_can_t *d)
+{
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        if (d->m[j].error != HRL_MIT_ERR_NONE) return HRL_CAN_FAULT_MOTOR_ERROR;
+        if (d->m[j].temp_c > d->c.temp_max_c) return HRL_CAN_FAULT_OVER_TEMP;
+    }
+    return HRL_CAN_FAULT_NONE;
+}
+
 void hrl_can_on_frame(hrl_can_t *d, const struct can_frame *f, int64_t now_us)
 {
     clock_to(d, now_us);
@@ -327,9 +338,15 @@ void hrl_can_on_frame(hrl_can_t *d, const struct can_frame *f, int64_t now_us)
     if (d->state == ST(WAIT_DEVICES)) {
         bool all = d->pitch_seen;
         for (int j = 0; j < HRL_CAN_MOTORS; j++) all = all && d->m[j].answered;
+        int cause = all ? startup_fault(d) : HRL_CAN_FAULT_NONE;
         if (all && d->estop) {
             d->state = ST(ESTOP); /* answered, but motor mode waits for CLEAR */
             d->wd = WD(DISABLED);
+        } else if (cause != HRL_CAN_FAULT_NONE) {
+            /* a CLEAR while a motor still reports its fault: no motor mode, the fault again */
+            d->state = ST(FAULT);
+            d->wd = WD(DISABLED);
+            d->fault_cause = (int8_t)cause;
         } else if (all) {
             enter_motor_mode(d);
         }

@@ -561,6 +561,35 @@ START_TEST(motor_error_code_is_a_fault)
 }
 END_TEST
 
+/* The operator confirms while the motor still reports its error: the re-probe sees it and the
+ * driver stays in FAULT without entering motor mode (it used to enter it, then fault again). */
+START_TEST(clear_while_a_motor_reports_an_error_stays_in_fault)
+{
+    start_running(R);
+    run_commanded(R, 5, 1.0, 1.0);
+    R->v.m[1].error = HRL_MIT_ERR_OVER_CURRENT;
+    run_commanded(R, 1, 1.0, 1.0);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_CLEAR, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &op, R->now);
+    int nlog = R->nlog;
+    periods(R, 30);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_DISABLED);
+    ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_MOTOR_ERROR);
+    ck_assert_int_eq(status(R).motor_error[1], HRL_MIT_ERR_OVER_CURRENT);
+    for (int i = nlog; i < R->nlog; i++) ck_assert(hrl_mit_decode_special(R->log[i].data, 8) != HRL_MIT_ENTER);
+    ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+    ck_assert_int_eq(command(R, 1.0, 1.0), 0);
+    /* the motor is well again and the operator confirms: running */
+    R->v.m[1].error = HRL_MIT_ERR_NONE;
+    hrl_can_on_operator(&R->d, &op, R->now);
+    for (int i = 0; i < 50 && status(R).state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    ck_assert(R->v.m[0].motor_mode && R->v.m[1].motor_mode);
+}
+END_TEST
+
 START_TEST(over_temperature_is_a_fault)
 {
     start_running(R);
@@ -766,7 +795,8 @@ int main(void)
         T(estop_goes_straight_to_zero),
         T(estop_during_startup_holds_motor_mode), T(silent_motor_is_a_fault),
         T(watchdog_zero_reaches_the_listening_motor_while_one_is_silent),
-        T(motor_error_code_is_a_fault), T(over_temperature_is_a_fault),
+        T(motor_error_code_is_a_fault),
+        T(clear_while_a_motor_reports_an_error_stays_in_fault), T(over_temperature_is_a_fault),
         T(pitch_sensor_loss_is_a_fault), T(error_frames_bus_off_and_restart), T(bad_frames_counted),
         T(random_frames_crash_nothing), T(shutdown_zero_then_exit), T(config_reads_and_checks),
         T(pitch_without_rate_signal_is_differentiated),
