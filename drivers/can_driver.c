@@ -304,7 +304,13 @@ static void on_error_frame(hrl_can_t *d, const struct can_frame *f)
         clear_pending(d);
         d->tx_n = 0; /* nothing reaches the bus now; the motors' own timeouts zero them */
     } else if ((f->can_id & CAN_ERR_RESTARTED) && d->state == ST(BUS_OFF)) {
-        begin_startup(d);
+        /* The controller is back (restart-ms or by hand), which is no operator's confirmation: the
+         * motors are told to leave motor mode and the driver waits in FAULT (cause bus-off) until
+         * CLEAR re-probes them. It used to start up and drive again on its own. */
+        d->state = ST(FAULT);
+        d->wd = WD(DISABLED);
+        send_all_special(d, HRL_MIT_EXIT);
+        clear_pending(d);
     }
 }
 

@@ -644,8 +644,19 @@ START_TEST(error_frames_bus_off_and_restart)
     ck_assert_int_eq(R->d.frames_tx, tx); /* nothing is sent while bus-off */
     /* the motors' own timeout zeroed their commands meanwhile */
     ck_assert(R->v.m[0].cmd.t == 0.0 && R->v.timeouts >= 1);
+    /* the controller's restart is not the operator's confirmation: motors out of motor mode, FAULT */
+    int nlog = R->nlog;
     inject(R, CAN_ERR_FLAG | CAN_ERR_RESTARTED, 8, NULL);
-    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_WAIT_DEVICES);
+    periods(R, 50);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_DISABLED);
+    ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_BUS_OFF);
+    ck_assert_int_eq(R->nlog - nlog, HRL_CAN_MOTORS);
+    for (int i = nlog; i < R->nlog; i++) ck_assert(hrl_mit_decode_special(R->log[i].data, 8) == HRL_MIT_EXIT);
+    ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+    ck_assert_int_eq(command(R, 1.0, 1.0), 0);
+    hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_CLEAR, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &op, R->now);
     for (int i = 0; i < 50 && status(R).state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
     ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
     ck_assert_int_eq(status(R).bus_off_count, 1);
