@@ -306,11 +306,16 @@ static void on_error_frame(hrl_can_t *d, const struct can_frame *f)
     } else if ((f->can_id & CAN_ERR_RESTARTED) && d->state == ST(BUS_OFF)) {
         /* The controller is back (restart-ms or by hand), which is no operator's confirmation: the
          * motors are told to leave motor mode and the driver waits in FAULT (cause bus-off) until
-         * CLEAR re-probes them. It used to start up and drive again on its own. */
-        d->state = ST(FAULT);
-        d->wd = WD(DISABLED);
-        send_all_special(d, HRL_MIT_EXIT);
-        clear_pending(d);
+         * CLEAR re-probes them. It used to start up and drive again on its own. Under an e-stop
+         * the start-up itself holds motor mode back (ESTOP once every device answered). */
+        if (d->estop) {
+            begin_startup(d);
+        } else {
+            d->state = ST(FAULT);
+            d->wd = WD(DISABLED);
+            send_all_special(d, HRL_MIT_EXIT);
+            clear_pending(d);
+        }
     }
 }
 
