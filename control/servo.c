@@ -3,7 +3,9 @@
  * no clock (times come in as arguments), no allocation. */
 #include "control/servo.h"
 
+#include <limits.h>
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #define PI 3.14159265358979323846
@@ -55,6 +57,7 @@ int hrl_servo_params_from_config(hrl_servo_params_t *p, hrl_cfg_t *cfg)
     p->lockstep_timeout_s = hrl_cfg_double(cfg, S, "lockstep_timeout_s", 10.0, 0.001, 86400.0);
     p->period_us = hrl_cfg_int(cfg, S, "period_us", 1000, 50, 1000000);
     p->status_hz = hrl_cfg_double(cfg, S, "status_hz", 10.0, 0.1, 1000.0);
+    p->session = hrl_cfg_int(cfg, S, "session", 0, 0, LONG_MAX);
     return hrl_cfg_error(cfg) ? -1 : 0;
 }
 
@@ -136,6 +139,7 @@ static void make_cmd(hrl_servo_t *s, int64_t utime, int64_t age_us, hrl_joint_co
     cmd->utime = utime;
     cmd->tick = s->st.tick;
     cmd->trial = s->st.trial;
+    cmd->session = s->p.session;
     s->state_age_us = (int32_t)(age_us > INT32_MAX ? INT32_MAX : age_us);
     s->safety = safety_now(s, age_us, 1);
     s->periods++;
@@ -314,6 +318,7 @@ void hrl_servo_zero(const hrl_servo_t *s, int64_t utime, hrl_joint_command_t *cm
     cmd->utime = utime;
     cmd->tick = s->st.tick;
     cmd->trial = s->st.trial;
+    cmd->session = s->p.session;
     cmd->mode = HRL_JOINT_COMMAND_T_MODE_ZERO;
 }
 

@@ -33,6 +33,8 @@ typedef struct {
     int clocked;               /* 0 lockstep, 1 clocked */
     int64_t period_us;         /* clocked period */
     double status_hz;          /* SERVO_STATUS rate */
+    int64_t session;           /* written into every JOINT_COMMAND; the plant obeys only its own
+                                  session (0: none configured, matches an unconfigured plant) */
 } hrl_servo_params_t;
 
 void hrl_servo_params_default(hrl_servo_params_t *p);

@@ -45,7 +45,10 @@ static void usage(FILE *f)
             "\n"
             "Channels: reads ROBOT_STATE, ACTOR_OUTPUT, OPERATOR, TRIAL; writes JOINT_COMMAND and\n"
             "SERVO_STATUS (at [servo] status_hz). SIGINT/SIGTERM: a few zero-torque commands, then exit.\n"
-            "Config sections: [servo] (gains k_deg, b_deg, u_max, tau_limit, hold_joint, limits, ...),\n"
+            "Every JOINT_COMMAND carries [servo] session (default 0), the token the start scripts also\n"
+            "give hrl-sim / hrl-can: they obey no command of another session (docs/security.md).\n"
+            "Config sections: [servo] (gains k_deg, b_deg, u_max, tau_limit, hold_joint, limits,\n"
+            "session, ...),\n"
             "[rt] (realtime, priority, cpu, prefault_kb); see config/servo.ini and docs/servo.md.\n"
             "Exit status: 0 on a normal end, 1 on bad input or a protocol timeout.\n",
             HRL_LCM_DEFAULT_URL, HRL_RT_PRIO_MAX);

@@ -373,6 +373,13 @@ static double clamp(double x, double lo, double hi) { return x < lo ? lo : x > h
 int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *c, int64_t now_us)
 {
     clock_to(d, now_us);
+    /* Another stack, a replayed log or a test tool: not even its tick may count against the
+     * servo's commands (it would make the next real one a duplicate), so nothing else is looked at. */
+    if (c->session != d->c.session) {
+        d->rejected++;
+        d->rejected_session++;
+        return 0;
+    }
     /* Fresh means: answers one of the last cmd_window states this driver published, is newer than
      * the last command taken, and belongs to the current trial or a later one. A second publisher
      * answering the same states is a duplicate and loses to the first. */

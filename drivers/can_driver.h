@@ -62,6 +62,8 @@ typedef struct {
     int cmd_window;         /* a command must answer one of the last this many states */
     int rate_source;        /* HRL_CAN_RATE_* */
     double rate_cutoff_hz;  /* first-order low-pass on the joint rates; 0 = none */
+    int64_t session;        /* the only JOINT_COMMAND session obeyed ([can] session; 0: none
+                               configured, matches a servo with none configured) */
 } hrl_can_cfg_t;
 
 void hrl_can_cfg_default(hrl_can_cfg_t *c);
@@ -119,6 +121,7 @@ typedef struct {
 
     /* counters (CAN_STATUS) */
     int64_t frames_tx, frames_rx, frames_bad, error_frames, rejected, tx_dropped;
+    int64_t rejected_session; /* of `rejected`: commands of another session (replay, second stack) */
     int32_t bus_off_count;
 } hrl_can_t;
 
@@ -129,9 +132,10 @@ enum { HRL_CAN_FAULT_NONE = 0, HRL_CAN_FAULT_SILENT = 1, HRL_CAN_FAULT_MOTOR_ERR
 void hrl_can_init(hrl_can_t *d, const hrl_can_cfg_t *c, int64_t now_us);
 /* One received frame (data, error or remote). */
 void hrl_can_on_frame(hrl_can_t *d, const struct can_frame *f, int64_t now_us);
-/* Returns 1 when the command was taken as fresh, 0 when rejected (stale, duplicate, foreign,
- * NaN/Inf, or not running). */
+/* Returns 1 when the command was taken as fresh, 0 when rejected (another session, stale,
+ * duplicate, NaN/Inf, or not running). A command of another session changes nothing at all. */
 int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *cmd, int64_t now_us);
+/* OPERATOR carries no session: ESTOP is taken from anyone, in any state (the e-stop always wins). */
 void hrl_can_on_operator(hrl_can_t *d, const hrl_operator_t *op, int64_t now_us);
 /* The period clock: call once per period. Watchdog, start-up probes, reply and pitch timeouts; the
  * timeouts compare times (n periods = n * period_us), so a late call does not shorten them. */

@@ -40,6 +40,11 @@ static void usage(FILE *f)
             "A command is fresh when its tick is one of the last [can] cmd_window ticks this driver\n"
             "published, later than the last command taken, and its trial is not earlier: a second\n"
             "publisher answering the same states is a duplicate and is rejected (CAN_STATUS rejected).\n"
+            "Before that, a command must carry [can] session, the token the start script gave this\n"
+            "driver and hrl-servo: commands of another session (a replayed log, a second stack, a test\n"
+            "tool) are rejected and counted, whatever they hold. Default 0: it matches a servo with no\n"
+            "session configured (a warning says so). OPERATOR has no session: ESTOP from anyone, at\n"
+            "any time, is obeyed. docs/security.md says what this does and does not protect against.\n"
             "\n"
             "Options:\n"
             "  -h, --help             this text\n" HRL_CFG_USAGE
@@ -211,6 +216,9 @@ int main(int argc, char **argv)
     int8_t last_state = -1, last_wd = -1;
     int lcm_fd = lcm_get_fileno(a->lcm), rc = 0;
     if (verbose) fprintf(stderr, "%s: on %s, LCM %s\n", PROG, c.ifname, url);
+    if (c.session == 0)
+        hrl_warn(PROG, "[can] session is 0: any publisher of session-0 commands drives the motors "
+                       "(scripts/run-robot.sh sets a random one; docs/security.md)");
 
     while (hrl_running) {
         flush(a);
@@ -270,10 +278,11 @@ int main(int argc, char **argv)
     publish_status(a, hrl_now_us());
     hrl_can_status_t s;
     hrl_can_status(&a->d, &s, hrl_now_us());
-    printf("%s: frames tx %lld rx %lld bad %lld, error frames %lld, bus-off %d, rejected %lld, "
-           "tx dropped %lld, send errors %lld%s%s\n",
+    printf("%s: frames tx %lld rx %lld bad %lld, error frames %lld, bus-off %d, rejected %lld "
+           "(of another session %lld), tx dropped %lld, send errors %lld%s%s\n",
            PROG, (long long)s.frames_tx, (long long)s.frames_rx, (long long)s.frames_bad,
            (long long)s.error_frames, (int)s.bus_off_count, (long long)s.rejected,
+           (long long)a->d.rejected_session,
            (long long)a->d.tx_dropped, (long long)a->send_errors, a->send_errors ? ", last: " : "",
            a->send_errors ? strerror(a->last_errno) : "");
     hrl_joint_command_t_unsubscribe(a->lcm, s_cmd);

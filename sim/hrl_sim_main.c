@@ -24,8 +24,10 @@ static void usage(FILE *f)
             "each JOINT_COMMAND of the current tick and trial and publishes the ROBOT_STATE of the next\n"
             "tick; a TRIAL PHASE_START resets it to the message's state and publishes tick 0. Commands\n"
             "with NaN/Inf, |tau| > [sim] tau_limit, damping outside [0, kd_limit], another tick or\n"
-            "trial are counted in SIM_STATUS and not applied. Before the first TRIAL it publishes only\n"
-            "SIM_STATUS (about once a second), unless --start is given.\n"
+            "trial are counted in SIM_STATUS and not applied; so are commands whose session is not\n"
+            "[sim] session (default 0; the start scripts give hrl-servo and hrl-sim one random token, so\n"
+            "a replayed log or a second stack cannot drive this sim; docs/security.md). Before the\n"
+            "first TRIAL it publishes only SIM_STATUS (about once a second), unless --start is given.\n"
             "\n"
             "Options:\n"
             "  -h, --help             this text\n" HRL_CFG_USAGE
@@ -37,7 +39,7 @@ static void usage(FILE *f)
             "OPERATOR ESTOP makes every step apply zero torque (fault set in ROBOT_STATE) until CLEAR;\n"
             "QUIT, TRIAL PHASE_DONE, SIGINT and SIGTERM end the process.\n"
             "Config sections: [robot] (masses, lengths, inertias, foot, friction, limits), [sim] (step,\n"
-            "contact and stop softness, limits, test rigs), [sensors] (noise, delay, encoder rate\n"
+            "contact and stop softness, limits, test rigs, session), [sensors] (noise, delay, encoder rate\n"
             "filter, seed); see config/robot.ini, config/sim.ini.\n"
             "Exit status: 0 on a normal end, 1 on bad input or an LCM failure.\n",
             HRL_LCM_DEFAULT_URL);
@@ -146,11 +148,14 @@ int main(int argc, char **argv)
     static app_t a; /* the encode buffer lives here, not on the stack */
     hrl_sim_params_t p;
     if (hrl_sim_params_from_config(&p, cfg) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+    int64_t session = hrl_sim_node_session_from_config(cfg);
+    if (hrl_cfg_error(cfg)) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     const char *url = hrl_lcm_url(url_cli, hrl_cfg_string(cfg, "lcm", "url", NULL));
     static const char *const owned[] = {"robot", "sim", "sensors", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
 
     if (hrl_sim_node_init(&a.node, &p) < 0) hrl_die(PROG, "cannot set up the ODE world");
+    a.node.session = session;
     a.lcm = lcm_create(url);
     if (!a.lcm) hrl_die(PROG, "cannot open LCM at '%s'", url);
     hrl_joint_command_t_subscription_t *sc =
@@ -197,6 +202,9 @@ int main(int argc, char **argv)
         if (hrl_now_us() - a.last_status_wall_us >= 1000000) publish_status(&a);
     }
     publish_status(&a);
+    /* one line for the logs and the tests: what was refused, and how much of it was foreign */
+    fprintf(stderr, "%s: commands rejected %lld, of another session %lld (session %s)\n", PROG,
+            (long long)a.node.rejected, (long long)a.node.rejected_session, session ? "set" : "0, none");
     if (a.resends) fprintf(stderr, "%s: %lld states resent (no command within %d ms)\n", PROG,
                            (long long)a.resends, HRL_RESEND_US / 1000);
     if (a.publish_fail) hrl_warn(PROG, "%d messages could not be published", a.publish_fail);

@@ -1,6 +1,7 @@
 /* The simulator's message logic (sim_node.h): validation, lockstep tick bookkeeping, e-stop. No I/O. */
 #include "sim/sim_node.h"
 
+#include <limits.h>
 #include <math.h>
 #include <string.h>
 
@@ -10,6 +11,11 @@ int hrl_sim_node_init(hrl_sim_node_t *n, const hrl_sim_params_t *p)
     n->p = *p;
     n->sim = hrl_sim_new(p);
     return n->sim ? 0 : -1;
+}
+
+int64_t hrl_sim_node_session_from_config(hrl_cfg_t *cfg)
+{
+    return hrl_cfg_int(cfg, "sim", "session", 0, 0, LONG_MAX);
 }
 
 void hrl_sim_node_free(hrl_sim_node_t *n)
@@ -71,6 +77,11 @@ static int reject(hrl_sim_node_t *n, int why)
 
 int hrl_sim_node_on_command(hrl_sim_node_t *n, const hrl_joint_command_t *c, hrl_robot_state_t *out)
 {
+    /* first, so that every foreign command is counted as such, whatever its tick says */
+    if (c->session != n->session) {
+        n->rejected_session++;
+        return reject(n, HRL_SIM_REJECT_SESSION);
+    }
     if (!n->active) return reject(n, HRL_SIM_REJECT_INACTIVE);
     if (c->trial != n->trial) return reject(n, HRL_SIM_REJECT_TRIAL);
     if (c->tick != n->tick) return reject(n, HRL_SIM_REJECT_TICK);

@@ -149,8 +149,9 @@ long hrl_synth_write(const char *path, const hrl_synth_opts_t *o, const hrl_robo
             double head = hrl_kin_head_height(robot, st.theta, hrl_kin_ankle_height(robot, st.theta));
             perf += head * tick_step * 1e-3;
 
-            hrl_joint_command_t jc = {w->now_us, tick, trial, HRL_JOINT_COMMAND_T_MODE_TORQUE,
-                                      {st.tau[0], st.tau[1]}, {0, 0}};
+            hrl_joint_command_t jc = {.utime = w->now_us, .tick = tick, .trial = trial,
+                                      .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE,
+                                      .tau = {st.tau[0], st.tau[1]}, .kd = {0, 0}};
             PUT(w, joint_command_t, "JOINT_COMMAND", &jc);
 
             if (tick % 10 == 0) {

@@ -1,6 +1,7 @@
 /* The driver state machine over the socketpair transport, against the virtual CAN robot with a toy
  * plant: start-up, commands to frames, replies to ROBOT_STATE, the watchdog, e-stop, every fault,
- * the rejection of foreign commands, shutdown, and config checks. */
+ * the rejection of foreign commands (another session, a second publisher, stale), the e-stop taken
+ * from anyone in every state, shutdown, and config checks. */
 #include <check.h>
 #include <linux/can/error.h>
 #include <math.h>
@@ -141,7 +142,8 @@ static hrl_can_status_t status(rig_t *r)
 static int command(rig_t *r, double t0, double t1)
 {
     hrl_joint_command_t c = {.utime = r->now, .tick = r->st.tick, .trial = r->st.trial,
-                             .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {t0, t1}};
+                             .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {t0, t1},
+                             .session = r->c.session};
     int ok = hrl_can_on_command(&r->d, &c, r->now);
     pump(r);
     return ok;
@@ -792,6 +794,121 @@ START_TEST(pitch_without_rate_signal_is_differentiated)
 }
 END_TEST
 
+/* ---- the session token and the e-stop ------------------------------------------------------------ */
+
+START_TEST(session_other_commands_never_reach_a_motor)
+{
+    R->c.session = 0x1234567890abcdefLL;
+    start_running(R);
+    run_commanded(R, 10, 1.0, 1.0);
+    /* a replayed or second stack's command: current tick and trial, valid, only the session wrong */
+    hrl_joint_command_t f = {.tick = R->st.tick, .trial = R->st.trial,
+                             .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {20.0, -20.0}};
+    const int64_t others[] = {0, 1, 0x1234567890abcdeeLL, -0x1234567890abcdefLL, INT64_MAX};
+    for (unsigned i = 0; i < sizeof others / sizeof others[0]; i++) {
+        f.session = others[i];
+        ck_assert_int_eq(hrl_can_on_command(&R->d, &f, R->now), 0);
+    }
+    pump(R);
+    ck_assert_double_eq_tol(R->v.m[0].cmd.t, 1.0, LSB_T(R->c.motor[0].range));
+    ck_assert_int_eq(R->d.rejected_session, 5);
+    ck_assert_int_eq(status(R).rejected, 5);
+    /* it did not take the tick: the real command of that same state still goes out */
+    ck_assert_int_eq(command(R, 2.0, 2.0), 1);
+    ck_assert_double_eq_tol(R->v.m[0].cmd.t, 2.0, LSB_T(R->c.motor[0].range));
+    periods(R, 1);
+    /* a replay alone, every period, feeds no watchdog and reaches no motor */
+    f.session = 0;
+    double worst = 0.0;
+    for (int i = 0; i < R->c.wd_zero_periods + R->c.wd_damp_periods + 20; i++) {
+        f.tick = R->st.tick;
+        ck_assert_int_eq(hrl_can_on_command(&R->d, &f, R->now), 0);
+        periods(R, 1);
+        if (i >= R->c.wd_zero_periods) worst = fmax(worst, fabs(R->v.m[0].cmd.t));
+    }
+    ck_assert(worst <= LSB_T(R->c.motor[0].range));
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_DAMP);
+    ck_assert_int_eq(R->d.rejected_session, 5 + R->c.wd_zero_periods + R->c.wd_damp_periods + 20);
+    /* and the stack's own command takes over again at once */
+    ck_assert_int_eq(command(R, 3.0, 3.0), 1);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_OK);
+}
+END_TEST
+
+START_TEST(session_default_zero_obeys_only_zero)
+{
+    ck_assert_int_eq(R->c.session, 0);
+    start_running(R);
+    run_commanded(R, 3, 1.0, 1.0);
+    hrl_joint_command_t f = {.tick = R->st.tick, .trial = R->st.trial,
+                             .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {5.0, 5.0},
+                             .session = 42};
+    ck_assert_int_eq(hrl_can_on_command(&R->d, &f, R->now), 0);
+    f.session = 0;
+    ck_assert_int_eq(hrl_can_on_command(&R->d, &f, R->now), 1);
+    ck_assert_int_eq(R->d.rejected_session, 1);
+}
+END_TEST
+
+static void estop_from_stranger(rig_t *r)
+{
+    hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_ESTOP, .seq = -7, .origin = (char *)"elsewhere:1"};
+    hrl_can_on_operator(&r->d, &op, r->now);
+    pump(r);
+}
+
+START_TEST(estop_from_anyone_in_every_state)
+{
+    R->c.session = 99;
+    /* running: straight to zero, and the stack's own session cannot command past it */
+    start_running(R);
+    run_commanded(R, 5, 6.0, 6.0);
+    estop_from_stranger(R);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_ESTOP);
+    ck_assert(fabs(R->v.m[0].cmd.t) <= LSB_T(R->c.motor[0].range));
+    for (int i = 0; i < 20; i++) {
+        ck_assert_int_eq(command(R, 6.0, 6.0), 0);
+        periods(R, 1);
+        ck_assert(fabs(R->v.m[0].cmd.t) <= LSB_T(R->c.motor[0].range));
+    }
+    /* a fault: the flag latches; CLEAR must come before motor mode again */
+    hrl_operator_t clr = {.command = HRL_OPERATOR_T_CMD_CLEAR, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &clr, R->now);
+    periods(R, 2);
+    ck_assert_int_eq(command(R, 1.0, 1.0), 1);
+    R->v.m[1].silent = true;
+    for (int i = 0; i < 100 && status(R).state == HRL_CAN_STATUS_T_STATE_RUNNING; i++) {
+        command(R, 1.0, 1.0);
+        periods(R, 1);
+    }
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    estop_from_stranger(R);
+    ck_assert(R->d.estop);
+    R->v.m[1].silent = false;
+    /* RESUME or START from anyone does not lift it */
+    hrl_operator_t res = {.command = HRL_OPERATOR_T_CMD_RESUME, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &res, R->now);
+    res.command = HRL_OPERATOR_T_CMD_START;
+    hrl_can_on_operator(&R->d, &res, R->now);
+    ck_assert(R->d.estop);
+    ck_assert_int_eq(command(R, 6.0, 6.0), 0);
+    /* bus-off: taken too, and after the controller's restart the devices answer but motor mode waits */
+    hrl_can_on_operator(&R->d, &clr, R->now);
+    for (int i = 0; i < 50 && status(R).state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    inject(R, CAN_ERR_FLAG | CAN_ERR_BUSOFF, 8, NULL);
+    estop_from_stranger(R);
+    inject(R, CAN_ERR_FLAG | CAN_ERR_RESTARTED, 8, NULL);
+    periods(R, 3 * R->c.probe_periods);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_ESTOP);
+    ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+    ck_assert_int_eq(command(R, 6.0, 6.0), 0);
+    hrl_can_on_operator(&R->d, &clr, R->now);
+    pump(R);
+    ck_assert(R->v.m[0].motor_mode && R->v.m[1].motor_mode);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_driver");
@@ -810,7 +927,8 @@ int main(void)
         T(clear_while_a_motor_reports_an_error_stays_in_fault), T(over_temperature_is_a_fault),
         T(pitch_sensor_loss_is_a_fault), T(error_frames_bus_off_and_restart), T(bad_frames_counted),
         T(random_frames_crash_nothing), T(shutdown_zero_then_exit), T(config_reads_and_checks),
-        T(pitch_without_rate_signal_is_differentiated),
+        T(pitch_without_rate_signal_is_differentiated), T(session_other_commands_never_reach_a_motor),
+        T(session_default_zero_obeys_only_zero), T(estop_from_anyone_in_every_state),
 #undef T
     };
     for (size_t i = 0; i < sizeof tests / sizeof tests[0]; i++) {

@@ -4,6 +4,7 @@
  * rule gives MODE_ZERO with its SAFE_ reason; ESTOP latches until CLEAR. */
 #include <check.h>
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "control/servo.h"
@@ -557,6 +558,46 @@ START_TEST(zero_command_and_done)
 }
 END_TEST
 
+START_TEST(session_in_every_command)
+{
+    ck_assert_int_eq(P.session, 0);
+    P.session = 0x7edcba9876543210LL;
+    init_node(0);
+    /* a command made at once, one completed by the learner's output, a zero one under e-stop, the
+     * shutdown zero, and clocked commands: every one carries the session */
+    ck_assert_int_eq(on_state(1, 1, 10, 0), 1);
+    ck_assert(C.session == P.session);
+    memset(&C, 0x5a, sizeof C);
+    ck_assert_int_eq(on_state(1, 10, 10, 0), 0);
+    ck_assert_int_eq(on_actor(1, 10, 20, 0.1), 1);
+    ck_assert(C.session == P.session && C.mode == HRL_JOINT_COMMAND_T_MODE_TORQUE);
+    op(HRL_OPERATOR_T_CMD_ESTOP);
+    memset(&C, 0x5a, sizeof C);
+    ck_assert_int_eq(on_state(1, 11, 10, 0), 1);
+    ck_assert(C.session == P.session && C.mode == HRL_JOINT_COMMAND_T_MODE_ZERO);
+    memset(&C, 0x5a, sizeof C);
+    hrl_servo_zero(&S, 5, &C);
+    ck_assert(C.session == P.session);
+    init_node(1);
+    memset(&C, 0x5a, sizeof C);
+    hrl_servo_clocked(&S, 1000, &C);
+    ck_assert(C.session == P.session);
+
+    hrl_cfg_t *cfg = hrl_cfg_new();
+    hrl_servo_params_t q;
+    ck_assert_int_eq(hrl_servo_params_from_config(&q, cfg), 0);
+    ck_assert_int_eq(q.session, 0);
+    ck_assert_int_eq(hrl_cfg_set(cfg, "servo.session=9223372036854775807"), 0);
+    ck_assert_int_eq(hrl_servo_params_from_config(&q, cfg), 0);
+    ck_assert(q.session == INT64_MAX);
+    hrl_cfg_free(cfg);
+    cfg = hrl_cfg_new();
+    hrl_cfg_set(cfg, "servo.session=-1");
+    ck_assert_int_eq(hrl_servo_params_from_config(&q, cfg), -1);
+    hrl_cfg_free(cfg);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("servo");
@@ -593,6 +634,7 @@ int main(void)
     tcase_add_test(sf, clocked_latest_output);
     tcase_add_test(sf, clocked_estop);
     tcase_add_test(sf, zero_command_and_done);
+    tcase_add_test(sf, session_in_every_command);
     suite_add_tcase(s, sf);
     SRunner *r = srunner_create(s);
     srunner_run_all(r, CK_NORMAL);

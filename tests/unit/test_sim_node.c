@@ -1,8 +1,10 @@
 /* Unit tests of the simulator's message logic (sim/sim_node.c): trial starts, lockstep ticks, bad
- * commands counted and never applied, the three command modes, e-stop, status, and two nodes fed
- * the same messages publishing the same states bit for bit. */
+ * commands counted and never applied, the three command modes, e-stop, status, the session check
+ * (a command of another session never steps the sim; the e-stop is taken from anyone), and two
+ * nodes fed the same messages publishing the same states bit for bit. */
 #include <check.h>
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "sim/sim_node.h"
@@ -179,6 +181,112 @@ START_TEST(estop_zeroes_torque)
 }
 END_TEST
 
+START_TEST(session_only_its_own)
+{
+    N.session = 0x5e55105e55105e5LL;
+    hrl_joint_command_t c = cmd(0, 1, 1, 1);
+    /* checked first: even before a trial, a foreign command is counted as foreign */
+    ck_assert_int_lt(hrl_sim_node_on_command(&N, &c, &S), 0);
+    ck_assert_int_eq(N.last_reject, HRL_SIM_REJECT_SESSION);
+    hrl_trial_t t = start_msg(1);
+    ck_assert_int_eq(hrl_sim_node_on_trial(&N, &t, &S), 1);
+    hrl_robot_state_t s0 = S;
+    /* the current tick and trial, valid torques: only the session is wrong */
+    const int64_t others[] = {0, 1, -1, 0x5e55105e55105e4LL, INT64_MAX};
+    for (unsigned i = 0; i < sizeof others / sizeof others[0]; i++) {
+        c.session = others[i];
+        ck_assert_int_lt(hrl_sim_node_on_command(&N, &c, &S), 0);
+        ck_assert_int_eq(N.last_reject, HRL_SIM_REJECT_SESSION);
+    }
+    ck_assert_int_eq(N.rejected_session, 6);
+    ck_assert_int_eq(N.rejected, 6);
+    ck_assert_int_eq(N.steps, 0);
+    ck_assert_int_eq(N.tick, 0);
+    ck_assert_int_eq(memcmp(&s0, &S, sizeof S), 0); /* out untouched on a rejection */
+    c.session = N.session;
+    ck_assert_int_eq(hrl_sim_node_on_command(&N, &c, &S), 1);
+    ck_assert_int_eq(S.tick, 1);
+    ck_assert(S.tau[0] == 1.0);
+    /* the real command of the next tick after a foreign one of that same tick still steps */
+    hrl_joint_command_t f = cmd(1, 1, -5, -5);
+    ck_assert_int_lt(hrl_sim_node_on_command(&N, &f, &S), 0);
+    c = cmd(1, 1, 2, 2);
+    c.session = N.session;
+    ck_assert_int_eq(hrl_sim_node_on_command(&N, &c, &S), 1);
+    ck_assert(S.tau[0] == 2.0);
+    ck_assert_int_eq(N.rejected_session, 7);
+    ck_assert_int_eq(N.steps, 2);
+}
+END_TEST
+
+START_TEST(session_default_zero)
+{
+    /* nothing configured: session 0 is obeyed, a configured stack's commands are not */
+    ck_assert_int_eq(N.session, 0);
+    hrl_trial_t t = start_msg(1);
+    hrl_sim_node_on_trial(&N, &t, &S);
+    hrl_joint_command_t c = cmd(0, 1, 1, 1);
+    c.session = 12345;
+    ck_assert_int_lt(hrl_sim_node_on_command(&N, &c, &S), 0);
+    c.session = 0;
+    ck_assert_int_eq(hrl_sim_node_on_command(&N, &c, &S), 1);
+    ck_assert_int_eq(N.rejected_session, 1);
+}
+END_TEST
+
+START_TEST(session_from_config)
+{
+    hrl_cfg_t *cfg = hrl_cfg_new();
+    ck_assert_int_eq(hrl_sim_node_session_from_config(cfg), 0);
+    ck_assert_ptr_null(hrl_cfg_error(cfg));
+    ck_assert_int_eq(hrl_cfg_set(cfg, "sim.session=9007199254740993"), 0);
+    ck_assert_int_eq(hrl_sim_node_session_from_config(cfg), 9007199254740993LL); /* > 2^53: not a double */
+    hrl_cfg_free(cfg);
+    cfg = hrl_cfg_new();
+    ck_assert_int_eq(hrl_cfg_set(cfg, "sim.session=-3"), 0);
+    hrl_sim_node_session_from_config(cfg);
+    ck_assert_ptr_nonnull(hrl_cfg_error(cfg));
+    ck_assert_ptr_nonnull(strstr(hrl_cfg_error(cfg), "session"));
+    hrl_cfg_free(cfg);
+}
+END_TEST
+
+START_TEST(estop_from_anyone_wins)
+{
+    /* OPERATOR has no session: an e-stop from an unknown origin, before any trial, latches, and the
+     * stack's own commands then step with zero torque until CLEAR */
+    N.session = 777;
+    hrl_operator_t o;
+    memset(&o, 0, sizeof o);
+    o.command = HRL_OPERATOR_T_CMD_ESTOP;
+    o.seq = -12345;
+    o.origin = "stranger:1";
+    hrl_sim_node_on_operator(&N, &o);
+    hrl_trial_t t = start_msg(2);
+    hrl_sim_node_on_trial(&N, &t, &S);
+    ck_assert_int_eq(S.fault, 1);
+    for (int k = 0; k < 5; k++) {
+        hrl_joint_command_t c = cmd(k, 2, 20, -20);
+        c.session = 777;
+        ck_assert_int_eq(hrl_sim_node_on_command(&N, &c, &S), 1);
+        ck_assert(S.tau[0] == 0.0 && S.tau[1] == 0.0 && S.fault == 1);
+    }
+    /* a TRIAL restart does not lift it either */
+    t = start_msg(3);
+    hrl_sim_node_on_trial(&N, &t, &S);
+    hrl_joint_command_t c = cmd(0, 3, 20, -20);
+    c.session = 777;
+    hrl_sim_node_on_command(&N, &c, &S);
+    ck_assert(S.tau[0] == 0.0 && S.fault == 1);
+    o.command = HRL_OPERATOR_T_CMD_CLEAR;
+    hrl_sim_node_on_operator(&N, &o);
+    c = cmd(1, 3, 20, -20);
+    c.session = 777;
+    hrl_sim_node_on_command(&N, &c, &S);
+    ck_assert(S.tau[0] == 20.0 && S.fault == 0);
+}
+END_TEST
+
 START_TEST(two_nodes_bit_for_bit)
 {
     hrl_sim_node_t b;
@@ -217,6 +325,10 @@ int main(void)
     tcase_add_test(c, bad_commands_rejected_not_applied);
     tcase_add_test(c, modes_zero_and_damp);
     tcase_add_test(c, estop_zeroes_torque);
+    tcase_add_test(c, session_only_its_own);
+    tcase_add_test(c, session_default_zero);
+    tcase_add_test(c, session_from_config);
+    tcase_add_test(c, estop_from_anyone_wins);
     tcase_add_test(c, two_nodes_bit_for_bit);
     suite_add_tcase(s, c);
     SRunner *r = srunner_create(s);

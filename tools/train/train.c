@@ -214,6 +214,14 @@ int hrl_train_init(hrl_train_t *t, hrl_cfg_t *cfg, unsigned long long seed, cons
     if (hrl_servo_params_from_config(&vp, cfg) < 0) return -1;
     vp.clocked = 0;
     hrl_servo_init(&t->servo, &vp);
+    /* one process, one session: the keys are read so a config written for the stack loads here,
+     * and they must agree, or the sim would refuse every command, as hrl-sim would */
+    t->sim.session = hrl_sim_node_session_from_config(cfg);
+    if (hrl_cfg_error(cfg)) return -1;
+    if (t->sim.session != vp.session) {
+        hrl_cfg_fail(cfg, "[servo] session and [sim] session differ: the sim would obey no command");
+        return -1;
+    }
     if (hrl_learner_init(&t->ln, cfg, seed) < 0) return -1;
     if (hrl_planner_init(&t->pl, cfg, seed) < 0) return -1;
     if (vp.learner_every != t->ln.tp.learner_every) {
