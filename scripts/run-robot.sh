@@ -17,7 +17,9 @@
 #   --set S.K=V   override a config value (the script's [rt] keys here, the rest for every process)
 #   -o DIR        run folder (default runs/robot-YYYYmmdd-HHMMSS)
 #   --dry-run     run the checks, print the commands it would run, exit 0
-#   env BIN=dir where the programs are (default build/bin); LCM_URL overrides [lcm] url
+#   env BIN=dir where the programs are (default build/bin); LCM_URL overrides [lcm] url;
+#   HRL_SESSION=N the session token (default: a new random one each start), given to hrl-servo
+#   and hrl-can: the driver obeys no JOINT_COMMAND of another session (docs/security.md)
 #   Then place the robot lying flat and start each trial with `hrl-ctl start` (docs/operating.md).
 set -euo pipefail
 prog=run-robot
@@ -41,13 +43,26 @@ while [ $# -gt 0 ]; do
     --continue) continue_run=1; shift ;;
     -o) need_arg "$@"; out=$2; shift 2 ;;
     --dry-run) dry=1; shift ;;
-    -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown argument '$1' (see -h)" ;;
   esac
 done
 for s in "${sets[@]}"; do
   [[ $s =~ ^[A-Za-z0-9_]+\.[A-Za-z0-9_]+=.*$ ]] || die "--set '$s': expected SEC.KEY=VALUE"
+  if [[ $s =~ ^(servo|sim|can)\.session= ]]; then die "--set '$s': the session is the script's to choose (HRL_SESSION=N)"; fi
 done
+# One random token per start, given to hrl-servo and hrl-can only: a replayed log, a second stack
+# or a test tool on the robot's network cannot drive the motors. 63 bits, never 0 (none).
+session=${HRL_SESSION:-}
+if [ -z "$session" ]; then
+  for _ in 1 2 3; do
+    r=$(od -An -N8 -td8 /dev/urandom | tr -d ' ') && [[ $r =~ ^-?[0-9]+$ ]] || die "cannot read /dev/urandom"
+    session=$((r & 0x7fffffffffffffff))
+    [ "$session" -gt 0 ] && break
+  done
+  [ "$session" -gt 0 ] || die "cannot draw a session token"
+fi
+[[ $session =~ ^[0-9]+$ ]] || die "HRL_SESSION='$session': expected a number 0..9223372036854775807"
 
 # ---- config: read as inih does; this script's own [rt] <proc>_priority/_cpu keys
 # shellcheck source=scripts/lib/stack-config.sh
@@ -186,9 +201,10 @@ sep='?'; case "$url" in *\?*) sep='&' ;; esac
 order=(logger can servo learner planner) # started in this order
 for p in "${order[@]}"; do sched "$p"; done
 cmd_logger+=(lcm-logger -q -f "--lcm-url=${url}${sep}recv_buf_size=4194304" "$out/log.lcm")
-cmd_can+=("$BIN/hrl-can" "${common[@]}" -i "$iface" --realtime --priority "${prio[can]}")
+cmd_can+=("$BIN/hrl-can" "${common[@]}" -i "$iface" --realtime --priority "${prio[can]}"
+  --set can.session="$session")
 cmd_servo+=("$BIN/hrl-servo" "${common[@]}" --mode clocked --realtime --priority "${prio[servo]}"
-  --cpu "${cpu[servo]}")
+  --cpu "${cpu[servo]}" --set servo.session="$session")
 # a new run on the robot takes the simulated learned state with the hardware's learning parameters
 learner_load=--transfer
 [ $continue_run = 1 ] && learner_load=--resume

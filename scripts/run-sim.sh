@@ -14,7 +14,9 @@
 #   Scheduling from the config: [rt] <proc>_priority (SCHED_FIFO 1..89, 0: none) and <proc>_cpu
 #   (-1: any) for proc = sim servo learner planner logger; the processes get the config without
 #   these keys. Defaults: none, the logger SCHED_FIFO 20 where allowed.
-#   env BIN=dir where the programs are (default build/bin); LCM_URL overrides the LCM URL
+#   env BIN=dir where the programs are (default build/bin); LCM_URL overrides the LCM URL;
+#   HRL_SESSION=N the session token (default: a new random one each start), given to hrl-servo
+#   and hrl-sim: the sim obeys no JOINT_COMMAND of another session (docs/security.md)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 BIN=${BIN:-$here/build/bin}
@@ -34,7 +36,7 @@ while [ $# -gt 0 ]; do
     --resume) resume=$2; shift 2 ;;
     --no-log) log=0; shift ;;
     --no-report) report=0; shift ;;
-    -h|--help) sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "run-sim: unknown argument '$1' (see -h)" >&2; exit 1 ;;
   esac
 done
@@ -55,7 +57,20 @@ url=${LCM_URL:-udpm://239.255.76.67:7667?ttl=0}
 die() { echo "run-sim: $*" >&2; exit 1; }
 for s in "${sets[@]}"; do
   [[ $s =~ ^[A-Za-z0-9_]+\.[A-Za-z0-9_]+=.*$ ]] || die "--set '$s': expected SEC.KEY=VALUE"
+  if [[ $s =~ ^(servo|sim|can)\.session= ]]; then die "--set '$s': the session is the script's to choose (HRL_SESSION=N)"; fi
 done
+# One random token per start, so that a replayed log of an earlier run, a second stack or a test
+# tool on the same group cannot step this sim: 63 bits, never 0 (0 means none configured).
+session=${HRL_SESSION:-}
+if [ -z "$session" ]; then
+  for _ in 1 2 3; do
+    r=$(od -An -N8 -td8 /dev/urandom | tr -d ' ') && [[ $r =~ ^-?[0-9]+$ ]] || die "cannot read /dev/urandom"
+    session=$((r & 0x7fffffffffffffff))
+    [ "$session" -gt 0 ] && break
+  done
+  [ "$session" -gt 0 ] || die "cannot draw a session token"
+fi
+[[ $session =~ ^[0-9]+$ ]] || die "HRL_SESSION='$session': expected a number 0..9223372036854775807"
 # shellcheck source=scripts/lib/stack-config.sh
 . "$here/scripts/lib/stack-config.sh"
 cfg_lines=""
@@ -149,8 +164,8 @@ if [ $log = 1 ]; then
   start logger "${pre_logger[@]}" lcm-logger -q -f --lcm-url="${url}${sep}recv_buf_size=4194304" "$out/log.lcm"
   sleep 0.3
 fi
-start sim "${pre_sim[@]}" "$BIN/hrl-sim" "${common[@]}"
-start servo "${pre_servo[@]}" "$BIN/hrl-servo" "${common[@]}" --mode lockstep
+start sim "${pre_sim[@]}" "$BIN/hrl-sim" "${common[@]}" --set sim.session="$session"
+start servo "${pre_servo[@]}" "$BIN/hrl-servo" "${common[@]}" --mode lockstep --set servo.session="$session"
 start learner "${pre_learner[@]}" "$BIN/hrl-learner" "${common[@]}" -s "$seed" -o "$out" "${learner_resume[@]}"
 # the planner waits until it hears the other three, then starts the first trial
 printf 'planner: %s\n' "${pre_planner[*]} $BIN/hrl-planner ${common[*]} -s $seed -o $out --progress ${planner_resume[*]}" >>"$out/commands.txt"
