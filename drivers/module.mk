@@ -39,6 +39,7 @@ $(CAN_TAP): $(CAN_TAP_OBJ) $(call libfiles,drivers common lcmtypes)
 $(CAN_TAP_OBJ): | $(GEN)/.stamp
 -include $(CAN_TAP_OBJ:.o=.d)
 unit-tests: $(CAN_TAP)
+INTEGRATION_TESTS += tests/integration/fault_can.sh
 
 BENCHES += bench_can
 bench_can_SRCS := bench/bench_can.c

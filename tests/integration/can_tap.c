@@ -60,15 +60,18 @@ static void usage(FILE *f)
             "                               state (init wait-devices running safe fault estop bus-off),\n"
             "                               watchdog (ok zero damp disabled), motor_ok0/1, motor_error0/1,\n"
             "                               bus_off_count; prints the time since the mark\n"
-            "  expect-zero S                until each motor got a zero-torque frame since the mark\n"
-            "                               (kp = kd = 0, |t| <= 1 LSB); prints the time and periods\n"
+            "  expect-zero S                until each motor got a frame without torque since the mark\n"
+            "                               (kp = 0, |t| <= 1 LSB: zero, or damping if the watchdog was\n"
+            "                               there already); prints the time, periods and which it was\n"
             "  expect-torque S              until a torque frame (|t| > 1 LSB or kp > 0) since the mark\n"
-            "  window-begin NAME / window-end NAME   count what happens in between\n"
+            "  window-begin NAME / window-end NAME   count what happens in between; a NAME used again\n"
+            "                               adds to its counts (alternate stretches compare fairly)\n"
             "  check NAME FIELD OP VALUE    OP is <=, >= or ==; fields: see the window-end line\n"
             "  check-ratio A B FIELD MIN    window B's FIELD / window A's FIELD >= MIN\n"
             "  check-posture NAME HIP KNEE TOL   the window's mean joint angles within TOL deg\n"
             "  check-flood S                until CAN_STATUS has counted every foreign frame sent since\n"
-            "                               the last 'flood' (frames_bad and error_frames exactly)\n"
+            "                               the first 'flood' after the last check-flood (frames_bad\n"
+            "                               and error_frames, exactly)\n"
             "A failed expectation ends the scenario. Then (or when every line held) the result goes to\n"
             "stdout and to --done FILE, and the frames keep flowing until SIGINT/SIGTERM, so hrl-can can\n"
             "be stopped first (its last frames are printed at exit). Exit status 0 when every line held.\n"
@@ -96,7 +99,10 @@ typedef struct {
 
 typedef struct {
     char name[32];
-    double v[32];
+    double seconds;
+    int parts;
+    int64_t max_gap;
+    counts_t d; /* the sum of its parts' differences */
 } window_t;
 
 static const char *const WFIELDS[] = {"seconds",   "states_hz",  "lcm_cmd_hz", "cmd_frames_hz",
@@ -119,7 +125,8 @@ typedef struct {
     int64_t st_t;
     /* measurement since the mark */
     int64_t mark;
-    int64_t zero_at[HRL_CAN_MOTORS], torque_at;
+    int64_t zero_at[HRL_CAN_MOTORS], torque_at; /* the first frame without torque, the first with */
+    bool zero_damped[HRL_CAN_MOTORS];           /* that first frame was damping, not zero */
     int64_t last_cmd0_t, max_gap;
     int64_t op_heard_t;
     int op_heard_cmd;
@@ -129,6 +136,7 @@ typedef struct {
     double flood_rate;
     int64_t flood_t0, flood_n0;
     counts_t flood_base;
+    bool flood_base_set;
     uint32_t rng;
     int forge_left;
     const char *last_kind[4]; /* the driver's last frames, oldest first from nlast */
@@ -199,9 +207,10 @@ static void on_driver_frame_kind(tap_t *t, const struct can_frame *f, int64_t no
         if (!t->torque_at) t->torque_at = now;
     } else if (c.kd > 0) {
         t->n.damp++;
+        if (!t->zero_at[j]) t->zero_at[j] = now, t->zero_damped[j] = true;
     } else {
         t->n.zero++;
-        if (!t->zero_at[j]) t->zero_at[j] = now;
+        if (!t->zero_at[j]) t->zero_at[j] = now, t->zero_damped[j] = false;
     }
 }
 
@@ -381,38 +390,61 @@ static int status_field(const tap_t *t, const char *field, const char *value, lo
     return *want < 0 ? -1 : 0;
 }
 
+/* A window may be opened and closed several times under one name: its counts add up, so flooded
+ * and quiet stretches can alternate and the machine's slow moments fall on both alike. */
+static double wfield(const window_t *w, int i)
+{
+    const counts_t *d = &w->d;
+    double s = w->seconds, nst = (double)d->states;
+    switch (i) {
+    case 0: return s;
+    case 1: return nst / s;
+    case 2: return (double)d->lcm_cmds / s;
+    case 3: return (double)d->drv_cmd0 / s;
+    case 4: return (double)d->drv_frames;
+    case 5: return (double)d->torque;
+    case 6: return (double)d->zero;
+    case 7: return (double)d->damp;
+    case 8: return (double)d->enter;
+    case 9: return (double)d->exit_;
+    case 10: return (double)d->flood_sent;
+    case 11: return (double)d->flood_sent / s;
+    case 12: return (double)d->flood_drop;
+    case 13: return (double)d->fwd_drop;
+    case 14: return (double)w->max_gap / 1e3;
+    case 15: return nst > 0 ? d->hip_sum / nst : NAN;
+    case 16: return nst > 0 ? d->knee_sum / nst : NAN;
+    case 17: return (double)d->st_bad;
+    case 18: return (double)d->st_err;
+    case 19: return (double)d->st_rejected;
+    case 20: return (double)d->forged;
+    default: return NAN;
+    }
+}
+
 static void window_end(tap_t *t, const char *name, int64_t now)
 {
     const counts_t *a = &t->win_base, *b = &t->n;
-    window_t *w = &t->win[t->nwin < 16 ? t->nwin++ : 15];
-    snprintf(w->name, sizeof w->name, "%s", name);
-    double s = (double)(now - a->t) * 1e-6, nst = (double)(b->states - a->states);
-    double v[] = {s,
-                  nst / s,
-                  (double)(b->lcm_cmds - a->lcm_cmds) / s,
-                  (double)(b->drv_cmd0 - a->drv_cmd0) / s,
-                  (double)(b->drv_frames - a->drv_frames),
-                  (double)(b->torque - a->torque),
-                  (double)(b->zero - a->zero),
-                  (double)(b->damp - a->damp),
-                  (double)(b->enter - a->enter),
-                  (double)(b->exit_ - a->exit_),
-                  (double)(b->flood_sent - a->flood_sent),
-                  (double)(b->flood_sent - a->flood_sent) / s,
-                  (double)(b->flood_drop - a->flood_drop),
-                  (double)(b->fwd_drop - a->fwd_drop),
-                  (double)t->max_gap / 1e3,
-                  nst > 0 ? (b->hip_sum - a->hip_sum) / nst : NAN,
-                  nst > 0 ? (b->knee_sum - a->knee_sum) / nst : NAN,
-                  (double)(b->st_bad - a->st_bad),
-                  (double)(b->st_err - a->st_err),
-                  (double)(b->st_rejected - a->st_rejected),
-                  (double)(b->forged - a->forged)};
-    printf("%s: window %s:", PROG, name);
-    for (int i = 0; WFIELDS[i]; i++) {
-        w->v[i] = v[i];
-        printf(" %s %.6g", WFIELDS[i], v[i]);
+    window_t *w = NULL;
+    for (int i = 0; i < t->nwin && !w; i++)
+        if (!strcmp(t->win[i].name, name)) w = &t->win[i];
+    if (!w) {
+        w = &t->win[t->nwin < 16 ? t->nwin++ : 15];
+        memset(w, 0, sizeof *w);
+        snprintf(w->name, sizeof w->name, "%s", name);
     }
+    counts_t *d = &w->d;
+    w->seconds += (double)(now - a->t) * 1e-6;
+    w->parts++;
+    if (t->max_gap > w->max_gap) w->max_gap = t->max_gap;
+#define ADD(f) d->f += b->f - a->f
+    ADD(states); ADD(lcm_cmds); ADD(forged); ADD(drv_frames); ADD(drv_cmd0); ADD(torque); ADD(zero);
+    ADD(damp); ADD(enter); ADD(exit_); ADD(other); ADD(flood_sent); ADD(flood_bad); ADD(flood_err);
+    ADD(flood_drop); ADD(fwd_drop); ADD(st_bad); ADD(st_err); ADD(st_rejected); ADD(st_rx);
+    ADD(hip_sum); ADD(knee_sum);
+#undef ADD
+    printf("%s: window %s (%d part%s):", PROG, name, w->parts, w->parts > 1 ? "s" : "");
+    for (int i = 0; WFIELDS[i]; i++) printf(" %s %.6g", WFIELDS[i], wfield(w, i));
     printf("\n");
     t->win_open[0] = 0;
 }
@@ -472,7 +504,11 @@ static int step_line(tap_t *t, script_t *sc, int64_t now)
         t->flood_rate = atof(a[0]);
         t->flood_t0 = now;
         t->flood_n0 = 0;
-        if (t->flood_rate > 0) t->flood_base = t->n; /* check-flood counts from the flood's start */
+        /* check-flood counts from the first flood after the last check-flood */
+        if (t->flood_rate > 0 && !t->flood_base_set) {
+            t->flood_base = t->n;
+            t->flood_base_set = true;
+        }
         printf("%s: flood %.0f frames/s\n", PROG, t->flood_rate);
         return 1;
     }
@@ -506,6 +542,7 @@ static int step_line(tap_t *t, script_t *sc, int64_t now)
     }
     if (!strcmp(cmd, "spawn") && *rest) {
         pid_t pid;
+        fflush(stdout);
         char *argv[] = {(char *)"sh", (char *)"-c", (char *)rest, NULL};
         if (posix_spawn(&pid, "/bin/sh", NULL, NULL, argv, environ) != 0) FAIL("cannot spawn %s", rest);
         printf("%s: spawned: %s\n", PROG, rest);
@@ -551,11 +588,12 @@ static int step_line(tap_t *t, script_t *sc, int64_t now)
         }
         if (all) {
             double ms = ms_since_mark(t, last);
-            printf("%s: ok: zero torque to every motor on the transport %.2f ms after the mark (%.1f periods)\n",
-                   PROG, ms, ms * 1e3 / t->c.period_us);
+            printf("%s: ok: no torque to any motor on the transport %.2f ms after the mark (%.1f periods; "
+                   "first frames: %s, %s)\n", PROG, ms, ms * 1e3 / t->c.period_us,
+                   t->zero_damped[0] ? "damping" : "zero", t->zero_damped[1] ? "damping" : "zero");
             return 1;
         }
-        if (waited > limit) FAIL("no zero-torque frame to every motor within %.1f s of the mark", limit);
+        if (waited > limit) FAIL("no frame without torque to every motor within %.1f s of the mark", limit);
         return 0;
     }
     if (!strcmp(cmd, "expect-torque") && a[0]) {
@@ -585,7 +623,7 @@ static int step_line(tap_t *t, script_t *sc, int64_t now)
         const char *field = ratio ? a[2] : a[1];
         int fi = lookup(WFIELDS, field);
         if (!w || (ratio && !w2) || fi < 0) FAIL("no such window or field");
-        double x = ratio ? w2->v[fi] / w->v[fi] : w->v[fi], v = atof(a[3]);
+        double x = ratio ? wfield(w2, fi) / wfield(w, fi) : wfield(w, fi), v = atof(a[3]);
         const char *op = ratio ? ">=" : a[2];
         bool ok = !strcmp(op, "<=") ? x <= v : !strcmp(op, ">=") ? x >= v : !strcmp(op, "==") ? x == v : false;
         if (ratio)
@@ -598,7 +636,7 @@ static int step_line(tap_t *t, script_t *sc, int64_t now)
     if (!strcmp(cmd, "check-posture") && a[3]) {
         const window_t *w = window(t, a[0]);
         if (!w) FAIL("no window %s", a[0]);
-        double hip = w->v[lookup(WFIELDS, "hip_deg")], knee = w->v[lookup(WFIELDS, "knee_deg")];
+        double hip = wfield(w, lookup(WFIELDS, "hip_deg")), knee = wfield(w, lookup(WFIELDS, "knee_deg"));
         bool ok = fabs(hip - atof(a[1])) <= atof(a[3]) && fabs(knee - atof(a[2])) <= atof(a[3]);
         printf("%s: %s: window %s posture hip %.2f knee %.2f deg (target %s, %s within %s)\n", PROG,
                ok ? "ok" : "FAIL", a[0], hip, knee, a[1], a[2], a[3]);
@@ -609,6 +647,7 @@ static int step_line(tap_t *t, script_t *sc, int64_t now)
         int64_t bad = t->n.st_bad - t->flood_base.st_bad, err = t->n.st_err - t->flood_base.st_err;
         int64_t sb = t->n.flood_bad - t->flood_base.flood_bad, se = t->n.flood_err - t->flood_base.flood_err;
         if (bad == sb && err == se) {
+            t->flood_base_set = false;
             printf("%s: ok: CAN_STATUS counted every foreign frame: frames_bad +%lld, error_frames +%lld "
                    "(%lld dropped by the socket, not sent)\n",
                    PROG, (long long)bad, (long long)err, (long long)(t->n.flood_drop - t->flood_base.flood_drop));
@@ -724,6 +763,7 @@ int main(int argc, char **argv)
     hrl_can_status_t_subscribe(t->lcm, "CAN_STATUS", on_status, t);
     if (!hrl_subscribe_operator(t->lcm, "OPERATOR", on_operator, t)) hrl_die(PROG, "LCM subscribe failed");
     hrl_proc_signals();
+    setvbuf(stdout, NULL, _IOLBF, 0); /* spawned tools write to the same file */
     int lcm_fd = lcm_get_fileno(t->lcm), rc = 0;
     mark(t, now_us());
 

@@ -1,0 +1,183 @@
+#!/usr/bin/env bash
+# Issue 9's CAN-side system test: hrl-vrobot <-unix seqpacket-> can_tap <-> hrl-can <-LCM-> hrl-servo
+# (clocked) with can_vmtool playing the posture. can_tap (the bus in the middle) runs the scenario
+# below: a foreign-frame flood at bus rate, a motor that stops answering, a reply with an error
+# code, bus-off and restart, and e-stops from two publishers; it checks states, counts and ratios
+# and prints every time it measures (never asserts one). docs/reliability-can.md explains it all.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+[ "${HRL_IN_NETNS:-0}" = 1 ] || { echo "run me through scripts/netns-run.sh" >&2; exit 1; }
+for b in build/bin/hrl-vrobot build/bin/hrl-can build/bin/hrl-servo build/bin/hrl-ctl \
+         build/tests/can_tap build/tests/can_vmtool; do
+  [ -x "$b" ] || { echo "fault_can: $b not built (make all unit-tests)"; exit 1; }
+done
+tmp=$(mktemp -d)
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; rm -rf "$tmp"; }
+trap cleanup EXIT
+wait_for() { for _ in $(seq 100); do [ -e "$1" ] && return 0; sleep 0.1; done; echo "fault_can: FAIL: no $1"; cat "$tmp"/*.out "$tmp"/*.err 2>/dev/null; exit 1; }
+
+# Foreign frames at the rate a 1 Mbit/s bus carries: an 8-byte standard data frame is 111 bits
+# without stuff bits (SOF 1, id 11, RTR/IDE/r0 3, DLC 4, data 64, CRC 15+1, ACK 2, EOF 7, IFS 3),
+# at most 135 with them: 1e6/111 = 9009 frames/s, 1e6/135 = 7407. 9000 a second, on top of the
+# stack's own 5 frames a period (a real bus would have room for only ~4300 foreign ones then).
+FLOOD=${HRL_FLOOD_RATE:-9000}
+# the robot on a stand (shank welded upright, no ground): the posture is the servo's to hold
+rig=(--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=false)
+# a shared 2-core machine stalls a process for 100 ms and more at times (a soak beside it): silence
+# means 250 ms here (20 and 50 periods by default); the disable step is 300 periods (1000 by default)
+# to keep the test short
+canset=(--set can.reply_timeout_periods=250 --set pitch.timeout_periods=250 --set can.wd_disable_periods=300)
+
+cat >"$tmp/scenario" <<EOF
+# ---- start-up: the driver probes, enters motor mode, the servo drives the posture
+expect-status state running 10
+expect-torque 10
+sleep 2
+# ---- 1. the flood: unflooded and flooded seconds alternate, so the machine's slow moments fall on
+# both alike; the rates are compared as ratios within the same run
+EOF
+for _ in 1 2 3 4; do
+  printf 'window-begin quiet\nsleep 1\nwindow-end quiet\nflood %s\nwindow-begin flood\nsleep 1\nwindow-end flood\nflood 0\n' "$FLOOD"
+done >>"$tmp/scenario"
+cat >>"$tmp/scenario" <<EOF
+check-flood 2
+check flood flood_hz >= $((FLOOD * 9 / 10))
+check-ratio quiet flood states_hz 0.75
+check-ratio quiet flood cmd_frames_hz 0.75
+check-ratio quiet flood lcm_cmd_hz 0.75
+check flood fwd_drop == 0
+check-posture quiet -20 10 5
+check-posture flood -20 10 5
+# ---- 2a. the hip motor stops answering
+vrobot motor 0 silent 1
+expect-zero 1
+expect-status state fault 1
+expect-status motor_ok0 0 1
+expect-status motor_ok1 1 0
+sleep 0.05
+window-begin silent
+sleep 0.5
+vrobot motor 0 silent 0
+sleep 0.5
+expect-status state fault 0
+window-end silent
+check silent torque == 0
+check silent enter == 0
+operator clear
+expect-status state running 2
+expect-torque 2
+sleep 1
+# ---- 2b. the knee motor replies with an error code (2, over-current)
+vrobot motor 1 error 2
+expect-zero 1
+expect-status state fault 1
+expect-status motor_error1 2 1
+sleep 0.05
+window-begin error
+sleep 0.3
+# the operator confirms too early: the motor still reports it
+operator clear
+sleep 0.5
+expect-status state fault 0
+vrobot motor 1 error 0
+sleep 0.5
+expect-status state fault 0
+window-end error
+check error torque == 0
+check error enter == 0
+operator clear
+expect-status state running 2
+expect-torque 2
+sleep 1
+# ---- 2c. bus-off, as the kernel reports it, then the controller's restart
+errframe busoff
+expect-status state bus-off 1
+expect-status bus_off_count 1 0
+sleep 0.05
+window-begin busoff
+sleep 0.5
+window-end busoff
+check busoff drv_frames == 0
+errframe restarted
+sleep 0.05
+window-begin restarted
+sleep 0.5
+window-end restarted
+expect-status state fault 0
+check restarted torque == 0
+check restarted enter == 0
+operator clear
+expect-status state running 2
+expect-torque 2
+sleep 1
+# ---- 3. e-stop during torque, from this tool; forged torque commands after it
+operator estop
+expect-zero 0.5
+expect-status state estop 1
+window-begin estop
+forge 100
+sleep 0.5
+window-end estop
+check estop torque == 0
+check estop forged == 100
+check estop rejected >= 100
+spawn build/bin/hrl-ctl clear
+wait-operator clear 5
+expect-status state running 2
+expect-torque 2
+sleep 1
+# ---- 3b. e-stop from hrl-ctl (another publisher)
+spawn build/bin/hrl-ctl estop
+wait-operator estop 5
+expect-zero 0.5
+expect-status state estop 1
+sleep 0.2
+operator clear
+expect-status state running 2
+expect-torque 2
+sleep 0.5
+window-begin final
+sleep 1.5
+window-end final
+check-posture final -20 10 5
+EOF
+
+build/bin/hrl-vrobot -c config/vrobot.ini -i "unix:$tmp/robot.sock" "${rig[@]}" --control "$tmp/vrobot.ctl" \
+  -v 2>"$tmp/vrobot.err" &
+pids+=($!); vr=$!
+wait_for "$tmp/robot.sock"; wait_for "$tmp/vrobot.ctl"
+build/tests/can_tap -c config/can.ini --listen "$tmp/bus.sock" --robot "$tmp/robot.sock" \
+  --vrobot-ctl "$tmp/vrobot.ctl" --scenario "$tmp/scenario" --done "$tmp/done" >"$tmp/tap.out" 2>&1 &
+pids+=($!); tap=$!
+wait_for "$tmp/bus.sock"
+build/bin/hrl-can -c config/can.ini -i "unix:$tmp/bus.sock" "${canset[@]}" -v >"$tmp/can.out" 2>"$tmp/can.err" &
+pids+=($!); cn=$!
+sleep 0.3
+build/bin/hrl-servo -c config/servo.ini --mode clocked >"$tmp/servo.out" 2>"$tmp/servo.err" &
+pids+=($!); sv=$!
+build/tests/can_vmtool posture --hip -20 --knee 10 2>"$tmp/posture.err" &
+pids+=($!); po=$!
+
+# the scenario takes about 25 s; 90 s at most
+for _ in $(seq 900); do [ -e "$tmp/done" ] && break; kill -0 $tap 2>/dev/null || break; sleep 0.1; done
+kill $po $sv 2>/dev/null || true; wait $po $sv 2>/dev/null || true
+kill $cn; crc=0; wait $cn || crc=$?
+sleep 0.2
+kill $tap; trc=0; wait $tap || trc=$?
+kill $vr; wait $vr 2>/dev/null || true
+cat "$tmp/tap.out"
+sed 's/^/hrl-can: /' "$tmp/can.err"; cat "$tmp/can.out"; cat "$tmp/vrobot.err"
+fail=0
+[ -e "$tmp/done" ] || { echo "fault_can: FAIL: the scenario did not end within 90 s"; fail=1; }
+[ $trc -eq 0 ] || { echo "fault_can: FAIL: the scenario failed (can_tap exit $trc)"; fail=1; }
+[ $crc -eq 0 ] || { echo "fault_can: FAIL: hrl-can exited $crc after SIGTERM"; fail=1; }
+# SIGTERM: zero torque to each motor, then exit motor mode, as the tap saw them on the transport
+grep -q "the driver's last frames: zero zero exit exit" "$tmp/tap.out" ||
+  { echo "fault_can: FAIL: hrl-can's shutdown was not zero torque then exit motor mode"; fail=1; }
+grep -q "fault, watchdog [a-z]*: a motor went silent" "$tmp/can.err" ||
+  { echo "fault_can: FAIL: hrl-can did not name the silent motor"; fail=1; }
+grep -q "fault, watchdog [a-z]*: a motor error code" "$tmp/can.err" ||
+  { echo "fault_can: FAIL: hrl-can did not name the motor error code"; fail=1; }
+[ $fail -eq 0 ] && echo "fault_can: all checks held"
+exit $fail
