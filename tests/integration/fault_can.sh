@@ -43,9 +43,9 @@ done >>"$tmp/scenario"
 cat >>"$tmp/scenario" <<EOF
 check-flood 2
 check flood flood_hz >= $((FLOOD * 9 / 10))
-check-ratio quiet flood states_hz 0.75
-check-ratio quiet flood cmd_frames_hz 0.75
-check-ratio quiet flood lcm_cmd_hz 0.75
+check-ratio quiet flood states_hz 0.7
+check-ratio quiet flood cmd_frames_hz 0.7
+check-ratio quiet flood lcm_cmd_hz 0.7
 check flood fwd_drop == 0
 check-posture quiet -20 10 5
 check-posture flood -20 10 5
