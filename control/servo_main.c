@@ -313,9 +313,9 @@ int main(int argc, char **argv)
                hrl_lat_mean(&lat_total), !!(got & HRL_RT_GOT_FIFO), !!(got & HRL_RT_GOT_MLOCK),
                (long long)app.servo.rejected);
     else
-        printf("%s: lockstep commands %lld rejected %lld stale_outputs %lld dropped %lld\n", PROG,
-               (long long)app.servo.periods, (long long)app.servo.rejected,
-               (long long)app.servo.stale_outputs, (long long)app.servo.dropped);
+        printf("%s: lockstep commands %lld rejected %lld stale_outputs %lld dropped %lld resent %lld\n",
+               PROG, (long long)app.servo.periods, (long long)app.servo.rejected,
+               (long long)app.servo.stale_outputs, (long long)app.servo.dropped, (long long)app.resends);
     fflush(stdout);
     if (app.publish_fail) hrl_warn(PROG, "%d publishes failed", app.publish_fail);
 
