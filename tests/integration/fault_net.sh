@@ -77,10 +77,10 @@ logscan() {
       my ($sync, undef, $ts, $cl, $dl) = unpack("N Q> Q> N N", substr($d, $p, 28));
       last if $sync != 0xEDA1DA01 || $p + 28 + $cl + $dl > $n;
       my $ch = substr($d, $p + 28, $cl);
-      my ($tick, $trial) = (-1, -1);
-      ($tick, $trial) = unpack("x16 q> l>", substr($d, $p + 28 + $cl, 28))
+      my ($ut, $tick, $trial) = (-1, -1, -1);
+      ($ut, $tick, $trial) = unpack("x8 q> q> l>", substr($d, $p + 28 + $cl, 28))
         if ($ch eq "ROBOT_STATE" || $ch eq "JOINT_COMMAND") && $dl >= 28;
-      push @ev, [$ts, $ch, $trial, $tick];
+      push @ev, [$ts, $ch, $trial, $tick, $ut];
       $p += 28 + $cl + $dl;
     }
     if ($mode eq "after") {
@@ -100,6 +100,7 @@ logscan() {
         printf "%.0f %.0f %.0f\n", $cmd, $st, $gap / 1000;
       }
     } else {
+      my $sent = 0;
       for my $c ("ROBOT_STATE", "JOINT_COMMAND") {
         my (%seen, %lo, %hi, $rep, $all);
         for my $e (@ev) {
@@ -113,6 +114,40 @@ logscan() {
         my $miss = 0;
         for my $tr (keys %lo) { for my $k ($lo{$tr} .. $hi{$tr}) { $miss++ unless $seen{"$tr $k"}; } }
         printf "%s logged %d missing %d repeated %d\n", $c, $all // 0, $miss, $rep // 0;
+        $sent = ($all // 0) - ($rep // 0) + $miss if $c eq "ROBOT_STATE";
+      }
+      # the stack'"'"'s mean pace over the log'"'"'s wall time, stop included: states sent (logged or
+      # not) per second
+      # whole trials can be missing too: trials.csv gives each trial'"'"'s length, so its states
+      # (ticks 0 .. duration / 1 ms) are known
+      if (@t) {
+        my %u;
+        my ($exp, $have, $gone) = (0, 0, 0);
+        for my $e (@ev) { $u{$e->[2]}{$e->[3]} = 1 if $e->[1] eq "ROBOT_STATE"; }
+        open(my $c, "<", $t[0]) or die "$t[0]: $!";
+        local $/ = "\n";
+        while (<$c>) {
+          my ($tr, undef, $dur) = split /,/;
+          next unless defined $dur && $tr =~ /^\d+$/;
+          my $k = int($dur * 1000 + 0.5) + 1;
+          my $h = scalar keys %{$u{$tr} // {}};
+          $exp += $k; $have += $h > $k ? $k : $h; $gone++ unless $h;
+        }
+        printf "states %d logged %d missing %d trials_unheard %d\n", $exp, $have, $exp - $have, $gone;
+      }
+      # with the time the logger was stopped: the states it still got that were sent while it was
+      # stopped (its socket buffer: from the last one before the stop up to the largest jump in
+      # simulated time, the utime of hrl-sim'"'"'s states, which the states lost leave)
+      if (@t > 1) {
+        my @st = grep { $_->[1] eq "ROBOT_STATE" } @ev;
+        my $i0 = -1;
+        for my $i (0 .. $#st) { $i0 = $i if $st[$i][0] < $t[1]; }
+        my ($jump, $at) = (0, $#st);
+        for my $i ($i0 + 1 .. $#st) {
+          my $j = $st[$i][4] - $st[$i - 1][4];
+          ($jump, $at) = ($j, $i) if $i > 0 && $j > $jump;
+        }
+        printf "held %d jump_ms %.0f\n", $at - $i0 - 1, $jump / 1000;
       }
     }' "$@"
 }
@@ -189,6 +224,10 @@ if [ $rc -eq 0 ] && [ ${#backs[@]} -eq 3 ]; then
 else
   bad "part 1: run-sim exit $rc with ${#backs[@]} outages done: $(grep -m1 'died first' "$d.out" | cut -c1-200)"
 fi
+# not asserted: lcm-logger is outside the lockstep and drops what it cannot keep up with on a
+# loaded machine (0 and 338 of 24725 states seen), whether or not the network went away
+scan=$(logscan "$d/log.lcm" lost "$d/trials.csv")
+echo "  log (lcm-logger, not part of the lockstep): $(grep '^states' <<<"$scan")"
 if same_as_ref "$d"; then
   ok "part 1: trials.csv and both checkpoints identical to hrl-train's"
 else
@@ -260,6 +299,7 @@ if wait_lines "$d/trials.csv" 4 120 $rs; then
   lg=$(child_of $rs lcm-logger)
   pids+=("$lg")
   n0=$(($(lines "$d/trials.csv") - 1))
+  t_lstop=$(now_us)
   kill -STOP "$lg"
   sleep "$stop_s"
   n1=$(($(lines "$d/trials.csv") - 1))
@@ -269,9 +309,13 @@ if wait_lines "$d/trials.csv" 4 120 $rs; then
   rc=$?
   set -e
   echo "  the stack ran trials $n0 -> $n1 while the logger was stopped; run-sim exit $rc"
-  scan=$(logscan "$d/log.lcm" lost)
+  scan=$(logscan "$d/log.lcm" lost "$d/trials.csv" "$t_lstop")
   sed 's/^/  log: /' <<<"$scan"
-  lost_st=$(sed -n 's/^ROBOT_STATE .* missing \([0-9]*\).*/\1/p' <<<"$scan")
+  lost_st=$(sed -n 's/^states .* missing \([0-9]*\).*/\1/p' <<<"$scan")
+  held=$(sed -n 's/^held \([0-9]*\).*/\1/p' <<<"$scan")
+  if [ -n "$lost_st" ] && [ -n "$held" ] && [ $((held + lost_st)) -gt 0 ]; then
+    echo "  in the ${stop_s} s the stack sent about $((held + lost_st)) ROBOT_STATEs: the stopped logger's socket buffer kept the first $held (about $((held * stop_s * 1000 / (held + lost_st))) ms), $lost_st never reached the log"
+  fi
   [ $rc -eq 0 ] && same_as_ref "$d" && [ "$n1" -gt "$n0" ] &&
     ok "part 3: the stack went on while the logger was stopped and ended identical to hrl-train's" ||
     bad "part 3: the stack was disturbed by the stopped logger (rc $rc, trials $n0 -> $n1)"
