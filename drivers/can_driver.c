@@ -304,8 +304,30 @@ static void on_error_frame(hrl_can_t *d, const struct can_frame *f)
         clear_pending(d);
         d->tx_n = 0; /* nothing reaches the bus now; the motors' own timeouts zero them */
     } else if ((f->can_id & CAN_ERR_RESTARTED) && d->state == ST(BUS_OFF)) {
-        begin_startup(d);
+        /* The controller is back (restart-ms or by hand), which is no operator's confirmation: the
+         * motors are told to leave motor mode and the driver waits in FAULT (cause bus-off) until
+         * CLEAR re-probes them. It used to start up and drive again on its own. Under an e-stop
+         * the start-up itself holds motor mode back (ESTOP once every device answered). */
+        if (d->estop) {
+            begin_startup(d);
+        } else {
+            d->state = ST(FAULT);
+            d->wd = WD(DISABLED);
+            send_all_special(d, HRL_MIT_EXIT);
+            clear_pending(d);
+        }
     }
+}
+
+/* What the probes' answers say about the motors before motor mode is entered (the fault checks of
+ * on_reply do not act during start-up). */
+static int startup_fault(const hrl_can_t *d)
+{
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        if (d->m[j].error != HRL_MIT_ERR_NONE) return HRL_CAN_FAULT_MOTOR_ERROR;
+        if (d->m[j].temp_c > d->c.temp_max_c) return HRL_CAN_FAULT_OVER_TEMP;
+    }
+    return HRL_CAN_FAULT_NONE;
 }
 
 void hrl_can_on_frame(hrl_can_t *d, const struct can_frame *f, int64_t now_us)
@@ -327,9 +349,15 @@ void hrl_can_on_frame(hrl_can_t *d, const struct can_frame *f, int64_t now_us)
     if (d->state == ST(WAIT_DEVICES)) {
         bool all = d->pitch_seen;
         for (int j = 0; j < HRL_CAN_MOTORS; j++) all = all && d->m[j].answered;
+        int cause = all ? startup_fault(d) : HRL_CAN_FAULT_NONE;
         if (all && d->estop) {
             d->state = ST(ESTOP); /* answered, but motor mode waits for CLEAR */
             d->wd = WD(DISABLED);
+        } else if (cause != HRL_CAN_FAULT_NONE) {
+            /* a CLEAR while a motor still reports its fault: no motor mode, the fault again */
+            d->state = ST(FAULT);
+            d->wd = WD(DISABLED);
+            d->fault_cause = (int8_t)cause;
         } else if (all) {
             enter_motor_mode(d);
         }
@@ -345,6 +373,13 @@ static double clamp(double x, double lo, double hi) { return x < lo ? lo : x > h
 int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *c, int64_t now_us)
 {
     clock_to(d, now_us);
+    /* Another stack, a replayed log or a test tool: not even its tick may count against the
+     * servo's commands (it would make the next real one a duplicate), so nothing else is looked at. */
+    if (c->session != d->c.session) {
+        d->rejected++;
+        d->rejected_session++;
+        return 0;
+    }
     /* Fresh means: answers one of the last cmd_window states this driver published, is newer than
      * the last command taken, and belongs to the current trial or a later one. A second publisher
      * answering the same states is a duplicate and loses to the first. */
@@ -363,6 +398,7 @@ int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *c, int64_t now_u
     d->trial = c->trial;
     d->first_cmd_seen = true;
     d->wd = WD(OK);
+    d->step_due = false;
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         if (c->mode == HRL_JOINT_COMMAND_T_MODE_TORQUE)
             send_cmd(d, j, clamp(c->tau[j], -d->c.tau_max, d->c.tau_max), 0.0);
@@ -434,12 +470,14 @@ static void tick(hrl_can_t *d, bool sent)
     if (d->state == ST(RUNNING) && d->wd == WD(OK) && elapsed(d, d->last_cmd_us, zero)) {
         d->wd = WD(ZERO);
         d->safe_since = d->now;
+        d->step_due = true;
     }
     /* before the first command after motor mode, zero torque holds (it also polls the state) */
     bool waiting = d->state == ST(RUNNING) && !d->first_cmd_seen;
     if (!waiting && d->wd == WD(ZERO) && elapsed(d, d->safe_since, damp)) {
         d->wd = WD(DAMP);
         d->safe_since = d->now;
+        d->step_due = true;
     }
     if (d->wd == WD(DAMP) && elapsed(d, d->safe_since, off)) {
         d->wd = WD(DISABLED);
@@ -452,8 +490,14 @@ static void tick(hrl_can_t *d, bool sent)
      * no poll while the last one is unanswered, so a slow robot is not flooded (its silence is the
      * reply timeout's to judge) */
     if (sent || d->sent_this_period) return;
-    for (int j = 0; j < HRL_CAN_MOTORS; j++)
+    /* A new step is not a poll: its frames go out at once, also while a motor has not answered,
+     * else the motors still listening keep the last torque until the reply timeout (found by
+     * tests/integration/fault_can.sh: a silent motor stopped the states, the watchdog went to
+     * zero and sent nothing for 20 periods, then went straight on to damping). */
+    bool due = d->step_due;
+    for (int j = 0; j < HRL_CAN_MOTORS && !due; j++)
         if (d->m[j].pending && !elapsed(d, d->m[j].pending_since, d->c.reply_timeout_periods)) return;
+    d->step_due = false;
     if (d->wd == WD(ZERO)) send_all_zero(d);
     else if (d->wd == WD(DAMP)) send_all_damp(d);
 }

@@ -1,6 +1,7 @@
 /* The driver state machine over the socketpair transport, against the virtual CAN robot with a toy
  * plant: start-up, commands to frames, replies to ROBOT_STATE, the watchdog, e-stop, every fault,
- * the rejection of foreign commands, shutdown, and config checks. */
+ * the rejection of foreign commands (another session, a second publisher, stale), the e-stop taken
+ * from anyone in every state, shutdown, and config checks. */
 #include <check.h>
 #include <linux/can/error.h>
 #include <math.h>
@@ -141,7 +142,8 @@ static hrl_can_status_t status(rig_t *r)
 static int command(rig_t *r, double t0, double t1)
 {
     hrl_joint_command_t c = {.utime = r->now, .tick = r->st.tick, .trial = r->st.trial,
-                             .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {t0, t1}};
+                             .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {t0, t1},
+                             .session = r->c.session};
     int ok = hrl_can_on_command(&r->d, &c, r->now);
     pump(r);
     return ok;
@@ -514,6 +516,36 @@ START_TEST(silent_motor_is_a_fault)
 }
 END_TEST
 
+/* The watchdog's zero step must reach the motors still listening at once, not wait for the one
+ * that stopped answering (it used to send nothing until the reply timeout, then damp). */
+START_TEST(watchdog_zero_reaches_the_listening_motor_while_one_is_silent)
+{
+    start_running(R);
+    run_commanded(R, 10, 3.0, 3.0);
+    ck_assert(fabs(R->v.m[1].cmd.t) > 1.0);
+    R->v.m[0].silent = true;
+    command(R, 3.0, 3.0); /* the last command: the silent motor never answers it, so no new state */
+    int nlog = R->nlog;
+    periods(R, R->c.wd_zero_periods + 1);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_ZERO);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING); /* no fault yet */
+    ck_assert(fabs(R->v.m[1].cmd.t) <= LSB_T(R->c.motor[1].range) && R->v.m[1].cmd.kd == 0);
+    int zero = 0;
+    for (int i = nlog; i < R->nlog; i++) {
+        hrl_mit_cmd_t c;
+        if (hrl_mit_decode_special(R->log[i].data, 8) == HRL_MIT_NONE &&
+            hrl_mit_decode_cmd(&R->c.motor[1].range, R->log[i].data, 8, &c) == 0 &&
+            (int)R->log[i].can_id == R->c.motor[1].id && fabs(c.t) <= LSB_T(R->c.motor[1].range))
+            zero++;
+    }
+    ck_assert_int_eq(zero, 1); /* once: the step, not a poll every period to a silent robot */
+    /* the damp step goes out at its time as well */
+    periods(R, R->c.wd_damp_periods);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_DAMP);
+    ck_assert(R->v.m[1].cmd.kd > 0);
+}
+END_TEST
+
 START_TEST(motor_error_code_is_a_fault)
 {
     start_running(R);
@@ -528,6 +560,35 @@ START_TEST(motor_error_code_is_a_fault)
     ck_assert_double_eq_tol(s.motor_temp[0], R->vp.temp_c, 1.0);
     periods(R, 1);
     ck_assert(fabs(R->v.m[0].cmd.t) <= LSB_T(R->c.motor[0].range));
+}
+END_TEST
+
+/* The operator confirms while the motor still reports its error: the re-probe sees it and the
+ * driver stays in FAULT without entering motor mode (it used to enter it, then fault again). */
+START_TEST(clear_while_a_motor_reports_an_error_stays_in_fault)
+{
+    start_running(R);
+    run_commanded(R, 5, 1.0, 1.0);
+    R->v.m[1].error = HRL_MIT_ERR_OVER_CURRENT;
+    run_commanded(R, 1, 1.0, 1.0);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_CLEAR, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &op, R->now);
+    int nlog = R->nlog;
+    periods(R, 30);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_DISABLED);
+    ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_MOTOR_ERROR);
+    ck_assert_int_eq(status(R).motor_error[1], HRL_MIT_ERR_OVER_CURRENT);
+    for (int i = nlog; i < R->nlog; i++) ck_assert(hrl_mit_decode_special(R->log[i].data, 8) != HRL_MIT_ENTER);
+    ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+    ck_assert_int_eq(command(R, 1.0, 1.0), 0);
+    /* the motor is well again and the operator confirms: running */
+    R->v.m[1].error = HRL_MIT_ERR_NONE;
+    hrl_can_on_operator(&R->d, &op, R->now);
+    for (int i = 0; i < 50 && status(R).state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    ck_assert(R->v.m[0].motor_mode && R->v.m[1].motor_mode);
 }
 END_TEST
 
@@ -585,8 +646,19 @@ START_TEST(error_frames_bus_off_and_restart)
     ck_assert_int_eq(R->d.frames_tx, tx); /* nothing is sent while bus-off */
     /* the motors' own timeout zeroed their commands meanwhile */
     ck_assert(R->v.m[0].cmd.t == 0.0 && R->v.timeouts >= 1);
+    /* the controller's restart is not the operator's confirmation: motors out of motor mode, FAULT */
+    int nlog = R->nlog;
     inject(R, CAN_ERR_FLAG | CAN_ERR_RESTARTED, 8, NULL);
-    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_WAIT_DEVICES);
+    periods(R, 50);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_DISABLED);
+    ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_BUS_OFF);
+    ck_assert_int_eq(R->nlog - nlog, HRL_CAN_MOTORS);
+    for (int i = nlog; i < R->nlog; i++) ck_assert(hrl_mit_decode_special(R->log[i].data, 8) == HRL_MIT_EXIT);
+    ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+    ck_assert_int_eq(command(R, 1.0, 1.0), 0);
+    hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_CLEAR, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &op, R->now);
     for (int i = 0; i < 50 && status(R).state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
     ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
     ck_assert_int_eq(status(R).bus_off_count, 1);
@@ -722,6 +794,121 @@ START_TEST(pitch_without_rate_signal_is_differentiated)
 }
 END_TEST
 
+/* ---- the session token and the e-stop ------------------------------------------------------------ */
+
+START_TEST(session_other_commands_never_reach_a_motor)
+{
+    R->c.session = 0x1234567890abcdefLL;
+    start_running(R);
+    run_commanded(R, 10, 1.0, 1.0);
+    /* a replayed or second stack's command: current tick and trial, valid, only the session wrong */
+    hrl_joint_command_t f = {.tick = R->st.tick, .trial = R->st.trial,
+                             .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {20.0, -20.0}};
+    const int64_t others[] = {0, 1, 0x1234567890abcdeeLL, -0x1234567890abcdefLL, INT64_MAX};
+    for (unsigned i = 0; i < sizeof others / sizeof others[0]; i++) {
+        f.session = others[i];
+        ck_assert_int_eq(hrl_can_on_command(&R->d, &f, R->now), 0);
+    }
+    pump(R);
+    ck_assert_double_eq_tol(R->v.m[0].cmd.t, 1.0, LSB_T(R->c.motor[0].range));
+    ck_assert_int_eq(R->d.rejected_session, 5);
+    ck_assert_int_eq(status(R).rejected, 5);
+    /* it did not take the tick: the real command of that same state still goes out */
+    ck_assert_int_eq(command(R, 2.0, 2.0), 1);
+    ck_assert_double_eq_tol(R->v.m[0].cmd.t, 2.0, LSB_T(R->c.motor[0].range));
+    periods(R, 1);
+    /* a replay alone, every period, feeds no watchdog and reaches no motor */
+    f.session = 0;
+    double worst = 0.0;
+    for (int i = 0; i < R->c.wd_zero_periods + R->c.wd_damp_periods + 20; i++) {
+        f.tick = R->st.tick;
+        ck_assert_int_eq(hrl_can_on_command(&R->d, &f, R->now), 0);
+        periods(R, 1);
+        if (i >= R->c.wd_zero_periods) worst = fmax(worst, fabs(R->v.m[0].cmd.t));
+    }
+    ck_assert(worst <= LSB_T(R->c.motor[0].range));
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_DAMP);
+    ck_assert_int_eq(R->d.rejected_session, 5 + R->c.wd_zero_periods + R->c.wd_damp_periods + 20);
+    /* and the stack's own command takes over again at once */
+    ck_assert_int_eq(command(R, 3.0, 3.0), 1);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_OK);
+}
+END_TEST
+
+START_TEST(session_default_zero_obeys_only_zero)
+{
+    ck_assert_int_eq(R->c.session, 0);
+    start_running(R);
+    run_commanded(R, 3, 1.0, 1.0);
+    hrl_joint_command_t f = {.tick = R->st.tick, .trial = R->st.trial,
+                             .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {5.0, 5.0},
+                             .session = 42};
+    ck_assert_int_eq(hrl_can_on_command(&R->d, &f, R->now), 0);
+    f.session = 0;
+    ck_assert_int_eq(hrl_can_on_command(&R->d, &f, R->now), 1);
+    ck_assert_int_eq(R->d.rejected_session, 1);
+}
+END_TEST
+
+static void estop_from_stranger(rig_t *r)
+{
+    hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_ESTOP, .seq = -7, .origin = (char *)"elsewhere:1"};
+    hrl_can_on_operator(&r->d, &op, r->now);
+    pump(r);
+}
+
+START_TEST(estop_from_anyone_in_every_state)
+{
+    R->c.session = 99;
+    /* running: straight to zero, and the stack's own session cannot command past it */
+    start_running(R);
+    run_commanded(R, 5, 6.0, 6.0);
+    estop_from_stranger(R);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_ESTOP);
+    ck_assert(fabs(R->v.m[0].cmd.t) <= LSB_T(R->c.motor[0].range));
+    for (int i = 0; i < 20; i++) {
+        ck_assert_int_eq(command(R, 6.0, 6.0), 0);
+        periods(R, 1);
+        ck_assert(fabs(R->v.m[0].cmd.t) <= LSB_T(R->c.motor[0].range));
+    }
+    /* a fault: the flag latches; CLEAR must come before motor mode again */
+    hrl_operator_t clr = {.command = HRL_OPERATOR_T_CMD_CLEAR, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &clr, R->now);
+    periods(R, 2);
+    ck_assert_int_eq(command(R, 1.0, 1.0), 1);
+    R->v.m[1].silent = true;
+    for (int i = 0; i < 100 && status(R).state == HRL_CAN_STATUS_T_STATE_RUNNING; i++) {
+        command(R, 1.0, 1.0);
+        periods(R, 1);
+    }
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    estop_from_stranger(R);
+    ck_assert(R->d.estop);
+    R->v.m[1].silent = false;
+    /* RESUME or START from anyone does not lift it */
+    hrl_operator_t res = {.command = HRL_OPERATOR_T_CMD_RESUME, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &res, R->now);
+    res.command = HRL_OPERATOR_T_CMD_START;
+    hrl_can_on_operator(&R->d, &res, R->now);
+    ck_assert(R->d.estop);
+    ck_assert_int_eq(command(R, 6.0, 6.0), 0);
+    /* bus-off: taken too, and after the controller's restart the devices answer but motor mode waits */
+    hrl_can_on_operator(&R->d, &clr, R->now);
+    for (int i = 0; i < 50 && status(R).state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    inject(R, CAN_ERR_FLAG | CAN_ERR_BUSOFF, 8, NULL);
+    estop_from_stranger(R);
+    inject(R, CAN_ERR_FLAG | CAN_ERR_RESTARTED, 8, NULL);
+    periods(R, 3 * R->c.probe_periods);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_ESTOP);
+    ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+    ck_assert_int_eq(command(R, 6.0, 6.0), 0);
+    hrl_can_on_operator(&R->d, &clr, R->now);
+    pump(R);
+    ck_assert(R->v.m[0].motor_mode && R->v.m[1].motor_mode);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_driver");
@@ -735,10 +922,13 @@ int main(void)
         T(watchdog_recovers_on_a_fresh_command), T(late_ticks_do_not_shorten_timeouts),
         T(estop_goes_straight_to_zero),
         T(estop_during_startup_holds_motor_mode), T(silent_motor_is_a_fault),
-        T(motor_error_code_is_a_fault), T(over_temperature_is_a_fault),
+        T(watchdog_zero_reaches_the_listening_motor_while_one_is_silent),
+        T(motor_error_code_is_a_fault),
+        T(clear_while_a_motor_reports_an_error_stays_in_fault), T(over_temperature_is_a_fault),
         T(pitch_sensor_loss_is_a_fault), T(error_frames_bus_off_and_restart), T(bad_frames_counted),
         T(random_frames_crash_nothing), T(shutdown_zero_then_exit), T(config_reads_and_checks),
-        T(pitch_without_rate_signal_is_differentiated),
+        T(pitch_without_rate_signal_is_differentiated), T(session_other_commands_never_reach_a_motor),
+        T(session_default_zero_obeys_only_zero), T(estop_from_anyone_in_every_state),
 #undef T
     };
     for (size_t i = 0; i < sizeof tests / sizeof tests[0]; i++) {
