@@ -26,13 +26,15 @@ rig="--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=
 # TCG emulates the CPU some ten times slower than the host: the whole stack runs a 4 ms period here
 # (the sim still steps 1 ms per bus cycle), the watchdog's disable step shortened to fit the test
 period=$(arg hrl_period_us); period=${period:-4000}
-# and an emulated process may stall for tens of ms: the silence that makes a fault is 400 ms here
-canset="--set can.period_us=$period --set can.wd_disable_periods=250 --set can.reply_timeout_periods=100"
-canset="$canset --set pitch.timeout_periods=100"
+# and an emulated process may stall for hundreds of ms on a loaded host (0.2-0.5 s seen while the
+# other core ran the paper's experiments): the silence that makes a fault is 1 s here, not what the
+# test measures (the watchdog's zero/damp/disable steps are)
+canset="--set can.period_us=$period --set can.wd_disable_periods=250 --set can.reply_timeout_periods=250"
+canset="$canset --set pitch.timeout_periods=250"
 servoset="--set servo.period_us=$period --set servo.max_state_age_us=$((5 * period))"
 candump -L any >/out/candump.log 2>/out/candump.err &
 cd_pid=$!
-hrl-vrobot -c config/vrobot.ini -i vxcan0 $rig --set vrobot.can_timeout_us=$((10 * period)) -v 2>/out/vrobot.err &
+hrl-vrobot -c config/vrobot.ini -i vxcan0 $rig --set vrobot.can_timeout_us=$((25 * period)) -v 2>/out/vrobot.err &
 vr_pid=$!
 lcm-logger -q /out/session.lcm 2>/out/logger.err &
 lg_pid=$!
