@@ -13,7 +13,8 @@ cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 
 trap cleanup EXIT
 bus="unix:$tmp/bus.sock"
 # the shank welded upright without ground: a robot on a stand, so the posture is the servo's to hold
-rig=(--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=false)
+# the supine reading on the stand: the postures and figures below were set for its gravity torques
+rig=(--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=false --set robot.hip_sign=1)
 
 build/bin/hrl-vrobot -c config/vrobot.ini -i "$bus" "${rig[@]}" --truth VROBOT_TRUTH -v 2>"$tmp/vrobot.err" &
 vr=$!; pids+=($vr)

@@ -23,7 +23,8 @@ wait_for() { for _ in $(seq 100); do [ -e "$1" ] && return 0; sleep 0.1; done; e
 # stack's own 5 frames a period (a real bus would have room for only ~4300 foreign ones then).
 FLOOD=${HRL_FLOOD_RATE:-9000}
 # the robot on a stand (shank welded upright, no ground): the posture is the servo's to hold
-rig=(--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=false)
+# the supine reading on the stand: the postures and figures below were set for its gravity torques
+rig=(--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=false --set robot.hip_sign=1)
 # a shared 2-core machine stalls a process for 100 ms and more at times (a soak beside it): silence
 # means 250 ms here (20 and 50 periods by default); the disable step is 300 periods (1000 by default)
 # to keep the test short

@@ -108,7 +108,8 @@ for c in learner planner; do cmp -s "$work/new/checkpoints/$c.ckpt" "$work/ref/c
 
 # ---- 3. the CAN path: a replayed session against hrl-can ------------------------------------------
 echo "3. the CAN path: hrl-vrobot <-> hrl-can, a recorded session's JOINT_COMMANDs replayed"
-rig=(--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=false)
+# the supine reading on the stand: the postures and figures below were set for its gravity torques
+rig=(--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=false --set robot.hip_sign=1)
 # The replay's ticks must land in the driver's command window for the control case to show
 # anything: a fresh driver counts its ticks from 0 at the recording's 1 kHz, but how far the two
 # are apart depends on start-up times, so with the default window of 5 they line up only by chance

@@ -22,7 +22,8 @@ ip-full link set vxcan1 up
 say "kernel $(uname -r); interfaces: $(ls /sys/class/net | tr '\n' ' ')"
 
 cd /hrl
-rig="--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=false"
+# the supine reading on the stand: the posture and figures were set for its gravity torques
+rig="--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=false --set robot.hip_sign=1"
 # TCG emulates the CPU some ten times slower than the host: the whole stack runs a 4 ms period here
 # (the sim still steps 1 ms per bus cycle), the watchdog's disable step shortened to fit the test
 period=$(arg hrl_period_us); period=${period:-4000}
