@@ -125,9 +125,10 @@ bench: all $(BENCH_FILES)
 	@for b in $(BENCH_FILES); do echo "== $$b"; $$b || exit 1; done
 	@for s in $(BENCH_SCRIPTS); do echo "== $$s"; scripts/netns-run.sh $$s || exit 1; done
 
-# make run: the paper's Section 3.1 over the whole LCM stack, stopped at 10 stand-ups or RUN_TRIALS
-# trials (the stack runs ~3-4x real time here: RUN_TRIALS=1000, the paper's full run, takes ~40 min).
-RUN_TRIALS ?= 100
+# make run: the paper's Section 3.1 (config/experiments/3.1-two-joint.ini) over the whole LCM stack,
+# stopped at 10 stand-ups or RUN_TRIALS trials. Seed 1 stands up for the 10th time at trial 696
+# (docs/standup.md: 2 of 10 seeds do within 1000 trials); the stack runs ~3-4x real time here.
+RUN_TRIALS ?= 1000
 RUN_SEED ?= 1
 run:
 	@scripts/install-deps.sh

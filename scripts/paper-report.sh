@@ -344,12 +344,19 @@ if [ "$alls" = 0 ]; then
     echo "No run of any experiment made a single successful stand-up, so every experiment misses the"
     echo "paper's success rate (3.4 aside, where the paper has none either) and none of its findings"
     echo "can be tested yet (UNDECIDED above): the learning"
-    echo "does not work on this model (why: docs/investigation-standup.md). The tables still show what"
+    echo "does not work (why: docs/standup.md, docs/investigation-standup.md). The tables still show what"
     echo "the runs reached (the sub-goals by theta_m), which is where the learning stops."
 else
     echo "Where ours meets or misses the paper, experiment by experiment: the bar table above;"
     echo "the findings table says which of the paper's conclusions the data supports."
 fi
+echo
+echo "The robot model is ours where the paper is silent, and it decides whether the stand-up can be"
+echo "learnt at all: the robot lies face down (\`hip_sign = -1\`) on a foot 0.20 m long centred at the"
+echo "ankle and starts from its rest state there (docs/standup.md: with a 0.03 m heel the pike it stands"
+echo "up through cannot unfold). Learning parameters: 3.1-two-joint uses alpha_a = alpha_c = 0.1 and"
+echo "sigma1 = 1.0 (paper 0.02 and 0.5), the one-joint experiments alpha 0.1 (config/experiments/ours.ini);"
+echo "3.1-paper keeps the printed values beside them."
 echo
 echo "Deviations from the paper as printed, always in force (docs/learning.md): \`[upper] no_revisit = true\`"
 echo "(the upper level never chooses a cell it has visited in the trial: with the paper's free choice it"
