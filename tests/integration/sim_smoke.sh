@@ -12,7 +12,9 @@ trap 'kill $probe $sim 2>/dev/null || true; rm -rf "$out"' EXIT
 "$B/tests/sim_probe" >"$out/probe.log" 2>&1 &
 probe=$!
 for _ in $(seq 50); do grep -q ready "$out/probe.log" && break; sleep 0.1; done
-"$B/bin/hrl-sim" --start >"$out/sim.log" 2>&1 &
+# the supine reading, whose lying start (90, 0, 0) rests on every link: sim_probe checks that state
+"$B/bin/hrl-sim" --start --set robot.hip_sign=1 --set robot.foot_heel=0.03 --set robot.lying_deg=90,0,0 \
+  >"$out/sim.log" 2>&1 &
 sim=$!
 
 prc=0; wait $probe || prc=$?
