@@ -40,7 +40,9 @@ no_tmp "$work/disk/run/checkpoints" && ok "hrl-train: no temporary checkpoint fi
 loads "$work/ck1" && ok "hrl-train: the last good checkpoints load ($(stat -c %s "$work/ck1/learner.ckpt") + $(stat -c %s "$work/ck1/planner.ckpt") bytes)" \
   || bad "hrl-train: the checkpoints left do not load: $(tail -n 1 "$work/loads.out")"
 
-# 2. hrl-train with its log: the log fills the disk first
+# 2. hrl-train with its log: the log fills most of the disk; which write meets the full disk
+# first, the log's or a checkpoint's, depends on the bytes (it changed when JOINT_COMMAND grew by
+# its session field), so either must end the run with a clear error naming its file
 fresh 256k
 set +e
 "$BIN/hrl-train" -q -s "$seed" -o "$work/disk/run" --set run.max_trials=400 >"$work/t2.out" 2>&1
@@ -48,7 +50,7 @@ rc=$?
 set -e
 msg=$(tr "\n" " " <"$work/t2.out")
 echo "  hrl-train with log.lcm, 256 kB: exit $rc: $msg"
-[ $rc -ne 0 ] && grep -q "log.lcm: write failed: No space left on device" <<<"$msg" && ok "hrl-train: log on a full disk ends the run with exit $rc and a clear error" \
+[ $rc -ne 0 ] && grep -Eq "(log\.lcm|learner\.ckpt|planner\.ckpt): write failed: No space left on device" <<<"$msg" && ok "hrl-train: log on a full disk ends the run with exit $rc and a clear error" \
   || bad "hrl-train with a log on a full disk: exit $rc, message '$msg'"
 if [ -f "$work/disk/run/checkpoints/learner.ckpt" ]; then
   cp -r "$work/disk/run/checkpoints" "$work/ck2"
