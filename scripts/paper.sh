@@ -83,7 +83,7 @@ EXPERIMENTS="
 3.2-d25|3.2-one-joint-d25.ini ours.ini|scratch
 3.2-d30|3.2-one-joint-d30.ini ours.ini|scratch
 3.2-d50|3.2-one-joint-d50.ini ours.ini|scratch
-3.3-plain|3.3-plain.ini ours.ini|scratch
+3.3-plain|3.3-plain.ini ours-plain.ini|scratch
 3.4-no-rsub|3.4-no-rsub.ini ours.ini|scratch
 4-scratch|hardware-model.ini 4-hardware.ini|scratch
 4-transfer|hardware-model.ini 4-hardware.ini|3.1-two-joint
