@@ -133,7 +133,8 @@ RUN_SEED ?= 1
 run:
 	@scripts/install-deps.sh
 	@$(MAKE) --no-print-directory all
-	scripts/netns-run.sh scripts/run-sim.sh -s $(RUN_SEED) --set run.max_trials=$(RUN_TRIALS)
+	scripts/netns-run.sh scripts/run-sim.sh -c config/experiments/3.1-two-joint.ini -s $(RUN_SEED) \
+	  --set run.max_trials=$(RUN_TRIALS)
 
 install: bins $(JAR)
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/hrl/config $(DESTDIR)$(PREFIX)/share/java

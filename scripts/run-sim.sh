@@ -7,7 +7,9 @@
 #
 # Usage: scripts/run-sim.sh [-c FILE] [-s SEED] [-o DIR] [--set SEC.KEY=VAL ...] [--resume CKPT_DIR]
 #                           [--no-log] [--no-report]
-#   -c FILE     experiment config (default: the paper's Section 3.1, config/experiments/3.1-two-joint.ini)
+#   -c FILE     experiment config (default: none, the built-in defaults, as hrl-train without -c:
+#               the paper's Section 3.1 with its printed parameters; make run passes
+#               config/experiments/3.1-two-joint.ini)
 #   -s SEED     random seed (default 1)
 #   -o DIR      run folder (default runs/sim-YYYYmmdd-HHMMSS)
 #   --resume D  continue learning from the checkpoints folder D (the newest learner/planner pair)
@@ -40,7 +42,6 @@ while [ $# -gt 0 ]; do
     *) echo "run-sim: unknown argument '$1' (see -h)" >&2; exit 1 ;;
   esac
 done
-[ -z "$cfg" ] && [ -f "$here/config/experiments/3.1-two-joint.ini" ] && cfg=$here/config/experiments/3.1-two-joint.ini
 [ -z "$out" ] && out=$here/runs/sim-$(date +%Y%m%d-%H%M%S)
 for p in hrl-sim hrl-servo hrl-learner hrl-planner; do
   [ -x "$BIN/$p" ] || { echo "run-sim: $BIN/$p is missing: run make first" >&2; exit 1; }
