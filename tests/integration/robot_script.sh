@@ -217,7 +217,8 @@ set -m # the script in its own process group, so that SIGINT is not ignored in i
 env PATH="$FPATH" BIN="$T/bin" HRL_ROBOT_SKIP_CAN_CHECK=1 "$S" -i can0 --resume "$T/sim" -o "$T/run2" >"$T/run2.out" 2>"$T/run2.err" &
 SPID=$!
 set +m
-for _ in $(seq 50); do [ "$(grep -c . "$T/args")" -ge 5 ] && break; sleep 0.1; done
+# all five started (the logger last): up to 30 s, a loaded machine has taken more than 5
+for _ in $(seq 300); do [ "$(grep -c . "$T/args")" -ge 5 ] && break; sleep 0.1; done
 sleep 0.3
 kill -INT "$SPID"
 set +e; wait "$SPID"; rc=$?; set -e
