@@ -214,7 +214,9 @@ fi
 # Ctrl-C: nobody dies; SIGINT to the script stops all, servo first, and it exits 130
 : >"$T/dies"; : >"$T/order"; : >"$T/args"
 set -m # the script in its own process group, so that SIGINT is not ignored in it (env execs it)
-env PATH="$FPATH" BIN="$T/bin" HRL_ROBOT_SKIP_CAN_CHECK=1 "$S" -i can0 --resume "$T/sim" -o "$T/run2" >"$T/run2.out" 2>"$T/run2.err" &
+# --default-signal: a test started from a background job inherits SIGINT ignored, which bash
+# cannot trap; the operator's Ctrl-C comes to a script that has it
+env --default-signal=INT PATH="$FPATH" BIN="$T/bin" HRL_ROBOT_SKIP_CAN_CHECK=1 "$S" -i can0 --resume "$T/sim" -o "$T/run2" >"$T/run2.out" 2>"$T/run2.err" &
 SPID=$!
 set +m
 # all five started (the logger last): up to 30 s, a loaded machine has taken more than 5
