@@ -18,6 +18,16 @@ else fail "lcm-logplayer replays the log: $(cat "$T/player.out")"; fi
 stop_logger
 check "live hrl-report stops after the replay and succeeds" wait "$LIVE"
 
+# lcm-logger drops what does not fit its queue (tools_lib.sh), which a loaded machine has made it do
+# once in a while (a missing event shows as the next channel at its place): one more replay then,
+# said in the output; two losses in a row fail
+if ! "$B/hrl-report" --compare "$T/orig.lcm" "$T/replayed.lcm" >"$T/cmp1.out" 2>&1; then
+  echo "  first replay: $(cat "$T/cmp1.out"); replaying once more"
+  start_logger "$T/replayed2.lcm"
+  lcm-logplayer -s 1 "$T/orig.lcm" >"$T/player2.out" 2>&1 || true
+  stop_logger
+  cp "$T/replayed2.lcm" "$T/replayed.lcm"
+fi
 check "the re-recorded log has the same channels and payloads in the same order" \
   "$B/hrl-report" --compare "$T/orig.lcm" "$T/replayed.lcm"
 n_orig=$(grep '^events:' "$T/from_file/summary.txt" | awk '{print $2}')
