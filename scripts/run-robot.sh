@@ -47,26 +47,12 @@ while [ $# -gt 0 ]; do
     *) die "unknown argument '$1' (see -h)" ;;
   esac
 done
-for s in "${sets[@]}"; do
-  [[ $s =~ ^[A-Za-z0-9_]+\.[A-Za-z0-9_]+=.*$ ]] || die "--set '$s': expected SEC.KEY=VALUE"
-  if [[ $s =~ ^(servo|sim|can)\.session= ]]; then die "--set '$s': the session is the script's to choose (HRL_SESSION=N)"; fi
-done
-# One random token per start, given to hrl-servo and hrl-can only: a replayed log, a second stack
-# or a test tool on the robot's network cannot drive the motors. 63 bits, never 0 (none).
-session=${HRL_SESSION:-}
-if [ -z "$session" ]; then
-  for _ in 1 2 3; do
-    r=$(od -An -N8 -td8 /dev/urandom | tr -d ' ') && [[ $r =~ ^-?[0-9]+$ ]] || die "cannot read /dev/urandom"
-    session=$((r & 0x7fffffffffffffff))
-    [ "$session" -gt 0 ] && break
-  done
-  [ "$session" -gt 0 ] || die "cannot draw a session token"
-fi
-[[ $session =~ ^[0-9]+$ ]] || die "HRL_SESSION='$session': expected a number 0..9223372036854775807"
 
 # ---- config: read as inih does; this script's own [rt] <proc>_priority/_cpu keys
 # shellcheck source=scripts/lib/stack-config.sh
 . "$here/scripts/lib/stack-config.sh"
+check_sets
+draw_session
 
 # ---- checks: every problem found is listed, one line each, before giving up
 problems=()

@@ -56,24 +56,10 @@ out=$(cd "$out" && pwd)
 url=${LCM_URL:-udpm://239.255.76.67:7667?ttl=0}
 
 die() { echo "run-sim: $*" >&2; exit 1; }
-for s in "${sets[@]}"; do
-  [[ $s =~ ^[A-Za-z0-9_]+\.[A-Za-z0-9_]+=.*$ ]] || die "--set '$s': expected SEC.KEY=VALUE"
-  if [[ $s =~ ^(servo|sim|can)\.session= ]]; then die "--set '$s': the session is the script's to choose (HRL_SESSION=N)"; fi
-done
-# One random token per start, so that a replayed log of an earlier run, a second stack or a test
-# tool on the same group cannot step this sim: 63 bits, never 0 (0 means none configured).
-session=${HRL_SESSION:-}
-if [ -z "$session" ]; then
-  for _ in 1 2 3; do
-    r=$(od -An -N8 -td8 /dev/urandom | tr -d ' ') && [[ $r =~ ^-?[0-9]+$ ]] || die "cannot read /dev/urandom"
-    session=$((r & 0x7fffffffffffffff))
-    [ "$session" -gt 0 ] && break
-  done
-  [ "$session" -gt 0 ] || die "cannot draw a session token"
-fi
-[[ $session =~ ^[0-9]+$ ]] || die "HRL_SESSION='$session': expected a number 0..9223372036854775807"
 # shellcheck source=scripts/lib/stack-config.sh
 . "$here/scripts/lib/stack-config.sh"
+check_sets
+draw_session
 cfg_lines=""
 script_lines=""
 if [ -n "$cfg" ]; then

@@ -4,6 +4,29 @@
 # file itself (or --set) and left out of the copy the processes get (write_stack_cfg).
 # Expects: die(), the array sets (SEC.KEY=VALUE), and sets cfg_lines/script_lines itself.
 # shellcheck shell=bash
+check_sets() { # each --set is SEC.KEY=VALUE and none is a session key (the script chooses it)
+  local s
+  for s in "${sets[@]}"; do
+    [[ $s =~ ^[A-Za-z0-9_]+\.[A-Za-z0-9_]+=.*$ ]] || die "--set '$s': expected SEC.KEY=VALUE"
+    if [[ $s =~ ^(servo|sim|can)\.session= ]]; then die "--set '$s': the session is the script's to choose (HRL_SESSION=N)"; fi
+  done
+}
+# One random token per start, given to hrl-servo and to hrl-sim or hrl-can only, so that a replayed
+# log of an earlier run, a second stack or a test tool on the same group cannot drive this plant:
+# 63 bits, never 0 (0 means none configured); HRL_SESSION=N chooses it. Sets session.
+draw_session() {
+  local r
+  session=${HRL_SESSION:-}
+  if [ -z "$session" ]; then
+    for _ in 1 2 3; do
+      r=$(od -An -N8 -td8 /dev/urandom | tr -d ' ') && [[ $r =~ ^-?[0-9]+$ ]] || die "cannot read /dev/urandom"
+      session=$((r & 0x7fffffffffffffff))
+      [ "$session" -gt 0 ] && break
+    done
+    [ "$session" -gt 0 ] || die "cannot draw a session token"
+  fi
+  [[ $session =~ ^[0-9]+$ ]] || die "HRL_SESSION='$session': expected a number 0..9223372036854775807"
+}
 flatten() { # flatten FILE DEPTH: "sec<TAB>key<TAB>value" lines in reading order
   local f=$1 depth=$2 dir sec key val
   [ "$depth" -le 8 ] || die "$f: includes nested too deep"
