@@ -228,7 +228,8 @@ static size_t save_to(hrl_learner_t *l, char **buf)
     return n;
 }
 
-START_TEST(learner_checkpoint_round_trip)
+/* Trial 1, one module towards (60, -100, 0) for 0.5 s of folding states: something learnt. */
+static void learn_half_a_second(void)
 {
     start(1);
     const double goal[3] = {60, -100, 0};
@@ -237,6 +238,11 @@ START_TEST(learner_checkpoint_round_trip)
         hrl_robot_state_t s = state(1, tick, 90, -0.1 * tick, 0);
         hrl_learner_on_state(&ln, &s, &lo);
     }
+}
+
+START_TEST(learner_checkpoint_round_trip)
+{
+    learn_half_a_second();
     char *a, *b;
     size_t na = save_to(&ln, &a);
     hrl_learner_t other;
@@ -263,13 +269,7 @@ END_TEST
 
 START_TEST(learner_transfer_keeps_what_was_learned_takes_new_rates)
 {
-    start(1);
-    const double goal[3] = {60, -100, 0};
-    subgoal(1, 0, 6, goal, 0);
-    for (int64_t tick = 0; tick <= 500; tick += 10) {
-        hrl_robot_state_t s = state(1, tick, 90, -0.1 * tick, 0);
-        hrl_learner_on_state(&ln, &s, &lo);
-    }
+    learn_half_a_second();
     char *a;
     size_t na = save_to(&ln, &a);
     double x[6] = {1.5, -0.5, 0.1, 0.2, -0.3, 0.0}, f0[2], f1[2];
