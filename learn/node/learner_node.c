@@ -20,6 +20,8 @@ int hrl_trial_params_from_config(hrl_trial_params_t *p, hrl_cfg_t *cfg)
     p->fall_detect = hrl_cfg_choice(cfg, "trial", "fall_detect", falls, HRL_FALL_KINEMATIC);
     p->h_ground = hrl_cfg_double(cfg, "trial", "h_ground_m", 0.05, 0.0, 1.0);
     p->h_leave = hrl_cfg_double(cfg, "trial", "h_leave_m", 0.10, 0.0, 1.0);
+    static const char *const fall_by[] = {"head_or_hip", "head", NULL};
+    p->fall_by = hrl_cfg_choice(cfg, "trial", "fall_by", fall_by, HRL_FALL_BY_HEAD_OR_HIP);
     p->plain_time = hrl_cfg_double(cfg, "trial", "plain_time_s", 6.0, 0.1, 100.0);
     p->plain_reach = hrl_cfg_deg(cfg, "trial", "plain_reach_deg", 10.0, 0.1, 90.0);
     p->status_every = (int)hrl_cfg_int(cfg, "trial", "status_every", 10, 1, 100000);
@@ -225,6 +227,7 @@ static void observe(hrl_learner_t *ln, const hrl_robot_state_t *st, hrl_learner_
         ln->head_left |= head_h > tp->h_leave;
         ln->hip_left |= hip_h > tp->h_leave;
     }
+    if (tp->fall_by == HRL_FALL_BY_HEAD) ln->hip_left = 0;
     int fell = (ln->head_left && head_down) || (ln->hip_left && hip_down) ||
                (ln->holding && fabs(X[0]) > tp->upright_theta_m);
 

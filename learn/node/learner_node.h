@@ -21,6 +21,7 @@
 
 enum { HRL_VARIANT_TWO_JOINT = 0, HRL_VARIANT_ONE_JOINT = 1, HRL_VARIANT_PLAIN = 2 };
 enum { HRL_FALL_KINEMATIC = 0, HRL_FALL_CONTACT = 1 };
+enum { HRL_FALL_BY_HEAD_OR_HIP = 0, HRL_FALL_BY_HEAD = 1 };
 
 /* [run] and [trial] (both read whole by the learner and the planner): what a trial is, shared by the learner and the planner. */
 typedef struct {
@@ -33,6 +34,8 @@ typedef struct {
     int fall_detect;        /* HRL_FALL_*: heights from the kinematics (hardware too) or sim contacts */
     double h_ground;        /* m: head or hip below this height touches the ground */
     double h_leave;         /* m: ... and has left it once above this */
+    int fall_by;            /* HRL_FALL_BY_*: [trial] fall_by = head_or_hip (default) | head (the hip
+                               coming down while the head is still on the ground is no fall) */
     double plain_time;      /* s: the plain baseline's time limit per trial */
     double plain_reach;     /* rad: the plain baseline is upright when ||X - goal|| < this */
     int status_every;       /* learner steps between LEARNER_STATUS */

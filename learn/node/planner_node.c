@@ -22,6 +22,8 @@ int hrl_planner_init(hrl_planner_t *pl, hrl_cfg_t *cfg, uint64_t seed)
     for (int i = 0; i < 3; i++) pl->pp.start_theta[i] = s[i] * HRL_DEG;
     pl->pp.wait_operator = hrl_cfg_bool(cfg, "planner", "wait_operator", false);
     pl->pp.no_revisit = hrl_cfg_bool(cfg, "upper", "no_revisit", true);
+    static const char *const moves[] = {"free", "no_backward", "forward", NULL};
+    pl->pp.moves = hrl_cfg_choice(cfg, "upper", "moves", moves, HRL_MOVES_FREE);
     double oc[16];
     pl->pp.n_oracle = hrl_cfg_doubles(cfg, "planner", "oracle", oc, 16, NULL, 0);
     for (int i = 0; i < pl->pp.n_oracle; i++) pl->pp.oracle[i] = (int)oc[i];
@@ -65,6 +67,25 @@ static int choose(hrl_planner_t *pl, int T)
 {
     const unsigned char *forbid = pl->pp.no_revisit ? pl->visited : NULL;
     unsigned char only[256];
+    if (pl->pp.moves != HRL_MOVES_FREE) {
+        /* the cells back toward lying (and with `forward` the level ones, but on the lowest theta_m
+         * row) are forbidden as well; theta_m is the first coordinate. When that leaves nothing,
+         * revisits are allowed again, but never such a move. */
+        double here[3], there[3];
+        int acts[HRL_QL_MAX_ACTIONS], next[HRL_QL_MAX_ACTIONS];
+        int k = hrl_ql_actions(pl->ql, pl->cell, acts, next), left = 0;
+        hrl_ql_posture(pl->ql, pl->cell, here);
+        const double eps = 1e-9;
+        int level_ok = pl->pp.moves == HRL_MOVES_NO_BACKWARD ||
+                       here[0] < hrl_ql_params(pl->ql)->lo[0] + eps;
+        for (int c = 0; c < hrl_ql_cells(pl->ql); c++) {
+            hrl_ql_posture(pl->ql, c, there);
+            only[c] = there[0] > here[0] + eps || (!level_ok && there[0] > here[0] - eps);
+        }
+        for (int i = 0; i < k; i++) left += !only[next[i]] && !(forbid && forbid[next[i]]);
+        for (int c = 0; left > 0 && forbid && c < hrl_ql_cells(pl->ql); c++) only[c] |= forbid[c];
+        forbid = only;
+    }
     if (T < pl->pp.n_oracle) {
         int want = pl->pp.oracle[T];
         for (int c = 0; c < (int)sizeof only; c++) only[c] = c != want;

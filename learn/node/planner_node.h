@@ -16,6 +16,8 @@
 
 #define HRL_PN_MAX_CELLS 64
 
+enum { HRL_MOVES_FREE = 0, HRL_MOVES_NO_BACKWARD = 1, HRL_MOVES_FORWARD = 2 };
+
 typedef struct {
     long max_trials;         /* [run] max_trials: the run stops after this many trials */
     int successes_to_stop;   /* [run] successes: ... or at this many successes (paper: 10) */
@@ -23,6 +25,10 @@ typedef struct {
     int wait_operator;       /* [planner] wait_operator: a trial starts only on OPERATOR START */
     int no_revisit;          /* [upper] no_revisit: never choose a cell already visited in this
                                 trial (a deviation from the paper, docs/learning.md) */
+    int moves;               /* HRL_MOVES_*: [upper] moves = free (the paper) | no_backward (never a
+                                sub-goal with a larger theta_m than the current cell's, i.e. back
+                                toward lying) | forward (theta_m must fall by a step, except on
+                                the lowest theta_m row); deviations, docs/standup.md */
     int n_oracle;            /* [planner] oracle: a diagnostic, not a learner. The first n_oracle */
     int oracle[16];          /* choices of every trial are forced to these cells (when they are
                                 neighbours); Q(lambda) still learns from what happens */

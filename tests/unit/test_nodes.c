@@ -154,6 +154,51 @@ START_TEST(learner_fall_after_leaving_the_ground)
 }
 END_TEST
 
+/* Prone (the default model): the hip rises 0.34 m while the head stays on the ground, then sags back.
+ * A fall with [trial] fall_by = head_or_hip (the default), none with fall_by = head. */
+static int hip_up_and_down_is_a_fall(const char *fall_by)
+{
+    hrl_learner_t l;
+    hrl_cfg_t *c = hrl_cfg_new();
+    if (fall_by) hrl_cfg_set(c, fall_by);
+    ck_assert_int_eq(hrl_learner_init(&l, c, 3), 0);
+    hrl_trial_t t;
+    memset(&t, 0, sizeof t);
+    t.trial = 1;
+    t.phase = HRL_TRIAL_T_PHASE_START;
+    hrl_learner_on_trial(&l, &t, &lo);
+    hrl_subgoal_t sg;
+    memset(&sg, 0, sizeof sg);
+    sg.trial = 1;
+    sg.cell = 26;
+    const double goal[3] = {60 * D, -50 * D, 25 * D};
+    memcpy(sg.posture, goal, sizeof goal);
+    hrl_learner_on_subgoal(&l, &sg, &lo);
+    const double path[3][3] = {{106.9, 8.5, -8.4}, {90, -50, 0}, {106.9, 8.5, -8.4}};
+    int fell = 0;
+    for (int k = 0; k < 3; k++) {
+        hrl_pose_t pose;
+        hrl_robot_state_t s = state(1, 10 * k, path[k][0], path[k][1], path[k][2]);
+        hrl_kin_pose(&l.robot, s.theta, &pose);
+        double ankle = hrl_kin_ankle_height(&l.robot, s.theta);
+        ck_assert_msg(ankle + pose.head[1] < 0.05, "the head stays on the ground (%g m)", ankle + pose.head[1]);
+        if (k == 1) ck_assert_double_gt(ankle + pose.hip[1], 0.3);
+        if (k == 2) ck_assert_double_lt(ankle + pose.hip[1], 0.05);
+        hrl_learner_on_state(&l, &s, &lo);
+        fell |= lo.has_event && lo.event.kind == HRL_LOWER_EVENT_T_KIND_FALL;
+    }
+    hrl_learner_free(&l);
+    hrl_cfg_free(c);
+    return fell;
+}
+
+START_TEST(learner_fall_by_head_ignores_the_hip)
+{
+    ck_assert_int_eq(hip_up_and_down_is_a_fall(NULL), 1);
+    ck_assert_int_eq(hip_up_and_down_is_a_fall("trial.fall_by=head"), 0);
+}
+END_TEST
+
 START_TEST(learner_timeout_at_2_T_plus_1)
 {
     start(1);
@@ -406,6 +451,44 @@ START_TEST(planner_no_revisit_within_a_trial)
 }
 END_TEST
 
+/* Runs `trials` trials of up to 8 sub-goals, each reached at once, and counts the choices that
+ * move theta_m up (back toward lying) and all choices. */
+static void count_backward(int trials, int *back, int *all)
+{
+    *back = *all = 0;
+    hrl_planner_begin(&pl, &po);
+    for (int t = 0; t < trials && po.has_subgoal; t++) {
+        for (int step = 0; step < 8 && po.has_subgoal; step++) {
+            double here[3], there[3];
+            hrl_ql_posture(pl.ql, pl.cell, here);
+            hrl_ql_posture(pl.ql, po.subgoal.cell, there);
+            *back += there[0] > here[0] + 1e-9;
+            (*all)++;
+            if (po.subgoal.cell == hrl_ql_goal_cell(pl.ql)) break;
+            event(HRL_LOWER_EVENT_T_KIND_REACHED, step, 0.1);
+        }
+        event(HRL_LOWER_EVENT_T_KIND_FALL, pl.reached, 0.0);
+    }
+}
+
+START_TEST(planner_no_backward_never_chooses_toward_lying)
+{
+    /* the paper's free choice moves back toward lying now and then; [upper] no_backward never */
+    int back, all;
+    hrl_planner_free(&pl);
+    hrl_cfg_set(cfg, "run.max_trials=100");
+    ck_assert_int_eq(hrl_planner_init(&pl, cfg, 5), 0);
+    count_backward(100, &back, &all);
+    ck_assert_msg(back > 0, "free choice: %d of %d choices backward", back, all);
+    hrl_planner_free(&pl);
+    hrl_cfg_set(cfg, "upper.moves=no_backward");
+    ck_assert_int_eq(hrl_planner_init(&pl, cfg, 5), 0);
+    count_backward(100, &back, &all);
+    ck_assert_int_gt(all, 200);
+    ck_assert_msg(back == 0, "no_backward: %d of %d choices backward", back, all);
+}
+END_TEST
+
 START_TEST(planner_success_and_the_end_of_the_run)
 {
     hrl_planner_begin(&pl, &po);
@@ -491,6 +574,7 @@ int main(void)
     tcase_add_test(l, learner_waits_for_its_subgoal);
     tcase_add_test(l, learner_reached_waits_then_answers_with_the_next_module);
     tcase_add_test(l, learner_fall_after_leaving_the_ground);
+    tcase_add_test(l, learner_fall_by_head_ignores_the_hip);
     tcase_add_test(l, learner_timeout_at_2_T_plus_1);
     tcase_add_test(l, learner_stood_after_holding_the_goal);
     tcase_add_test(l, learner_state_of_next_trial_before_its_start);
@@ -503,6 +587,7 @@ int main(void)
     tcase_add_test(p, planner_reached_updates_Q_and_picks_the_next);
     tcase_add_test(p, planner_oracle_forces_the_first_choices);
     tcase_add_test(p, planner_no_revisit_within_a_trial);
+    tcase_add_test(p, planner_no_backward_never_chooses_toward_lying);
     tcase_add_test(p, planner_success_and_the_end_of_the_run);
     tcase_add_test(p, planner_abort_keeps_numbers_unique_and_does_not_count);
     tcase_add_test(p, planner_checkpoint_round_trip);
