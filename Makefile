@@ -42,10 +42,12 @@ CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null)
 #   BINS += prog          prog_SRCS := main.c  prog_DEPS := libs, highest first   -> $(B)/bin/prog
 #   UNIT_TESTS += t       t_SRCS, t_DEPS (linked with Check)  -> $(B)/tests/t, run by make test
 #   BENCHES += b          b_SRCS, b_DEPS                      -> $(B)/bench/b, run by make bench
+#   DIAGS += d            d_SRCS, d_DEPS                      -> $(B)/diag/d, diagnostics (make diag)
 LIBS :=
 BINS :=
 UNIT_TESTS :=
 BENCHES :=
+DIAGS :=
 INTEGRATION_TESTS :=   # scripts run by make test after the unit tests (in the private network)
 BENCH_SCRIPTS :=       # scripts run by make bench after the bench programs
 
@@ -71,8 +73,9 @@ $(foreach l,$(LIBS),$(eval $(call LIB_RULE,$(l))))
 $(foreach p,$(BINS),$(eval $(call PROG_RULE,$(p),$(B)/bin,)))
 $(foreach t,$(UNIT_TESTS),$(eval $(call PROG_RULE,$(t),$(B)/tests,$(CHECK_LIBS))))
 $(foreach t,$(BENCHES),$(eval $(call PROG_RULE,$(t),$(B)/bench,)))
+$(foreach t,$(DIAGS),$(eval $(call PROG_RULE,$(t),$(B)/diag,)))
 
-ALL_SRCS := $(foreach x,$(LIBS) $(BINS) $(UNIT_TESTS) $(BENCHES),$($(x)_SRCS))
+ALL_SRCS := $(foreach x,$(LIBS) $(BINS) $(UNIT_TESTS) $(BENCHES) $(DIAGS),$($(x)_SRCS))
 ALL_OBJS := $(call obj,$(ALL_SRCS))
 # every object waits for the generated message headers
 $(ALL_OBJS): | $(GEN)/.stamp
@@ -88,12 +91,15 @@ $(B)/obj/%.o: %.cpp
 BIN_FILES   := $(addprefix $(B)/bin/,$(BINS))
 TEST_FILES  := $(addprefix $(B)/tests/,$(UNIT_TESTS))
 BENCH_FILES := $(addprefix $(B)/bench/,$(BENCHES))
+DIAG_FILES  := $(addprefix $(B)/diag/,$(DIAGS))
 
-.PHONY: all bins unit-tests run-unit-tests run-integration-tests test test-unit test-san test-integration bench run \
+.PHONY: all bins diag unit-tests run-unit-tests run-integration-tests test test-unit test-san test-integration bench run \
         clean install deps help paper
-all: bins $(JAR) unit-tests
+all: bins $(JAR) unit-tests diag
 bins: $(BIN_FILES)
 unit-tests: $(TEST_FILES)
+# the investigation's diagnostics (docs/standup.md, docs/investigation-standup.md): built, never run by CI
+diag: $(DIAG_FILES)
 
 deps:
 	scripts/install-deps.sh

@@ -324,8 +324,17 @@ int hrl_report_write_derived(const hrl_report_t *r, const hrl_report_trace_t *ke
     int nframes = opts->frames < 1 ? 1 : opts->frames;
     size_t *idx = calloc((size_t)nframes, sizeof *idx);
     if (!idx) return snprintf(err, cap, "out of memory"), -1;
-    size_t nf = have_trace ? hrl_report_frame_indices(kept, (size_t)nframes, idx) : 0;
-    size_t nsg = kept ? kept->nsg : 0;
+    /* A success holds the upright goal for 2 (T + 1) s after reaching it (the last SUBGOAL, the
+     * goal held): the strip shows the motion up to 0.5 s past that, not the hold. */
+    int64_t until = -1;
+    if (have_trace && kept->result == HRL_TRIAL_T_RESULT_SUCCESS && kept->nsg)
+        until = kept->sg[kept->nsg - 1].tick + 500;
+    size_t nf = have_trace ? hrl_report_frame_indices_until(kept, (size_t)nframes, until, idx) : 0;
+    /* the posture row: each sub-goal once (the goal held after reaching it repeats the goal) */
+    size_t nsg = 0, *gi = kept && kept->nsg ? calloc(kept->nsg, sizeof *gi) : NULL;
+    if (kept && kept->nsg && !gi) return free(idx), snprintf(err, cap, "out of memory"), -1;
+    for (size_t i = 0; kept && i < kept->nsg; i++)
+        if (i == 0 || kept->sg[i].cell != kept->sg[i - 1].cell) gi[nsg++] = i;
     f = out_open(&fs, "standup.dat");
     if (f) {
         /* index 0: bodies, 1: feet, 2: heads; the sub-goal postures follow as 3, 4, 5 */
@@ -336,7 +345,7 @@ int hrl_report_write_derived(const hrl_report_t *r, const hrl_report_trace_t *ke
                     (const char *[]){"body", "foot", "head"}[set % 3]);
             for (size_t i = 0; i < count; i++) {
                 double th[3];
-                if (sub) hrl_kin_theta_from_posture(robot, kept->sg[i].posture, th);
+                if (sub) hrl_kin_theta_from_posture(robot, kept->sg[gi[i]].posture, th);
                 else memcpy(th, kept->s[idx[i]].theta, sizeof th);
                 hrl_report_stick_t st;
                 hrl_report_stick(robot, th, (double)i * dx, &st);
@@ -397,7 +406,7 @@ int hrl_report_write_derived(const hrl_report_t *r, const hrl_report_trace_t *ke
                         kept->s[idx[i]].tick * 1e-3, i * dx + 0.3 * L, L + 0.1);
             for (size_t i = 0; i < nsg; i++)
                 fprintf(f, "set label 'sub-goal %d%s' at %.4f,%.4f center font ',10'\n",
-                        kept->sg[i].step, kept->sg[i].is_final ? " (final)" : "",
+                        kept->sg[gi[i]].step, kept->sg[gi[i]].is_final ? " (final)" : "",
                         i * dx + 0.3 * L, row2 + L + 0.1);
             double xmax = (double)(nf > nsg ? nf : nsg) * dx;
             fprintf(f, "set xrange [%.3f:%.3f]\nset yrange [%.3f:%.3f]\n", -0.25 * L, xmax,
@@ -455,6 +464,7 @@ int hrl_report_write_derived(const hrl_report_t *r, const hrl_report_trace_t *ke
     }
     out_close(&fs, f, "plots.gp");
     free(idx);
+    free(gi);
     if (fs.failed) return -1;
     if (opts->gnuplot && (r->ntrials || have_trace))
         return run_gnuplot(opts->gnuplot, dir, err, cap);

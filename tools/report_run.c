@@ -258,16 +258,24 @@ void hrl_report_stick(const hrl_robot_t *robot, const double theta[3], double x_
 
 size_t hrl_report_frame_indices(const hrl_report_trace_t *t, size_t n, size_t *idx)
 {
+    return hrl_report_frame_indices_until(t, n, -1, idx);
+}
+
+size_t hrl_report_frame_indices_until(const hrl_report_trace_t *t, size_t n, int64_t until_tick,
+                                      size_t *idx)
+{
     if (t->n == 0 || n == 0) return 0;
-    if (n == 1 || t->n == 1) {
-        idx[0] = t->n - 1;
+    size_t last = t->n - 1;
+    while (until_tick >= 0 && last > 0 && t->s[last].tick > until_tick) last--;
+    if (n == 1 || last == 0) {
+        idx[0] = last;
         return 1;
     }
-    int64_t t0 = t->s[0].tick, t1 = t->s[t->n - 1].tick;
+    int64_t t0 = t->s[0].tick, t1 = t->s[last].tick;
     size_t k = 0, j = 0;
     for (size_t i = 0; i < n; i++) {
         int64_t target = t0 + (int64_t)((double)(t1 - t0) * (double)i / (double)(n - 1) + 0.5);
-        while (j + 1 < t->n && t->s[j].tick < target) j++;
+        while (j + 1 <= last && t->s[j].tick < target) j++;
         if (k == 0 || idx[k - 1] != j) idx[k++] = j;
     }
     return k;

@@ -102,5 +102,8 @@ void hrl_report_stick(const hrl_robot_t *robot, const double theta[3], double x_
 /* Indices of n samples evenly spread over the trace's time (first and last included). Returns
  * how many were written (fewer when the trace is short). */
 size_t hrl_report_frame_indices(const hrl_report_trace_t *t, size_t n, size_t *idx);
+/* The same over the samples up to until_tick (the whole trace when until_tick < 0). */
+size_t hrl_report_frame_indices_until(const hrl_report_trace_t *t, size_t n, int64_t until_tick,
+                                      size_t *idx);
 
 #endif

@@ -304,6 +304,13 @@ START_TEST(test_frame_indices)
     ck_assert_uint_eq(idx[0], 0);
     ck_assert_uint_eq(idx[2], 50);
     ck_assert_uint_eq(idx[4], 100);
+    /* up to tick 400: the frames spread over samples 0..40 only */
+    ck_assert_uint_eq(hrl_report_frame_indices_until(&t, 5, 400, idx), 5);
+    ck_assert_uint_eq(idx[0], 0);
+    ck_assert_uint_eq(idx[2], 20);
+    ck_assert_uint_eq(idx[4], 40);
+    ck_assert_uint_eq(hrl_report_frame_indices_until(&t, 5, 5000, idx), 5); /* past the end */
+    ck_assert_uint_eq(idx[4], 100);
     t.n = 2; /* fewer samples than frames: no repeats */
     ck_assert_uint_eq(hrl_report_frame_indices(&t, 5, idx), 2);
 }

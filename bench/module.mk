@@ -1,0 +1,7 @@
+# bench/diag_*.c: diagnostics of the stand-up investigation (docs/investigation-standup.md,
+# docs/feasibility-standup.md, docs/standup.md): the simulator and the servo law alone, no LCM.
+DIAGS += diag_reach diag_feasible
+diag_reach_SRCS := bench/diag_reach.c
+diag_reach_DEPS := control sim common lcmtypes
+diag_feasible_SRCS := bench/diag_feasible.c
+diag_feasible_DEPS := control sim common lcmtypes
