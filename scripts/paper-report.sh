@@ -54,6 +54,7 @@ trap 'rm -rf "$TMP"' EXIT
 # name | title | paper: runs ok | runs | trials to 10th | simulated min | sub-goals
 PAPER="
 3.1-two-joint|3.1 two-joint robot, hierarchical|7|10|749|30|4.3
+3.1-free|3.1 two-joint robot, the paper's free choice of sub-goals and sigma2|7|10|749|30|4.3
 3.1-paper|3.1 two-joint robot, the paper's printed learning parameters|7|10|749|30|4.3
 3.2-d25|3.2 one-joint robot, dtheta1 = 25 deg|9|10|408|19|6.3
 3.2-d30|3.2 one-joint robot, dtheta1 = 30 deg|10|10|375|16|4.5
@@ -354,9 +355,12 @@ echo
 echo "The robot model is ours where the paper is silent, and it decides whether the stand-up can be"
 echo "learnt at all: the robot lies face down (\`hip_sign = -1\`) on a foot 0.20 m long centred at the"
 echo "ankle and starts from its rest state there (docs/standup.md: with a 0.03 m heel the pike it stands"
-echo "up through cannot unfold). Learning parameters: 3.1-two-joint uses alpha_a = alpha_c = 0.1 and"
-echo "sigma1 = 1.0 (paper 0.02 and 0.5), the one-joint experiments alpha 0.1 (config/experiments/ours.ini);"
-echo "3.1-paper keeps the printed values beside them."
+echo "up through cannot unfold). Learning parameters: 3.1-two-joint uses alpha_a = alpha_c = 0.1,"
+echo "sigma1 = 1.0 and sigma2 = 0.2 (paper 0.02, 0.5 and 0.1) and \`[upper] moves = forward\` (theta_m falls"
+echo "a step at every choice, level moves only on the theta_m = 0 row; the paper lets the upper level"
+echo "choose any neighbour); 3.1-free is the same without the last two, 3.1-paper keeps every printed"
+echo "value. The one-joint experiments use alpha 0.1 (config/experiments/ours.ini) and the free choice:"
+echo "their stand-up needs level moves on the lying row. Why each: docs/standup.md."
 echo
 echo "Deviations from the paper as printed, always in force (docs/learning.md): \`[upper] no_revisit = true\`"
 echo "(the upper level never chooses a cell it has visited in the trial: with the paper's free choice it"

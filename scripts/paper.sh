@@ -18,7 +18,7 @@ log.lcm for the seeds of --log-seeds). Phase 1: every experiment learnt from scr
 skipped and OUT/4-transfer/SKIPPED says why). Runs already done (summary.ini) are skipped.
 
 Experiments (config/experiments/):
-  3.1-two-joint  3.1-paper  3.2-d25  3.2-d30  3.2-d50  3.3-plain  3.4-no-rsub  4-scratch  4-transfer
+  3.1-two-joint  3.1-free  3.1-paper  3.2-d25  3.2-d30  3.2-d50  3.3-plain  3.4-no-rsub  4-scratch  4-transfer
 
 Options:
   -o, --out DIR        output folder (default: runs/paper)
@@ -79,6 +79,7 @@ fi
 # name | config files (in order) | what it starts from
 EXPERIMENTS="
 3.1-two-joint|3.1-two-joint.ini|scratch
+3.1-free|3.1-free.ini|scratch
 3.1-paper|3.1-paper.ini|scratch
 3.2-d25|3.2-one-joint-d25.ini ours.ini|scratch
 3.2-d30|3.2-one-joint-d30.ini ours.ini|scratch
