@@ -11,6 +11,8 @@
 #      SOAK_SAMPLE_S   seconds between samples (default 10)
 #      SOAK_FUZZ_S     seconds per fuzz target (default 300, if built)
 #      SOAK_SEED       seed (default 1);  SOAK_OUT  folder kept for the samples (default: a temp dir)
+#      SOAK_SET        extra section.key=value settings for both runs, space-separated, e.g.
+#                      "trial.time_base_s=0.5" (shorter trials: 10,000 of them in about an hour)
 #      BIN             the programs (default build/bin)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -22,6 +24,9 @@ stack_max_s=${SOAK_STACK_MAX_S:-0}
 every=${SOAK_SAMPLE_S:-10}
 fuzz_s=${SOAK_FUZZ_S:-300}
 seed=${SOAK_SEED:-1}
+extra=()
+for kv in ${SOAK_SET:-}; do extra+=(--set "$kv"); done
+[ ${#extra[@]} -eq 0 ] || echo "soak: extra settings: ${SOAK_SET}"
 if [ -n "${SOAK_OUT:-}" ]; then
   work=$SOAK_OUT
   mkdir -p "$work"
@@ -41,7 +46,7 @@ fsize() { stat -c %s "$1" 2>/dev/null || echo 0; }
 if has train; then
   # run.successes=1000000 never stops early: all SOAK_TRIALS trials run (the paper stops at 10 stand-ups)
   "$BIN/hrl-train" -q -s "$seed" -o "$work/train" --no-log --set run.max_trials="$trials" \
-    --set run.successes=1000000 >"$work/train.out" 2>&1 &
+    --set run.successes=1000000 "${extra[@]}" >"$work/train.out" 2>&1 &
   tp=$!
   sleep 2
   r0=$(rss $tp); f0=$(fds $tp); t0=$(date +%s)
@@ -67,7 +72,7 @@ fi
 if has stack; then
   procs=(sim servo learner planner)
   "$here/scripts/run-sim.sh" -s "$seed" -o "$work/stack" --set run.max_trials="$stack_trials" \
-    --set run.successes=1000000 --no-report --no-log >"$work/stack.out" 2>&1 &
+    --set run.successes=1000000 "${extra[@]}" --no-report --no-log >"$work/stack.out" 2>&1 &
   rs=$!
   declare -A p r1 f1 rmax fmax
   for _ in $(seq 100); do
