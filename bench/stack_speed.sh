@@ -3,6 +3,9 @@
 # against the multi-process lockstep stack over LCM (private network), on the same config, seed and
 # number of trials. Prints real-time factors, the stack's messages per second, and the wall time to
 # the 10th success when a run gets there. Figures only. STACK_BENCH_TRIALS (default 60) sets the size.
+# Then the time to the 10th success both ways: Section 3.1 (config/experiments/3.1-two-joint.ini),
+# seed STACK_BENCH_T10_SEED (default 2: 572 trials), up to 1000 trials; STACK_BENCH_T10=0 skips it
+# (the stack takes about 7 min here).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 n=${STACK_BENCH_TRIALS:-60}
@@ -32,3 +35,27 @@ for w in train stack; do
   t10=$(get "$work/$w/summary.ini" trials_to_10th_success)
   if [ -n "$t10" ]; then echo "  $w: 10th success at trial $t10"; else echo "  $w: no 10th success within $n trials"; fi
 done
+
+# ---- the time to the 10th success, both ways --------------------------------------------------
+[ "${STACK_BENCH_T10:-1}" = 1 ] || exit 0
+s10=${STACK_BENCH_T10_SEED:-2}
+cfg="$here/config/experiments/3.1-two-joint.ini"
+t0=$(date +%s.%N)
+"$here/build/bin/hrl-train" -q -c "$cfg" -s "$s10" -o "$work/t10train" --no-log
+t1=$(date +%s.%N)
+"$here/scripts/run-sim.sh" -c "$cfg" -s "$s10" -o "$work/t10stack" --no-report --no-log >"$work/t10stack.out" 2>&1
+t2=$(date +%s.%N)
+echo "time to the 10th success, Section 3.1 (3.1-two-joint.ini), seed $s10:"
+for w in train stack; do
+  d="$work/t10$w"
+  t10=$(get "$d/summary.ini" trials_to_10th_success)
+  if [ "$w" = train ]; then a=$t0 b=$t1; else a=$t1 b=$t2; fi
+  awk -v w="$w" -v t10="${t10:--}" -v tr="$(get "$d/summary.ini" trials)" -v sim="$(get "$d/summary.ini" simulated_s)" \
+      -v a="$a" -v b="$b" 'BEGIN { printf "  %-5s: 10th success at trial %s (%s trials, %.1f simulated min) in %.1f s wall\n",
+      w, t10, tr, sim / 60, b - a }'
+done
+if cmp -s "$work/t10train/trials.csv" "$work/t10stack/trials.csv"; then
+  echo "  the two runs' trials are identical"
+else
+  echo "  the two runs' trials differ (see docs/reliability.md, section 7)"
+fi
