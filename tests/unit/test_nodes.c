@@ -452,10 +452,11 @@ START_TEST(planner_no_revisit_within_a_trial)
 END_TEST
 
 /* Runs `trials` trials of up to 8 sub-goals, each reached at once, and counts the choices that
- * move theta_m up (back toward lying) and all choices. */
+ * move theta_m up (back toward lying), the level ones off the theta_m = 0 row, and all choices. */
+static int level_moves;
 static void count_backward(int trials, int *back, int *all)
 {
-    *back = *all = 0;
+    *back = *all = level_moves = 0;
     hrl_planner_begin(&pl, &po);
     for (int t = 0; t < trials && po.has_subgoal; t++) {
         for (int step = 0; step < 8 && po.has_subgoal; step++) {
@@ -463,6 +464,7 @@ static void count_backward(int trials, int *back, int *all)
             hrl_ql_posture(pl.ql, pl.cell, here);
             hrl_ql_posture(pl.ql, po.subgoal.cell, there);
             *back += there[0] > here[0] + 1e-9;
+            level_moves += fabs(there[0] - here[0]) < 1e-9 && here[0] > 1e-9;
             (*all)++;
             if (po.subgoal.cell == hrl_ql_goal_cell(pl.ql)) break;
             event(HRL_LOWER_EVENT_T_KIND_REACHED, step, 0.1);
@@ -486,6 +488,22 @@ START_TEST(planner_no_backward_never_chooses_toward_lying)
     count_backward(100, &back, &all);
     ck_assert_int_gt(all, 200);
     ck_assert_msg(back == 0, "no_backward: %d of %d choices backward", back, all);
+    ck_assert_msg(level_moves > 0, "no_backward allows level moves: none in %d choices", all);
+}
+END_TEST
+
+START_TEST(planner_forward_goes_up_a_row_every_time)
+{
+    /* [upper] moves = forward: theta_m falls a step at every choice, level moves only at theta_m = 0 */
+    int back, all;
+    hrl_planner_free(&pl);
+    hrl_cfg_set(cfg, "run.max_trials=100");
+    hrl_cfg_set(cfg, "upper.moves=forward");
+    ck_assert_int_eq(hrl_planner_init(&pl, cfg, 5), 0);
+    count_backward(100, &back, &all);
+    ck_assert_int_gt(all, 200);
+    ck_assert_msg(back == 0 && level_moves == 0, "forward: %d backward and %d level of %d choices",
+                  back, level_moves, all);
 }
 END_TEST
 
@@ -588,6 +606,7 @@ int main(void)
     tcase_add_test(p, planner_oracle_forces_the_first_choices);
     tcase_add_test(p, planner_no_revisit_within_a_trial);
     tcase_add_test(p, planner_no_backward_never_chooses_toward_lying);
+    tcase_add_test(p, planner_forward_goes_up_a_row_every_time);
     tcase_add_test(p, planner_success_and_the_end_of_the_run);
     tcase_add_test(p, planner_abort_keeps_numbers_unique_and_does_not_count);
     tcase_add_test(p, planner_checkpoint_round_trip);
