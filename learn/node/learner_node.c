@@ -227,8 +227,8 @@ static void observe(hrl_learner_t *ln, const hrl_robot_state_t *st, hrl_learner_
         ln->head_left |= head_h > tp->h_leave;
         ln->hip_left |= hip_h > tp->h_leave;
     }
-    if (tp->fall_by == HRL_FALL_BY_HEAD) ln->hip_left = 0;
-    int fell = (ln->head_left && head_down) || (ln->hip_left && hip_down) ||
+    int hip_counts = tp->fall_by == HRL_FALL_BY_HEAD_OR_HIP;
+    int fell = (ln->head_left && head_down) || (hip_counts && ln->hip_left && hip_down) ||
                (ln->holding && fabs(X[0]) > tp->upright_theta_m);
 
     /* reward of the interval that just ended */

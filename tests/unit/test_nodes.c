@@ -158,37 +158,28 @@ END_TEST
  * A fall with [trial] fall_by = head_or_hip (the default), none with fall_by = head. */
 static int hip_up_and_down_is_a_fall(const char *fall_by)
 {
-    hrl_learner_t l;
-    hrl_cfg_t *c = hrl_cfg_new();
-    if (fall_by) hrl_cfg_set(c, fall_by);
-    ck_assert_int_eq(hrl_learner_init(&l, c, 3), 0);
-    hrl_trial_t t;
-    memset(&t, 0, sizeof t);
-    t.trial = 1;
-    t.phase = HRL_TRIAL_T_PHASE_START;
-    hrl_learner_on_trial(&l, &t, &lo);
-    hrl_subgoal_t sg;
-    memset(&sg, 0, sizeof sg);
-    sg.trial = 1;
-    sg.cell = 26;
-    const double goal[3] = {60 * D, -50 * D, 25 * D};
-    memcpy(sg.posture, goal, sizeof goal);
-    hrl_learner_on_subgoal(&l, &sg, &lo);
+    /* the fixture's learner again, on the default (prone) model */
+    hrl_learner_free(&ln);
+    hrl_cfg_free(cfg);
+    cfg = hrl_cfg_new();
+    if (fall_by) hrl_cfg_set(cfg, fall_by);
+    ck_assert_int_eq(hrl_learner_init(&ln, cfg, 3), 0);
+    start(1);
+    const double goal[3] = {60, -50, 25};
+    subgoal(1, 0, 26, goal, 0);
     const double path[3][3] = {{106.9, 8.5, -8.4}, {90, -50, 0}, {106.9, 8.5, -8.4}};
     int fell = 0;
     for (int k = 0; k < 3; k++) {
         hrl_pose_t pose;
         hrl_robot_state_t s = state(1, 10 * k, path[k][0], path[k][1], path[k][2]);
-        hrl_kin_pose(&l.robot, s.theta, &pose);
-        double ankle = hrl_kin_ankle_height(&l.robot, s.theta);
+        hrl_kin_pose(&ln.robot, s.theta, &pose);
+        double ankle = hrl_kin_ankle_height(&ln.robot, s.theta);
         ck_assert_msg(ankle + pose.head[1] < 0.05, "the head stays on the ground (%g m)", ankle + pose.head[1]);
         if (k == 1) ck_assert_double_gt(ankle + pose.hip[1], 0.3);
         if (k == 2) ck_assert_double_lt(ankle + pose.hip[1], 0.05);
-        hrl_learner_on_state(&l, &s, &lo);
+        hrl_learner_on_state(&ln, &s, &lo);
         fell |= lo.has_event && lo.event.kind == HRL_LOWER_EVENT_T_KIND_FALL;
     }
-    hrl_learner_free(&l);
-    hrl_cfg_free(c);
     return fell;
 }
 
