@@ -255,9 +255,14 @@ int hrl_ql_choose(hrl_ql_t *q, int cell, int T, int *action)
 
 int hrl_ql_choose_masked(hrl_ql_t *q, int cell, int T, const unsigned char *forbid, int *action)
 {
+    return hrl_ql_choose_beta(q, cell, hrl_ql_beta(q, T), forbid, action);
+}
+
+int hrl_ql_choose_beta(hrl_ql_t *q, int cell, double beta, const unsigned char *forbid, int *action)
+{
     int acts[HRL_QL_MAX_ACTIONS];
     double p[HRL_QL_MAX_ACTIONS];
-    int k = hrl_ql_probs(q, cell, hrl_ql_beta(q, T), acts, p);
+    int k = hrl_ql_probs(q, cell, beta, acts, p);
     if (k == 0) {
         if (action) *action = -1;
         return -1;

@@ -69,6 +69,8 @@ int hrl_ql_choose(hrl_ql_t *q, int cell, int T, int *action);
 /* The same choice among the moves whose target cell is not marked in forbid[cells] (NULL: none);
  * when all are forbidden, among all. */
 int hrl_ql_choose_masked(hrl_ql_t *q, int cell, int T, const unsigned char *forbid, int *action);
+/* The same at a given inverse temperature beta instead of beta_scale M(T). */
+int hrl_ql_choose_beta(hrl_ql_t *q, int cell, double beta, const unsigned char *forbid, int *action);
 /* P(a | cell) for each valid action, in hrl_ql_actions order, at inverse temperature beta. */
 int hrl_ql_probs(const hrl_ql_t *q, int cell, double beta, int *actions, double *p);
 double hrl_ql_beta(const hrl_ql_t *q, int T);

@@ -24,6 +24,7 @@ int hrl_planner_init(hrl_planner_t *pl, hrl_cfg_t *cfg, uint64_t seed)
     pl->pp.no_revisit = hrl_cfg_bool(cfg, "upper", "no_revisit", true);
     static const char *const moves[] = {"free", "no_backward", "forward", NULL};
     pl->pp.moves = hrl_cfg_choice(cfg, "upper", "moves", moves, HRL_MOVES_FREE);
+    pl->pp.beta_max = hrl_cfg_double(cfg, "upper", "beta_max", 0.0, 0.0, 1e6);
     double oc[16];
     pl->pp.n_oracle = hrl_cfg_doubles(cfg, "planner", "oracle", oc, 16, NULL, 0);
     for (int i = 0; i < pl->pp.n_oracle; i++) pl->pp.oracle[i] = (int)oc[i];
@@ -91,7 +92,9 @@ static int choose(hrl_planner_t *pl, int T)
         for (int c = 0; c < (int)sizeof only; c++) only[c] = c != want;
         forbid = only;
     }
-    return hrl_ql_choose_masked(pl->ql, pl->cell, T, forbid, &pl->action);
+    double beta = hrl_ql_beta(pl->ql, T);
+    if (pl->pp.beta_max > 0.0 && beta > pl->pp.beta_max) beta = pl->pp.beta_max;
+    return hrl_ql_choose_beta(pl->ql, pl->cell, beta, forbid, &pl->action);
 }
 
 /* Trials that count for the run's measures: an aborted one keeps its number (every trial number is

@@ -498,6 +498,55 @@ START_TEST(planner_forward_goes_up_a_row_every_time)
 }
 END_TEST
 
+/* Trials 101-200 of a run whose every trial falls before its first sub-goal, with Q(start, a) = 1
+ * for one action and 0 for the others: how many of those trials chose a first. */
+static int first_choice_of_best(int *choices)
+{
+    int acts[HRL_QL_MAX_ACTIONS];
+    int start = hrl_ql_start_cell(pl.ql), best = -1, hits = 0;
+    int k = hrl_ql_actions(pl.ql, start, acts, NULL);
+    ck_assert_int_gt(k, 2);
+    best = acts[k / 2];
+    hrl_ql_set_Q(pl.ql, start, best, 1.0);
+    hrl_planner_begin(&pl, &po);
+    *choices = 0;
+    for (int t = 1; t <= 200 && po.has_subgoal; t++) {
+        if (t > 100) {
+            hits += pl.action == best;
+            (*choices)++;
+        }
+        event(HRL_LOWER_EVENT_T_KIND_FALL, 0, 0.0);
+        hrl_ql_set_Q(pl.ql, start, best, 1.0); /* the fall's update pulls it toward 0 */
+    }
+    return hits;
+}
+
+START_TEST(planner_beta_max_keeps_exploring)
+{
+    /* the paper's beta = 0.2 M(0) is 20 or more after 100 trials: the best action every time; with
+     * [upper] beta_max = 1 the choice stays soft, P(best) = e / (e + k - 1) */
+    int n;
+    hrl_planner_free(&pl);
+    hrl_cfg_set(cfg, "run.max_trials=300");
+    ck_assert_int_eq(hrl_planner_init(&pl, cfg, 5), 0);
+    int greedy = first_choice_of_best(&n);
+    ck_assert_int_eq(n, 100);
+    ck_assert_msg(greedy >= 99, "paper's beta: the best action %d of %d times", greedy, n);
+    hrl_planner_free(&pl);
+    hrl_cfg_set(cfg, "upper.beta_max=1");
+    ck_assert_int_eq(hrl_planner_init(&pl, cfg, 5), 0);
+    int acts[HRL_QL_MAX_ACTIONS];
+    int k = hrl_ql_actions(pl.ql, hrl_ql_start_cell(pl.ql), acts, NULL);
+    double p = exp(1.0) / (exp(1.0) + (k - 1));
+    int soft = first_choice_of_best(&n);
+    ck_assert_int_eq(n, 100);
+    /* binomial(100, p): 5 standard deviations either side */
+    double sd = sqrt(100 * p * (1 - p));
+    ck_assert_msg(fabs(soft - 100 * p) < 5 * sd, "beta_max = 1: best %d of %d, expected %.1f", soft,
+                  n, 100 * p);
+}
+END_TEST
+
 START_TEST(planner_success_and_the_end_of_the_run)
 {
     hrl_planner_begin(&pl, &po);
@@ -598,6 +647,7 @@ int main(void)
     tcase_add_test(p, planner_no_revisit_within_a_trial);
     tcase_add_test(p, planner_no_backward_never_chooses_toward_lying);
     tcase_add_test(p, planner_forward_goes_up_a_row_every_time);
+    tcase_add_test(p, planner_beta_max_keeps_exploring);
     tcase_add_test(p, planner_success_and_the_end_of_the_run);
     tcase_add_test(p, planner_abort_keeps_numbers_unique_and_does_not_count);
     tcase_add_test(p, planner_checkpoint_round_trip);
