@@ -59,6 +59,9 @@ PAPER="
 3.2-d25|3.2 one-joint robot, dtheta1 = 25 deg|9|10|408|19|6.3
 3.2-d30|3.2 one-joint robot, dtheta1 = 30 deg|10|10|375|16|4.5
 3.2-d50|3.2 one-joint robot, dtheta1 = 50 deg|2|10|463|16|4
+3.2-d25-free|3.2 one-joint robot, dtheta1 = 25 deg, the paper's free choice of sub-goals|9|10|408|19|6.3
+3.2-d30-free|3.2 one-joint robot, dtheta1 = 30 deg, the paper's free choice of sub-goals|10|10|375|16|4.5
+3.2-d50-free|3.2 one-joint robot, dtheta1 = 50 deg, the paper's free choice of sub-goals|2|10|463|16|4
 3.3-plain|3.3 plain actor-critic, one-joint robot|5|10|1685|56|-
 3.4-no-rsub|3.4 one-joint hierarchical without Rsub, sigma = 0.3|0|10|-|-|-
 4-transfer|4 transfer: from the successful 3.1 runs onto the hardware model|6|7|164|-|-
@@ -323,12 +326,15 @@ echo "either side: nothing can be concluded from zero against zero."
 echo
 echo "| finding | A | B | result |"
 echo "| --- | --- | --- | --- |"
-for h in 3.2-d25 3.2-d30; do
+for h in 3.2-d25 3.2-d30 3.2-d25-free 3.2-d30-free; do
     echo "| hierarchical ($h) beats plain (3.3) | $(side $h) | $(side 3.3-plain) | $(better $h 3.3-plain) |"
 done
 echo "| Rsub matters: with (3.2-d30) beats without (3.4) | $(side 3.2-d30) | $(side 3.4-no-rsub) | $(better 3.2-d30 3.4-no-rsub) |"
 for h in 3.2-d25 3.2-d30; do
     echo "| dtheta1 = 50 is worse: $h beats 3.2-d50 | $(side $h) | $(side 3.2-d50) | $(better $h 3.2-d50) |"
+done
+for h in 3.2-d25-free 3.2-d30-free; do
+    echo "| dtheta1 = 50 is worse: $h beats 3.2-d50-free | $(side $h) | $(side 3.2-d50-free) | $(better $h 3.2-d50-free) |"
 done
 echo "| transfer helps: 4-transfer beats 4-scratch | $(side 4-transfer) | $(side 4-scratch) | $(better 4-transfer 4-scratch) |"
 echo
@@ -359,8 +365,12 @@ echo "up through cannot unfold). Learning parameters: 3.1-two-joint uses alpha_a
 echo "sigma1 = 1.0 and sigma2 = 0.2 (paper 0.02, 0.5 and 0.1) and \`[upper] moves = forward\` (theta_m falls"
 echo "a step at every choice, level moves only on the theta_m = 0 row; the paper lets the upper level"
 echo "choose any neighbour); 3.1-free is the same without the last two, 3.1-paper keeps every printed"
-echo "value. The one-joint experiments use alpha 0.1 (config/experiments/ours.ini) and the free choice:"
-echo "their stand-up needs level moves on the lying row. Why each: docs/standup.md."
+echo "value. The one-joint experiments (3.2, 3.4) use alpha 0.1, \`[upper] moves = no_backward\` (never a"
+echo "sub-goal back toward lying; level moves allowed, their stand-up folds along the lying row first) and"
+echo "\`beta_max = 15\` (beta = min(0.2 M(T), 15): the choice never becomes fully greedy, so a chain that ends"
+echo "in a dead end is still left now and then) from config/experiments/ours.ini; 3.2-d25-free, -d30-free"
+echo "and -d50-free keep the alpha and undo the other two (the paper's choice of sub-goals,"
+echo "config/experiments/free-choice.ini). Why each: docs/standup.md."
 echo
 echo "Deviations from the paper as printed, always in force (docs/learning.md): \`[upper] no_revisit = true\`"
 echo "(the upper level never chooses a cell it has visited in the trial: with the paper's free choice it"

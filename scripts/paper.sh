@@ -18,7 +18,8 @@ log.lcm for the seeds of --log-seeds). Phase 1: every experiment learnt from scr
 skipped and OUT/4-transfer/SKIPPED says why). Runs already done (summary.ini) are skipped.
 
 Experiments (config/experiments/):
-  3.1-two-joint  3.1-free  3.1-paper  3.2-d25  3.2-d30  3.2-d50  3.3-plain  3.4-no-rsub  4-scratch  4-transfer
+  3.1-two-joint  3.1-free  3.1-paper  3.2-d25  3.2-d30  3.2-d50  3.2-d25-free  3.2-d30-free
+  3.2-d50-free  3.3-plain  3.4-no-rsub  4-scratch  4-transfer
 
 Options:
   -o, --out DIR        output folder (default: runs/paper)
@@ -84,6 +85,9 @@ EXPERIMENTS="
 3.2-d25|3.2-one-joint-d25.ini ours.ini|scratch
 3.2-d30|3.2-one-joint-d30.ini ours.ini|scratch
 3.2-d50|3.2-one-joint-d50.ini ours.ini|scratch
+3.2-d25-free|3.2-one-joint-d25.ini ours.ini free-choice.ini|scratch
+3.2-d30-free|3.2-one-joint-d30.ini ours.ini free-choice.ini|scratch
+3.2-d50-free|3.2-one-joint-d50.ini ours.ini free-choice.ini|scratch
 3.3-plain|3.3-plain.ini ours-plain.ini|scratch
 3.4-no-rsub|3.4-no-rsub.ini ours.ini|scratch
 4-scratch|hardware-model.ini 4-hardware.ini|scratch
