@@ -260,20 +260,28 @@ int hrl_ql_choose_masked(hrl_ql_t *q, int cell, int T, const unsigned char *forb
 
 int hrl_ql_choose_beta(hrl_ql_t *q, int cell, double beta, const unsigned char *forbid, int *action)
 {
-    int acts[HRL_QL_MAX_ACTIONS];
+    int acts[HRL_QL_MAX_ACTIONS], next[HRL_QL_MAX_ACTIONS];
     double p[HRL_QL_MAX_ACTIONS];
-    int k = hrl_ql_probs(q, cell, beta, acts, p);
+    int k = hrl_ql_actions(q, cell, acts, next);
     if (k == 0) {
         if (action) *action = -1;
         return -1;
     }
-    if (forbid) {
-        /* drop the forbidden moves and renormalise; when every move is forbidden, allow all */
-        double s = 0.0;
-        for (int i = 0; i < k; i++) s += forbid[hrl_ql_apply(q, cell, acts[i])] ? 0.0 : p[i];
-        if (s > 0.0)
-            for (int i = 0; i < k; i++) p[i] = forbid[hrl_ql_apply(q, cell, acts[i])] ? 0.0 : p[i] / s;
+    /* the Boltzmann weights of the allowed moves only, shifted by their own best Q: shifted by the
+     * best of all, a forbidden move far ahead at a large beta would round every allowed weight to 0.
+     * When every move is forbidden, all are allowed. */
+    int allowed[HRL_QL_MAX_ACTIONS], n_allowed = 0;
+    for (int i = 0; i < k; i++) n_allowed += allowed[i] = !forbid || !forbid[next[i]];
+    if (n_allowed == 0)
+        for (int i = 0; i < k; i++) allowed[i] = 1;
+    double qmax = -INFINITY, s = 0.0;
+    for (int i = 0; i < k; i++)
+        if (allowed[i] && hrl_ql_Q(q, cell, acts[i]) > qmax) qmax = hrl_ql_Q(q, cell, acts[i]);
+    for (int i = 0; i < k; i++) {
+        p[i] = allowed[i] ? exp(beta * (hrl_ql_Q(q, cell, acts[i]) - qmax)) : 0.0;
+        s += p[i];
     }
+    for (int i = 0; i < k; i++) p[i] /= s; /* s >= 1: the best allowed move weighs exp(0) */
     double u = hrl_rng_uniform(&q->rng), c = 0.0;
     int pick = -1;
     for (int i = 0; i < k; i++) {
@@ -283,7 +291,7 @@ int hrl_ql_choose_beta(hrl_ql_t *q, int cell, double beta, const unsigned char *
     }
     if (pick < 0) pick = k - 1;
     if (action) *action = acts[pick];
-    return hrl_ql_apply(q, cell, acts[pick]);
+    return next[pick];
 }
 
 void hrl_ql_update(hrl_ql_t *q, int cell, int a, double R, int next_cell)

@@ -337,6 +337,39 @@ START_TEST(save_load_continues_exactly)
     hrl_ql_free(q);
 }
 END_TEST
+START_TEST(masked_choice_at_a_large_beta)
+{
+    /* the forbidden move has the best Q by far: at beta 500 (M(T) = 2500 trials of the paper's 0.2
+     * M(T)) the allowed moves' weights, relative to the best of all, are e^-5000 = 0 in double. The
+     * choice must still be among the allowed ones, by their own Boltzmann weights. */
+    hrl_ql_params_t p = two_by_two();
+    hrl_ql_t *q = hrl_ql_new(&p, 3);
+    int acts[8], next[8];
+    int k = hrl_ql_actions(q, 0, acts, next);
+    ck_assert_int_eq(k, 3);
+    unsigned char forbid[16] = {0};
+    forbid[next[0]] = 1;
+    hrl_ql_set_Q(q, 0, acts[0], 10.0);
+    hrl_ql_set_Q(q, 0, acts[1], 0.0);
+    hrl_ql_set_Q(q, 0, acts[2], 0.01);
+    long cnt[3] = {0, 0, 0};
+    const int N = 20000;
+    for (int t = 0; t < N; t++) {
+        int a, nc = hrl_ql_choose_beta(q, 0, 500.0, forbid, &a);
+        ck_assert_int_eq(nc, hrl_ql_apply(q, 0, a));
+        for (int i = 0; i < 3; i++) cnt[i] += a == acts[i];
+    }
+    ck_assert_msg(cnt[0] == 0, "the forbidden move was chosen %ld of %d times", cnt[0], N);
+    /* between the two allowed: P(acts[2]) = 1 / (1 + e^-5) = 0.9933 */
+    ck_assert_double_eq_tol((double)cnt[2] / N, 1.0 / (1.0 + exp(-5.0)), 0.003);
+    /* every move forbidden: all are allowed again, and the best is taken */
+    memset(forbid, 1, sizeof forbid);
+    int a;
+    hrl_ql_choose_beta(q, 0, 500.0, forbid, &a);
+    ck_assert_int_eq(a, acts[0]);
+    hrl_ql_free(q);
+}
+END_TEST
 
 int main(void)
 {
@@ -347,6 +380,7 @@ int main(void)
     tcase_add_test(tc, grid_one_joint_and_bad_ranges);
     tcase_add_test(tc, update_sequence_by_hand);
     tcase_add_test(tc, boltzmann_and_M);
+    tcase_add_test(tc, masked_choice_at_a_large_beta);
     tcase_add_test(tc, rewards_at_edges);
     tcase_add_test(tc, learns_shortest_path);
     tcase_add_test(tc, save_load_continues_exactly);
