@@ -235,17 +235,36 @@ long hrl_ql_M(const hrl_ql_t *q, int T)
 long hrl_ql_trials(const hrl_ql_t *q) { return q->trials; }
 double hrl_ql_beta(const hrl_ql_t *q, int T) { return q->p.beta_scale * (double)hrl_ql_M(q, T); }
 
-int hrl_ql_probs(const hrl_ql_t *q, int cell, double beta, int *actions, double *p)
+/* P(a | cell) of (7) among the moves whose target is not marked in forbid (NULL: none; all marked:
+ * all allowed, as if none were), shifted by the best allowed Q: shifted by the best of all, a
+ * forbidden move far ahead at a large beta would round every allowed weight to 0. Forbidden moves
+ * get 0. Writes the actions, their target cells (next may be NULL) and p; returns how many. */
+static int masked_probs(const hrl_ql_t *q, int cell, double beta, const unsigned char *forbid,
+                        int *actions, int *next, double *p)
 {
-    int k = hrl_ql_actions(q, cell, actions, NULL);
+    int nx[HRL_QL_MAX_ACTIONS];
+    int k = hrl_ql_actions(q, cell, actions, nx);
     if (k == 0) return 0;
-    double qmax = hrl_ql_V(q, cell), s = 0.0;
+    int allowed[HRL_QL_MAX_ACTIONS], n_allowed = 0;
+    for (int i = 0; i < k; i++) n_allowed += allowed[i] = !forbid || !forbid[nx[i]];
+    if (n_allowed == 0)
+        for (int i = 0; i < k; i++) allowed[i] = 1;
+    double qmax = -INFINITY, s = 0.0;
+    for (int i = 0; i < k; i++)
+        if (allowed[i] && hrl_ql_Q(q, cell, actions[i]) > qmax) qmax = hrl_ql_Q(q, cell, actions[i]);
     for (int i = 0; i < k; i++) {
-        p[i] = exp(beta * (hrl_ql_Q(q, cell, actions[i]) - qmax)); /* shifted: no overflow */
+        p[i] = allowed[i] ? exp(beta * (hrl_ql_Q(q, cell, actions[i]) - qmax)) : 0.0;
         s += p[i];
     }
-    for (int i = 0; i < k; i++) p[i] /= s;
+    for (int i = 0; i < k; i++) p[i] /= s; /* s >= 1: the best allowed move weighs exp(0) */
+    if (next)
+        for (int i = 0; i < k; i++) next[i] = nx[i];
     return k;
+}
+
+int hrl_ql_probs(const hrl_ql_t *q, int cell, double beta, int *actions, double *p)
+{
+    return masked_probs(q, cell, beta, NULL, actions, NULL, p);
 }
 
 int hrl_ql_choose(hrl_ql_t *q, int cell, int T, int *action)
@@ -262,26 +281,11 @@ int hrl_ql_choose_beta(hrl_ql_t *q, int cell, double beta, const unsigned char *
 {
     int acts[HRL_QL_MAX_ACTIONS], next[HRL_QL_MAX_ACTIONS];
     double p[HRL_QL_MAX_ACTIONS];
-    int k = hrl_ql_actions(q, cell, acts, next);
+    int k = masked_probs(q, cell, beta, forbid, acts, next, p);
     if (k == 0) {
         if (action) *action = -1;
         return -1;
     }
-    /* the Boltzmann weights of the allowed moves only, shifted by their own best Q: shifted by the
-     * best of all, a forbidden move far ahead at a large beta would round every allowed weight to 0.
-     * When every move is forbidden, all are allowed. */
-    int allowed[HRL_QL_MAX_ACTIONS], n_allowed = 0;
-    for (int i = 0; i < k; i++) n_allowed += allowed[i] = !forbid || !forbid[next[i]];
-    if (n_allowed == 0)
-        for (int i = 0; i < k; i++) allowed[i] = 1;
-    double qmax = -INFINITY, s = 0.0;
-    for (int i = 0; i < k; i++)
-        if (allowed[i] && hrl_ql_Q(q, cell, acts[i]) > qmax) qmax = hrl_ql_Q(q, cell, acts[i]);
-    for (int i = 0; i < k; i++) {
-        p[i] = allowed[i] ? exp(beta * (hrl_ql_Q(q, cell, acts[i]) - qmax)) : 0.0;
-        s += p[i];
-    }
-    for (int i = 0; i < k; i++) p[i] /= s; /* s >= 1: the best allowed move weighs exp(0) */
     double u = hrl_rng_uniform(&q->rng), c = 0.0;
     int pick = -1;
     for (int i = 0; i < k; i++) {
