@@ -54,7 +54,7 @@ trap 'rm -rf "$TMP"' EXIT
 # name | title | paper: runs ok | runs | trials to 10th | simulated min | sub-goals
 PAPER="
 3.1-two-joint|3.1 two-joint robot, hierarchical|7|10|749|30|4.3
-3.1-free|3.1 two-joint robot, the paper's free choice of sub-goals and sigma2|7|10|749|30|4.3
+3.1-free|3.1 two-joint robot, the paper's free choice of sub-goals, sigma2 and reach|7|10|749|30|4.3
 3.1-paper|3.1 two-joint robot, the paper's printed learning parameters|7|10|749|30|4.3
 3.2-d25|3.2 one-joint robot, dtheta1 = 25 deg|9|10|408|19|6.3
 3.2-d30|3.2 one-joint robot, dtheta1 = 30 deg|10|10|375|16|4.5
@@ -362,9 +362,10 @@ echo "The robot model is ours where the paper is silent, and it decides whether 
 echo "learnt at all: the robot lies face down (\`hip_sign = -1\`) on a foot 0.20 m long centred at the"
 echo "ankle and starts from its rest state there (docs/standup.md: with a 0.03 m heel the pike it stands"
 echo "up through cannot unfold). Learning parameters: 3.1-two-joint uses alpha_a = alpha_c = 0.1,"
-echo "sigma1 = 1.0 and sigma2 = 0.2 (paper 0.02, 0.5 and 0.1) and \`[upper] moves = forward\` (theta_m falls"
-echo "a step at every choice, level moves only on the theta_m = 0 row; the paper lets the upper level"
-echo "choose any neighbour); 3.1-free is the same without the last two, 3.1-paper keeps every printed"
+echo "sigma1 = 1.0 and sigma2 = 0.2 (paper 0.02, 0.5 and 0.1), a sub-goal reached within 15 deg (paper 10)"
+echo "and \`[upper] moves = forward\` (theta_m falls a step at every choice, level moves only on the"
+echo "theta_m = 0 row; the paper lets the upper level choose any neighbour); 3.1-free is the same without"
+echo "the last three, 3.1-paper keeps every printed"
 echo "value. The one-joint experiments (3.2, 3.4) use alpha 0.1, \`[upper] moves = no_backward\` (never a"
 echo "sub-goal back toward lying; level moves allowed, their stand-up folds along the lying row first) and"
 echo "\`beta_max = 15\` (beta = min(0.2 M(T), 15): the choice never becomes fully greedy, so a chain that ends"
