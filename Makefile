@@ -132,9 +132,9 @@ bench: all $(BENCH_FILES)
 	@for s in $(BENCH_SCRIPTS); do echo "== $$s"; scripts/netns-run.sh $$s || exit 1; done
 
 # make run: the paper's Section 3.1 (config/experiments/3.1-two-joint.ini) over the whole LCM stack,
-# stopped at 10 stand-ups or RUN_TRIALS trials. Seed 2 stands up for the 10th time at trial 572, the
-# quickest of seeds 1-10 (docs/standup.md section 6: 5 of 10 do within 1000 trials, seed 1 at 851);
-# the stack runs ~3-4x real time here.
+# stopped at 10 stand-ups or RUN_TRIALS trials. Seed 2 stands up for the 10th time at trial 540
+# (seeds 1-10: 9 of 10 do within 1000 trials, at trials 511-837; docs/standup.md section 7); the
+# stack runs ~2-4x real time here.
 RUN_TRIALS ?= 1000
 RUN_SEED ?= 2
 run:

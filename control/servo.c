@@ -117,14 +117,12 @@ static int order(int32_t trial_a, int64_t tick_a, int32_t trial_b, int64_t tick_
     return tick_a < tick_b ? -1 : tick_a > tick_b;
 }
 
-/* with_output = 0 leaves out the learner's output: whether to wait for the next one must not
- * depend on the one it replaces */
-static int safety_now(const hrl_servo_t *s, int64_t age_us, int with_output)
+static int safety_now(const hrl_servo_t *s, int64_t age_us)
 {
     if (s->estop) return HRL_SERVO_STATUS_T_SAFE_ESTOP;
     if (s->stopped) return HRL_SERVO_STATUS_T_SAFE_STOPPED;
     if (!s->have_state) return HRL_SERVO_STATUS_T_SAFE_NO_STATE;
-    if (s->state_bad || (with_output && s->have_out && s->out_bad)) return HRL_SERVO_STATUS_T_SAFE_NONFINITE;
+    if (s->state_bad || (s->have_out && s->out_bad)) return HRL_SERVO_STATUS_T_SAFE_NONFINITE;
     if (s->p.clocked && age_us > s->p.max_state_age_us) return HRL_SERVO_STATUS_T_SAFE_STALE_STATE;
     for (int j = 0; j < 2; j++) {
         double q = s->st.theta[1 + j];
@@ -141,7 +139,7 @@ static void make_cmd(hrl_servo_t *s, int64_t utime, int64_t age_us, hrl_joint_co
     cmd->trial = s->st.trial;
     cmd->session = s->p.session;
     s->state_age_us = (int32_t)(age_us > INT32_MAX ? INT32_MAX : age_us);
-    s->safety = safety_now(s, age_us, 1);
+    s->safety = safety_now(s, age_us);
     s->periods++;
     if (s->safety != HRL_SERVO_STATUS_T_SAFE_OK) {
         cmd->mode = HRL_JOINT_COMMAND_T_MODE_ZERO;
@@ -227,10 +225,14 @@ int hrl_servo_on_state_at(hrl_servo_t *s, const hrl_robot_state_t *st, int64_t a
     }
     if (s->p.clocked) return 0;
 
-    /* A zero command does not depend on the learner, so it never waits for it. */
+    /* The plant waits for this answer (that is lockstep), so nothing moves while the servo waits for
+     * the learner: a learner tick waits for its output even when the command will be zero (e-stop,
+     * stop, a joint past its limit). Answering a zero at once would let the plant step on before the
+     * output came, and the output would arrive stale and be lost, so the ticks after a zero spell
+     * would run on an older one, depending on which process the scheduler ran first. Only a
+     * non-finite state, which the learner does not answer, is answered at once. */
     int answered = s->have_out && s->out.trial == st->trial && s->out.tick == st->tick;
-    if (st->tick % s->p.learner_every == 0 && !answered &&
-        safety_now(s, 0, 0) == HRL_SERVO_STATUS_T_SAFE_OK) {
+    if (st->tick % s->p.learner_every == 0 && !answered && !s->state_bad) {
         s->pending = 1;
         s->pending_ended = 0;
         return 0;

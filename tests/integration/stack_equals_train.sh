@@ -30,9 +30,28 @@ for c in learner planner; do
 done
 resent=$(cat "$work/lossy/"{sim,learner,planner}.log 2>/dev/null | grep -c resent || true)
 [ "$resent" -ge 1 ] || { echo "FAIL: messages were dropped but nothing was resent"; fail=1; }
+# and with the knee limited to 10 deg, below the sub-goals' 25 and 50, so that the servo keeps
+# switching between zero torque (knee past the limit) and driving (back inside): a learner tick with
+# a zero command must wait for the learner's output like any other (in lockstep the plant waits), or
+# the plant steps on, that output arrives stale and is dropped, and the ticks back inside run on the
+# output before it (control/servo.c; this is how the stack used to part from hrl-train)
+lim=(--set servo.knee_max_deg=10)
+"$here/scripts/run-sim.sh" -s "$seed" -o "$work/limits" --set run.max_trials="$trials" "${lim[@]}" --no-report >"$work/limits.out" 2>&1 \
+  || { echo "FAIL: the stack run with the knee limit failed"; tail -n 20 "$work/limits.out"; fail=1; }
+"$here/build/bin/hrl-train" -q -s "$seed" -o "$work/train-limits" --set run.max_trials="$trials" "${lim[@]}" --log-every 1
+diff "$work/limits/trials.csv" "$work/train-limits/trials.csv" >"$work/diff3" || { echo "FAIL: trials differ with the knee limit:"; head "$work/diff3"; fail=1; }
+for c in learner planner; do
+  cmp "$work/limits/checkpoints/$c.ckpt" "$work/train-limits/checkpoints/$c.ckpt" || { echo "FAIL: $c checkpoints differ with the knee limit"; fail=1; }
+done
+# the case must have happened, or this part tests nothing: learner ticks answered with zero torque
+# and followed by a driven tick before the next learner tick
+zeros=$("$here/build/bin/hrl-report" -i "$work/train-limits/log.lcm" -o "$work/rep-limits" --every 1 --no-plots >/dev/null 2>&1 &&
+  awk -F, 'NR > 1 { if ($2 % 10 == 0) z = ($4 == 1); else if (z && $4 == 0) { n++; z = 0 } } END { print n + 0 }' \
+    "$work/rep-limits/JOINT_COMMAND.csv")
+[ "${zeros:-0}" -ge 20 ] || { echo "FAIL: only ${zeros:-0} zero-torque learner ticks followed by a driven tick"; fail=1; }
 # and a different seed must give different trials, or the comparison above proves nothing
 "$here/build/bin/hrl-train" -q -s $((seed + 1)) -o "$work/other" --set run.max_trials="$trials"
 if cmp -s "$work/train/trials.csv" "$work/other/trials.csv"; then echo "FAIL: seeds $seed and $((seed+1)) gave the same trials"; fail=1; fi
-[ $fail -eq 0 ] && echo "stack == hrl-train over $trials trials (seed $seed), also with lost datagrams: trials.csv and both checkpoints identical"
+[ $fail -eq 0 ] && echo "stack == hrl-train over $trials trials (seed $seed), also with lost datagrams and with a knee limit that zeros $zeros learner ticks before a driven one: trials.csv and both checkpoints identical"
 [ $fail -eq 0 ] && echo "1 passed, 0 failed" || echo "0 passed, 1 failed"
 exit $fail

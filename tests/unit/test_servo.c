@@ -390,8 +390,10 @@ START_TEST(safety_estop_latches)
     op(HRL_OPERATOR_T_CMD_RESUME);
     ck_assert_int_eq(on_state(0, 2, 0, 0), 1);
     assert_zero(HRL_SERVO_STATUS_T_SAFE_ESTOP);
-    /* a zero command needs no learner: a 10th tick is answered at once */
-    ck_assert_int_eq(on_state(0, 10, 0, 0), 1);
+    /* lockstep: the plant waits, so a 10th tick waits for the learner's output, zero or not */
+    ck_assert_int_eq(on_state(0, 10, 0, 0), 0);
+    ck_assert(hrl_servo_waiting(&S));
+    ck_assert_int_eq(on_actor(0, 10, 10, 0), 1);
     assert_zero(HRL_SERVO_STATUS_T_SAFE_ESTOP);
     op(HRL_OPERATOR_T_CMD_CLEAR);
     ck_assert_int_eq(on_state(0, 11, 0, 0), 1);
@@ -472,6 +474,45 @@ START_TEST(safety_joint_limit)
     ck_assert_int_eq(S.safety, HRL_SERVO_STATUS_T_SAFE_OK);
     /* back inside it holds the posture it has now, not the one before the limit */
     ck_assert_double_eq_tol(C.tau[0], 0.0, 1e-15);
+}
+END_TEST
+
+/* The case that made the stack part from hrl-train: a joint past its limit on a learner tick. The
+ * zero command there used to go out at once; the plant stepped on, the tick's output arrived stale
+ * and was dropped, and the ticks after the spell ran on the output before it. Now the tick waits
+ * for its output, takes it, answers zero, and the first tick back inside drives with it. */
+START_TEST(lockstep_joint_limit_on_a_learner_tick)
+{
+    P.joint_max[1] = 25 * D;
+    init_node(0);
+    ck_assert_int_eq(on_state(0, 0, 0, 0), 0);
+    ck_assert_int_eq(on_actor(0, 0, 0, 0.0), 1); /* output of tick 0: u = 0 */
+    for (int k = 1; k < 10; k++) ck_assert_int_eq(on_state(0, k, 0, 30), 1);
+    ck_assert_int_eq(S.safety, HRL_SERVO_STATUS_T_SAFE_JOINT_LIMIT);
+    ck_assert_int_eq(on_state(0, 10, 0, 30), 0); /* past the limit, and still it waits */
+    ck_assert(hrl_servo_waiting(&S));
+    ck_assert_int_eq(on_actor(0, 10, 0, 0.5), 1); /* output of tick 10: u = 0.5 */
+    assert_zero(HRL_SERVO_STATUS_T_SAFE_JOINT_LIMIT);
+    ck_assert_int_eq(C.tick, 10);
+    ck_assert_int_eq(on_state(0, 11, 0, 0), 1); /* back inside: driven by tick 10's output */
+    ck_assert_int_eq(S.safety, HRL_SERVO_STATUS_T_SAFE_OK);
+    ck_assert_double_eq_tol(C.tau[0], 10.172273596593, TOL);
+    ck_assert_int_eq(S.stale_outputs, 0);
+}
+END_TEST
+
+/* A non-finite state is the one zero that does not wait: the learner does not answer it. */
+START_TEST(lockstep_nonfinite_state_on_a_learner_tick)
+{
+    init_node(0);
+    on_state(0, 0, 0, 0);
+    on_actor(0, 0, 0, 0);
+    for (int k = 1; k < 10; k++) on_state(0, k, 0, 0);
+    hrl_robot_state_t st = state(0, 10, 0, 0);
+    st.theta_dot[2] = NAN;
+    ck_assert_int_eq(hrl_servo_on_state(&S, &st, &C), 1);
+    assert_zero(HRL_SERVO_STATUS_T_SAFE_NONFINITE);
+    ck_assert(!hrl_servo_waiting(&S));
 }
 END_TEST
 
@@ -630,6 +671,8 @@ int main(void)
     tcase_add_test(sf, safety_nonfinite_state);
     tcase_add_test(sf, safety_nonfinite_output);
     tcase_add_test(sf, safety_joint_limit);
+    tcase_add_test(sf, lockstep_joint_limit_on_a_learner_tick);
+    tcase_add_test(sf, lockstep_nonfinite_state_on_a_learner_tick);
     tcase_add_test(sf, clocked_no_state_and_stale);
     tcase_add_test(sf, clocked_latest_output);
     tcase_add_test(sf, clocked_estop);
