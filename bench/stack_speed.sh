@@ -5,7 +5,7 @@
 # the 10th success when a run gets there. Figures only. STACK_BENCH_TRIALS (default 60) sets the size.
 # Then the time to the 10th success both ways: Section 3.1 (config/experiments/3.1-two-joint.ini),
 # seed STACK_BENCH_T10_SEED (default 2: 540 trials), up to 1000 trials; STACK_BENCH_T10=0 skips it
-# (the stack takes about 7 min here).
+# (the stack takes 2-3 min here).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 n=${STACK_BENCH_TRIALS:-60}
