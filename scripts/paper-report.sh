@@ -104,7 +104,7 @@ echo "Configurations: \`config/experiments/\`, what each changes and why: \`docs
 echo
 } >"$TMP/head.md"
 
-: >"$TMP/body.md" ; : >"$TMP/summary.tsv" ; : >"$TMP/bar.md"
+: >"$TMP/body.md" ; : >"$TMP/summary.tsv" ; : >"$TMP/bar.md" ; : >"$TMP/other.md"
 allwall=0
 while IFS='|' read -r name title p_ok p_n p_t10 p_min p_sg; do
     [ -n "$name" ] || continue
@@ -182,6 +182,13 @@ while IFS='|' read -r name title p_ok p_n p_t10 p_min p_sg; do
         echo "| $title | $p_ok/$p_n, $p_t10 trials | $ok/$nruns, $( [ "$t_m" = - ] && echo - || echo "$t_m" ) trials | $verdict |" >>"$TMP/bar.md"
     fi
     echo "$name $nruns $ok $t_m $total_s" >>"$TMP/summary.tsv"
+    # the measures beyond the bar: simulated minutes and sub-goals, where the paper gives them
+    if [ "$p_min" != - ] && [ "$ok" != 0 ]; then
+        cmpw() { awk -v a="$1" -v b="$2" 'BEGIN { if (b == "-" || a == "-") print "-"; else if (a + 0 > b + 0) print "more"; else if (a + 0 < b + 0) print "fewer"; else print "same" }'; }
+        r1() { [ "$1" = - ] && echo - || printf '%.1f' "$1"; }
+        g_o=$( [ "$p_sg" = - ] && echo - || r1 "$g_m" )
+        echo "| $name | $p_min | $(r1 "$m_m") | $(cmpw "$m_m" "$p_min") | $p_sg | $g_o | $(cmpw "$g_o" "$p_sg") |" >>"$TMP/other.md"
+    fi
 
     # plots: performance index per trial (a) and sub-goals per block of 50 trials (b), per seed
     : >"$TMP/$name.perf"; : >"$TMP/$name.blocks"; : >"$TMP/$name.t10"
@@ -356,6 +363,22 @@ if [ "$alls" = 0 ]; then
 else
     echo "Where ours meets or misses the paper, experiment by experiment: the bar table above;"
     echo "the findings table says which of the paper's conclusions the data supports."
+    if [ -s "$TMP/other.md" ]; then
+        echo
+        echo "The bar counts runs and trials. On the paper's two other measures (means over the runs that"
+        echo "reached 10; the paper's are single figures), ours:"
+        echo
+        echo "| experiment | sim min, paper | ours | | sub-goals per stand-up, paper | ours | |"
+        echo "| --- | --- | --- | --- | --- | --- | --- |"
+        cat "$TMP/other.md"
+        echo
+        echo "More sub-goals per stand-up means a longer chain of smaller steps: on this model the one-joint"
+        echo "robot folds into a deep pike on the lying row and unfolds one grid step at a time"
+        echo "(docs/standup.md sections 7 and 8); more simulated minutes follow from the longer chains and"
+        echo "from the runs' failed trials before the 10th success. The plain learner (3.3) needs fewer"
+        echo "trials than the paper's but more minutes: the paper's 56 min over 1685 trials are 2.0 s a"
+        echo "trial, and most of our plain trials run to the 6 s time limit instead of falling early."
+    fi
 fi
 echo
 echo "The robot model is ours where the paper is silent, and it decides whether the stand-up can be"
@@ -366,12 +389,13 @@ echo "sigma1 = 1.0 and sigma2 = 0.2 (paper 0.02, 0.5 and 0.1), a sub-goal reache
 echo "and \`[upper] moves = forward\` (theta_m falls a step at every choice, level moves only on the"
 echo "theta_m = 0 row; the paper lets the upper level choose any neighbour); 3.1-free is the same without"
 echo "the last three, 3.1-paper keeps every printed"
-echo "value. The one-joint experiments (3.2, 3.4) use alpha 0.1, \`[upper] moves = no_backward\` (never a"
-echo "sub-goal back toward lying; level moves allowed, their stand-up folds along the lying row first) and"
-echo "\`beta_max = 15\` (beta = min(0.2 M(T), 15): the choice never becomes fully greedy, so a chain that ends"
-echo "in a dead end is still left now and then) from config/experiments/ours.ini; 3.2-d25-free, -d30-free"
-echo "and -d50-free keep the alpha and undo the other two (the paper's choice of sub-goals,"
-echo "config/experiments/free-choice.ini). Why each: docs/standup.md."
+echo "value. The one-joint experiments (3.2, 3.4) use alpha 0.1 and 3.1's 15 deg reach test,"
+echo "\`[upper] moves = no_backward\` (never a sub-goal back toward lying; level moves allowed, their"
+echo "stand-up folds along the lying row first) and \`beta_max = 15\` (beta = min(0.2 M(T), 15): the choice"
+echo "never becomes fully greedy, so a chain that ends in a dead end is still left now and then) from"
+echo "config/experiments/ours.ini; 3.2-d25-free, -d30-free and -d50-free keep the alpha and the reach"
+echo "and undo the other two (the paper's choice of sub-goals, config/experiments/free-choice.ini). Why"
+echo "each: docs/standup.md."
 echo
 echo "Deviations from the paper as printed, always in force (docs/learning.md): \`[upper] no_revisit = true\`"
 echo "(the upper level never chooses a cell it has visited in the trial: with the paper's free choice it"
