@@ -57,7 +57,8 @@ void hrl_sim_node_start(hrl_sim_node_t *n, const double theta[3], int32_t trial,
 int hrl_sim_node_on_trial(hrl_sim_node_t *n, const hrl_trial_t *t, hrl_robot_state_t *out)
 {
     if (t->phase != HRL_TRIAL_T_PHASE_START) return 0;
-    if (n->active && t->trial == n->trial) return 0; /* a resent START of the running trial */
+    /* a resent START of the running trial, or an older trial's: trial numbers only grow */
+    if (n->active && t->trial <= n->trial) return 0;
     for (int i = 0; i < 3; i++)
         if (!isfinite(t->start_theta[i]) || !isfinite(t->start_theta_dot[i])) {
             n->rejected++;

@@ -188,6 +188,10 @@ static void on_operator(const lcm_recv_buf_t *rb, const char *ch, const hrl_oper
     }
     hrl_planner_out_t o;
     hrl_planner_on_operator(&a->pl, m, &o);
+    /* the operator's trial start or abort is the last word now: a resend after a silence must
+     * repeat it, not the answer to the event before it (an older trial's START would reset the sim) */
+    remember(a, &o);
+    if (o.has_start || o.has_end) a->last_heard_us = hrl_now_us();
     publish(a, &o);
 }
 

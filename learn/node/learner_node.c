@@ -125,7 +125,9 @@ void hrl_learner_on_trial(hrl_learner_t *ln, const hrl_trial_t *t, hrl_learner_o
 {
     memset(out, 0, sizeof *out);
     if (t->phase == HRL_TRIAL_T_PHASE_START) {
-        if (t->trial == ln->trial && ln->phase != HRL_LN_IDLE) return; /* resent */
+        /* resent, or an older trial's while this one goes on. Idle, an older number is taken: a
+         * planner started with --new-run counts from 1 again while this learner resumed at N. */
+        if (t->trial <= ln->trial && ln->phase != HRL_LN_IDLE) return;
         int keep = ln->has_pending && ln->pending.trial == t->trial;
         ln->phase = HRL_LN_WAIT_SUBGOAL;
         ln->trial = t->trial;

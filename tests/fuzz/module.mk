@@ -10,7 +10,7 @@ $(FAULT_GARBAGE): $(FAULT_GARBAGE_OBJ) $(call libfiles,common lcmtypes)
 unit-tests: $(FAULT_GARBAGE)
 INTEGRATION_TESTS += tests/integration/fault_garbage.sh
 INTEGRATION_TESTS += tests/integration/fault_kill.sh tests/integration/fault_disk.sh
-INTEGRATION_TESTS += tests/integration/fault_net.sh tests/integration/security.sh
+INTEGRATION_TESTS += tests/integration/fault_net.sh tests/integration/security.sh tests/integration/operator_resume.sh
 
 # ---- libFuzzer targets (clang only) ---------------------------------------------------------------
 # Sources are rebuilt with clang and the fuzzer's coverage and ASan/UBSan instrumentation into

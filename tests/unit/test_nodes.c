@@ -255,6 +255,35 @@ START_TEST(learner_state_of_next_trial_before_its_start)
 }
 END_TEST
 
+/* An older trial's START (a stale resend) while a trial runs changes nothing; idle, it is taken
+ * (a planner started with --new-run counts from 1 again against a resumed learner). */
+START_TEST(learner_ignores_an_older_start_while_a_trial_runs)
+{
+    start(5);
+    const double goal[3] = {90, -50, 0};
+    hrl_robot_state_t s = state(5, 0, 90, 0, 0);
+    hrl_learner_on_state(&ln, &s, &lo);
+    subgoal(5, 0, 11, goal, 0);
+    ck_assert_int_eq(lo.output.trial, 5);
+    start(4);
+    ck_assert_int_eq(ln.trial, 5);
+    ck_assert_int_eq(ln.phase, HRL_LN_RUNNING);
+    s = state(5, 10, 90, -1, 0);
+    hrl_learner_on_state(&ln, &s, &lo);
+    ck_assert_int_eq(lo.has_output, 1);
+    ck_assert_int_eq(lo.output.trial, 5);
+    ck_assert_int_eq(lo.output.tick, 10);
+    hrl_trial_t t;
+    memset(&t, 0, sizeof t);
+    t.trial = 5;
+    t.phase = HRL_TRIAL_T_PHASE_END;
+    hrl_learner_on_trial(&ln, &t, &lo);
+    start(1);
+    ck_assert_int_eq(ln.trial, 1);
+    ck_assert_int_eq(ln.phase, HRL_LN_WAIT_SUBGOAL);
+}
+END_TEST
+
 static size_t save_to(hrl_learner_t *l, char **buf)
 {
     size_t n;
@@ -636,6 +665,7 @@ int main(void)
     tcase_add_test(l, learner_timeout_at_2_T_plus_1);
     tcase_add_test(l, learner_stood_after_holding_the_goal);
     tcase_add_test(l, learner_state_of_next_trial_before_its_start);
+    tcase_add_test(l, learner_ignores_an_older_start_while_a_trial_runs);
     tcase_add_test(l, learner_checkpoint_round_trip);
     tcase_add_test(l, learner_transfer_keeps_what_was_learned_takes_new_rates);
     suite_add_tcase(s, l);

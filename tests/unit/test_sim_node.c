@@ -81,6 +81,14 @@ START_TEST(start_then_lockstep)
     ck_assert_int_eq(S.tick, 0);
     ck_assert_int_eq(S.utime, 10000);
     ck_assert_int_eq(N.resets, 1 + 1);
+    /* an older trial's START (a planner's stale resend) must not reset the running trial */
+    hrl_joint_command_t c = cmd(0, 5, 0, 0);
+    ck_assert_int_eq(hrl_sim_node_on_command(&N, &c, &S), 1);
+    t = start_msg(4);
+    ck_assert_int_eq(hrl_sim_node_on_trial(&N, &t, &S), 0);
+    ck_assert_int_eq(N.trial, 5);
+    ck_assert_int_eq(N.tick, 1);
+    ck_assert_int_eq(N.resets, 2);
 }
 END_TEST
 
