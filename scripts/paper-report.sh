@@ -75,6 +75,9 @@ cfg_get() { awk -F' *= *' -v s="[$2]" -v k="$3" '/^\[/ { in_s = ($0 == s) } in_s
 # One line per finished run, from its trials.csv (rows are this run's trials, so a transferred run
 # counts from its own start): seed trials successes t10 sim_to_t10_s sim_all_s subgoals_per_success
 # wall_s summary_trials
+# A against B as a word (more / fewer / same; "-" when either is missing); a number to 1 decimal
+cmpw() { awk -v a="$1" -v b="$2" 'BEGIN { if (b == "-" || a == "-") print "-"; else if (a + 0 > b + 0) print "more"; else if (a + 0 < b + 0) print "fewer"; else print "same" }'; }
+r1() { [ "$1" = - ] && echo - || printf '%.1f' "$1"; }
 run_stats() {
     local d=$1 seed=${1##*/s}
     awk -F, -v seed="$seed" -v wall="$(ini_get "$d/summary.ini" wall_s)" -v st="$(ini_get "$d/summary.ini" trials)" '
@@ -184,8 +187,6 @@ while IFS='|' read -r name title p_ok p_n p_t10 p_min p_sg; do
     echo "$name $nruns $ok $t_m $total_s" >>"$TMP/summary.tsv"
     # the measures beyond the bar: simulated minutes and sub-goals, where the paper gives them
     if [ "$p_min" != - ] && [ "$ok" != 0 ]; then
-        cmpw() { awk -v a="$1" -v b="$2" 'BEGIN { if (b == "-" || a == "-") print "-"; else if (a + 0 > b + 0) print "more"; else if (a + 0 < b + 0) print "fewer"; else print "same" }'; }
-        r1() { [ "$1" = - ] && echo - || printf '%.1f' "$1"; }
         g_o=$( [ "$p_sg" = - ] && echo - || r1 "$g_m" )
         echo "| $name | $p_min | $(r1 "$m_m") | $(cmpw "$m_m" "$p_min") | $p_sg | $g_o | $(cmpw "$g_o" "$p_sg") |" >>"$TMP/other.md"
     fi

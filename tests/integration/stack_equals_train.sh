@@ -15,19 +15,20 @@ trap 'rm -rf "$work"' EXIT
 n=$(($(wc -l <"$work/train/trials.csv") - 1))
 [ "$n" -eq "$trials" ] || { echo "FAIL: hrl-train ran $n trials, want $trials"; exit 1; }
 fail=0
-diff "$work/stack/trials.csv" "$work/train/trials.csv" >"$work/diff" || { echo "FAIL: trials differ:"; head "$work/diff"; fail=1; }
-for c in learner planner; do
-  cmp "$work/stack/checkpoints/$c.ckpt" "$work/train/checkpoints/$c.ckpt" || { echo "FAIL: $c checkpoints differ"; fail=1; }
-done
+# same_as RUN TRAIN WHAT: RUN's trials.csv and both checkpoints byte-identical to TRAIN's
+same_as() {
+  diff "$1/trials.csv" "$2/trials.csv" >"$1.diff" || { echo "FAIL: trials differ$3:"; head "$1.diff"; fail=1; }
+  for c in learner planner; do
+    cmp "$1/checkpoints/$c.ckpt" "$2/checkpoints/$c.ckpt" || { echo "FAIL: $c checkpoints differ$3"; fail=1; }
+  done
+}
+same_as "$work/stack" "$work/train" ""
 # the same with datagrams lost on every channel of the stack (each process drops every N-th message
 # it publishes): the resend rules (docs/stack.md) must recover each loss without changing a bit
 HRL_TEST_DROP="ROBOT_STATE=997,JOINT_COMMAND=1009,ACTOR_OUTPUT=101,LOWER_EVENT=7,SUBGOAL=5,TRIAL=11" \
   "$here/scripts/run-sim.sh" -s "$seed" -o "$work/lossy" --set run.max_trials="$trials" --no-report >"$work/lossy.out" 2>&1 \
   || { echo "FAIL: the stack run with lost messages failed"; tail -n 20 "$work/lossy.out"; fail=1; }
-diff "$work/lossy/trials.csv" "$work/train/trials.csv" >"$work/diff2" || { echo "FAIL: trials differ with lost messages:"; head "$work/diff2"; fail=1; }
-for c in learner planner; do
-  cmp "$work/lossy/checkpoints/$c.ckpt" "$work/train/checkpoints/$c.ckpt" || { echo "FAIL: $c checkpoints differ with lost messages"; fail=1; }
-done
+same_as "$work/lossy" "$work/train" " with lost messages"
 resent=$(cat "$work/lossy/"{sim,learner,planner}.log 2>/dev/null | grep -c resent || true)
 [ "$resent" -ge 1 ] || { echo "FAIL: messages were dropped but nothing was resent"; fail=1; }
 # and with the knee limited to 10 deg, below the sub-goals' 25 and 50, so that the servo keeps
@@ -39,10 +40,7 @@ lim=(--set servo.knee_max_deg=10)
 "$here/scripts/run-sim.sh" -s "$seed" -o "$work/limits" --set run.max_trials="$trials" "${lim[@]}" --no-report >"$work/limits.out" 2>&1 \
   || { echo "FAIL: the stack run with the knee limit failed"; tail -n 20 "$work/limits.out"; fail=1; }
 "$here/build/bin/hrl-train" -q -s "$seed" -o "$work/train-limits" --set run.max_trials="$trials" "${lim[@]}" --log-every 1
-diff "$work/limits/trials.csv" "$work/train-limits/trials.csv" >"$work/diff3" || { echo "FAIL: trials differ with the knee limit:"; head "$work/diff3"; fail=1; }
-for c in learner planner; do
-  cmp "$work/limits/checkpoints/$c.ckpt" "$work/train-limits/checkpoints/$c.ckpt" || { echo "FAIL: $c checkpoints differ with the knee limit"; fail=1; }
-done
+same_as "$work/limits" "$work/train-limits" " with the knee limit"
 # the case must have happened, or this part tests nothing: learner ticks answered with zero torque
 # and followed by a driven tick before the next learner tick
 zeros=$("$here/build/bin/hrl-report" -i "$work/train-limits/log.lcm" -o "$work/rep-limits" --every 1 --no-plots >/dev/null 2>&1 &&

@@ -214,6 +214,15 @@ static void assert_zero(int safe)
     ck_assert_int_eq(ss.safety, safe);
 }
 
+/* A lockstep node at tick 9 of trial 0, tick 0 answered with a zero output, ticks 1-9 held. */
+static void lockstep_to_tick_9(void)
+{
+    init_node(0);
+    on_state(0, 0, 0, 0);
+    on_actor(0, 0, 0, 0);
+    for (int k = 1; k < 10; k++) on_state(0, k, 0, 0);
+}
+
 /* ---- lockstep --------------------------------------------------------------------------------- */
 START_TEST(lockstep_waits_on_tenth_ticks)
 {
@@ -322,10 +331,7 @@ END_TEST
 
 START_TEST(lockstep_early_output)
 {
-    init_node(0);
-    on_state(0, 0, 0, 0);
-    on_actor(0, 0, 0, 0);
-    for (int k = 1; k < 10; k++) on_state(0, k, 0, 0);
+    lockstep_to_tick_9();
     ck_assert_int_eq(on_actor(0, 10, 0, 0.5), 0); /* before its state (a reordered delivery) */
     ck_assert_int_eq(on_state(0, 10, 0, 0), 1);    /* answered at once */
     ck_assert_double_eq_tol(C.tau[0], 10.172273596593, TOL);
@@ -504,10 +510,7 @@ END_TEST
 /* A non-finite state is the one zero that does not wait: the learner does not answer it. */
 START_TEST(lockstep_nonfinite_state_on_a_learner_tick)
 {
-    init_node(0);
-    on_state(0, 0, 0, 0);
-    on_actor(0, 0, 0, 0);
-    for (int k = 1; k < 10; k++) on_state(0, k, 0, 0);
+    lockstep_to_tick_9();
     hrl_robot_state_t st = state(0, 10, 0, 0);
     st.theta_dot[2] = NAN;
     ck_assert_int_eq(hrl_servo_on_state(&S, &st, &C), 1);
