@@ -29,6 +29,8 @@ void hrl_servo_params_default(hrl_servo_params_t *p)
     p->clocked = 0;
     p->period_us = 1000;
     p->status_hz = 10.0;
+    p->idle = HRL_SERVO_IDLE_DAMP;
+    p->idle_kd = 1.0;
 }
 
 int hrl_servo_params_from_config(hrl_servo_params_t *p, hrl_cfg_t *cfg)
@@ -58,6 +60,9 @@ int hrl_servo_params_from_config(hrl_servo_params_t *p, hrl_cfg_t *cfg)
     p->period_us = hrl_cfg_int(cfg, S, "period_us", 1000, 50, 1000000);
     p->status_hz = hrl_cfg_double(cfg, S, "status_hz", 10.0, 0.1, 1000.0);
     p->session = hrl_cfg_int(cfg, S, "session", 0, 0, LONG_MAX);
+    static const char *const idles[] = {"damp", "zero", "hold", NULL};
+    p->idle = hrl_cfg_choice(cfg, S, "between_trials", idles, HRL_SERVO_IDLE_DAMP);
+    p->idle_kd = hrl_cfg_double(cfg, S, "idle_kd", 1.0, 0.0, 50.0);
     return hrl_cfg_error(cfg) ? -1 : 0;
 }
 
@@ -135,8 +140,8 @@ static void make_cmd(hrl_servo_t *s, int64_t utime, int64_t age_us, hrl_joint_co
 {
     memset(cmd, 0, sizeof *cmd);
     cmd->utime = utime;
-    cmd->tick = s->st.tick;
-    cmd->trial = s->st.trial;
+    cmd->tick = s->p.clocked ? s->ck_tick : s->st.tick;
+    cmd->trial = s->p.clocked ? s->ck_trial : s->st.trial;
     cmd->session = s->p.session;
     s->state_age_us = (int32_t)(age_us > INT32_MAX ? INT32_MAX : age_us);
     s->safety = safety_now(s, age_us);
@@ -144,6 +149,16 @@ static void make_cmd(hrl_servo_t *s, int64_t utime, int64_t age_us, hrl_joint_co
     if (s->safety != HRL_SERVO_STATUS_T_SAFE_OK) {
         cmd->mode = HRL_JOINT_COMMAND_T_MODE_ZERO;
         s->holding = 0; /* after a zero spell, hold the posture the robot has then, not the old one */
+        return;
+    }
+    if (s->p.clocked && !s->ck_in_trial && s->p.idle != HRL_SERVO_IDLE_HOLD) {
+        s->holding = 0;
+        if (s->p.idle == HRL_SERVO_IDLE_ZERO) {
+            cmd->mode = HRL_JOINT_COMMAND_T_MODE_ZERO;
+        } else {
+            cmd->mode = HRL_JOINT_COMMAND_T_MODE_DAMP;
+            cmd->kd[0] = cmd->kd[1] = s->p.idle_kd;
+        }
         return;
     }
     const double q[2] = {s->st.theta[1], s->st.theta[2]};
@@ -180,9 +195,27 @@ int hrl_servo_on_state(hrl_servo_t *s, const hrl_robot_state_t *st, hrl_joint_co
     return hrl_servo_on_state_at(s, st, 0, cmd);
 }
 
+/* Clocked: the latest measurement is the one to servo on, whatever tick it carries (the driver
+ * stamps it with the command it answered, so it lags by design). Its trial can only be one this
+ * servo has started; another is foreign (a second stack, a replay) and is rejected. */
+static int clocked_state(hrl_servo_t *s, const hrl_robot_state_t *st, int64_t arrival_us)
+{
+    if (st->trial < 0 || st->trial > s->ck_trial) {
+        s->rejected++;
+        return -1;
+    }
+    s->st = *st;
+    s->have_state = 1;
+    s->state_arrival_us = arrival_us;
+    s->state_bad = !state_finite(st);
+    if (s->state_bad) s->rejected++;
+    return 0;
+}
+
 int hrl_servo_on_state_at(hrl_servo_t *s, const hrl_robot_state_t *st, int64_t arrival_us,
                           hrl_joint_command_t *cmd)
 {
+    if (s->p.clocked) return clocked_state(s, st, arrival_us);
     int new_trial = !s->have_state || st->trial > s->st.trial || (st->tick == 0 && s->restart);
     if (!new_trial) {
         int o = order(st->trial, st->tick, s->st.trial, s->st.tick);
@@ -223,7 +256,6 @@ int hrl_servo_on_state_at(hrl_servo_t *s, const hrl_robot_state_t *st, int64_t a
             s->have_early = 0;
         }
     }
-    if (s->p.clocked) return 0;
 
     /* The plant waits for this answer (that is lockstep), so nothing moves while the servo waits for
      * the learner: a learner tick waits for its output even when the command will be zero (e-stop,
@@ -243,6 +275,19 @@ int hrl_servo_on_state_at(hrl_servo_t *s, const hrl_robot_state_t *st, int64_t a
 
 int hrl_servo_on_actor(hrl_servo_t *s, const hrl_actor_output_t *a, hrl_joint_command_t *cmd)
 {
+    if (s->p.clocked) {
+        /* The learner lags the state by design: any output of the running trial, computed from a
+         * state of a tick this servo has commanded, not older than the one held, is the latest. */
+        int ok = s->ck_in_trial && !s->ck_start_pending && a->trial == s->ck_trial &&
+                 a->tick >= 0 && a->tick <= s->ck_tick && (!s->have_out || a->tick >= s->out.tick);
+        if (!ok) {
+            s->stale_outputs++;
+            s->rejected++;
+            return 0;
+        }
+        adopt_output(s, a);
+        return 0;
+    }
     if (!s->have_state) {
         s->early = *a;
         s->have_early = 1;
@@ -254,17 +299,14 @@ int hrl_servo_on_actor(hrl_servo_t *s, const hrl_actor_output_t *a, hrl_joint_co
         s->have_early = 1;
         return 0;
     }
-    /* Lockstep: only the output of the current tick is current. Clocked: the learner lags the state
-     * by design, so any output of this trial not older than the one held is the latest. */
-    int stale = s->p.clocked ? (a->trial != s->st.trial || (s->have_out && a->tick < s->out.tick))
-                             : o < 0;
-    if (stale) {
+    /* lockstep: only the output of the current tick is current */
+    if (o < 0) {
         s->stale_outputs++;
         s->rejected++;
         return 0;
     }
     adopt_output(s, a);
-    if (s->pending && !s->p.clocked) {
+    if (s->pending) {
         s->pending = 0;
         s->pending_ended = 0;
         make_cmd(s, s->st.utime, 0, cmd);
@@ -286,11 +328,44 @@ void hrl_servo_on_operator(hrl_servo_t *s, const hrl_operator_t *op)
     }
 }
 
-void hrl_servo_on_trial(hrl_servo_t *s, const hrl_trial_t *t)
+/* Clocked: TRIAL owns the trial number. A START of a trial other than the running (or already
+ * pending) one makes the next period tick 0 of it; its END returns to between_trials. A state never
+ * starts or ends a trial. */
+static void clocked_trial(hrl_servo_t *s, const hrl_trial_t *t)
 {
     switch (t->phase) {
     case HRL_TRIAL_T_PHASE_START:
-        if (s->have_state && t->trial <= s->st.trial && !s->p.clocked) break; /* resent, or old */
+        if (t->trial == (s->ck_start_pending ? s->ck_next_trial : s->ck_trial)) break; /* resent */
+        s->ck_start_pending = 1;
+        s->ck_next_trial = t->trial;
+        break;
+    case HRL_TRIAL_T_PHASE_END:
+        if (t->trial == s->ck_trial && !s->ck_start_pending) {
+            s->ck_in_trial = 0;
+            s->have_out = 0;
+            s->out_bad = 0;
+        }
+        break;
+    case HRL_TRIAL_T_PHASE_DONE:
+        s->done = 1;
+        s->ck_in_trial = 0;
+        s->ck_start_pending = 0;
+        s->have_out = 0;
+        s->out_bad = 0;
+        break;
+    default: break;
+    }
+}
+
+void hrl_servo_on_trial(hrl_servo_t *s, const hrl_trial_t *t)
+{
+    if (s->p.clocked) {
+        clocked_trial(s, t);
+        return;
+    }
+    switch (t->phase) {
+    case HRL_TRIAL_T_PHASE_START:
+        if (s->have_state && t->trial <= s->st.trial) break; /* resent, or old */
         s->restart = 1;
         if (s->pending) s->pending_ended = 1;
         break;
@@ -307,6 +382,21 @@ void hrl_servo_on_trial(hrl_servo_t *s, const hrl_trial_t *t)
 
 void hrl_servo_clocked(hrl_servo_t *s, int64_t now_us, hrl_joint_command_t *cmd)
 {
+    if (s->ck_start_pending) {
+        s->ck_start_pending = 0;
+        s->ck_trial = s->ck_next_trial;
+        s->ck_tick = 0;
+        s->ck_t0_us = now_us;
+        s->ck_in_trial = 1;
+        s->have_out = 0; /* the last trial's output never drives this one */
+        s->out_bad = 0;
+        s->holding = 0;
+    } else if (s->periods == 0) {
+        s->ck_t0_us = now_us; /* before the first trial, ticks count from the first period */
+    } else {
+        int64_t k = (now_us - s->ck_t0_us + s->p.period_us / 2) / s->p.period_us;
+        s->ck_tick = k > s->ck_tick ? k : s->ck_tick + 1;
+    }
     int64_t age = s->have_state ? now_us - s->state_arrival_us : 0;
     if (age < 0) age = 0;
     make_cmd(s, now_us, age, cmd);
@@ -318,8 +408,8 @@ void hrl_servo_zero(const hrl_servo_t *s, int64_t utime, hrl_joint_command_t *cm
 {
     memset(cmd, 0, sizeof *cmd);
     cmd->utime = utime;
-    cmd->tick = s->st.tick;
-    cmd->trial = s->st.trial;
+    cmd->tick = s->p.clocked ? s->ck_tick : s->st.tick;
+    cmd->trial = s->p.clocked ? s->ck_trial : s->st.trial;
     cmd->session = s->p.session;
     cmd->mode = HRL_JOINT_COMMAND_T_MODE_ZERO;
 }
@@ -327,13 +417,13 @@ void hrl_servo_zero(const hrl_servo_t *s, int64_t utime, hrl_joint_command_t *cm
 void hrl_servo_status(const hrl_servo_t *s, hrl_servo_status_t *st)
 {
     memset(st, 0, sizeof *st);
-    st->tick = s->st.tick;
-    st->trial = s->st.trial;
+    st->tick = s->p.clocked ? s->ck_tick : s->st.tick;
+    st->trial = s->p.clocked ? s->ck_trial : s->st.trial;
     st->mode = s->p.clocked ? HRL_SERVO_STATUS_T_MODE_CLOCKED : HRL_SERVO_STATUS_T_MODE_LOCKSTEP;
     st->safety = (int8_t)s->safety;
     st->periods = s->periods;
     st->rejected = s->rejected;
     st->state_age_us = s->state_age_us;
-    int64_t age = s->have_out ? s->st.tick - s->out.tick : -1;
+    int64_t age = s->have_out ? (s->p.clocked ? s->ck_tick : s->st.tick) - s->out.tick : -1;
     st->output_age_ticks = (int32_t)(age > INT32_MAX ? INT32_MAX : age);
 }

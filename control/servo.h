@@ -16,6 +16,8 @@
 #include "hrl_trial_t.h"
 
 enum { HRL_SERVO_HOLD_NONE = -1, HRL_SERVO_HOLD_HIP = 0, HRL_SERVO_HOLD_KNEE = 1 };
+/* Clocked, between trials (before the first START, after a trial's END): what the motors get. */
+enum { HRL_SERVO_IDLE_DAMP = 0, HRL_SERVO_IDLE_ZERO = 1, HRL_SERVO_IDLE_HOLD = 2 };
 
 typedef struct {
     double k;                  /* N m/rad   (config k_deg, N m/deg: 0.26) */
@@ -35,6 +37,8 @@ typedef struct {
     double status_hz;          /* SERVO_STATUS rate */
     int64_t session;           /* written into every JOINT_COMMAND; the plant obeys only its own
                                   session (0: none configured, matches an unconfigured plant) */
+    int idle;                  /* clocked: HRL_SERVO_IDLE_*, [servo] between_trials */
+    double idle_kd;            /* N m s/rad at the joint: MODE_DAMP between trials */
 } hrl_servo_params_t;
 
 void hrl_servo_params_default(hrl_servo_params_t *p);
@@ -83,6 +87,16 @@ typedef struct {
     int64_t rejected;          /* inputs rejected: NaN/Inf, old or duplicate states, stale outputs */
     int64_t stale_outputs;     /* ACTOR_OUTPUTs for an old tick or trial */
     int64_t dropped;           /* pending states dropped by a new trial */
+
+    /* Clocked: the servo owns the tick, the planner's TRIAL START the trial (docs/stack.md, "Who
+     * numbers what"). Every command carries (ck_trial, ck_tick); the driver stamps them on the state
+     * it reads after that command. */
+    int32_t ck_trial;          /* the trial of the last START taken (0 before the first) */
+    int64_t ck_tick;           /* periods since that trial's first period */
+    int64_t ck_t0_us;          /* monotonic time of that first period */
+    int ck_in_trial;           /* between its START and its END */
+    int ck_start_pending;      /* a START came: the next period is tick 0 of ck_next_trial */
+    int32_t ck_next_trial;
 } hrl_servo_t;
 
 void hrl_servo_init(hrl_servo_t *s, const hrl_servo_params_t *p);
@@ -101,7 +115,10 @@ void hrl_servo_on_operator(hrl_servo_t *s, const hrl_operator_t *op);
 /* PHASE_START: the next tick-0 state starts a trial; PHASE_END: no answer is expected for a pending
  * state of that trial; PHASE_DONE: s->done. */
 void hrl_servo_on_trial(hrl_servo_t *s, const hrl_trial_t *t);
-/* Clocked: one command from the latest state and the latest output at monotonic time now_us. */
+/* Clocked: one command from the latest state and the latest output at monotonic time now_us,
+ * stamped with the servo's own (trial, tick): tick = periods of period_us since the trial's first
+ * period (a missed period is skipped, so tick stays the trial's time in ms). Between trials the
+ * command is [servo] between_trials (damping by default), never the last trial's output. */
 void hrl_servo_clocked(hrl_servo_t *s, int64_t now_us, hrl_joint_command_t *cmd);
 /* Lockstep: 1 while a pending state waits for an answer that is expected (the process times it). */
 int hrl_servo_waiting(const hrl_servo_t *s);

@@ -36,7 +36,6 @@ void hrl_can_cfg_default(hrl_can_cfg_t *c)
     c->wd_disable_periods = 1000;
     c->reply_timeout_periods = 20;
     c->probe_periods = 10;
-    c->cmd_window = 5;
     c->rate_source = HRL_CAN_RATE_DIFF;
     c->rate_cutoff_hz = 50.0;
 }
@@ -73,7 +72,6 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
     c->reply_timeout_periods =
         (int)hrl_cfg_int(cfg, "can", "reply_timeout_periods", c->reply_timeout_periods, 1, 100000);
     c->probe_periods = (int)hrl_cfg_int(cfg, "can", "probe_periods", c->probe_periods, 1, 100000);
-    c->cmd_window = (int)hrl_cfg_int(cfg, "can", "cmd_window", c->cmd_window, 1, 1000);
     static const char *const rs[] = {"diff", "motor", NULL};
     c->rate_source = hrl_cfg_choice(cfg, "can", "rate_source", rs, c->rate_source);
     c->rate_cutoff_hz = hrl_cfg_double(cfg, "can", "rate_cutoff_hz", c->rate_cutoff_hz, 0.0, 1e5);

@@ -214,8 +214,11 @@ static void publish_state(hrl_can_t *d, int64_t now_us)
 {
     hrl_robot_state_t *s = &d->out;
     s->utime = now_us;
-    s->tick = ++d->tick;
+    /* The servo's (trial, tick) of the last command taken: the state read after a command carries
+     * that command's numbers (docs/stack.md, "Who numbers what"). */
+    s->tick = d->last_cmd_tick < 0 ? 0 : d->last_cmd_tick;
     s->trial = d->trial;
+    d->states++;
     s->theta[0] = d->pitch;
     s->theta_dot[0] = d->pitch_rate;
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
@@ -380,12 +383,13 @@ int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *c, int64_t now_u
         d->rejected_session++;
         return 0;
     }
-    /* Fresh means: answers one of the last cmd_window states this driver published, is newer than
-     * the last command taken, and belongs to the current trial or a later one. A second publisher
-     * answering the same states is a duplicate and loses to the first. */
+    /* Fresh means: its (trial, tick), which the clocked servo owns, comes after the last command
+     * taken, so a second publisher repeating the servo's numbers is a duplicate and loses to the
+     * first. Once the watchdog has left OK (the servo fell silent, or none has commanded since motor
+     * mode), any command of the session is taken: a restarted servo counts from 0 again. */
+    bool newer = c->trial > d->trial || (c->trial == d->trial && c->tick > d->last_cmd_tick);
     bool ok = d->state == ST(RUNNING) && !d->shutting_down && d->wd != WD(DISABLED) &&
-              c->tick <= d->tick && c->tick > d->tick - d->c.cmd_window &&
-              c->tick > d->last_cmd_tick && c->trial >= d->trial;
+              c->tick >= 0 && c->trial >= 0 && (newer || d->wd != WD(OK));
     if (ok && c->mode == HRL_JOINT_COMMAND_T_MODE_TORQUE) ok = finite2(c->tau);
     else if (ok && c->mode == HRL_JOINT_COMMAND_T_MODE_DAMP) ok = finite2(c->kd) && c->kd[0] >= 0 && c->kd[1] >= 0;
     else if (ok && c->mode != HRL_JOINT_COMMAND_T_MODE_ZERO) ok = false;

@@ -59,7 +59,6 @@ typedef struct {
     int wd_disable_periods; /* then this long damping -> motors disabled */
     int reply_timeout_periods; /* a motor silent this long while asked -> fault */
     int probe_periods;      /* start-up: probe unanswered devices this often */
-    int cmd_window;         /* a command must answer one of the last this many states */
     int rate_source;        /* HRL_CAN_RATE_* */
     double rate_cutoff_hz;  /* first-order low-pass on the joint rates; 0 = none */
     int64_t session;        /* the only JOINT_COMMAND session obeyed ([can] session; 0: none
@@ -110,8 +109,8 @@ typedef struct {
     /* commands */
     int64_t last_cmd_us;
     int64_t last_cmd_tick;
-    int32_t trial;
-    int64_t tick;    /* ticks of published states: the next state has tick + 1 */
+    int32_t trial;   /* of the last command taken (the servo's numbers) */
+    int64_t states;  /* ROBOT_STATEs published */
 
     /* outputs */
     struct can_frame txq[HRL_CAN_TXQ];

@@ -62,6 +62,8 @@ typedef struct {
     int have_out;
     int64_t last_heard_us; /* last LOWER_EVENT: a long silence may mean our last answer was lost */
     int64_t resends;
+    int64_t first_start_us; /* when the run's first trial started (progress rate) */
+    int ready;              /* every process --wait-for names has been heard */
 } app_t;
 
 
@@ -93,11 +95,14 @@ static void progress(app_t *a, int final)
 {
     if (!a->progress) return;
     char line[256];
-    hrl_planner_progress(&a->pl, (hrl_now_us() - a->t0_us) * 1e-6, line, sizeof line);
+    /* the rate counts from the first trial's start: an operator's wait before it is no trial's */
+    int64_t since = a->first_start_us ? a->first_start_us : a->t0_us;
+    hrl_planner_progress(&a->pl, (hrl_now_us() - since) * 1e-6, line, sizeof line);
     if (a->tty)
         fprintf(stderr, "\r%s%s", line, final ? "\n" : "");
-    else if (final || a->pl.trial % 50 == 0 || a->pl.last_result == HRL_TRIAL_T_RESULT_SUCCESS)
-        fprintf(stderr, "%s\n", line);
+    else if (final || a->pl.pp.wait_operator || a->pl.trial % 50 == 0 ||
+             a->pl.last_result == HRL_TRIAL_T_RESULT_SUCCESS)
+        fprintf(stderr, "%s\n", line); /* operator-paced trials: every one */
 }
 
 static void send_trial(app_t *a, const hrl_trial_t *t)
@@ -136,7 +141,10 @@ static void publish(app_t *a, const hrl_planner_out_t *o)
         for (int i = 0; i < 3; i++) send_trial(a, &o->done);
         a->done = 1;
     }
-    if (o->has_start) send_trial(a, &o->start);
+    if (o->has_start) {
+        if (!a->first_start_us) a->first_start_us = hrl_now_us();
+        send_trial(a, &o->start);
+    }
     if (o->has_subgoal) send_subgoal(a, &o->subgoal);
 }
 
@@ -187,7 +195,17 @@ static void on_operator(const lcm_recv_buf_t *rb, const char *ch, const hrl_oper
         return;
     }
     hrl_planner_out_t o;
-    hrl_planner_on_operator(&a->pl, m, &o);
+    int lift = m->command == HRL_OPERATOR_T_CMD_START || m->command == HRL_OPERATOR_T_CMD_RESUME;
+    if (!a->ready && lift) { /* the processes --wait-for names have not all been heard yet */
+        memset(&o, 0, sizeof o);
+        o.refused = "the stack is not up yet (waiting for --wait-for's processes)";
+    } else {
+        hrl_planner_on_operator(&a->pl, m, &o);
+    }
+    if (o.refused)
+        fprintf(stderr, "%s%s: %s refused (from %.64s): %s\n", a->tty && a->progress ? "\n" : "", prog,
+                m->command == HRL_OPERATOR_T_CMD_START ? "start" : "resume", m->origin ? m->origin : "?",
+                o.refused);
     /* the operator's trial start or abort is the last word now: a resend after a silence must
      * repeat it, not the answer to the event before it (an older trial's START would reset the sim) */
     remember(a, &o);
@@ -293,7 +311,8 @@ int main(int argc, char **argv)
         snprintf(ck, sizeof ck, "%s/trials.csv", out_dir);
         a.trials = fopen(ck, resume ? "a" : "w");
         if (!a.trials) hrl_die(prog, "%s: cannot create: %s", ck, strerror(errno));
-        if (!resume) hrl_planner_trials_header(a.trials);
+        /* a resumed run appends to its own trials.csv; a new file (a new run folder) gets a header */
+        if (ftell(a.trials) == 0) hrl_planner_trials_header(a.trials);
     }
     a.tty = isatty(2);
     a.lcm = lcm_create(hrl_lcm_url(url, cfg_url));
@@ -325,6 +344,7 @@ int main(int argc, char **argv)
     hrl_learner_status_t_unsubscribe(a.lcm, w3);
 
     a.t0_us = hrl_now_us();
+    a.ready = 1;
     if (hrl_running) {
         hrl_planner_out_t o;
         hrl_planner_begin(&a.pl, &o);

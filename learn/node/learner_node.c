@@ -27,6 +27,8 @@ int hrl_trial_params_from_config(hrl_trial_params_t *p, hrl_cfg_t *cfg)
     p->status_every = (int)hrl_cfg_int(cfg, "trial", "status_every", 10, 1, 100000);
     p->max_trials = hrl_cfg_int(cfg, "run", "max_trials", 1000, 1, 100000000);
     p->successes_to_stop = (int)hrl_cfg_int(cfg, "run", "successes", 10, 1, 1000000);
+    p->start_tol = hrl_cfg_deg(cfg, "trial", "start_tol_deg", 20.0, 0.0, 180.0);
+    p->start_rate_tol = hrl_cfg_deg(cfg, "trial", "start_rate_tol_deg_s", 30.0, 0.0, 10000.0);
     if (p->h_leave < p->h_ground)
         hrl_cfg_fail(cfg, "[trial] h_leave_m = %g is below h_ground_m = %g", p->h_leave, p->h_ground);
     return hrl_cfg_error(cfg) ? -1 : 0;
@@ -141,6 +143,9 @@ void hrl_learner_on_trial(hrl_learner_t *ln, const hrl_trial_t *t, hrl_learner_o
         ln->n_reached = 0;
         ln->has_pending = keep;
         ln->last_tick = keep ? ln->pending.tick : -1;
+        ln->last_step_tick = -1;
+        ln->begin_due = 0;
+        for (int i = 0; i < 3; i++) ln->start_theta[i] = t->start_theta[i];
         return;
     }
     if (t->trial != ln->trial) return;
@@ -200,10 +205,38 @@ static int finite_state(const hrl_robot_state_t *st)
     return 1;
 }
 
+/* The trial's first state: lying still at the start posture? In simulation the plant is reset
+ * there, so it always is; on the robot the operator places it. */
+static int lying_still(const hrl_learner_t *ln, const hrl_robot_state_t *st)
+{
+    for (int i = 0; i < 3; i++) {
+        if (ln->tp.start_tol > 0 && fabs(st->theta[i] - ln->start_theta[i]) > ln->tp.start_tol) return 0;
+        if (ln->tp.start_rate_tol > 0 && fabs(st->theta_dot[i]) > ln->tp.start_rate_tol) return 0;
+    }
+    return 1;
+}
+
+/* The first sub-goal's module begins here, on the trial's first state, unless the robot is not
+ * lying still: then the trial ends at once (KIND_NOT_READY), nothing learnt. 1 to go on. */
+static int begin_first(hrl_learner_t *ln, const hrl_robot_state_t *st, hrl_learner_out_t *out)
+{
+    ln->begin_due = 0;
+    if (!lying_still(ln, st)) {
+        fill_event(ln, st, HRL_LOWER_EVENT_T_KIND_NOT_READY, 0.0, out);
+        end_trial(ln, out);
+        return 0;
+    }
+    hrl_ac_begin(ln->ac, rng_of(ln));
+    if (!ln->plain) hrl_lower_begin(ln->lower, ln->cell);
+    return 1;
+}
+
 /* Observes one 10 ms state of the running trial: the integral, the events, the reward. */
 static void observe(hrl_learner_t *ln, const hrl_robot_state_t *st, hrl_learner_out_t *out)
 {
     const hrl_trial_params_t *tp = &ln->tp;
+    ln->last_step_tick = st->tick;
+    if (ln->begin_due && !begin_first(ln, st, out)) return;
     double t = st->tick * 0.001;
     double X[3], x[6];
     hrl_pose_t pose; /* once per step: the posture and both heights come from it */
@@ -319,8 +352,12 @@ void hrl_learner_on_subgoal(hrl_learner_t *ln, const hrl_subgoal_t *sg, hrl_lear
         ln->rejected++;
         return;
     }
-    hrl_ac_begin(ln->ac, rng_of(ln));
-    if (!ln->plain && !ln->holding) hrl_lower_begin(ln->lower, sg->cell);
+    if (ln->step == 0) {
+        ln->begin_due = 1; /* on the first state (observe): it must be lying still */
+    } else {
+        hrl_ac_begin(ln->ac, rng_of(ln));
+        if (!ln->plain && !ln->holding) hrl_lower_begin(ln->lower, sg->cell);
+    }
     ln->phase = HRL_LN_RUNNING;
     if (ln->has_pending && ln->pending.trial == ln->trial) {
         ln->has_pending = 0;
@@ -333,10 +370,20 @@ void hrl_learner_on_subgoal(hrl_learner_t *ln, const hrl_subgoal_t *sg, hrl_lear
     }
 }
 
+/* A learner step's state: a multiple of learner_every ticks, or the first state after one that
+ * never came. In lockstep every tick comes in order, so only the multiples act. */
+static int step_tick(const hrl_learner_t *ln, const hrl_robot_state_t *st)
+{
+    int64_t every = ln->tp.learner_every;
+    if (st->tick % every == 0) return 1;
+    int this_trial = st->trial == ln->trial && ln->phase == HRL_LN_RUNNING;
+    return this_trial && ln->last_step_tick >= 0 && st->tick / every > ln->last_step_tick / every;
+}
+
 void hrl_learner_on_state(hrl_learner_t *ln, const hrl_robot_state_t *st, hrl_learner_out_t *out)
 {
     memset(out, 0, sizeof *out);
-    if (st->tick % ln->tp.learner_every != 0) return;
+    if (st->tick < 0 || !step_tick(ln, st)) return;
     if (!finite_state(st)) {
         ln->rejected++;
         return;

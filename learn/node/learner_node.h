@@ -41,6 +41,10 @@ typedef struct {
     int status_every;       /* learner steps between LEARNER_STATUS */
     long max_trials;        /* [run] max_trials: the run stops after this many trials */
     int successes_to_stop;  /* [run] successes: ... or at this many successes (paper: 10) */
+    double start_tol;       /* rad, [trial] start_tol_deg: a trial begins only on a robot within
+                               this of TRIAL's start posture, every angle (0: not checked) */
+    double start_rate_tol;  /* rad/s, [trial] start_rate_tol_deg_s: ... and this still (0: not
+                               checked); else the trial ends at once with KIND_NOT_READY */
 } hrl_trial_params_t;
 
 int hrl_trial_params_from_config(hrl_trial_params_t *p, hrl_cfg_t *cfg);
@@ -71,6 +75,10 @@ typedef struct {
     int cells[HRL_LN_MAX_REACHED];
     double thetadot[HRL_LN_MAX_REACHED][3];
     int64_t last_tick;  /* of the last state of this trial taken: older or repeated ticks are rejected */
+    int64_t last_step_tick; /* of the last state the module acted on or observed (-1: none) */
+    double start_theta[3];  /* rad, TRIAL START's start posture */
+    int begin_due;      /* the first sub-goal's module begins on the trial's first state, once that
+                           state is found lying still (the robot is placed by hand on hardware) */
     hrl_robot_state_t pending; /* a state that waits for the planner's answer */
     int has_pending;
 
@@ -94,7 +102,8 @@ typedef struct {
 
 void hrl_learner_on_trial(hrl_learner_t *ln, const hrl_trial_t *t, hrl_learner_out_t *out);
 void hrl_learner_on_subgoal(hrl_learner_t *ln, const hrl_subgoal_t *sg, hrl_learner_out_t *out);
-/* Every ROBOT_STATE; acts on ticks that are multiples of learner_every. */
+/* Every ROBOT_STATE; acts on ticks that are multiples of learner_every, or, where that state never
+ * came (a lost reply on the robot), on the first state of the next learner_every ticks. */
 void hrl_learner_on_state(hrl_learner_t *ln, const hrl_robot_state_t *st, hrl_learner_out_t *out);
 void hrl_learner_status(const hrl_learner_t *ln, hrl_learner_status_t *s);
 

@@ -290,10 +290,22 @@ void hrl_planner_on_operator(hrl_planner_t *pl, const hrl_operator_t *op, hrl_pl
     switch (op->command) {
     case HRL_OPERATOR_T_CMD_START:
     case HRL_OPERATOR_T_CMD_RESUME:
+        if (pl->estop) {
+            out->refused = "the e-stop is latched: no trial starts until `hrl-ctl clear`";
+            return;
+        }
         if (pl->phase == HRL_PN_IDLE) start_trial(pl, out);
+        else if (pl->phase == HRL_PN_RUNNING) out->refused = "a trial is running already";
+        else out->refused = "the run is over";
         return;
-    case HRL_OPERATOR_T_CMD_STOP:
+    case HRL_OPERATOR_T_CMD_CLEAR:
+        pl->estop = 0;
+        return;
     case HRL_OPERATOR_T_CMD_ESTOP:
+        pl->estop = 1;
+        /* the running trial is aborted as by STOP */
+        __attribute__((fallthrough));
+    case HRL_OPERATOR_T_CMD_STOP:
         if (pl->phase == HRL_PN_RUNNING) {
             int wait = pl->pp.wait_operator;
             pl->pp.wait_operator = 1; /* after a stop, the next trial waits for the operator */
@@ -392,10 +404,12 @@ void hrl_planner_progress(const hrl_planner_t *pl, double wall_s, char *buf, siz
     static const char *const results[] = {"-", "success", "fall", "time-out", "abort"};
     double rate = wall_s > 0 ? counted(pl) / wall_s : 0;
     long left = pl->pp.max_trials - counted(pl);
-    double eta = rate > 0 ? left / rate : 0;
     int r = pl->last_result >= 0 && pl->last_result <= 4 ? pl->last_result : 0;
-    snprintf(buf, n, "trial %5d  successes %2d/%d  last %-8s  sim %6.0f s  %5.1f trials/s  ETA <= %4.0f s",
-             (int)counted(pl), pl->successes, pl->pp.successes_to_stop, results[r], pl->sim_time, rate, eta);
+    char eta[32] = "ETA      -";
+    if (rate > 0) snprintf(eta, sizeof eta, "ETA <= %4.0f s", left / rate);
+    snprintf(buf, n, "trial %5d  successes %2d/%d  last %-8s  sim %6.0f s  %5.2f trials/s  %s",
+             (int)counted(pl), pl->successes, pl->pp.successes_to_stop, results[r], pl->sim_time, rate,
+             eta);
 }
 
 void hrl_planner_trials_header(FILE *f)

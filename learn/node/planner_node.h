@@ -64,6 +64,7 @@ typedef struct {
     char *snap;                /* the checkpoint taken at the last trial's end (see out.snapshot) */
     size_t snap_len;
     unsigned char visited[256]; /* cells visited in this trial (no_revisit) */
+    int estop;                  /* OPERATOR ESTOP seen, until CLEAR: no trial starts meanwhile */
 } hrl_planner_t;
 
 typedef struct {
@@ -74,6 +75,7 @@ typedef struct {
      * began (its first choice draws from the RNG): what a resume must start from */
     const char *snapshot;
     size_t snapshot_len;
+    const char *refused; /* an operator command that was not obeyed: why (for the operator) */
 } hrl_planner_out_t;
 
 int hrl_planner_init(hrl_planner_t *pl, hrl_cfg_t *cfg, uint64_t seed);

@@ -110,11 +110,9 @@ for c in learner planner; do cmp -s "$work/new/checkpoints/$c.ckpt" "$work/ref/c
 echo "3. the CAN path: hrl-vrobot <-> hrl-can, a recorded session's JOINT_COMMANDs replayed"
 # the supine reading on the stand: the postures and figures below were set for its gravity torques
 rig=(--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=false --set robot.hip_sign=1)
-# The replay's ticks must land in the driver's command window for the control case to show
-# anything: a fresh driver counts its ticks from 0 at the recording's 1 kHz, but how far the two
-# are apart depends on start-up times, so with the default window of 5 they line up only by chance
-# (seen once in two runs). A window of 1000 makes the control case certain; it does not help the
-# session check, which comes first.
+# The replay's commands carry the recorded servo's (trial, tick); with no live servo the driver's
+# watchdog is not OK, so a command of the right session is taken whatever its numbers (the control
+# case), and the session check comes first.
 can_up() { # can_up DIR SESSION: vrobot and hrl-can on their own bus socket, logged
   local d=$1
   mkdir -p "$d"
@@ -126,7 +124,7 @@ can_up() { # can_up DIR SESSION: vrobot and hrl-can on their own bus socket, log
   lg=$!
   pids+=($lg)
   "$BIN/hrl-can" -c "$here/config/can.ini" -i "unix:$d/bus.sock" --set can.reply_timeout_periods=100 \
-    --set pitch.timeout_periods=100 --set can.session="$2" --set can.cmd_window="${3:-5}" \
+    --set pitch.timeout_periods=100 --set can.session="$2" \
     >"$d/can.out" 2>"$d/can.err" &
   cn=$!
   pids+=($cn)
@@ -151,7 +149,7 @@ rec=$(logcount "$work/can-rec/log.lcm")
 echo "  recorded: $(count "$rec" JOINT_COMMAND) JOINT_COMMANDs, CAN_STATUS with the motors driven: $(count "$rec" wd_ok)"
 declare -A wd rej
 for s in 111 222; do
-  can_up "$work/can-$s" "$s" 1000
+  can_up "$work/can-$s" "$s"
   lcm-logplayer -e '^JOINT_COMMAND$' "$work/can-rec/log.lcm" >/dev/null 2>&1 || true
   sleep 0.2
   can_down

@@ -67,6 +67,13 @@ typedef struct {
     int last_safety;
     int saw_estop_status;
     int errors;
+    /* clocked: the peer plays hrl-can, which stamps each state with the (trial, tick) of the last
+     * command taken; the servo owns both (docs/stack.md) */
+    int32_t ck_trial;
+    int64_t ck_tick;
+    int have_ck;
+    int state_waiting;     /* a state published, no command with a newer tick since */
+    int64_t state_us;
 } peer_t;
 
 static peer_t P;
@@ -97,6 +104,12 @@ static void on_cmd(const lcm_recv_buf_t *rb, const char *ch, const hrl_joint_com
         }
     } else if (m->mode == HRL_JOINT_COMMAND_T_MODE_TORQUE) {
         P.torque_cmds++;
+    } else if (m->mode == HRL_JOINT_COMMAND_T_MODE_DAMP && P.clocked) {
+        /* clocked, between trials: damping ([servo] between_trials) */
+        if (!(m->kd[0] >= 0 && m->kd[0] <= 50 && m->kd[1] >= 0 && m->kd[1] <= 50)) {
+            fail("MODE_DAMP command with kd %g %g", m->kd[0], m->kd[1]);
+            P.bad_cmds++;
+        }
     } else {
         fail("unexpected command mode %d", m->mode);
         P.bad_cmds++;
@@ -106,6 +119,21 @@ static void on_cmd(const lcm_recv_buf_t *rb, const char *ch, const hrl_joint_com
             fail("tick %lld: torque %g outside [-24, 24]", (long long)m->tick, m->tau[j]);
             P.bad_cmds++;
         }
+    if (P.clocked) {
+        /* the servo's clock: within a trial every period is a new tick (the shutdown zeros repeat
+         * the last one) */
+        int newer = !P.have_ck || m->trial != P.ck_trial || m->tick > P.ck_tick;
+        if (!newer && m->mode == HRL_JOINT_COMMAND_T_MODE_TORQUE)
+            fail("trial %d tick %lld commanded again", m->trial, (long long)m->tick);
+        if (newer && P.state_waiting) {
+            P.state_waiting = 0;
+            hrl_lat_add(&P.lat, now - P.state_us);
+        }
+        P.ck_trial = m->trial;
+        P.ck_tick = m->tick;
+        P.have_ck = 1;
+        return;
+    }
     int i = (int)(m->tick % RING);
     if (m->tick >= 0 && P.pub_tick[i] == m->tick && P.pub_trial[i] == m->trial) {
         if (!P.answered[i]) {
@@ -173,6 +201,12 @@ static void publish_state(int32_t trial, int64_t tick, double hip_deg, double kn
     st.utime = tick * 1000;
     st.trial = trial;
     st.tick = tick;
+    if (P.clocked) { /* as hrl-can: the numbers of the last command */
+        st.trial = P.ck_trial;
+        st.tick = P.ck_tick;
+        P.state_waiting = 1;
+        P.state_us = hrl_now_us();
+    }
     st.theta[0] = 90 * D;
     st.theta[1] = hip_deg * D;
     st.theta[2] = knee_deg * D;
@@ -239,6 +273,10 @@ static void run_clocked(double rate, long states, int estop)
         up = P.statuses > 0 || P.cmds > 0;
     }
     if (!up) fail("hrl-servo did not come up within 5 s");
+    /* a trial, as the planner starts it: the servo drives only within one */
+    publish_trial(1, HRL_TRIAL_T_PHASE_START);
+    pump_until(mono_ns() + 20000000, NULL);
+    if (P.ck_trial != 1) fail("the servo's commands do not carry the trial the planner started");
     hrl_rt_timer_start(&tm, (int64_t)(1e9 / rate));
     for (long n = 0; n < states && hrl_running; n++) {
         int64_t deadline_ns = (int64_t)tm.next.tv_sec * 1000000000LL + tm.next.tv_nsec;

@@ -48,6 +48,8 @@ typedef struct {
     toy_t toy;
     int64_t now;
     hrl_robot_state_t st; /* last published */
+    int32_t trial;        /* the numbers a clocked servo stamps on its commands */
+    int64_t tick;
     int states;
     int frames_to_bus;
     struct can_frame log[256]; /* the driver's frames, in order */
@@ -138,10 +140,10 @@ static hrl_can_status_t status(rig_t *r)
     return s;
 }
 
-/* a command answering the last published state */
+/* the servo's next command (its own trial and tick) */
 static int command(rig_t *r, double t0, double t1)
 {
-    hrl_joint_command_t c = {.utime = r->now, .tick = r->st.tick, .trial = r->st.trial,
+    hrl_joint_command_t c = {.utime = r->now, .tick = ++r->tick, .trial = r->trial,
                              .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {t0, t1},
                              .session = r->c.session};
     int ok = hrl_can_on_command(&r->d, &c, r->now);
@@ -240,7 +242,7 @@ START_TEST(command_becomes_motor_frames)
     ck_assert_double_eq_tol(R->v.m[1].cmd.t, R->c.tau_max / 2, LSB_T(R->c.motor[1].range));
     /* damping mode: kd at the motor = kd / gear^2 */
     periods(R, 1);
-    hrl_joint_command_t c = {.tick = R->st.tick, .mode = HRL_JOINT_COMMAND_T_MODE_DAMP, .kd = {2.0, 2.0}};
+    hrl_joint_command_t c = {.tick = ++R->tick, .mode = HRL_JOINT_COMMAND_T_MODE_DAMP, .kd = {2.0, 2.0}};
     ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 1);
     pump(R);
     ck_assert_double_eq_tol(R->v.m[0].cmd.kd, 2.0, 5.0 / 4095);
@@ -255,7 +257,7 @@ START_TEST(nonfinite_and_bad_mode_rejected)
     int64_t tx = R->d.frames_tx;
     ck_assert_int_eq(command(R, NAN, 0.0), 0);
     ck_assert_int_eq(command(R, 0.0, INFINITY), 0);
-    hrl_joint_command_t c = {.tick = R->st.tick, .mode = 7};
+    hrl_joint_command_t c = {.tick = ++R->tick, .mode = 7};
     ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 0);
     c.mode = HRL_JOINT_COMMAND_T_MODE_DAMP;
     c.kd[0] = -1.0;
@@ -326,31 +328,48 @@ START_TEST(foreign_stale_and_duplicate_commands_rejected)
 {
     start_running(R);
     run_commanded(R, 10, 1.0, 1.0);
-    int64_t tick = R->st.tick;
-    hrl_joint_command_t c = {.tick = tick, .trial = R->st.trial, .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE,
+    R->trial = 2;
+    int64_t tick = ++R->tick;
+    hrl_joint_command_t c = {.tick = tick, .trial = R->trial, .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE,
                              .tau = {5.0, 5.0}};
     ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 1);
-    /* a second publisher answering the same state: a duplicate */
+    /* a second publisher repeating the servo's numbers: a duplicate */
     c.tau[0] = -5.0;
     ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 0);
-    /* a state from the future, or one older than the window */
-    c.tick = tick + 1;
+    /* an older tick of this trial, an earlier trial, negative numbers */
+    c.tick = tick - 1;
     ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 0);
-    c.tick = tick - R->c.cmd_window;
+    c.tick = tick + 50;
+    c.trial = 1;
+    ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 0);
+    c.trial = -1;
     ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 0);
     pump(R);
     ck_assert_double_eq_tol(R->v.m[0].cmd.t, 5.0, LSB_T(R->c.motor[0].range)); /* the first won */
-    /* an earlier trial */
+    /* the state read after a command carries that command's trial and tick */
     periods(R, 1);
+    ck_assert_int_eq(R->st.trial, 2);
+    ck_assert_int_eq(R->st.tick, tick);
+    /* the next trial, its tick from 0 again: newer */
+    R->trial = 3;
+    R->tick = 0;
     c.trial = 3;
-    c.tick = R->st.tick;
+    c.tick = 0;
+    c.tau[0] = 4.0;
     ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 1);
     periods(R, 1);
-    c.trial = 2;
-    c.tick = R->st.tick;
-    ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 0);
-    ck_assert_int_eq(status(R).rejected, 4);
     ck_assert_int_eq(R->st.trial, 3);
+    ck_assert_int_eq(R->st.tick, 0);
+    ck_assert_int_eq(status(R).rejected, 4);
+    /* once the watchdog has left OK, a restarted servo (trial 0, tick 0) takes over */
+    periods(R, R->c.wd_zero_periods + 1);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_ZERO);
+    c.trial = 0;
+    c.tick = 0;
+    ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 1);
+    ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_OK);
+    periods(R, 1);
+    ck_assert_int_eq(R->st.trial, 0);
 }
 END_TEST
 
@@ -639,7 +658,7 @@ START_TEST(error_frames_bus_off_and_restart)
     hrl_can_status_t s = status(R);
     ck_assert_int_eq(s.state, HRL_CAN_STATUS_T_STATE_BUS_OFF);
     ck_assert_int_eq(s.bus_off_count, 1);
-    ck_assert_int_eq(R->st.tick, R->d.tick);
+    ck_assert_int_eq(R->st.tick, R->tick); /* the last state carries the last command's tick */
     int64_t tx = R->d.frames_tx;
     ck_assert_int_eq(command(R, 1.0, 1.0), 0);
     periods(R, 100);
@@ -687,9 +706,11 @@ START_TEST(bad_frames_counted)
         accepted += command(R, 1.0, 1.0);
         periods(R, 1);
     }
-    /* no complete set, no new state: the first command after the change is the last one taken */
-    ck_assert_int_eq(accepted, 1);
+    /* the servo's commands are taken until the motor's silence is a fault, none after */
+    ck_assert_int_ge(accepted, R->c.reply_timeout_periods - 1);
+    ck_assert_int_lt(accepted, 2 * R->c.reply_timeout_periods);
     ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_eq(command(R, 1.0, 1.0), 0);
     ck_assert_int_ge(status(R).frames_bad, 7);
 }
 END_TEST
@@ -802,7 +823,7 @@ START_TEST(session_other_commands_never_reach_a_motor)
     start_running(R);
     run_commanded(R, 10, 1.0, 1.0);
     /* a replayed or second stack's command: current tick and trial, valid, only the session wrong */
-    hrl_joint_command_t f = {.tick = R->st.tick, .trial = R->st.trial,
+    hrl_joint_command_t f = {.tick = R->tick + 1, .trial = R->trial,
                              .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {20.0, -20.0}};
     const int64_t others[] = {0, 1, 0x1234567890abcdeeLL, -0x1234567890abcdefLL, INT64_MAX};
     for (unsigned i = 0; i < sizeof others / sizeof others[0]; i++) {
@@ -821,7 +842,7 @@ START_TEST(session_other_commands_never_reach_a_motor)
     f.session = 0;
     double worst = 0.0;
     for (int i = 0; i < R->c.wd_zero_periods + R->c.wd_damp_periods + 20; i++) {
-        f.tick = R->st.tick;
+        f.tick = ++R->tick;
         ck_assert_int_eq(hrl_can_on_command(&R->d, &f, R->now), 0);
         periods(R, 1);
         if (i >= R->c.wd_zero_periods) worst = fmax(worst, fabs(R->v.m[0].cmd.t));
@@ -840,7 +861,7 @@ START_TEST(session_default_zero_obeys_only_zero)
     ck_assert_int_eq(R->c.session, 0);
     start_running(R);
     run_commanded(R, 3, 1.0, 1.0);
-    hrl_joint_command_t f = {.tick = R->st.tick, .trial = R->st.trial,
+    hrl_joint_command_t f = {.tick = R->tick + 1, .trial = R->trial,
                              .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {5.0, 5.0},
                              .session = 42};
     ck_assert_int_eq(hrl_can_on_command(&R->d, &f, R->now), 0);

@@ -48,14 +48,18 @@ static hrl_robot_state_t state(int32_t trial, int64_t tick, double t0, double t1
     return s;
 }
 
-static void start(int32_t trial)
+/* TRIAL START with the start posture (theta0 deg, theta1 = theta2 = 0) */
+static void start_from(int32_t trial, double theta0_deg)
 {
     hrl_trial_t t;
     memset(&t, 0, sizeof t);
     t.trial = trial;
     t.phase = HRL_TRIAL_T_PHASE_START;
+    t.start_theta[0] = theta0_deg * D;
     hrl_learner_on_trial(&ln, &t, &lo);
 }
+/* ... lying, as the planner's [planner] start_deg */
+static void start(int32_t trial) { start_from(trial, 90); }
 
 static void subgoal(int32_t trial, int32_t step, int cell, const double theta_deg[3], int is_final)
 {
@@ -210,7 +214,7 @@ END_TEST
 
 START_TEST(learner_stood_after_holding_the_goal)
 {
-    start(2);
+    start_from(2, 3);
     const double up[3] = {0, 0, 0};
     subgoal(2, 0, 12, up, 1);
     hrl_robot_state_t s = state(2, 0, 3, 0, 0); /* 3 deg from upright: reached at once */
@@ -252,6 +256,61 @@ START_TEST(learner_state_of_next_trial_before_its_start)
     ck_assert_int_eq(lo.has_output, 1);
     ck_assert_int_eq(lo.output.trial, 2);
     ck_assert_int_eq(lo.output.tick, 0);
+}
+END_TEST
+
+/* On the robot the operator places it: a trial whose first state is not lying still at TRIAL's
+ * start posture ends at once (NOT_READY), with no output and nothing learnt; the same checks with
+ * the state first and the sub-goal first. */
+START_TEST(learner_not_ready_unless_lying_still)
+{
+    const double goal[3] = {90, -50, 0};
+    struct { double th0, rate; int ok; } cases[] = {
+        {90, 0, 1}, {75, 0, 1}, {60, 0, 0}, {90, 20, 1}, {90, 40, 0}, {130, 0, 0}};
+    int32_t trial = 1;
+    for (unsigned i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        for (int state_first = 0; state_first < 2; state_first++, trial++) {
+            long uses = hrl_lower_uses(ln.lower, 11);
+            start(trial);
+            hrl_robot_state_t s = state(trial, 0, cases[i].th0, 0, 0);
+            s.theta_dot[1] = cases[i].rate * D;
+            if (state_first) hrl_learner_on_state(&ln, &s, &lo);
+            subgoal(trial, 0, 11, goal, 0);
+            if (!state_first) hrl_learner_on_state(&ln, &s, &lo);
+            if (cases[i].ok) {
+                ck_assert_int_eq(lo.has_output, 1);
+                ck_assert_int_eq(lo.has_event, 0);
+                ck_assert_int_eq(hrl_lower_uses(ln.lower, 11), uses + 1);
+                hrl_trial_t t = {.trial = trial, .phase = HRL_TRIAL_T_PHASE_END};
+                hrl_learner_on_trial(&ln, &t, &lo);
+            } else {
+                ck_assert_int_eq(lo.has_output, 0);
+                ck_assert_int_eq(lo.has_event, 1);
+                ck_assert_int_eq(lo.event.kind, HRL_LOWER_EVENT_T_KIND_NOT_READY);
+                ck_assert_int_eq(lo.ended, 1);
+                ck_assert_int_eq(hrl_lower_uses(ln.lower, 11), uses);
+                ck_assert_int_eq(ln.phase, HRL_LN_ENDED);
+            }
+        }
+    }
+}
+END_TEST
+
+/* A lost state on the robot (no reply for that tick): the learner steps on the first state after
+ * it instead of waiting 10 ms more; in lockstep every tick comes, so only multiples of 10 act. */
+START_TEST(learner_steps_after_a_lost_state)
+{
+    start(1);
+    const double goal[3] = {90, -50, 0};
+    subgoal(1, 0, 11, goal, 0);
+    const int64_t ticks[] = {0, 1, 9, 12, 13, 19, 20, 21, 35, 36, 41};
+    const int acts[] = {1, 0, 0, 1, 0, 0, 1, 0, 1, 0, 1};
+    for (unsigned i = 0; i < sizeof ticks / sizeof ticks[0]; i++) {
+        hrl_robot_state_t s = state(1, ticks[i], 90, 0, 0);
+        hrl_learner_on_state(&ln, &s, &lo);
+        ck_assert_msg(lo.has_output == acts[i], "tick %lld", (long long)ticks[i]);
+        if (acts[i]) ck_assert_int_eq(lo.output.tick, ticks[i]);
+    }
 }
 END_TEST
 
@@ -622,6 +681,56 @@ START_TEST(planner_abort_keeps_numbers_unique_and_does_not_count)
 }
 END_TEST
 
+/* A START (or RESUME) while the e-stop is latched is refused with its reason, and so is the
+ * learner's NOT_READY no counted trial; after CLEAR the operator's START is obeyed. */
+START_TEST(planner_refuses_start_during_estop)
+{
+    hrl_cfg_set(cfg, "planner.wait_operator=true");
+    hrl_planner_free(&pl);
+    ck_assert_int_eq(hrl_planner_init(&pl, cfg, 5), 0);
+    hrl_planner_begin(&pl, &po);
+    ck_assert_int_eq(po.has_start, 0);
+    hrl_operator_t op;
+    memset(&op, 0, sizeof op);
+    const int8_t lift[] = {HRL_OPERATOR_T_CMD_START, HRL_OPERATOR_T_CMD_RESUME};
+    op.command = HRL_OPERATOR_T_CMD_ESTOP;
+    hrl_planner_on_operator(&pl, &op, &po);
+    for (int i = 0; i < 2; i++) {
+        op.command = lift[i];
+        hrl_planner_on_operator(&pl, &op, &po);
+        ck_assert_int_eq(po.has_start, 0);
+        ck_assert_ptr_nonnull(po.refused);
+        ck_assert_ptr_nonnull(strstr(po.refused, "e-stop"));
+    }
+    op.command = HRL_OPERATOR_T_CMD_CLEAR;
+    hrl_planner_on_operator(&pl, &op, &po);
+    ck_assert_int_eq(po.has_start, 0); /* CLEAR lifts the latch, it starts nothing */
+    op.command = HRL_OPERATOR_T_CMD_START;
+    hrl_planner_on_operator(&pl, &op, &po);
+    ck_assert_int_eq(po.has_start, 1);
+    ck_assert_ptr_null(po.refused);
+    ck_assert_int_eq(po.start.trial, 1);
+    /* an e-stop during the trial aborts it, and the latch holds the next START back */
+    op.command = HRL_OPERATOR_T_CMD_ESTOP;
+    hrl_planner_on_operator(&pl, &op, &po);
+    ck_assert_int_eq(po.has_end, 1);
+    ck_assert_int_eq(po.end.result, HRL_TRIAL_T_RESULT_ABORT);
+    op.command = HRL_OPERATOR_T_CMD_START;
+    hrl_planner_on_operator(&pl, &op, &po);
+    ck_assert_int_eq(po.has_start, 0);
+    /* the robot not lying still at a trial's start: aborted, not counted */
+    op.command = HRL_OPERATOR_T_CMD_CLEAR;
+    hrl_planner_on_operator(&pl, &op, &po);
+    op.command = HRL_OPERATOR_T_CMD_START;
+    hrl_planner_on_operator(&pl, &op, &po);
+    ck_assert_int_eq(po.start.trial, 2);
+    event(HRL_LOWER_EVENT_T_KIND_NOT_READY, 0, 0.0);
+    ck_assert_int_eq(po.has_end, 1);
+    ck_assert_int_eq(po.end.result, HRL_TRIAL_T_RESULT_ABORT);
+    ck_assert_int_eq(pl.aborted, 2);
+}
+END_TEST
+
 START_TEST(planner_checkpoint_round_trip)
 {
     hrl_planner_begin(&pl, &po);
@@ -658,6 +767,8 @@ int main(void)
     TCase *l = tcase_create("learner");
     tcase_add_checked_fixture(l, lsetup, lteardown);
     tcase_set_timeout(l, 60);
+    tcase_add_test(l, learner_not_ready_unless_lying_still);
+    tcase_add_test(l, learner_steps_after_a_lost_state);
     tcase_add_test(l, learner_waits_for_its_subgoal);
     tcase_add_test(l, learner_reached_waits_then_answers_with_the_next_module);
     tcase_add_test(l, learner_fall_after_leaving_the_ground);
@@ -680,6 +791,7 @@ int main(void)
     tcase_add_test(p, planner_beta_max_keeps_exploring);
     tcase_add_test(p, planner_success_and_the_end_of_the_run);
     tcase_add_test(p, planner_abort_keeps_numbers_unique_and_does_not_count);
+    tcase_add_test(p, planner_refuses_start_during_estop);
     tcase_add_test(p, planner_checkpoint_round_trip);
     suite_add_tcase(s, p);
     SRunner *r = srunner_create(s);

@@ -520,62 +520,166 @@ START_TEST(lockstep_nonfinite_state_on_a_learner_tick)
 END_TEST
 
 /* ---- clocked ---------------------------------------------------------------------------------- */
+/* clocked: a command at monotonic time t_us, its (trial, tick) checked */
+static void period_at(int64_t t_us, int32_t trial, int64_t tick)
+{
+    memset(&C, 0x5a, sizeof C);
+    hrl_servo_clocked(&S, t_us, &C);
+    ck_assert_int_eq(C.trial, trial);
+    ck_assert_int_eq(C.tick, tick);
+    ck_assert_int_eq(C.utime, t_us);
+}
+
 START_TEST(clocked_no_state_and_stale)
 {
     init_node(1);
-    hrl_servo_clocked(&S, 1000, &C);
+    trial_msg(1, HRL_TRIAL_T_PHASE_START);
+    period_at(1000, 1, 0);
     assert_zero(HRL_SERVO_STATUS_T_SAFE_NO_STATE);
-    hrl_robot_state_t st = state(0, 5, 0, 10);
+    hrl_robot_state_t st = state(1, 0, 0, 10);
     ck_assert_int_eq(hrl_servo_on_state_at(&S, &st, 10000, &C), 0);
-    hrl_servo_clocked(&S, 15000, &C); /* exactly max_state_age_us = 5000 old: still fresh */
+    period_at(15000, 1, 14); /* exactly max_state_age_us = 5000 old: still fresh */
     ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_TORQUE);
-    ck_assert_int_eq(C.tick, 5);
-    ck_assert_int_eq(C.utime, 15000);
     ck_assert_int_eq(S.state_age_us, 5000);
-    hrl_servo_clocked(&S, 15001, &C);
+    period_at(15001, 1, 15);
     assert_zero(HRL_SERVO_STATUS_T_SAFE_STALE_STATE);
     hrl_servo_status_t ss;
     hrl_servo_status(&S, &ss);
     ck_assert_int_eq(ss.state_age_us, 5001);
     ck_assert_int_eq(ss.mode, HRL_SERVO_STATUS_T_MODE_CLOCKED);
     ck_assert_int_eq(ss.periods, 3);
-    st.tick = 6;
+    ck_assert_int_eq(ss.trial, 1);
+    ck_assert_int_eq(ss.tick, 15);
+    st.tick = 14;
     hrl_servo_on_state_at(&S, &st, 15500, &C);
-    hrl_servo_clocked(&S, 16000, &C);
+    period_at(16000, 1, 16);
     ck_assert_int_eq(S.safety, HRL_SERVO_STATUS_T_SAFE_OK);
+}
+END_TEST
+
+/* Who numbers what on the robot (docs/stack.md): the planner's START owns the trial, the servo the
+ * tick; no state, whatever it carries, starts, ends or renumbers a trial. */
+START_TEST(clocked_servo_owns_trial_and_tick)
+{
+    init_node(1);
+    period_at(5000, 0, 0); /* before any START: trial 0, ticks from the first period */
+    period_at(6000, 0, 1);
+    /* states with a trial this servo did not start (forged, another stack): rejected */
+    hrl_robot_state_t st = state(7, 100, 0, 0);
+    ck_assert_int_eq(hrl_servo_on_state_at(&S, &st, 6100, &C), -1);
+    ck_assert(!S.have_state);
+    trial_msg(4, HRL_TRIAL_T_PHASE_START);
+    trial_msg(4, HRL_TRIAL_T_PHASE_START); /* resent: changes nothing */
+    period_at(7003, 4, 0);
+    period_at(8001, 4, 1);
+    trial_msg(4, HRL_TRIAL_T_PHASE_START); /* resent during the trial: no restart */
+    period_at(9000, 4, 2);
+    period_at(12300, 4, 5); /* periods missed: the tick is the trial's time in ms */
+    period_at(12310, 4, 6); /* early: never the same tick twice */
+    /* a state from far ahead in this trial is used as the latest measurement, no more: the ticks
+     * stay the servo's */
+    st = state(4, 1000000, 0, 0);
+    ck_assert_int_eq(hrl_servo_on_state_at(&S, &st, 12500, &C), 0);
+    period_at(13000, 4, 7);
+    ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_TORQUE);
+    /* a state of the next trial before its START: foreign */
+    st = state(5, 0, 0, 0);
+    ck_assert_int_eq(hrl_servo_on_state_at(&S, &st, 13100, &C), -1);
+    /* END of another trial changes nothing; END of this one: between trials */
+    trial_msg(3, HRL_TRIAL_T_PHASE_END);
+    period_at(14000, 4, 8);
+    ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_TORQUE);
+    trial_msg(4, HRL_TRIAL_T_PHASE_END);
+    period_at(15000, 4, 9);
+    ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_DAMP);
+    /* a new run's planner counts from 1 again: a START of another number is a new trial */
+    trial_msg(1, HRL_TRIAL_T_PHASE_START);
+    period_at(16000, 1, 0);
+    period_at(17000, 1, 1);
 }
 END_TEST
 
 START_TEST(clocked_latest_output)
 {
     init_node(1);
-    hrl_robot_state_t st = state(0, 12, 0, 0);
-    hrl_servo_on_state_at(&S, &st, 0, &C);
-    ck_assert_int_eq(on_actor(0, 10, 10, 0), 0); /* lags the state: normal when clocked */
-    hrl_servo_clocked(&S, 100, &C);
+    trial_msg(1, HRL_TRIAL_T_PHASE_START);
+    for (int k = 0; k <= 12; k++) period_at(1000 * k, 1, k);
+    hrl_robot_state_t st = state(1, 12, 0, 0);
+    hrl_servo_on_state_at(&S, &st, 12000, &C);
+    ck_assert_int_eq(on_actor(1, 10, 10, 0), 0); /* lags the state: normal when clocked */
+    period_at(13000, 1, 13);
     ck_assert_double_eq_tol(C.tau[0], 2.575330556548, TOL);
-    ck_assert_int_eq(on_actor(0, 5, 50, 0), 0); /* older than the one held: stale */
+    ck_assert_int_eq(on_actor(1, 5, 50, 0), 0); /* older than the one held: stale */
     ck_assert_int_eq(S.stale_outputs, 1);
-    hrl_servo_clocked(&S, 200, &C);
+    ck_assert_int_eq(on_actor(1, 14, 50, 0), 0); /* from a tick not yet commanded: stale */
+    ck_assert_int_eq(on_actor(2, 10, 50, 0), 0); /* of a trial not started: stale */
+    ck_assert_int_eq(S.stale_outputs, 3);
+    period_at(14000, 1, 14);
     ck_assert_double_eq_tol(C.tau[0], 2.575330556548, TOL);
     hrl_servo_status_t ss;
     hrl_servo_status(&S, &ss);
-    ck_assert_int_eq(ss.output_age_ticks, 2);
-    /* a state of a new trial: the old output no longer applies, the posture is held */
-    st = state(1, 0, 20, 0);
-    hrl_servo_on_state_at(&S, &st, 300, &C);
-    hrl_servo_clocked(&S, 400, &C);
+    ck_assert_int_eq(ss.output_age_ticks, 4);
+    /* the next trial: the old output never drives it; until the learner answers, the posture is held */
+    trial_msg(1, HRL_TRIAL_T_PHASE_END);
+    trial_msg(2, HRL_TRIAL_T_PHASE_START);
+    st = state(1, 14, 20, 0);
+    hrl_servo_on_state_at(&S, &st, 14900, &C);
+    period_at(15000, 2, 0);
+    ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_TORQUE);
     ck_assert_double_eq_tol(C.tau[0], 0.0, 1e-15);
-    ck_assert_int_eq(on_actor(0, 20, 50, 0), 0);
-    ck_assert_int_eq(S.stale_outputs, 2);
+    ck_assert_int_eq(on_actor(1, 14, 50, 0), 0);
+    ck_assert_int_eq(S.stale_outputs, 4);
     /* a repeated state is fine when clocked (latest value wins) */
-    ck_assert_int_eq(hrl_servo_on_state_at(&S, &st, 500, &C), 0);
+    ck_assert_int_eq(hrl_servo_on_state_at(&S, &st, 15500, &C), 0);
+}
+END_TEST
+
+/* Between trials the motors get [servo] between_trials, never the last trial's output. */
+START_TEST(clocked_between_trials)
+{
+    const int idles[] = {HRL_SERVO_IDLE_DAMP, HRL_SERVO_IDLE_ZERO, HRL_SERVO_IDLE_HOLD};
+    for (int i = 0; i < 3; i++) {
+        P.idle = idles[i];
+        P.idle_kd = 2.5;
+        init_node(1);
+        hrl_robot_state_t st = state(0, 0, 10, 0);
+        hrl_servo_on_state_at(&S, &st, 0, &C);
+        for (int pass = 0; pass < 2; pass++) {
+            /* pass 0: before the first trial; pass 1: after a trial's END */
+            period_at(1000 + 100000 * pass, pass, pass ? 100 : 0);
+            ck_assert_int_eq(S.safety, HRL_SERVO_STATUS_T_SAFE_OK);
+            if (P.idle == HRL_SERVO_IDLE_DAMP) {
+                ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_DAMP);
+                ck_assert_double_eq(C.kd[0], 2.5);
+                ck_assert_double_eq(C.kd[1], 2.5);
+            } else if (P.idle == HRL_SERVO_IDLE_ZERO) {
+                ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_ZERO);
+            } else {
+                ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_TORQUE);
+                ck_assert_double_eq_tol(C.tau[0], 0.0, 1e-15); /* holds where it is */
+            }
+            if (pass) break;
+            trial_msg(1, HRL_TRIAL_T_PHASE_START);
+            period_at(2000, 1, 0);
+            st = state(1, 0, 10, 0);
+            hrl_servo_on_state_at(&S, &st, 2000, &C);
+            ck_assert_int_eq(on_actor(1, 0, 50, 0.5), 0);
+            period_at(3000, 1, 1);
+            ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_TORQUE);
+            ck_assert(C.tau[0] > 10.0); /* driving to 50 deg */
+            for (int k = 2; k < 100; k++) period_at(2000 + 1000 * k, 1, k);
+            trial_msg(1, HRL_TRIAL_T_PHASE_END);
+            st = state(1, 99, 10, 0);
+            hrl_servo_on_state_at(&S, &st, 100900, &C);
+        }
+    }
 }
 END_TEST
 
 START_TEST(clocked_estop)
 {
     init_node(1);
+    trial_msg(1, HRL_TRIAL_T_PHASE_START);
     hrl_robot_state_t st = state(0, 1, 0, 0);
     hrl_servo_on_state_at(&S, &st, 0, &C);
     op(HRL_OPERATOR_T_CMD_ESTOP);
@@ -677,7 +781,9 @@ int main(void)
     tcase_add_test(sf, lockstep_joint_limit_on_a_learner_tick);
     tcase_add_test(sf, lockstep_nonfinite_state_on_a_learner_tick);
     tcase_add_test(sf, clocked_no_state_and_stale);
+    tcase_add_test(sf, clocked_servo_owns_trial_and_tick);
     tcase_add_test(sf, clocked_latest_output);
+    tcase_add_test(sf, clocked_between_trials);
     tcase_add_test(sf, clocked_estop);
     tcase_add_test(sf, zero_command_and_done);
     tcase_add_test(sf, session_in_every_command);

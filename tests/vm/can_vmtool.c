@@ -19,6 +19,7 @@
 #include "hrl_can_status_t.h"
 #include "hrl_joint_command_t.h"
 #include "hrl_robot_state_t.h"
+#include "hrl_trial_t.h"
 
 static const char *PROG = "can_vmtool";
 #define D2R (3.14159265358979323846 / 180.0)
@@ -46,6 +47,7 @@ typedef struct {
     lcm_t *lcm;
     double hat[2];
     long sent, states, until;
+    int32_t trial; /* of the last state */
 } posture_t;
 
 static void on_state(const lcm_recv_buf_t *rb, const char *ch, const hrl_robot_state_t *s, void *u)
@@ -54,6 +56,7 @@ static void on_state(const lcm_recv_buf_t *rb, const char *ch, const hrl_robot_s
     (void)ch;
     posture_t *p = u;
     p->states++;
+    p->trial = s->trial;
     if (s->tick % 10) return;
     hrl_actor_output_t a;
     memset(&a, 0, sizeof a);
@@ -74,7 +77,18 @@ static int run_posture(double hip, double knee, const char *url, long until)
     hrl_robot_state_t_subscribe(p.lcm, "ROBOT_STATE", on_state, &p);
     hrl_proc_signals();
     int fd = lcm_get_fileno(p.lcm);
+    /* as the planner: a clocked servo drives only within a trial (TRIAL START, trial 1), said
+     * every 0.5 s until the states carry it (hrl-servo may not be listening yet) */
+    int64_t next_start = 0;
     while (hrl_running && (p.until <= 0 || p.states < p.until)) {
+        if (p.trial != 1 && hrl_now_us() >= next_start) {
+            hrl_trial_t t;
+            memset(&t, 0, sizeof t);
+            t.trial = 1;
+            t.phase = HRL_TRIAL_T_PHASE_START;
+            hrl_trial_t_publish(p.lcm, "TRIAL", &t);
+            next_start = hrl_now_us() + 500000;
+        }
         struct pollfd q = {.fd = fd, .events = POLLIN};
         if (poll(&q, 1, 100) > 0) lcm_handle_timeout(p.lcm, 0);
     }
