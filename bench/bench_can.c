@@ -42,7 +42,7 @@ static hrl_vcan_t V;
 /* the driver through start-up, directly wired to the robot (no sockets) */
 static void start(hrl_can_cfg_t *c, hrl_vcan_params_t *vp, toy_t *toy, int64_t *now)
 {
-    hrl_vcan_init(&V, vp, (hrl_vcan_plant_t){toy, toy_step, toy_read}, *now);
+    hrl_vcan_init(&V, vp, (hrl_vcan_plant_t){toy, toy_step, toy_read, NULL}, *now);
     hrl_can_init(&D, c, *now);
     for (int i = 0; i < 100 && D.state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) {
         struct can_frame f;
@@ -74,7 +74,7 @@ int main(void)
     {
         hrl_robot_state_t s;
         while (hrl_can_take_state(&D, &s)) {}
-        hrl_joint_command_t cmd = {.tick = D.tick, .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {1, -1}};
+        hrl_joint_command_t cmd = {.tick = D.states, .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {1, -1}};
         hrl_can_on_command(&D, &cmd, now);
         struct can_frame f;
         while (hrl_can_take_frame(&D, &f)) {
@@ -88,7 +88,7 @@ int main(void)
     long frames = 0, states = 0;
     double t0 = now_s();
     for (long i = 0; i < N; i++) {
-        hrl_joint_command_t cmd = {.tick = D.tick, .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE,
+        hrl_joint_command_t cmd = {.tick = D.states, .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE,
                                    .tau = {sin(i * 1e-3), cos(i * 1e-3)}};
         hrl_can_on_command(&D, &cmd, now);
         struct can_frame f;
@@ -120,7 +120,7 @@ int main(void)
     t0 = now_s();
     for (long i = 0; i < M; i++) {
         hrl_robot_state_t s;
-        hrl_joint_command_t cmd = {.tick = D.tick, .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE,
+        hrl_joint_command_t cmd = {.tick = D.states, .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE,
                                    .tau = {0.1 * sin(i * 1e-3), 0.1 * cos(i * 1e-3)}};
         hrl_can_on_command(&D, &cmd, now);
         struct can_frame f;

@@ -458,6 +458,7 @@ int hrl_learner_load_transfer(hrl_learner_t *ln, FILE *f, char *err, size_t errl
     if (ln->lower) hrl_lower_set_params(ln->lower, &lp);
     if (ln->plain) hrl_plain_set_params(ln->plain, &pp);
     ln->steps = 0;
+    ln->trial = 0; /* a new run: LEARNER_STATUS says trial 0 until its first START, not the old count */
     return 0;
 }
 

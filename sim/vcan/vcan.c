@@ -101,18 +101,18 @@ static void send_pitch(hrl_vcan_t *v, int64_t now_us)
     push(v, pc->id, b, pc->dlc);
 }
 
-/* One bus cycle: each motor's law on its latest command (zero if it timed out or is off), one plant
- * step, then the pitch frame and the replies, so the replies describe the state after the step. */
+/* One bus cycle: each motor's law on its latest command (zero if it timed out or is off), the pitch
+ * frame and the replies, packed before the new command acts (as the firmware does: a reply tells
+ * the state the command found and the torque applied until then), then one plant step. */
 static void step(hrl_vcan_t *v, int64_t now_us)
 {
-    double tau[2] = {0, 0};
+    double tau[2] = {0, 0}, t_motor[HRL_CAN_MOTORS] = {0};
     bool asked[HRL_CAN_MOTORS];
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         hrl_vcan_motor_t *m = &v->m[j];
         const hrl_can_motor_cfg_t *mc = &v->p.bus.motor[j];
         asked[j] = m->fresh;
         m->fresh = false;
-        m->torque = 0.0;
         if (!m->motor_mode) continue;
         double p, vel;
         hrl_vcan_motor_state(v, j, &p, &vel);
@@ -120,17 +120,18 @@ static void step(hrl_vcan_t *v, int64_t now_us)
         double t = c->kp * (c->p - p) + c->kd * (c->v - vel) + c->t;
         if (t > mc->range.t_max) t = mc->range.t_max;
         if (t < mc->range.t_min) t = mc->range.t_min;
-        m->torque = t;
+        t_motor[j] = t;
         tau[j] = mc->sign * mc->gear * t;
     }
+    send_pitch(v, now_us);
+    for (int j = 0; j < HRL_CAN_MOTORS; j++)
+        if (asked[j]) reply(v, j);
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) v->m[j].torque = t_motor[j];
     v->tau[0] = tau[0];
     v->tau[1] = tau[1];
     if (v->plant.step(v->plant.ctx, tau) != 0) v->plant_faults++;
     v->steps++;
     v->cycle_open = false;
-    send_pitch(v, now_us);
-    for (int j = 0; j < HRL_CAN_MOTORS; j++)
-        if (asked[j]) reply(v, j);
 }
 
 static bool cycle_complete(const hrl_vcan_t *v)
@@ -220,6 +221,15 @@ int hrl_vcan_control(hrl_vcan_t *v, const char *line, char *err, size_t errlen)
     char key[16] = "";
     int j = -1, n = 0;
     double x = 0;
+    if (sscanf(line, " place %n", &n) == 0 && n > 0 && line[n] == 0) {
+        if (!v->plant.place || v->plant.place(v->plant.ctx) < 0) {
+            snprintf(err, errlen, "place: this plant cannot be placed");
+            return -1;
+        }
+        v->placed++;
+        return 0;
+    }
+    n = 0;
     if (sscanf(line, " motor %d %15s %lf %n", &j, key, &x, &n) == 3 && line[n] == 0) {
         if (j < 0 || j >= HRL_CAN_MOTORS) {
             snprintf(err, errlen, "no motor %d (0 hip, 1 knee)", j);
@@ -244,7 +254,7 @@ int hrl_vcan_control(hrl_vcan_t *v, const char *line, char *err, size_t errlen)
         v->p.temp_c = x;
         return 0;
     }
-    snprintf(err, errlen, "control '%s': want 'motor J silent|short 0|1', 'motor J error CODE', "
-             "'pitch silent 0|1' or 'temp DEG_C'", line);
+    snprintf(err, errlen, "control '%s': want 'place', 'motor J silent|short 0|1', 'motor J error "
+             "CODE', 'pitch silent 0|1' or 'temp DEG_C'", line);
     return -1;
 }

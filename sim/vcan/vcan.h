@@ -2,7 +2,9 @@
  * apply kp (p_des - p) + kd (v_des - v) + t_ff, clamped, as the firmware does, and zero their
  * command after their own CAN timeout) and the pitch sensor, with frames in and frames out and no
  * I/O. The plant is a small interface, so hrl-vrobot puts the ODE sim behind it and the tests a
- * toy one. One plant step (1 ms) per bus cycle: when every motor in motor mode has a new command. */
+ * toy one. One plant step (1 ms) per bus cycle: when every motor in motor mode has a new command.
+ * As the MIT firmware does, a motor packs its reply before it applies the new command: the reply
+ * describes the robot as the command found it. */
 #ifndef HRL_SIM_VCAN_H
 #define HRL_SIM_VCAN_H
 
@@ -16,8 +18,10 @@ typedef struct {
     void *ctx;
     /* one step with joint torques (hip, knee), N m; non-zero on a plant fault */
     int (*step)(void *ctx, const double tau[2]);
-    /* the exact joint state: theta = (pitch, hip, knee) rad, theta_dot rad/s */
+    /* what the robot's sensors measure: theta = (pitch, hip, knee) rad, theta_dot rad/s */
     void (*read)(void *ctx, double theta[3], double theta_dot[3]);
+    /* the operator puts the robot back lying at rest (hrl_vcan_control "place"); NULL: cannot */
+    int (*place)(void *ctx);
 } hrl_vcan_plant_t;
 
 typedef struct {
@@ -40,7 +44,7 @@ typedef struct {
     hrl_mit_cmd_t cmd;
     int64_t last_cmd_us;
     double zero;         /* motor rad subtracted from the position (set by FE) */
-    double torque;       /* motor N m applied in the last step */
+    double torque;       /* motor N m applied in the last step (what the next reply reports) */
     /* fault injection for tests and demos */
     bool silent;         /* receives but never answers */
     int error;           /* HRL_MIT_ERR_* reported in 8-byte replies */
@@ -58,7 +62,7 @@ typedef struct {
     double tau[2];       /* joint torques of the last step */
     struct can_frame txq[HRL_VCAN_TXQ];
     int tx_head, tx_n;
-    int64_t steps, frames_rx, frames_tx, frames_bad, tx_dropped, timeouts, plant_faults;
+    int64_t steps, frames_rx, frames_tx, frames_bad, tx_dropped, timeouts, plant_faults, placed;
 } hrl_vcan_t;
 
 void hrl_vcan_init(hrl_vcan_t *v, const hrl_vcan_params_t *p, hrl_vcan_plant_t plant,
@@ -69,7 +73,8 @@ void hrl_vcan_poll(hrl_vcan_t *v, int64_t now_us);
 int hrl_vcan_take_frame(hrl_vcan_t *v, struct can_frame *f);
 /* The joint state the motors and sensor would report now (from the plant): motor side. */
 void hrl_vcan_motor_state(const hrl_vcan_t *v, int j, double *p, double *vel);
-/* Runtime fault injection for tests (hrl-vrobot --control): one command line,
+/* Runtime control (hrl-vrobot --control): one command line,
+ *   place   (the operator's act: the robot back lying at rest, the motors as they were)
  *   motor J silent 0|1    motor J error CODE    motor J short 0|1    pitch silent 0|1    temp DEG_C
  * (J = 0 hip, 1 knee; CODE = HRL_MIT_ERR_*). 0 when applied, -1 with a one-line reason in err. */
 int hrl_vcan_control(hrl_vcan_t *v, const char *line, char *err, size_t errlen);

@@ -4,6 +4,7 @@
 #define _GNU_SOURCE
 #include <errno.h>
 #include <fcntl.h>
+#include <math.h>
 #include <getopt.h>
 #include <lcm/lcm.h>
 #include <poll.h>
@@ -14,10 +15,14 @@
 #include <unistd.h>
 
 #include "common/config.h"
+#include "common/lcm_safe.h"
 #include "common/proc.h"
 #include "drivers/can_transport.h"
 #include "sim/sim.h"
 #include "sim/vcan/vcan.h"
+#include "hrl_can_status_t.h"
+#include "hrl_operator_t.h"
+#include "hrl_trial_t.h"
 
 static const char *PROG = "hrl-vrobot";
 
@@ -44,11 +49,25 @@ static void usage(FILE *f)
             "                         CODE' (the 8-byte reply's error code, 0 clears), 'motor J short\n"
             "                         0|1' (5-byte replies), 'pitch silent 0|1', 'temp DEG_C'; J = 0 hip,\n"
             "                         1 knee. Each applied line is echoed on stderr with its wall time.\n"
+            "      --auto-place       the bench operator of an unattended run: after each trial's\n"
+            "                         TRIAL END, wait [vrobot] place_delay_s, place the robot, let it\n"
+            "                         settle_s, then publish OPERATOR START (origin hrl-vrobot:auto-\n"
+            "                         place), the first one as soon as hrl-can is running; never while\n"
+            "                         an e-stop is latched or after TRIAL DONE (needs LCM: --lcm)\n"
             "  -v, --verbose          a line on stderr when a peer connects or leaves, and at exit\n"
             "\n"
-            "Config sections: [vrobot] (interface, start_deg, can_timeout_us, extended_reply, temp_c,\n"
-            "pitch_idle_us), the bus as hrl-can reads it ([can] master_id, [motor0], [motor1],\n"
-            "[pitch]), and the sim's [robot], [sim], [sensors]; see config/vrobot.ini.\n"
+            "The operator's act, on the --control FIFO: 'place' puts the robot back lying at rest at\n"
+            "start_deg over [vrobot] place_s along a smooth path (the motors as they were: their modes,\n"
+            "commands and zeros are untouched).\n"
+            "As the MIT firmware, each motor packs its reply before the new command acts; the pitch\n"
+            "sensor reports the sim's pitch and gyro channels ([sensors]: noise, delay), the motors\n"
+            "their encoders. The model is any robot config: -c config/vrobot.ini -c\n"
+            "config/experiments/hardware-model.ini for Section 4's.\n"
+            "\n"
+            "Config sections: [vrobot] (interface, start_deg (default: [robot] lying_deg, the\n"
+            "planner's start posture), can_timeout_us, extended_reply, temp_c, pitch_idle_us, place_s,\n"
+            "place_delay_s, settle_s), the bus as hrl-can reads it ([can] master_id, [motor0],\n"
+            "[motor1], [pitch]), and the sim's [robot], [sim], [sensors]; see config/vrobot.ini.\n"
             "SIGINT/SIGTERM: exit. Exit status: 0 after a signal, 1 on bad input or a bus failure.\n",
             HRL_LCM_DEFAULT_URL);
 }
@@ -82,25 +101,141 @@ static void control_read(control_t *c, hrl_vcan_t *v)
     }
 }
 
+/* The plant: the ODE sim, read as the robot's sensors are. The pitch sensor reports the sim's
+ * pitch and gyro channels ([sensors] pitch_* and gyro_*: noise, delay); the motors their own
+ * encoders, exact here (the MIT codec quantises them, and hrl-can differentiates the rates).
+ * `place` is the operator's act: over place_s the robot is moved back to start_deg along a smooth
+ * path (hands, not a teleport: positions stay continuous for the encoders), then left at rest. */
 typedef struct {
     hrl_sim_t *sim;
     double th[3], thd[3];
+    double start[3];           /* rad: lying, start_deg */
+    double from[3];            /* rad: where a placing began */
+    int place_steps, place_left;
 } plant_t;
 
 static void plant_cache(plant_t *p)
 {
     hrl_sim_truth_t t;
     hrl_sim_truth(p->sim, &t);
+    hrl_robot_state_t sensed;
+    memset(&sensed, 0, sizeof sensed);
+    hrl_sim_read(p->sim, &sensed);
     memcpy(p->th, t.theta, sizeof p->th);
     memcpy(p->thd, t.theta_dot, sizeof p->thd);
+    p->th[0] = sensed.theta[0];
+    p->thd[0] = sensed.theta_dot[0];
 }
 
 static int plant_step(void *c, const double tau[2])
 {
     plant_t *p = c;
+    if (p->place_left > 0) {
+        /* s(f) = (1 - cos(pi f)) / 2: from rest to rest */
+        p->place_left--;
+        double f = 1.0 - (double)p->place_left / p->place_steps;
+        double ds = 0.5 * M_PI * sin(M_PI * f) / (p->place_steps * 0.001);
+        double th[3], thd[3];
+        for (int i = 0; i < 3; i++) {
+            double d = p->start[i] - p->from[i];
+            th[i] = p->from[i] + d * 0.5 * (1.0 - cos(M_PI * f));
+            thd[i] = p->place_left ? d * ds : 0.0;
+        }
+        hrl_sim_reset(p->sim, th, thd);
+        plant_cache(p);
+        return 0;
+    }
     int r = hrl_sim_step(p->sim, tau);
     plant_cache(p);
     return r;
+}
+
+static int plant_place(void *c)
+{
+    plant_t *p = c;
+    hrl_sim_truth_t t;
+    hrl_sim_truth(p->sim, &t);
+    memcpy(p->from, t.theta, sizeof p->from);
+    p->place_left = p->place_steps;
+    return 0;
+}
+
+/* --auto-place: the bench operator of an unattended run. After each trial's END it waits
+ * place_delay_s, places the robot (place_s), lets it settle (settle_s), and then, as the operator
+ * would, sends OPERATOR START, unless the e-stop is latched, the run is over or hrl-can is not
+ * running. A START that no TRIAL START follows within 2 s is sent again. */
+typedef struct {
+    bool on;
+    lcm_t *lcm;
+    double delay_s, settle_s;
+    int64_t place_at, start_at, resend_at; /* us, 0: nothing due */
+    int32_t seq, trial_started;
+    bool estop, done, can_running, in_trial;
+    int64_t places, starts;
+} autop_t;
+
+static autop_t AP;
+
+static void ap_on_trial(const lcm_recv_buf_t *rb, const char *ch, const hrl_trial_t *t, void *u)
+{
+    (void)rb, (void)ch, (void)u;
+    int64_t now = hrl_now_us();
+    if (t->phase == HRL_TRIAL_T_PHASE_START) {
+        AP.in_trial = true;
+        AP.trial_started = t->trial;
+        AP.start_at = AP.resend_at = 0;
+    } else if (t->phase == HRL_TRIAL_T_PHASE_END && AP.in_trial) {
+        AP.in_trial = false;
+        AP.place_at = now + (int64_t)(AP.delay_s * 1e6);
+    } else if (t->phase == HRL_TRIAL_T_PHASE_DONE) {
+        AP.done = true;
+        AP.place_at = AP.start_at = AP.resend_at = 0;
+    }
+}
+
+static void ap_on_operator(const lcm_recv_buf_t *rb, const char *ch, const hrl_operator_t *o, void *u)
+{
+    (void)rb, (void)ch, (void)u;
+    if (o->command == HRL_OPERATOR_T_CMD_ESTOP) AP.estop = true;
+    if (o->command == HRL_OPERATOR_T_CMD_CLEAR) AP.estop = false;
+}
+
+static void ap_on_can(const lcm_recv_buf_t *rb, const char *ch, const hrl_can_status_t *s, void *u)
+{
+    (void)rb, (void)ch, (void)u;
+    AP.can_running = s->state == HRL_CAN_STATUS_T_STATE_RUNNING;
+}
+
+static void ap_start(void)
+{
+    hrl_operator_t o;
+    memset(&o, 0, sizeof o);
+    o.utime = hrl_wall_us();
+    o.seq = ++AP.seq;
+    o.command = HRL_OPERATOR_T_CMD_START;
+    char origin[64];
+    snprintf(origin, sizeof origin, "hrl-vrobot:auto-place:%d", (int)getpid());
+    o.origin = origin;
+    hrl_operator_t_publish(AP.lcm, "OPERATOR", &o);
+    AP.starts++;
+}
+
+/* Called every loop: the placing and the start, when due. */
+static void ap_poll(hrl_vcan_t *v, plant_t *plant, int64_t now)
+{
+    if (!AP.on || AP.done) return;
+    if (AP.place_at && now >= AP.place_at) {
+        AP.place_at = 0;
+        char err[128];
+        if (hrl_vcan_control(v, "place", err, sizeof err) == 0) AP.places++;
+        AP.start_at = now + (int64_t)((plant->place_steps * 0.001 + AP.settle_s) * 1e6);
+    }
+    int64_t due = AP.start_at ? AP.start_at : AP.resend_at;
+    if (due && now >= due && !AP.in_trial && !AP.estop && AP.can_running && plant->place_left == 0) {
+        ap_start();
+        AP.start_at = 0;
+        AP.resend_at = now + 2000000;
+    }
 }
 
 static void plant_read(void *c, double th[3], double thd[3])
@@ -114,13 +249,14 @@ static hrl_vcan_t V; /* large: static */
 
 int main(int argc, char **argv)
 {
-    enum { OPT_LCM = 2000, OPT_TRUTH, OPT_CONTROL };
+    enum { OPT_LCM = 2000, OPT_TRUTH, OPT_CONTROL, OPT_AUTO };
     static const struct option longopts[] = {
         {"help", no_argument, NULL, 'h'}, HRL_CFG_LONG_OPTIONS,
         {"interface", required_argument, NULL, 'i'},
         {"truth", required_argument, NULL, OPT_TRUTH},
         {"lcm", required_argument, NULL, OPT_LCM},
         {"control", required_argument, NULL, OPT_CONTROL},
+        {"auto-place", no_argument, NULL, OPT_AUTO},
         {"verbose", no_argument, NULL, 'v'},
         {NULL, 0, NULL, 0}};
     hrl_cfg_t *cfg = hrl_cfg_new();
@@ -137,6 +273,7 @@ int main(int argc, char **argv)
         case OPT_TRUTH: truth = optarg; break;
         case OPT_LCM: lcm_cli = optarg; break;
         case OPT_CONTROL: control = optarg; break;
+        case OPT_AUTO: AP.on = true; break;
         case 'v': verbose = 1; break;
         default: usage(stderr); return 1;
         }
@@ -148,24 +285,37 @@ int main(int argc, char **argv)
     if (hrl_vcan_params_read(&vp, cfg, err, sizeof err) < 0) hrl_die(PROG, "%s", err);
     const char *ifname = hrl_cfg_string(cfg, "vrobot", "interface", "can1");
     if (if_cli) ifname = if_cli;
-    double start_deg[3] = {90, 0, 0};
-    if (hrl_cfg_doubles(cfg, "vrobot", "start_deg", start_deg, 3, start_deg, 3) != 3 && !hrl_cfg_error(cfg))
-        hrl_die(PROG, "vrobot.start_deg: expected 3 values (theta0, theta1, theta2 in deg)");
     hrl_sim_params_t sp;
     if (hrl_sim_params_from_config(&sp, cfg) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
-    const char *url = truth ? hrl_lcm_url(lcm_cli, hrl_cfg_string(cfg, "lcm", "url", NULL)) : NULL;
+    /* lying, as every trial starts: the model's [robot] lying_deg, the planner's start posture */
+    double start_deg[3];
+    for (int i = 0; i < 3; i++) start_deg[i] = sp.robot.lying[i] / HRL_DEG;
+    if (hrl_cfg_doubles(cfg, "vrobot", "start_deg", start_deg, 3, start_deg, 3) != 3 && !hrl_cfg_error(cfg))
+        hrl_die(PROG, "vrobot.start_deg: expected 3 values (theta0, theta1, theta2 in deg)");
+    double place_s = hrl_cfg_double(cfg, "vrobot", "place_s", 0.5, 0.001, 60.0);
+    AP.delay_s = hrl_cfg_double(cfg, "vrobot", "place_delay_s", 0.5, 0.0, 60.0);
+    AP.settle_s = hrl_cfg_double(cfg, "vrobot", "settle_s", 0.5, 0.0, 60.0);
+    const char *url = truth || AP.on ? hrl_lcm_url(lcm_cli, hrl_cfg_string(cfg, "lcm", "url", NULL)) : NULL;
     static const char *const owned[] = {"vrobot", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
 
-    plant_t plant = {.sim = hrl_sim_new(&sp)};
+    plant_t plant = {.sim = hrl_sim_new(&sp), .place_steps = (int)lround(place_s * 1000)};
     if (!plant.sim) hrl_die(PROG, "cannot set up the ODE simulation");
-    double th0[3], zero[3] = {0, 0, 0};
-    for (int i = 0; i < 3; i++) th0[i] = start_deg[i] * HRL_DEG;
-    hrl_sim_reset(plant.sim, th0, zero);
+    double zero[3] = {0, 0, 0};
+    for (int i = 0; i < 3; i++) plant.start[i] = start_deg[i] * HRL_DEG;
+    hrl_sim_reset(plant.sim, plant.start, zero);
     plant_cache(&plant);
 
     lcm_t *lcm = NULL;
-    if (truth && !(lcm = lcm_create(url))) hrl_die(PROG, "cannot open LCM at %s", url);
+    if (url && !(lcm = lcm_create(url))) hrl_die(PROG, "cannot open LCM at %s", url);
+    if (AP.on) {
+        AP.lcm = lcm;
+        if (!hrl_subscribe_trial(lcm, "TRIAL", ap_on_trial, NULL) ||
+            !hrl_subscribe_operator(lcm, "OPERATOR", ap_on_operator, NULL) ||
+            !hrl_can_status_t_subscribe(lcm, "CAN_STATUS", ap_on_can, NULL))
+            hrl_die(PROG, "LCM subscribe failed");
+        AP.start_at = 1; /* the first trial: as soon as hrl-can is running */
+    }
 
     /* the bus: a CAN socket hearing the motors' ids, or a unix socket waiting for hrl-can */
     hrl_can_tp_t tp = {.fd = -1};
@@ -192,15 +342,20 @@ int main(int argc, char **argv)
         if (ctl.fd < 0) hrl_die(PROG, "--control %s: %s", control, strerror(errno));
     }
     hrl_proc_signals();
-    hrl_vcan_init(&V, &vp, (hrl_vcan_plant_t){&plant, plant_step, plant_read}, hrl_now_us());
+    hrl_vcan_init(&V, &vp, (hrl_vcan_plant_t){&plant, plant_step, plant_read, plant_place}, hrl_now_us());
     int64_t steps_seen = 0, send_fail = 0, seq = 0;
     int rc = 0;
     uint8_t buf[512];
 
     while (hrl_running) {
-        struct pollfd p[3];
+        struct pollfd p[4];
         int n = 0;
         if (ctl.fd >= 0) p[n++] = (struct pollfd){.fd = ctl.fd, .events = POLLIN};
+        int lcm_i = -1;
+        if (AP.on) {
+            lcm_i = n;
+            p[n++] = (struct pollfd){.fd = lcm_get_fileno(lcm), .events = POLLIN};
+        }
         if (tp.fd >= 0) p[n++] = (struct pollfd){.fd = tp.fd, .events = POLLIN};
         if (listen_fd >= 0 && tp.fd < 0) p[n++] = (struct pollfd){.fd = listen_fd, .events = POLLIN};
         int r = poll(p, (nfds_t)n, 1);
@@ -211,6 +366,12 @@ int main(int argc, char **argv)
         }
         int64_t now = hrl_now_us();
         if (ctl.fd >= 0 && r > 0 && (p[0].revents & POLLIN)) control_read(&ctl, &V);
+        if (lcm_i >= 0 && r > 0 && (p[lcm_i].revents & POLLIN) && lcm_handle_timeout(lcm, 0) < 0) {
+            hrl_warn(PROG, "LCM receive failed");
+            rc = 1;
+            break;
+        }
+        ap_poll(&V, &plant, now);
         if (listen_fd >= 0 && tp.fd < 0) {
             if (hrl_can_tp_accept_unix(&tp, listen_fd) > 0 && verbose)
                 fprintf(stderr, "%s: a driver connected\n", PROG);
@@ -240,7 +401,7 @@ int main(int argc, char **argv)
         hrl_vcan_poll(&V, now);
         while (hrl_vcan_take_frame(&V, &f))
             if (hrl_can_tp_send(&tp, &f) != 1) send_fail++;
-        if (lcm && V.steps != steps_seen) {
+        if (truth && V.steps != steps_seen) {
             steps_seen = V.steps;
             hrl_robot_state_t s;
             memset(&s, 0, sizeof s);
@@ -262,6 +423,9 @@ int main(int argc, char **argv)
                 "send failures %lld\n",
                 PROG, (long long)V.steps, (long long)V.frames_rx, (long long)V.frames_tx,
                 (long long)V.frames_bad, (long long)V.tx_dropped, (long long)V.timeouts, (long long)send_fail);
+    if (AP.on || V.placed)
+        fprintf(stderr, "%s: placed %lld times, auto-place sent %lld starts\n", PROG,
+                (long long)V.placed, (long long)AP.starts);
     hrl_can_tp_close(&tp);
     if (ctl.fd >= 0) close(ctl.fd);
     if (made_fifo) unlink(control);

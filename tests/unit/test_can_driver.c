@@ -17,12 +17,15 @@ typedef struct {
     double th[3], thd[3];
     double inertia;
     bool frozen; /* hold the joints where they are (a robot on a stand) */
+    double pre_th[3], pre_thd[3]; /* before the last step: what the replies to it describe */
 } toy_t;
 
 static int toy_step(void *c, const double tau[2])
 {
     toy_t *t = c;
     const double dt = 0.001;
+    memcpy(t->pre_th, t->th, sizeof t->th);
+    memcpy(t->pre_thd, t->thd, sizeof t->thd);
     t->th[0] += t->thd[0] * dt;
     for (int j = 0; j < 2 && !t->frozen; j++) {
         t->thd[1 + j] += tau[j] / t->inertia * dt;
@@ -110,7 +113,7 @@ static void rig_start(rig_t *r)
     r->toy.th[1] = -0.4;
     r->toy.th[2] = 0.3;
     r->now = 1000000;
-    hrl_vcan_init(&r->v, &r->vp, (hrl_vcan_plant_t){&r->toy, toy_step, toy_read}, r->now);
+    hrl_vcan_init(&r->v, &r->vp, (hrl_vcan_plant_t){&r->toy, toy_step, toy_read, NULL}, r->now);
     hrl_can_init(&r->d, &r->c, r->now); /* its first probes go out with the first pump */
 }
 
@@ -271,8 +274,11 @@ START_TEST(state_matches_the_robot)
 {
     start_running(R);
     run_commanded(R, 300, 0.5, -0.3);
+    /* the motors pack their replies before the command acts: the state is the robot's before the
+     * last step */
     double th[3], thd[3];
-    toy_read(&R->toy, th, thd);
+    memcpy(th, R->toy.pre_th, sizeof th);
+    memcpy(thd, R->toy.pre_thd, sizeof thd);
     /* joints: quantisation of 16 bits over the motor's range, divided by its gear */
     ck_assert_double_eq_tol(R->st.theta[1], th[1], 25.0 / 65535 + 1e-9);
     ck_assert_double_eq_tol(R->st.theta[2], th[2], 25.0 / 65535 / 2 + 1e-9);

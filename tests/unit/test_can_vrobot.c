@@ -11,6 +11,8 @@ typedef struct {
     double th[3], thd[3];
     int steps;
     double tau[2];
+    double knee_per_step; /* rad the knee moves in each step */
+    int placed;
 } plant_t;
 
 static int p_step(void *c, const double tau[2])
@@ -19,6 +21,7 @@ static int p_step(void *c, const double tau[2])
     p->steps++;
     p->tau[0] = tau[0];
     p->tau[1] = tau[1];
+    p->th[2] += p->knee_per_step; /* a plant that moves: replies must tell the state before it */
     return 0;
 }
 static void p_read(void *c, double th[3], double thd[3])
@@ -42,7 +45,7 @@ static void setup(void)
     NOW = 1000000;
     P.th[0] = 0.3;
     P.thd[0] = -0.2;
-    hrl_vcan_init(&V, &VP, (hrl_vcan_plant_t){&P, p_step, p_read}, NOW);
+    hrl_vcan_init(&V, &VP, (hrl_vcan_plant_t){&P, p_step, p_read, NULL}, NOW);
 }
 
 static void frame(int id, const uint8_t *d, int len)
@@ -135,9 +138,56 @@ START_TEST(law_clamp_gear_sign_and_lockstep)
     hrl_mit_reply_t r;
     double pitch = NAN;
     ck_assert_int_eq(drain(2, &r, &pitch), 3); /* pitch, then the two replies */
-    ck_assert_double_eq_tol(r.t, 25.0, 1e-9);
-    ck_assert_double_eq_tol(r.p, -0.2, 25.0 / 65535);
     ck_assert_double_eq_tol(pitch, 0.3, 0.01 * M_PI / 180);
+}
+END_TEST
+
+/* As the MIT firmware: a reply is packed before the new command acts. It reports the position the
+ * command found and the torque applied until then, not the step the command makes. */
+START_TEST(reply_packed_before_the_command_acts)
+{
+    special(0, HRL_MIT_ENTER);
+    special(1, HRL_MIT_ENTER);
+    drain(0, NULL, NULL);
+    P.th[2] = 0.1; /* knee: motor = gear * sign * joint = -0.2 */
+    P.knee_per_step = 0.05;
+    command(0, (hrl_mit_cmd_t){.t = 3});
+    command(1, (hrl_mit_cmd_t){.t = 30});
+    ck_assert_int_eq(P.steps, 1);
+    ck_assert_double_eq_tol(P.th[2], 0.15, 1e-12); /* the plant has moved on */
+    hrl_mit_reply_t r;
+    ck_assert_int_eq(drain(2, &r, NULL), 3);
+    ck_assert_double_eq_tol(r.p, -0.2, 25.0 / 65535); /* where the command found it */
+    ck_assert_double_eq_tol(r.t, 0.0, 50.0 / 4095);    /* nothing applied before it */
+    NOW += 1000;
+    command(0, (hrl_mit_cmd_t){.t = 3});
+    command(1, (hrl_mit_cmd_t){.t = 0});
+    ck_assert_int_eq(drain(2, &r, NULL), 3);
+    ck_assert_double_eq_tol(r.p, -0.3, 25.0 / 65535);
+    ck_assert_double_eq_tol(r.t, 25.0, 1e-9); /* the last command's torque, clamped */
+    ck_assert_int_eq(drain(1, &r, NULL), 0);
+}
+END_TEST
+
+static int p_place(void *c)
+{
+    ((plant_t *)c)->placed++;
+    return 0;
+}
+
+START_TEST(control_place)
+{
+    char err[256];
+    /* a plant that cannot be placed says so */
+    ck_assert_int_eq(hrl_vcan_control(&V, "place", err, sizeof err), -1);
+    ck_assert_ptr_nonnull(strstr(err, "place"));
+    hrl_vcan_init(&V, &VP, (hrl_vcan_plant_t){&P, p_step, p_read, p_place}, NOW);
+    ck_assert_int_eq(hrl_vcan_control(&V, "place", err, sizeof err), 0);
+    ck_assert_int_eq(hrl_vcan_control(&V, "  place ", err, sizeof err), 0);
+    ck_assert_int_eq(hrl_vcan_control(&V, "placed", err, sizeof err), -1);
+    ck_assert_int_eq(hrl_vcan_control(&V, "place 1", err, sizeof err), -1);
+    ck_assert_int_eq(P.placed, 2);
+    ck_assert_int_eq(V.placed, 2);
 }
 END_TEST
 
@@ -186,7 +236,7 @@ END_TEST
 START_TEST(short_replies_and_bad_frames)
 {
     VP.extended_reply = false;
-    hrl_vcan_init(&V, &VP, (hrl_vcan_plant_t){&P, p_step, p_read}, NOW);
+    hrl_vcan_init(&V, &VP, (hrl_vcan_plant_t){&P, p_step, p_read, NULL}, NOW);
     special(0, HRL_MIT_EXIT);
     struct can_frame f;
     ck_assert_int_eq(hrl_vcan_take_frame(&V, &f), 1);
@@ -219,6 +269,8 @@ int main(void)
     tcase_add_test(tc, disabled_motor_answers_and_ignores);
     tcase_add_test(tc, set_zero_only_while_disabled);
     tcase_add_test(tc, law_clamp_gear_sign_and_lockstep);
+    tcase_add_test(tc, reply_packed_before_the_command_acts);
+    tcase_add_test(tc, control_place);
     tcase_add_test(tc, own_timeout_zeroes_and_frees_the_cycle);
     tcase_add_test(tc, exit_motor_mode_goes_limp);
     tcase_add_test(tc, short_replies_and_bad_frames);

@@ -48,15 +48,21 @@ static hrl_robot_state_t state(int32_t trial, int64_t tick, double t0, double t1
     return s;
 }
 
-/* TRIAL START with the start posture (theta0 deg, theta1 = theta2 = 0) */
-static void start_from(int32_t trial, double theta0_deg)
+/* TRIAL START with the start posture (deg) */
+static void start_at(int32_t trial, const double deg[3])
 {
     hrl_trial_t t;
     memset(&t, 0, sizeof t);
     t.trial = trial;
     t.phase = HRL_TRIAL_T_PHASE_START;
-    t.start_theta[0] = theta0_deg * D;
+    for (int i = 0; i < 3; i++) t.start_theta[i] = deg[i] * D;
     hrl_learner_on_trial(&ln, &t, &lo);
+}
+/* ... (theta0 deg, theta1 = theta2 = 0) */
+static void start_from(int32_t trial, double theta0_deg)
+{
+    const double deg[3] = {theta0_deg, 0, 0};
+    start_at(trial, deg);
 }
 /* ... lying, as the planner's [planner] start_deg */
 static void start(int32_t trial) { start_from(trial, 90); }
@@ -168,10 +174,10 @@ static int hip_up_and_down_is_a_fall(const char *fall_by)
     cfg = hrl_cfg_new();
     if (fall_by) hrl_cfg_set(cfg, fall_by);
     ck_assert_int_eq(hrl_learner_init(&ln, cfg, 3), 0);
-    start(1);
+    const double path[3][3] = {{106.9, 8.5, -8.4}, {90, -50, 0}, {106.9, 8.5, -8.4}};
+    start_at(1, path[0]); /* the prone model's lying posture */
     const double goal[3] = {60, -50, 25};
     subgoal(1, 0, 26, goal, 0);
-    const double path[3][3] = {{106.9, 8.5, -8.4}, {90, -50, 0}, {106.9, 8.5, -8.4}};
     int fell = 0;
     for (int k = 0; k < 3; k++) {
         hrl_pose_t pose;
@@ -266,7 +272,7 @@ START_TEST(learner_not_ready_unless_lying_still)
 {
     const double goal[3] = {90, -50, 0};
     struct { double th0, rate; int ok; } cases[] = {
-        {90, 0, 1}, {75, 0, 1}, {60, 0, 0}, {90, 20, 1}, {90, 40, 0}, {130, 0, 0}};
+        {90, 0, 1}, {72, 0, 1}, {65, 0, 0}, {90, 20, 1}, {90, 40, 0}, {130, 0, 0}};
     int32_t trial = 1;
     for (unsigned i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         for (int state_first = 0; state_first < 2; state_first++, trial++) {
