@@ -2,7 +2,9 @@
  * by typed getters that check ranges and mark keys as used. */
 #include "common/config.h"
 
+#include <ctype.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <ini.h>
 #include <math.h>
 #include <stdarg.h>
@@ -10,6 +12,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #define CFG_MAX_ENTRIES 1024
 #define CFG_ERR_LEN 512
@@ -143,21 +147,72 @@ struct line_reader {
     hrl_cfg_t *cfg;
 };
 
+/* One whole line for inih, or NULL at the end. inih's buffer (num) is fixed; a line that does not
+ * fit would be split by fgets and its tail parsed as a line of its own (`u_max = 24...5` gave 5), so
+ * it is an error instead, and so is a NUL byte (it would cut the line short unseen). */
 static char *read_line(char *str, int num, void *stream)
 {
     struct line_reader *lr = stream;
-    char *r = fgets(str, num, lr->f);
-    if (r) lr->cfg->cur_line++;
-    return r;
+    hrl_cfg_t *cfg = lr->cfg;
+    if (cfg->err[0]) return NULL; /* stop at the first error (set by the previous line) */
+    int n = 0, c = EOF;
+    while ((c = getc(lr->f)) != EOF) {
+        if (c == 0) {
+            set_error(cfg, "%s:%d: NUL byte in the line", cfg->cur_file, cfg->cur_line + 1);
+            return NULL;
+        }
+        if (n >= num - 2 && c != '\n') {
+            set_error(cfg, "%s:%d: line longer than %d characters", cfg->cur_file,
+                      cfg->cur_line + 1, num - 2);
+            return NULL;
+        }
+        str[n++] = (char)c;
+        if (c == '\n') break;
+    }
+    if (ferror(lr->f)) {
+        set_error(cfg, "%s:%d: read error: %s", cfg->cur_file, cfg->cur_line + 1, strerror(errno));
+        return NULL;
+    }
+    if (n == 0) return NULL;
+    str[n] = 0;
+    cfg->cur_line++;
+    return str;
+}
+
+/* Opens path for reading only if it is a regular file: a directory would read as an empty config,
+ * /dev/zero or a FIFO would never end (a FIFO without a writer blocks in open() itself, hence
+ * O_NONBLOCK until fstat has said what it is). NULL with the error recorded. */
+static FILE *open_regular(hrl_cfg_t *cfg, const char *path)
+{
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+    if (fd < 0) {
+        set_error(cfg, "%s: cannot open config: %s", path, strerror(errno));
+        return NULL;
+    }
+    struct stat sb;
+    if (fstat(fd, &sb) < 0 || !S_ISREG(sb.st_mode)) {
+        const char *what = S_ISDIR(sb.st_mode)    ? "a directory"
+                           : S_ISFIFO(sb.st_mode) ? "a FIFO"
+                           : S_ISCHR(sb.st_mode)  ? "a character device"
+                                                  : "not a file";
+        set_error(cfg, "%s: not a regular file (%s): cannot be a config", path, what);
+        close(fd);
+        return NULL;
+    }
+    int fl = fcntl(fd, F_GETFL);
+    if (fl >= 0) fcntl(fd, F_SETFL, fl & ~O_NONBLOCK);
+    FILE *f = fdopen(fd, "r");
+    if (!f) {
+        set_error(cfg, "%s: cannot open config: %s", path, strerror(errno));
+        close(fd);
+    }
+    return f;
 }
 
 int hrl_cfg_load_file(hrl_cfg_t *cfg, const char *path)
 {
-    FILE *f = fopen(path, "r");
-    if (!f) {
-        set_error(cfg, "%s: cannot open config: %s", path, strerror(errno));
-        return -1;
-    }
+    FILE *f = open_regular(cfg, path);
+    if (!f) return -1;
     const char *saved = cfg->cur_file;
     int saved_line = cfg->cur_line;
     cfg->cur_file = path;
@@ -210,8 +265,12 @@ static void record_default(hrl_cfg_t *cfg, const char *sec, const char *key, con
     if (put(cfg, sec, key, val, "default") == 0) use(cfg, sec, key);
 }
 
+/* A finite decimal number: strtod's hex floats (0x1p3), inf, nan and overflow (1e999, ERANGE) are
+ * refused, so a range check never sees a NaN (which compares false with both bounds). */
 static int parse_double(const char *s, double *out)
 {
+    for (const char *q = s; *q; q++)
+        if (*q == 'x' || *q == 'X' || *q == 'n' || *q == 'N') return -1; /* hex, inf, nan */
     char *end;
     errno = 0;
     double v = strtod(s, &end);
@@ -233,7 +292,7 @@ double hrl_cfg_double(hrl_cfg_t *cfg, const char *sec, const char *key, double d
     }
     double v;
     if (parse_double(e->val, &v) < 0) {
-        set_error(cfg, "%s: %s.%s = '%s': not a number", e->origin, sec, key, e->val);
+        set_error(cfg, "%s: %s.%s = '%s': not a number (finite, decimal)", e->origin, sec, key, e->val);
         return def;
     }
     if (v < min || v > max) {
@@ -249,6 +308,31 @@ double hrl_cfg_deg(hrl_cfg_t *cfg, const char *sec, const char *key, double def_
     return hrl_cfg_double(cfg, sec, key, def_deg, min_deg, max_deg) * HRL_DEG;
 }
 
+/* Decimal (optional sign, no leading zero: strtol's base 0 read 010 as octal 8), or hex with an
+ * explicit 0x/0X prefix (CAN ids: `[pitch] id = 0x10`). Overflow is an error. */
+static int parse_long(const char *s, long *out)
+{
+    const char *q = s;
+    if (*q == '+' || *q == '-') q++;
+    int base = 10;
+    const char *digits = q;
+    if (q[0] == '0' && (q[1] == 'x' || q[1] == 'X')) {
+        base = 16;
+        digits = q + 2;
+        if (!isxdigit((unsigned char)*digits)) return -1;
+    } else {
+        if (!isdigit((unsigned char)*digits)) return -1;
+        if (digits[0] == '0' && isdigit((unsigned char)digits[1])) return -1; /* octal-looking */
+    }
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, base);
+    while (*end == ' ' || *end == '\t') end++;
+    if (end == s || *end || errno == ERANGE) return -1;
+    *out = v;
+    return 0;
+}
+
 long hrl_cfg_int(hrl_cfg_t *cfg, const char *sec, const char *key, long def, long min, long max)
 {
     cfg_entry_t *e = use(cfg, sec, key);
@@ -258,12 +342,11 @@ long hrl_cfg_int(hrl_cfg_t *cfg, const char *sec, const char *key, long def, lon
         record_default(cfg, sec, key, b);
         return def;
     }
-    char *end;
-    errno = 0;
-    long v = strtol(e->val, &end, 0);
-    while (*end == ' ' || *end == '\t') end++;
-    if (end == e->val || *end || errno == ERANGE) {
-        set_error(cfg, "%s: %s.%s = '%s': not an integer", e->origin, sec, key, e->val);
+    long v;
+    if (parse_long(e->val, &v) < 0) {
+        set_error(cfg,
+                  "%s: %s.%s = '%s': not an integer (decimal, without leading zeros; hex as 0x..)",
+                  e->origin, sec, key, e->val);
         return def;
     }
     if (v < min || v > max) {

@@ -16,7 +16,9 @@ hrl_cfg_t *hrl_cfg_new(void);
 void hrl_cfg_free(hrl_cfg_t *cfg);
 
 /* Reads an INI file; later files and --set override earlier values. 0 on success, else -1 with the
- * message in hrl_cfg_error(). A file may `include = other.ini` (relative to itself) in [config]. */
+ * message in hrl_cfg_error(). A file may `include = other.ini` (relative to itself) in [config].
+ * Only a regular file is read (a directory, device or FIFO is an error); a line longer than inih's
+ * buffer (198 characters) or with a NUL byte is an error naming file:line. */
 int hrl_cfg_load_file(hrl_cfg_t *cfg, const char *path);
 /* One override "section.key=value". */
 int hrl_cfg_set(hrl_cfg_t *cfg, const char *assignment);
@@ -28,6 +30,8 @@ double hrl_cfg_double(hrl_cfg_t *cfg, const char *sec, const char *key, double d
 /* A value written in degrees (or deg/s) in the file, returned in radians (rad/s). min, max in deg. */
 double hrl_cfg_deg(hrl_cfg_t *cfg, const char *sec, const char *key, double def_deg, double min_deg,
                    double max_deg);
+/* Integers are decimal (a leading zero is an error, never octal) or hex with an explicit 0x prefix
+ * (CAN ids). Doubles are finite decimals: inf, nan, hex floats and overflow (1e999) are errors. */
 long hrl_cfg_int(hrl_cfg_t *cfg, const char *sec, const char *key, long def, long min, long max);
 bool hrl_cfg_bool(hrl_cfg_t *cfg, const char *sec, const char *key, bool def);
 /* Returned string lives as long as cfg. */

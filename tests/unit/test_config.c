@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "common/config.h"
@@ -198,6 +199,154 @@ START_TEST(dump_and_options)
 }
 END_TEST
 
+/* issue 17: a line longer than the parser's buffer was split, its tail read as the value */
+START_TEST(long_line_is_an_error)
+{
+    char text[1024];
+    char digits[400];
+    memset(digits, '4', 300);
+    digits[300] = 0;
+    snprintf(text, sizeof text, "[servo]\n; fine\nu_max = 2%s5\nnext = 1\n", digits);
+    hrl_cfg_t *c = hrl_cfg_new();
+    const char *f = write_file("long.ini", text);
+    ck_assert_int_eq(hrl_cfg_load_file(c, f), -1);
+    ck_assert_ptr_nonnull(hrl_cfg_error(c));
+    ck_assert_msg(strstr(hrl_cfg_error(c), "long.ini:3") != NULL, "%s", hrl_cfg_error(c));
+    ck_assert_msg(strstr(hrl_cfg_error(c), "longer than") != NULL, "%s", hrl_cfg_error(c));
+    hrl_cfg_free(c);
+    /* a long comment is as wrong: it would be split the same way */
+    snprintf(text, sizeof text, "[servo]\n;%s\nu_max = 5\n", digits);
+    c = hrl_cfg_new();
+    f = write_file("long2.ini", text);
+    ck_assert_int_eq(hrl_cfg_load_file(c, f), -1);
+    ck_assert_msg(strstr(hrl_cfg_error(c), "long2.ini:2") != NULL, "%s", hrl_cfg_error(c));
+    hrl_cfg_free(c);
+    /* a line just within the limit, and a last line without a newline, still load; line numbers
+     * stay right after them */
+    char ok[256];
+    memset(ok, '1', 150);
+    ok[150] = 0;
+    snprintf(text, sizeof text, "[servo]\nname = %s\nbad\n", ok);
+    c = hrl_cfg_new();
+    f = write_file("fit.ini", text);
+    ck_assert_int_eq(hrl_cfg_load_file(c, f), -1);
+    ck_assert_msg(strstr(hrl_cfg_error(c), "fit.ini:3: syntax") != NULL, "%s", hrl_cfg_error(c));
+    hrl_cfg_free(c);
+    c = hrl_cfg_new();
+    f = write_file("eof.ini", "[servo]\nu_max = 5");
+    ck_assert_int_eq(hrl_cfg_load_file(c, f), 0);
+    ck_assert_double_eq(hrl_cfg_double(c, "servo", "u_max", 1, 0, 100), 5);
+    hrl_cfg_free(c);
+}
+END_TEST
+
+/* issue 17: strtol base 0 read 010 as 8 (octal); decimal, or an explicit 0x for hex (CAN ids) */
+START_TEST(integers_are_decimal_or_explicit_hex)
+{
+    hrl_cfg_t *c = hrl_cfg_new();
+    const char *f = write_file("oct.ini", "[run]\nmax_trials = 010\n");
+    ck_assert_int_eq(hrl_cfg_load_file(c, f), 0);
+    hrl_cfg_int(c, "run", "max_trials", 1000, 1, 100000);
+    ck_assert_ptr_nonnull(hrl_cfg_error(c));
+    ck_assert_msg(strstr(hrl_cfg_error(c), "oct.ini:2") && strstr(hrl_cfg_error(c), "decimal"),
+                  "%s", hrl_cfg_error(c));
+    hrl_cfg_free(c);
+    static const char *const bad[] = {"-010", "0b1", "08", "1e3", "0x", "0x-1", "- 1", "5x", NULL};
+    for (int i = 0; bad[i]; i++) {
+        c = hrl_cfg_new();
+        char a[64];
+        snprintf(a, sizeof a, "run.n=%s", bad[i]);
+        ck_assert_int_eq(hrl_cfg_set(c, a), 0);
+        ck_assert_int_eq(hrl_cfg_int(c, "run", "n", 3, -100000, 100000), 3);
+        ck_assert_msg(hrl_cfg_error(c) != NULL, "'%s' accepted", bad[i]);
+        hrl_cfg_free(c);
+    }
+    c = hrl_cfg_new();
+    f = write_file("hex.ini", "[pitch]\nid = 0x10\n[motor0]\nid = 0X7ff\n[run]\na = 0\nb = -12\n"
+                              "c = +7\nd = 10\n");
+    ck_assert_int_eq(hrl_cfg_load_file(c, f), 0);
+    ck_assert_int_eq(hrl_cfg_int(c, "pitch", "id", 1, 1, 0x7FF), 16);
+    ck_assert_int_eq(hrl_cfg_int(c, "motor0", "id", 1, 1, 0x7FF), 0x7FF);
+    ck_assert_int_eq(hrl_cfg_int(c, "run", "a", 5, -100, 100), 0);
+    ck_assert_int_eq(hrl_cfg_int(c, "run", "b", 5, -100, 100), -12);
+    ck_assert_int_eq(hrl_cfg_int(c, "run", "c", 5, -100, 100), 7);
+    ck_assert_int_eq(hrl_cfg_int(c, "run", "d", 5, -100, 100), 10);
+    ck_assert_ptr_null(hrl_cfg_error(c));
+    hrl_cfg_free(c);
+    /* the shipped CAN file keeps its hex id */
+    c = hrl_cfg_new();
+    ck_assert_msg(hrl_cfg_load_file(c, "config/can.ini") == 0, "%s", hrl_cfg_error(c));
+    ck_assert_int_eq(hrl_cfg_int(c, "pitch", "id", 1, 1, 0x7FF), 0x10);
+    ck_assert_ptr_null(hrl_cfg_error(c));
+    hrl_cfg_free(c);
+}
+END_TEST
+
+/* issue 17: -c DIR read as an empty config, -c /dev/zero and a FIFO hung */
+START_TEST(only_regular_files)
+{
+    hrl_cfg_t *c = hrl_cfg_new();
+    ck_assert_int_eq(hrl_cfg_load_file(c, dir), -1);
+    ck_assert_ptr_nonnull(hrl_cfg_error(c));
+    ck_assert_msg(strstr(hrl_cfg_error(c), "not a regular file"), "%s", hrl_cfg_error(c));
+    ck_assert_ptr_null(strchr(hrl_cfg_error(c), '\n'));
+    hrl_cfg_free(c);
+    c = hrl_cfg_new();
+    ck_assert_int_eq(hrl_cfg_load_file(c, "/dev/zero"), -1);
+    ck_assert_msg(strstr(hrl_cfg_error(c), "/dev/zero: not a regular file"), "%s", hrl_cfg_error(c));
+    hrl_cfg_free(c);
+    char fifo[128];
+    snprintf(fifo, sizeof fifo, "%s/fifo.ini", dir);
+    ck_assert_int_eq(mkfifo(fifo, 0600), 0);
+    c = hrl_cfg_new();
+    ck_assert_int_eq(hrl_cfg_option(c, 'c', fifo), -1); /* no writer: this hung in open() */
+    ck_assert_msg(strstr(hrl_cfg_error(c), "not a regular file"), "%s", hrl_cfg_error(c));
+    hrl_cfg_free(c);
+    /* an include of a directory is refused the same way */
+    char inc[256];
+    snprintf(inc, sizeof inc, "[config]\ninclude = %s\n", dir);
+    c = hrl_cfg_new();
+    const char *f = write_file("inc.ini", inc);
+    ck_assert_int_eq(hrl_cfg_load_file(c, f), -1);
+    ck_assert_msg(strstr(hrl_cfg_error(c), "not a regular file"), "%s", hrl_cfg_error(c));
+    hrl_cfg_free(c);
+}
+END_TEST
+
+/* non-finite and overflowing values are errors, never a value compared with the range */
+START_TEST(non_finite_and_overflow_refused)
+{
+    static const char *const bad[] = {"nan", "NaN", "-nan", "inf", "-inf", "infinity", "1e999",
+                                      "-1e999", "0x1p3", "nan(123)", NULL};
+    for (int i = 0; bad[i]; i++) {
+        hrl_cfg_t *c = hrl_cfg_new();
+        char a[64];
+        snprintf(a, sizeof a, "servo.u_max=%s", bad[i]);
+        ck_assert_int_eq(hrl_cfg_set(c, a), 0);
+        double v = hrl_cfg_double(c, "servo", "u_max", 24, 0, 100);
+        ck_assert_msg(v == 24 && hrl_cfg_error(c), "'%s' gave %g", bad[i], v);
+        hrl_cfg_free(c);
+        c = hrl_cfg_new();
+        ck_assert_int_eq(hrl_cfg_set(c, a), 0);
+        double l[3];
+        hrl_cfg_doubles(c, "servo", "u_max", l, 3, NULL, 0);
+        ck_assert_msg(hrl_cfg_error(c) != NULL, "list '%s' accepted", bad[i]);
+        hrl_cfg_free(c);
+    }
+    static const char *const ibad[] = {"99999999999999999999", "-99999999999999999999",
+                                       "0xffffffffffffffffff", NULL};
+    for (int i = 0; ibad[i]; i++) {
+        hrl_cfg_t *c = hrl_cfg_new();
+        char a[64];
+        snprintf(a, sizeof a, "run.n=%s", ibad[i]);
+        ck_assert_int_eq(hrl_cfg_set(c, a), 0);
+        ck_assert_int_eq(hrl_cfg_int(c, "run", "n", 3, 0, 100), 3);
+        ck_assert_msg(hrl_cfg_error(c) != NULL, "'%s' accepted", ibad[i]);
+        hrl_cfg_free(c);
+    }
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("config");
@@ -209,6 +358,10 @@ int main(void)
     tcase_add_test(t, missing_file_and_syntax);
     tcase_add_test(t, unknown_keys_and_sections);
     tcase_add_test(t, dump_and_options);
+    tcase_add_test(t, long_line_is_an_error);
+    tcase_add_test(t, integers_are_decimal_or_explicit_hex);
+    tcase_add_test(t, only_regular_files);
+    tcase_add_test(t, non_finite_and_overflow_refused);
     suite_add_tcase(s, t);
     SRunner *r = srunner_create(s);
     srunner_run_all(r, CK_NORMAL);
