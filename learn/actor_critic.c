@@ -295,34 +295,63 @@ void hrl_ac_params_readbuf(hrl_ac_params_t *p, hrl_rbuf_t *r)
 
 void hrl_ac_write(const hrl_ac_t *ac, hrl_wbuf_t *w)
 {
+    w->at.part = "actor-critic";
+    w->at.field = "parameters";
     hrl_ac_params_write(&ac->p, w);
     hrl_wbuf_i32(w, ac->nx);
     hrl_wbuf_i32(w, ac->nu);
+    w->at.part = "critic";
     hrl_ingnet_write(ac->critic, w);
+    w->at.part = "actor";
     hrl_ingnet_write(ac->actor, w);
     int K = hrl_ingnet_units(ac->critic);
+    w->at.part = "actor-critic";
+    w->at.field = "traces and last step";
     hrl_wbuf_f64s(w, ac->e, (size_t)K);
     hrl_wbuf_f64s(w, ac->b_prev, (size_t)K);
     hrl_wbuf_f64s(w, ac->x_prev, (size_t)ac->nx);
     hrl_wbuf_f64(w, ac->amax_prev);
     hrl_wbuf_f64(w, ac->sigma_prev);
+    w->at.field = "noise";
     hrl_wbuf_f64s(w, ac->n, (size_t)ac->nu);
     hrl_wbuf_i32(w, ac->have_prev);
     hrl_wbuf_i64(w, ac->updates);
+    w->at.part = w->at.field = NULL;
+}
+
+/* What hrl_ac_read preallocates for a module of this capacity (its nets included), in bytes. */
+static uint64_t ac_bytes(int capacity, int nx, int nu)
+{
+    return (uint64_t)(capacity > 0 ? capacity : 0) * 8u * (uint64_t)(4 + (nx + 3) + (nx + nu + 2));
+}
+
+uint64_t hrl_ac_state_bytes(const hrl_ac_params_t *p, int nx, int nu)
+{
+    return ac_bytes(p->capacity, nx, nu);
 }
 
 hrl_ac_t *hrl_ac_read(hrl_rbuf_t *r, char *err, size_t errlen)
 {
     hrl_ac_params_t p;
+    r->at.part = "actor-critic";
+    r->at.field = "parameters";
     hrl_ac_params_readbuf(&p, r);
     int nx = hrl_rbuf_i32(r), nu = hrl_rbuf_i32(r);
-    hrl_ac_t *ac = r->err ? NULL : alloc_ac(&p, nx, nu, 0);
+    hrl_ac_t *ac = r->err || r->bad[0] || nx < 1 || nu < 1 || nx > HRL_INGNET_MAX_IN ||
+                           ac_bytes(p.capacity, nx, nu) > HRL_SER_MAX_STATE
+                       ? NULL
+                       : alloc_ac(&p, nx, nu, 0);
     if (!ac) {
-        snprintf(err, errlen, "actor-critic record damaged (parameters)");
+        if (r->bad[0])
+            snprintf(err, errlen, "actor-critic record refused: non-finite value in %s", r->bad);
+        else
+            snprintf(err, errlen, "actor-critic record damaged (parameters)");
         return NULL;
     }
+    r->at.part = "critic";
     ac->critic = hrl_ingnet_read(r, err, errlen);
     if (!ac->critic) goto fail;
+    r->at.part = "actor";
     ac->actor = hrl_ingnet_read(r, err, errlen);
     if (!ac->actor) goto fail;
     const hrl_ingnet_params_t *cp = hrl_ingnet_params(ac->critic);
@@ -334,16 +363,24 @@ hrl_ac_t *hrl_ac_read(hrl_rbuf_t *r, char *err, size_t errlen)
         snprintf(err, errlen, "actor-critic record damaged (networks disagree)");
         goto fail;
     }
+    r->at.part = "actor-critic";
+    r->at.field = "traces and last step";
     hrl_rbuf_f64s(r, ac->e, (size_t)K);
     hrl_rbuf_f64s(r, ac->b_prev, (size_t)K);
     hrl_rbuf_f64s(r, ac->x_prev, (size_t)nx);
     ac->amax_prev = hrl_rbuf_f64(r);
     ac->sigma_prev = hrl_rbuf_f64(r);
+    r->at.field = "noise";
     hrl_rbuf_f64s(r, ac->n, (size_t)nu);
-    ac->have_prev = hrl_rbuf_i32(r) != 0;
+    ac->have_prev = hrl_rbuf_flag(r);
     ac->updates = (long)hrl_rbuf_i64(r);
+    r->at.part = r->at.field = NULL;
     if (r->err) {
-        snprintf(err, errlen, "actor-critic record truncated");
+        snprintf(err, errlen, "actor-critic record truncated (or a flag not 0/1)");
+        goto fail;
+    }
+    if (r->bad[0]) {
+        snprintf(err, errlen, "actor-critic record refused: non-finite value in %s", r->bad);
         goto fail;
     }
     return ac;

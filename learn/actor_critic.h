@@ -109,7 +109,11 @@ void hrl_ac_write(const hrl_ac_t *ac, hrl_wbuf_t *w);
 /* Every field of the params, for the containers' own records. */
 void hrl_ac_params_write(const hrl_ac_params_t *p, hrl_wbuf_t *w);
 void hrl_ac_params_readbuf(hrl_ac_params_t *p, hrl_rbuf_t *r);
+/* Refuses (NULL, err) a record with a non-finite value, a flag not 0/1, or a capacity whose
+ * preallocation would exceed HRL_SER_MAX_STATE. */
 hrl_ac_t *hrl_ac_read(hrl_rbuf_t *r, char *err, size_t errlen);
+/* What a module with these parameters preallocates, in bytes (for the loaders' HRL_SER_MAX_STATE). */
+uint64_t hrl_ac_state_bytes(const hrl_ac_params_t *p, int nx, int nu);
 
 #ifdef __cplusplus
 }

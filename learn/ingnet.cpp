@@ -167,13 +167,17 @@ void hrl_ingnet_write(const hrl_ingnet_t *net, hrl_wbuf_t *w)
     hrl_wbuf_i32(w, p->in_dim);
     hrl_wbuf_i32(w, p->out_dim);
     hrl_wbuf_i32(w, p->capacity);
+    w->at.field = "parameters";
     hrl_wbuf_f64s(w, p->mu, (size_t)p->in_dim);
     hrl_wbuf_f64(w, p->e_max);
     hrl_wbuf_f64(w, p->a_min);
     hrl_wbuf_i32(w, net->K);
     hrl_wbuf_i64(w, net->refused);
+    w->at.field = "centres";
     hrl_wbuf_f64s(w, net->c, (size_t)net->K * p->in_dim);
+    w->at.field = "weights";
     hrl_wbuf_f64s(w, net->w, (size_t)net->K * p->out_dim);
+    w->at.field = nullptr;
 }
 
 hrl_ingnet_t *hrl_ingnet_read(hrl_rbuf_t *r, char *err, size_t errlen)
@@ -187,6 +191,7 @@ hrl_ingnet_t *hrl_ingnet_read(hrl_rbuf_t *r, char *err, size_t errlen)
         std::snprintf(err, errlen, "INGnet record damaged (input dimension)");
         return nullptr;
     }
+    r->at.field = "parameters";
     hrl_rbuf_f64s(r, p.mu, (size_t)p.in_dim);
     p.e_max = hrl_rbuf_f64(r);
     p.a_min = hrl_rbuf_f64(r);
@@ -196,6 +201,13 @@ hrl_ingnet_t *hrl_ingnet_read(hrl_rbuf_t *r, char *err, size_t errlen)
         std::snprintf(err, errlen, "INGnet record damaged (parameters)");
         return nullptr;
     }
+    // the units stored must be there before the capacity is allocated, and the capacity bounded
+    const uint64_t per_unit = 8u * (uint64_t)(p.in_dim + p.out_dim + 2);
+    if ((uint64_t)K * (p.in_dim + p.out_dim) * 8u > hrl_rbuf_left(r) ||
+        (uint64_t)p.capacity * per_unit > HRL_SER_MAX_STATE) {
+        std::snprintf(err, errlen, "INGnet record damaged (%d units of %d claimed)", K, p.capacity);
+        return nullptr;
+    }
     hrl_ingnet_t *net = hrl_ingnet_new(&p);
     if (!net) {
         std::snprintf(err, errlen, "out of memory for an INGnet of %d units", p.capacity);
@@ -203,11 +215,15 @@ hrl_ingnet_t *hrl_ingnet_read(hrl_rbuf_t *r, char *err, size_t errlen)
     }
     net->K = K;
     net->refused = refused;
+    r->at.field = "centres";
     hrl_rbuf_f64s(r, net->c, (size_t)K * p.in_dim);
+    r->at.field = "weights";
     hrl_rbuf_f64s(r, net->w, (size_t)K * p.out_dim);
-    if (r->err) {
+    r->at.field = nullptr;
+    if (r->err || r->bad[0]) {
         hrl_ingnet_free(net);
-        std::snprintf(err, errlen, "INGnet record truncated");
+        if (r->err) std::snprintf(err, errlen, "INGnet record truncated");
+        else std::snprintf(err, errlen, "INGnet record refused: non-finite value in %s", r->bad);
         return nullptr;
     }
     return net;

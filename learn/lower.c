@@ -269,13 +269,14 @@ static void read_params(hrl_lower_params_t *p, hrl_rbuf_t *r)
     p->fall_reward = hrl_rbuf_f64(r);
     p->reach = hrl_rbuf_f64(r);
     p->max_modules = hrl_rbuf_i32(r);
-    p->sigma_per_module = hrl_rbuf_i32(r) != 0;
+    p->sigma_per_module = hrl_rbuf_flag(r);
 }
 
 int hrl_lower_save(const hrl_lower_t *l, FILE *f)
 {
     hrl_wbuf_t w;
     hrl_wbuf_init(&w);
+    hrl_ser_at(&w.at, -1, "lower-level", "parameters");
     write_params(&l->p, &w);
     hrl_wbuf_i32(&w, l->nx);
     hrl_wbuf_i32(&w, l->nu);
@@ -284,12 +285,14 @@ int hrl_lower_save(const hrl_lower_t *l, FILE *f)
     hrl_wbuf_i64(&w, l->pool_refused);
     hrl_wbuf_i32(&w, l->nmod);
     for (int i = 0; i < l->nmod; i++) {
+        hrl_ser_at(&w.at, i, "sub-goal", "rate");
         hrl_wbuf_i32(&w, l->cell[i]);
         hrl_wbuf_i32(&w, l->has_hat[i]);
         hrl_wbuf_f64s(&w, l->hat[i], 3);
         hrl_wbuf_i64(&w, l->uses[i]);
         hrl_ac_write(l->pool[i], &w);
     }
+    hrl_ser_at(&w.at, -1, NULL, NULL);
     int rc = hrl_ser_write_block(f, LOWER_MAGIC, LOWER_VERSION, &w);
     hrl_wbuf_free(&w);
     return rc;
@@ -304,11 +307,19 @@ hrl_lower_t *hrl_lower_load(FILE *f, char *err, size_t errlen)
     hrl_rbuf_t r;
     hrl_rbuf_init(&r, buf, len);
     hrl_lower_params_t p;
+    hrl_ser_at(&r.at, -1, "lower-level", "parameters");
     read_params(&p, &r);
     int nx = hrl_rbuf_i32(&r), nu = hrl_rbuf_i32(&r);
-    hrl_lower_t *l = r.err || p.max_modules > 4096 ? NULL : alloc_lower(&p, nx, nu, 0);
+    /* the whole module pool is preallocated: bounded before allocating */
+    int sane = !r.err && !r.bad[0] && p.max_modules >= 1 && p.max_modules <= 4096 && nx >= 1 &&
+               nu >= 1 && nx <= 6 && nu <= 2 &&
+               (uint64_t)p.max_modules * hrl_ac_state_bytes(&p.ac, nx, nu) <= HRL_SER_MAX_STATE;
+    hrl_lower_t *l = sane ? alloc_lower(&p, nx, nu, 0) : NULL;
     if (!l) {
-        snprintf(err, errlen, "lower-level checkpoint damaged (parameters)");
+        if (r.bad[0])
+            snprintf(err, errlen, "lower-level checkpoint refused: non-finite value in %s", r.bad);
+        else
+            snprintf(err, errlen, "lower-level checkpoint damaged (parameters)");
         goto out;
     }
     l->p = p; /* as saved, sigma_modulate included */
@@ -321,8 +332,9 @@ hrl_lower_t *hrl_lower_load(FILE *f, char *err, size_t errlen)
         goto bad;
     }
     for (int i = 0; i < l->nmod; i++) {
+        hrl_ser_at(&r.at, i, "sub-goal", "rate");
         l->cell[i] = hrl_rbuf_i32(&r);
-        l->has_hat[i] = hrl_rbuf_i32(&r) != 0;
+        l->has_hat[i] = hrl_rbuf_flag(&r);
         hrl_rbuf_f64s(&r, l->hat[i], 3);
         l->uses[i] = (long)hrl_rbuf_i64(&r);
         if (!(l->pool[i] = hrl_ac_read(&r, err, errlen))) goto bad;
@@ -332,7 +344,11 @@ hrl_lower_t *hrl_lower_load(FILE *f, char *err, size_t errlen)
         }
     }
     if (r.err || r.pos != len) {
-        snprintf(err, errlen, "lower-level checkpoint damaged (length)");
+        snprintf(err, errlen, "lower-level checkpoint damaged (length, or a flag not 0/1)");
+        goto bad;
+    }
+    if (r.bad[0]) {
+        snprintf(err, errlen, "lower-level checkpoint refused: non-finite value in %s", r.bad);
         goto bad;
     }
     for (int i = l->nmod; i < p.max_modules; i++)

@@ -100,6 +100,7 @@ int hrl_plain_save(const hrl_plain_t *pl, FILE *f)
     const hrl_plain_params_t *p = &pl->p;
     hrl_wbuf_t w;
     hrl_wbuf_init(&w);
+    hrl_ser_at(&w.at, -1, "plain", "parameters");
     hrl_ac_params_write(&p->ac, &w);
     hrl_wbuf_f64(&w, p->sigma1);
     hrl_wbuf_f64(&w, p->sigma2);
@@ -133,6 +134,7 @@ hrl_plain_t *hrl_plain_load(FILE *f, char *err, size_t errlen)
         return NULL;
     }
     hrl_plain_params_t *p = &pl->p;
+    hrl_ser_at(&r.at, -1, "plain", "parameters");
     hrl_ac_params_readbuf(&p->ac, &r);
     p->sigma1 = hrl_rbuf_f64(&r);
     p->sigma2 = hrl_rbuf_f64(&r);
@@ -145,10 +147,11 @@ hrl_plain_t *hrl_plain_load(FILE *f, char *err, size_t errlen)
     p->theta1_min = hrl_rbuf_f64(&r);
     p->theta1_max = hrl_rbuf_f64(&r);
     hrl_rbuf_rng(&r, &pl->rng);
-    if (!r.err && p->m2 >= p->m1) pl->ac = hrl_ac_read(&r, err, errlen);
+    if (!r.err && !r.bad[0] && p->m2 >= p->m1) pl->ac = hrl_ac_read(&r, err, errlen);
+    else if (r.bad[0]) snprintf(err, errlen, "plain checkpoint refused: non-finite value in %s", r.bad);
     else snprintf(err, errlen, "plain checkpoint damaged (parameters)");
     if (pl->ac && (r.err || r.pos != len)) {
-        snprintf(err, errlen, "plain checkpoint damaged (length)");
+        snprintf(err, errlen, "plain checkpoint damaged (length, or a flag not 0/1)");
         hrl_ac_free(pl->ac);
         pl->ac = NULL;
     }

@@ -334,6 +334,7 @@ int hrl_ql_save(const hrl_ql_t *q, FILE *f)
     const hrl_ql_params_t *p = &q->p;
     hrl_wbuf_t w;
     hrl_wbuf_init(&w);
+    hrl_ser_at(&w.at, -1, "Q(lambda)", "parameters");
     hrl_wbuf_i32(&w, p->dims);
     hrl_wbuf_f64s(&w, p->lo, HRL_QL_MAX_DIMS);
     hrl_wbuf_f64s(&w, p->hi, HRL_QL_MAX_DIMS);
@@ -348,8 +349,11 @@ int hrl_ql_save(const hrl_ql_t *q, FILE *f)
     hrl_wbuf_i32(&w, q->ncells);
     hrl_wbuf_i32(&w, q->nact);
     size_t n = (size_t)q->ncells * q->nact;
+    w.at.field = "Q values";
     hrl_wbuf_f64s(&w, q->Q, n);
+    w.at.field = "traces";
     hrl_wbuf_f64s(&w, q->e, n);
+    w.at.field = "RNG";
     for (int s = 0; s <= HRL_QL_MAX_STEPS; s++) hrl_wbuf_i64(&w, q->hist[s]);
     hrl_wbuf_i64(&w, q->trials);
     hrl_wbuf_rng(&w, &q->rng);
@@ -367,6 +371,7 @@ hrl_ql_t *hrl_ql_load(FILE *f, char *err, size_t errlen)
     hrl_rbuf_init(&r, buf, len);
     hrl_ql_params_t p;
     memset(&p, 0, sizeof p);
+    hrl_ser_at(&r.at, -1, "Q(lambda)", "parameters");
     p.dims = hrl_rbuf_i32(&r);
     hrl_rbuf_f64s(&r, p.lo, HRL_QL_MAX_DIMS);
     hrl_rbuf_f64s(&r, p.hi, HRL_QL_MAX_DIMS);
@@ -379,21 +384,34 @@ hrl_ql_t *hrl_ql_load(FILE *f, char *err, size_t errlen)
     hrl_rbuf_f64s(&r, p.start, HRL_QL_MAX_DIMS);
     hrl_rbuf_f64s(&r, p.goal, HRL_QL_MAX_DIMS);
     int ncells = hrl_rbuf_i32(&r), nact = hrl_rbuf_i32(&r);
-    hrl_ql_t *q = r.err ? NULL : alloc_ql(&p);
+    /* Q and the traces are stored whole: the grid must fit in what is left before it is allocated */
+    int fits = ncells > 0 && nact > 0 &&
+               (uint64_t)ncells * (uint64_t)nact * 16u <= hrl_rbuf_left(&r);
+    hrl_ql_t *q = r.err || r.bad[0] || !fits ? NULL : alloc_ql(&p);
     if (!q || q->ncells != ncells || q->nact != nact) {
-        snprintf(err, errlen, "Q(lambda) checkpoint damaged (grid)");
+        if (r.bad[0])
+            snprintf(err, errlen, "Q(lambda) checkpoint refused: non-finite value in %s", r.bad);
+        else
+            snprintf(err, errlen, "Q(lambda) checkpoint damaged (grid)");
         hrl_ql_free(q);
         free(buf);
         return NULL;
     }
     size_t n = (size_t)ncells * nact;
+    r.at.field = "Q values";
     hrl_rbuf_f64s(&r, q->Q, n);
+    r.at.field = "traces";
     hrl_rbuf_f64s(&r, q->e, n);
+    r.at.field = "RNG";
     for (int s = 0; s <= HRL_QL_MAX_STEPS; s++) q->hist[s] = (long)hrl_rbuf_i64(&r);
     q->trials = (long)hrl_rbuf_i64(&r);
     hrl_rbuf_rng(&r, &q->rng);
     if (r.err || r.pos != len) {
-        snprintf(err, errlen, "Q(lambda) checkpoint damaged (length)");
+        snprintf(err, errlen, "Q(lambda) checkpoint damaged (length, or a flag not 0/1)");
+        hrl_ql_free(q);
+        q = NULL;
+    } else if (r.bad[0]) {
+        snprintf(err, errlen, "Q(lambda) checkpoint refused: non-finite value in %s", r.bad);
         hrl_ql_free(q);
         q = NULL;
     }

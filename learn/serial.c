@@ -2,8 +2,32 @@
  * and each block carries its length and a CRC32 so that damage is found before parsing. */
 #include "learn/serial.h"
 
+#include <errno.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+
+static _Thread_local char refusal[256];
+
+const char *hrl_ser_refusal(void) { return refusal; }
+void hrl_ser_refusal_clear(void) { refusal[0] = 0; }
+
+void hrl_ser_at(hrl_ser_where_t *at, int module, const char *part, const char *field)
+{
+    at->module = module + 1;
+    at->part = part;
+    at->field = field;
+}
+
+static void describe(char *out, size_t n, const hrl_ser_where_t *at)
+{
+    char m[24] = "";
+    if (at->module > 0) snprintf(m, sizeof m, "module %d ", at->module - 1);
+    snprintf(out, n, "%s%s%s%s", m, at->part ? at->part : "", at->part && at->field ? " " : "",
+             at->field ? at->field : (at->part ? "" : "a value"));
+}
 
 void hrl_wbuf_init(hrl_wbuf_t *w) { memset(w, 0, sizeof *w); }
 
@@ -50,6 +74,7 @@ void hrl_wbuf_i64(hrl_wbuf_t *w, int64_t v) { hrl_wbuf_u64(w, (uint64_t)v); }
 
 void hrl_wbuf_f64(hrl_wbuf_t *w, double v)
 {
+    if (!isfinite(v) && !w->bad[0]) describe(w->bad, sizeof w->bad, &w->at);
     uint64_t u;
     memcpy(&u, &v, 8);
     hrl_wbuf_u64(w, u);
@@ -66,6 +91,17 @@ void hrl_rbuf_init(hrl_rbuf_t *r, const void *p, size_t len)
     r->len = len;
     r->pos = 0;
     r->err = 0;
+    memset(&r->at, 0, sizeof r->at);
+    r->bad[0] = 0;
+}
+
+size_t hrl_rbuf_left(const hrl_rbuf_t *r) { return r->err ? 0 : r->len - r->pos; }
+
+int hrl_rbuf_flag(hrl_rbuf_t *r)
+{
+    uint32_t v = hrl_rbuf_u32(r);
+    if (v > 1) r->err = 1;
+    return v == 1;
 }
 
 void hrl_rbuf_bytes(hrl_rbuf_t *r, void *p, size_t n)
@@ -105,6 +141,7 @@ double hrl_rbuf_f64(hrl_rbuf_t *r)
     uint64_t u = hrl_rbuf_u64(r);
     double v;
     memcpy(&v, &u, 8);
+    if (!isfinite(v) && !r->bad[0]) describe(r->bad, sizeof r->bad, &r->at);
     return v;
 }
 
@@ -131,6 +168,12 @@ uint32_t hrl_crc32(uint32_t crc, const void *p, size_t n)
 int hrl_ser_write_block(FILE *f, const char magic[4], uint32_t version, const hrl_wbuf_t *payload)
 {
     if (payload->oom) return -1;
+    if (payload->bad[0]) {
+        snprintf(refusal, sizeof refusal, "%.4s checkpoint not written: non-finite value in %s", magic,
+                 payload->bad);
+        errno = EDOM;
+        return -1;
+    }
     hrl_wbuf_t h;
     hrl_wbuf_init(&h);
     hrl_wbuf_bytes(&h, magic, 4);
@@ -153,6 +196,27 @@ int hrl_ser_read_block(FILE *f, const char magic[4], uint32_t version, uint8_t *
 {
     *payload = NULL;
     *len = 0;
+    /* what is left in f: a FIFO, pipe or device has no end to count on (reading one hung) */
+    int fd = fileno(f);
+    off_t size = -1;
+    if (fd >= 0) {
+        struct stat sb;
+        if (fstat(fd, &sb) < 0 || !S_ISREG(sb.st_mode)) {
+            snprintf(err, errlen, "%.4s checkpoint: not a regular file", magic);
+            return -1;
+        }
+        size = sb.st_size;
+    }
+    off_t here = ftello(f);
+    if (here >= 0 && size < 0 && fseeko(f, 0, SEEK_END) == 0) { /* a memory stream */
+        size = ftello(f);
+        if (fseeko(f, here, SEEK_SET) != 0) size = -1;
+    }
+    if (here < 0 || size < here) {
+        snprintf(err, errlen, "%.4s checkpoint: cannot tell its size", magic);
+        return -1;
+    }
+    uint64_t left = (uint64_t)(size - here);
     uint8_t h[16];
     size_t got = fread(h, 1, sizeof h, f);
     if (got < 4 || memcmp(h, magic, 4) != 0) {
@@ -172,9 +236,12 @@ int hrl_ser_read_block(FILE *f, const char magic[4], uint32_t version, uint8_t *
                  version);
         return -1;
     }
-    if (n > HRL_SER_MAX_PAYLOAD) {
-        snprintf(err, errlen, "%.4s checkpoint damaged (length field %llu)", magic,
-                 (unsigned long long)n);
+    if (n > HRL_SER_MAX_PAYLOAD || n + 4 > left - 16) { /* left >= 16: the header was read */
+        snprintf(err, errlen,
+                 "%.4s checkpoint truncated or damaged: its length field claims %llu bytes%s, %llu "
+                 "bytes are left after its header",
+                 magic, (unsigned long long)n, n > HRL_SER_MAX_PAYLOAD ? " (beyond the limit)" : "",
+                 (unsigned long long)(left - 16));
         return -1;
     }
     uint8_t *p = malloc(n ? n : 1);
@@ -213,7 +280,7 @@ void hrl_rbuf_rng(hrl_rbuf_t *r, hrl_rng_t *g)
     memset(g, 0, sizeof *g);
     for (int i = 0; i < 4; i++) g->s[i] = hrl_rbuf_u64(r);
     g->spare = hrl_rbuf_f64(r);
-    g->has_spare = hrl_rbuf_i32(r) != 0;
+    g->has_spare = hrl_rbuf_flag(r);
 }
 
 int64_t hrl_ser_peek_i32(FILE *f, const char magic[4], uint32_t version, int index)
@@ -229,4 +296,12 @@ int64_t hrl_ser_peek_i32(FILE *f, const char magic[4], uint32_t version, int ind
     int bad = r.err;
     free(buf);
     return bad ? -1 : v;
+}
+
+
+int hrl_ser_expect_end(FILE *f, const char *what, char *err, size_t errlen)
+{
+    if (getc(f) == EOF) return 0;
+    snprintf(err, errlen, "trailing bytes after a complete %s checkpoint", what);
+    return -1;
 }

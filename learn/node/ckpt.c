@@ -2,13 +2,16 @@
 #include "learn/node/ckpt.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "common/atomic_file.h"
 #include "learn/node/learner_node.h"
 #include "learn/node/planner_node.h"
+#include "learn/serial.h"
 
 int hrl_ckpt_write(const char *dir, const char *name, int (*write)(FILE *f, void *ctx), void *ctx,
                    char *err, size_t errlen)
@@ -16,7 +19,30 @@ int hrl_ckpt_write(const char *dir, const char *name, int (*write)(FILE *f, void
     char path[4200], keep[4200];
     snprintf(path, sizeof path, "%s/%s.ckpt", dir, name);
     snprintf(keep, sizeof keep, "%s/%s.prev.ckpt", dir, name);
-    return hrl_atomic_write_keep(path, keep, write, ctx, err, errlen);
+    hrl_ser_refusal_clear();
+    int rc = hrl_atomic_write_keep(path, keep, write, ctx, err, errlen);
+    if (rc < 0 && hrl_ser_refusal()[0]) /* the state itself was refused (non-finite): say which */
+        snprintf(err, errlen, "%s: %s (the last good checkpoint is kept)", path, hrl_ser_refusal());
+    return rc;
+}
+
+/* fopen(path, "rb") for a regular file only: a FIFO would block in open() and then never end, a
+ * directory or device is no checkpoint. NULL with errno set (EINVAL: not a regular file). */
+static FILE *open_regular(const char *path)
+{
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+    if (fd < 0) return NULL;
+    struct stat sb;
+    if (fstat(fd, &sb) < 0 || !S_ISREG(sb.st_mode)) {
+        close(fd);
+        errno = EINVAL;
+        return NULL;
+    }
+    int fl = fcntl(fd, F_GETFL);
+    if (fl >= 0) fcntl(fd, F_SETFL, fl & ~O_NONBLOCK);
+    FILE *f = fdopen(fd, "rb");
+    if (!f) close(fd);
+    return f;
 }
 
 int hrl_ckpt_write_bytes(FILE *f, void *ctx)
@@ -27,7 +53,7 @@ int hrl_ckpt_write_bytes(FILE *f, void *ctx)
 
 static int trial_of(const char *path, int planner)
 {
-    FILE *f = fopen(path, "rb");
+    FILE *f = open_regular(path);
     if (!f) return -1;
     int t = planner ? hrl_planner_ckpt_trial(f) : hrl_learner_ckpt_trial(f);
     fclose(f);
@@ -84,7 +110,9 @@ FILE *hrl_ckpt_open(const char *resume, int planner, char *path, size_t n, char 
     } else {
         snprintf(path, n, "%s", resume);
     }
-    FILE *f = fopen(path, "rb");
-    if (!f) snprintf(err, errlen, "--resume %s: cannot open: %s", path, strerror(errno));
+    FILE *f = open_regular(path);
+    if (!f)
+        snprintf(err, errlen, "--resume %s: cannot open: %s", path,
+                 errno == EINVAL ? "not a regular file" : strerror(errno));
     return f;
 }

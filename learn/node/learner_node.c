@@ -424,10 +424,10 @@ int hrl_learner_load(hrl_learner_t *ln, FILE *f, char *err, size_t errlen)
     int variant = hrl_rbuf_i32(&r);
     int32_t trial = hrl_rbuf_i32(&r);
     int64_t steps = hrl_rbuf_i64(&r);
-    int bad = r.err;
+    int bad = r.err || r.pos != len;
     free(buf);
     if (bad) {
-        snprintf(err, errlen, "learner checkpoint: truncated header");
+        snprintf(err, errlen, "learner checkpoint: truncated or overlong header");
         return -1;
     }
     if (variant != ln->tp.variant) {
@@ -438,11 +438,19 @@ int hrl_learner_load(hrl_learner_t *ln, FILE *f, char *err, size_t errlen)
     if (ln->lower) {
         hrl_lower_t *l = hrl_lower_load(f, err, errlen);
         if (!l) return -1;
+        if (hrl_ser_expect_end(f, "learner", err, errlen) < 0) {
+            hrl_lower_free(l);
+            return -1;
+        }
         hrl_lower_free(ln->lower);
         ln->lower = l;
     } else {
         hrl_plain_t *p = hrl_plain_load(f, err, errlen);
         if (!p) return -1;
+        if (hrl_ser_expect_end(f, "learner", err, errlen) < 0) {
+            hrl_plain_free(p);
+            return -1;
+        }
         hrl_plain_free(ln->plain);
         ln->plain = p;
     }

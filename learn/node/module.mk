@@ -13,3 +13,7 @@ hrl-planner_DEPS := learnnode learn common lcmtypes
 UNIT_TESTS += test_nodes
 test_nodes_SRCS := tests/unit/test_nodes.c
 test_nodes_DEPS := learnnode learn common lcmtypes
+
+UNIT_TESTS += test_serial
+test_serial_SRCS := tests/unit/test_serial.c
+test_serial_DEPS := learnnode learn common lcmtypes

@@ -337,10 +337,11 @@ int hrl_planner_load(hrl_planner_t *pl, FILE *f, char *err, size_t errlen)
     int32_t trial = hrl_rbuf_i32(&r), successes = hrl_rbuf_i32(&r), t10 = hrl_rbuf_i32(&r);
     int32_t aborted = hrl_rbuf_i32(&r);
     double sim_time = hrl_rbuf_f64(&r), sum_sg = hrl_rbuf_f64(&r);
-    int bad = r.err;
+    int bad = r.err || r.pos != len, nonfinite = r.bad[0] != 0;
     free(buf);
-    if (bad) {
-        snprintf(err, errlen, "planner checkpoint: truncated header");
+    if (bad || nonfinite) {
+        snprintf(err, errlen, "planner checkpoint: %s header",
+                 bad ? "truncated or overlong" : "non-finite value in its");
         return -1;
     }
     if (variant != pl->tp.variant) {
@@ -351,8 +352,14 @@ int hrl_planner_load(hrl_planner_t *pl, FILE *f, char *err, size_t errlen)
     if (pl->ql) {
         hrl_ql_t *q = hrl_ql_load(f, err, errlen);
         if (!q) return -1;
+        if (hrl_ser_expect_end(f, "planner", err, errlen) < 0) {
+            hrl_ql_free(q);
+            return -1;
+        }
         hrl_ql_free(pl->ql);
         pl->ql = q;
+    } else if (hrl_ser_expect_end(f, "planner", err, errlen) < 0) {
+        return -1;
     }
     pl->trial = trial;
     pl->successes = successes;
