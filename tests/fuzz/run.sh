@@ -48,16 +48,21 @@ seed_nodes() {
 fail=0
 for t in "$@"; do
   case $t in fuzz_ckpt) seed_ckpt ;; fuzz_config) seed_config ;; fuzz_nodes) seed_nodes ;; esac
+  # the checked-in seeds (tests/fuzz/corpus/TARGET): cases found by hand, kept in every corpus
+  if [ -d "$here/tests/fuzz/corpus/$t" ]; then cp -n "$here/tests/fuzz/corpus/$t"/* "$fz/corpus/$t"/; fi
   mkdir -p "$fz/crash-$t"
   out=$fz/$t.log
   set +e
-  (cd "$fz/crash-$t" && "$fz/$t" -max_total_time="$secs" -timeout=20 -rss_limit_mb=2048 -max_len=4096 \
+  # fuzz_ckpt's seeds are whole checkpoints (16-40 kB): its inputs must be able to hold them
+  case $t in fuzz_ckpt) maxlen=65536 ;; *) maxlen=4096 ;; esac
+  (cd "$fz/crash-$t" && "$fz/$t" -max_total_time="$secs" -timeout=20 -rss_limit_mb=2048 -max_len=$maxlen \
     -print_final_stats=1 "$fz/corpus/$t" >"$out" 2>&1)
   rc=$?
   set -e
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$out")
   cov=$(grep -o 'cov: [0-9]*' "$out" | tail -n 1)
-  echo "$t: ${secs} s, ${runs:-?} runs, ${cov:-cov: ?}, corpus $(ls "$fz/corpus/$t" | wc -l), exit $rc"
+  ft=$(grep -o 'ft: [0-9]*' "$out" | tail -n 1)
+  echo "$t: ${secs} s, ${runs:-?} runs, ${cov:-cov: ?}, ${ft:-ft: ?}, corpus $(ls "$fz/corpus/$t" | wc -l), exit $rc"
   if [ $rc -ne 0 ]; then
     fail=1
     grep -m 3 -E "ERROR|runtime error|bad JOINT_COMMAND|SUMMARY" "$out" || tail -n 5 "$out"
