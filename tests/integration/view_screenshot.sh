@@ -124,8 +124,13 @@ fi
 ok "the hrl-view window opens at $geo"
 read -r wx wy <<<"$geo"
 "$PUB" >/dev/null
-sleep 1
-xwd -root -silent >"$T/screen.xwd" && "$CONVERT" "xwd:$T/screen.xwd" "$T/screen.png"
+# the window redraws at most 25 times a second: on a busy machine, give it a few seconds
+read -r hpx hpy < <(to_px "$HX" "$HZ")
+for _ in $(seq 20); do
+  sleep 0.3
+  xwd -root -silent >"$T/screen.xwd" && "$CONVERT" "xwd:$T/screen.xwd" "$T/screen.png"
+  [ "$(pixel "$T/screen.png" $((hpx + wx)) $((hpy + wy)))" = D02818 ] && break
+done
 check_at "in the window: the head" "$T/screen.png" "$HX" "$HZ" D02818 "$wx" "$wy"
 check_at "in the window: the toe" "$T/screen.png" "$TX" "$TZ" 505050 "$wx" "$wy"
 check_at "in the window: the mirrored head's place" "$T/screen.png" "$EX" "$EZ" F5F5F0 "$wx" "$wy"

@@ -1,6 +1,7 @@
 /* hrl-view's library: the state kept from messages (trial results, this trial's cells, alarms) and
  * the drawing, read back from a cairo image surface at the pixels the kinematics give. */
 #include <check.h>
+#include <fontconfig/fontconfig.h>
 #include <math.h>
 #include <string.h>
 
@@ -164,6 +165,9 @@ START_TEST(draws_the_head_where_the_kinematics_put_it)
     ck_assert_uint_eq(px(s, l.ankle_x, l.ground_y + 1), HRL_VIEW_GROUND);
     cairo_destroy(cr);
     cairo_surface_destroy(s);
+    /* the text's font caches back, so that LeakSanitizer (make test-san) sees no leak */
+    cairo_debug_reset_static_data();
+    FcFini();
 }
 END_TEST
 

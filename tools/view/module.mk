@@ -9,7 +9,7 @@ endif
 endif
 VIEW_CFLAGS := $(shell pkg-config --cflags $(VIEW_PKGS) 2>/dev/null)
 VIEW_LIBS := $(shell pkg-config --libs $(VIEW_PKGS) 2>/dev/null)
-CAIRO_LIBS := $(shell pkg-config --libs cairo 2>/dev/null)
+CAIRO_LIBS := $(shell pkg-config --libs cairo fontconfig 2>/dev/null)
 
 LIBS += view
 view_SRCS := tools/view/view.c
