@@ -134,13 +134,13 @@ bench: all $(BENCH_FILES)
 # make run: the paper's Section 3.1 (config/experiments/3.1-two-joint.ini) over the whole LCM stack,
 # stopped at 10 stand-ups or RUN_TRIALS trials. Seed 2 stands up for the 10th time at trial 540
 # (seeds 1-10: 9 of 10 do within 1000 trials, at trials 511-837; docs/standup.md section 7); the
-# stack runs ~2-4x real time here.
+# stack runs ~2-4x real time here. VIEW=1: hrl-view's window beside the run (HRL_VIEW for run-sim.sh).
 RUN_TRIALS ?= 1000
 RUN_SEED ?= 2
 run:
 	@scripts/install-deps.sh
 	@$(MAKE) --no-print-directory all
-	scripts/netns-run.sh scripts/run-sim.sh -c config/experiments/3.1-two-joint.ini -s $(RUN_SEED) \
+	$(if $(VIEW),HRL_VIEW=$(VIEW) )scripts/netns-run.sh scripts/run-sim.sh -c config/experiments/3.1-two-joint.ini -s $(RUN_SEED) \
 	  --set run.max_trials=$(RUN_TRIALS)
 
 install: bins $(JAR)

@@ -15,8 +15,9 @@ BUILD_PKGS=(
 VM_PKGS=(qemu-system-x86 busybox-static cpio)
 BENCH_PKGS=(rt-tests stress-ng valgrind)
 # lcm-spy needs a full (not headless) Java runtime and jchart2d; its screenshot test Xvfb, xwd,
-# xwininfo, xdotool and ImageMagick's convert (tools/, tests/integration/tools_spy_screenshot.sh)
-TOOLS_PKGS=(default-jre libjchart2d-java xvfb x11-apps x11-utils xdotool imagemagick)
+# xwininfo, xdotool and ImageMagick's convert (tools/, tests/integration/tools_spy_screenshot.sh);
+# hrl-view GTK 3 and cairo (tools/view/, tests/integration/view_screenshot.sh)
+TOOLS_PKGS=(default-jre libjchart2d-java xvfb x11-apps x11-utils xdotool imagemagick libgtk-3-dev)
 
 check_only=0
 want=("${BUILD_PKGS[@]}" "${VM_PKGS[@]}" "${BENCH_PKGS[@]}" "${TOOLS_PKGS[@]}")

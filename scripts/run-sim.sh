@@ -18,7 +18,8 @@
 #   these keys. Defaults: none, the logger SCHED_FIFO 20 where allowed.
 #   env BIN=dir where the programs are (default build/bin); LCM_URL overrides the LCM URL;
 #   HRL_SESSION=N the session token (default: a new random one each start), given to hrl-servo
-#   and hrl-sim: the sim obeys no JOINT_COMMAND of another session (docs/security.md)
+#   and hrl-sim: the sim obeys no JOINT_COMMAND of another session (docs/security.md);
+#   HRL_VIEW=1 also opens hrl-view's window (make run VIEW=1): it only listens, its end is not the run's
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 BIN=${BIN:-$here/build/bin}
@@ -38,7 +39,7 @@ while [ $# -gt 0 ]; do
     --resume) resume=$2; shift 2 ;;
     --no-log) log=0; shift ;;
     --no-report) report=0; shift ;;
-    -h|--help) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "run-sim: unknown argument '$1' (see -h)" >&2; exit 1 ;;
   esac
 done
@@ -120,7 +121,7 @@ stop_logger() {
 }
 stop_all() {
   # the servo first: its SIGTERM handler sends zero-torque commands before it exits
-  for p in servo sim learner planner; do
+  for p in servo sim learner planner view; do
     [ -n "${pid[$p]:-}" ] && kill -TERM "${pid[$p]}" 2>/dev/null || true
   done
   stop_logger
@@ -128,7 +129,7 @@ stop_all() {
     [ -n "${pid[$p]:-}" ] && kill -TERM "${pid[$p]}" 2>/dev/null || true
   done
   sleep 0.2
-  for p in servo sim learner planner logger; do
+  for p in servo sim learner planner logger view; do
     [ -n "${pid[$p]:-}" ] && kill -KILL "${pid[$p]}" 2>/dev/null || true
   done
   wait 2>/dev/null || true
@@ -150,6 +151,10 @@ if [ $log = 1 ]; then
   sep='?'; case "$url" in *\?*) sep='&' ;; esac
   start logger "${pre_logger[@]}" lcm-logger -q -f --lcm-url="${url}${sep}recv_buf_size=4194304" "$out/log.lcm"
   sleep 0.3
+fi
+if [ "${HRL_VIEW:-0}" = 1 ]; then
+  start view "$BIN/hrl-view" "${common[@]}"
+  echo "run-sim: hrl-view beside the run (its messages: $out/view.log)" >&2
 fi
 start sim "${pre_sim[@]}" "$BIN/hrl-sim" "${common[@]}" --set sim.session="$session"
 start servo "${pre_servo[@]}" "$BIN/hrl-servo" "${common[@]}" --mode lockstep --set servo.session="$session"
