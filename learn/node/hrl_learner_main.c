@@ -42,6 +42,7 @@ typedef struct {
     char ckpt[4096];
     int done;
     int64_t last_status_us;
+    int64_t last_state_us; /* a state of the current trial, or its START */
     int fatal;
     /* what we last said, to say it again when the plant resends the state it answered */
     hrl_lower_event_t last_event;
@@ -117,6 +118,7 @@ static void on_state(const lcm_recv_buf_t *rb, const char *ch, const hrl_robot_s
 {
     (void)rb, (void)ch;
     app_t *a = u;
+    if (m->trial == a->ln.trial) a->last_state_us = hrl_now_us();
     int repeat = m->trial == a->prev_trial && m->tick == a->prev_tick;
     a->prev_trial = m->trial;
     a->prev_tick = m->tick;
@@ -152,7 +154,24 @@ static void on_trial(const lcm_recv_buf_t *rb, const char *ch, const hrl_trial_t
     hrl_learner_on_trial(&a->ln, m, &o);
     publish(a, &o);
     if (o.ended) checkpoint(a);
+    if (m->phase == HRL_TRIAL_T_PHASE_START) a->last_state_us = hrl_now_us();
     if (m->phase == HRL_TRIAL_T_PHASE_DONE) a->done = 1;
+}
+
+/* A running trial whose states stopped (hrl-can in a fault, the servo gone): it cannot end by its
+ * own rules, so it ends aborted, and the planner waits for the operator. */
+static void watch_states(app_t *a)
+{
+    double limit = a->ln.tp.state_timeout;
+    if (limit <= 0 || !hrl_learner_in_trial(&a->ln)) return;
+    if (hrl_now_us() - a->last_state_us < (int64_t)(limit * 1e6)) return;
+    fprintf(stderr, "%s: trial %d: no ROBOT_STATE for %g s ([trial] state_timeout_s): aborted "
+                    "(the driver in a fault? hrl-ctl status)\n",
+            prog, (int)a->ln.trial, limit);
+    hrl_learner_out_t o;
+    hrl_learner_states_lost(&a->ln, &o);
+    publish(a, &o);
+    if (o.ended) checkpoint(a);
 }
 
 int main(int argc, char **argv)
@@ -230,6 +249,7 @@ int main(int argc, char **argv)
         }
         /* idle heartbeat so the planner knows we are here before the run starts */
         if (hrl_now_us() - a.last_status_us > 200000) status(&a);
+        watch_states(&a);
     }
     status(&a);
     if (a.resends) fprintf(stderr, "%s: %lld answers resent\n", prog, (long long)a.resends);

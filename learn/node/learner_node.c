@@ -29,6 +29,7 @@ int hrl_trial_params_from_config(hrl_trial_params_t *p, hrl_cfg_t *cfg)
     p->successes_to_stop = (int)hrl_cfg_int(cfg, "run", "successes", 10, 1, 1000000);
     p->start_tol = hrl_cfg_deg(cfg, "trial", "start_tol_deg", 20.0, 0.0, 180.0);
     p->start_rate_tol = hrl_cfg_deg(cfg, "trial", "start_rate_tol_deg_s", 30.0, 0.0, 10000.0);
+    p->state_timeout = hrl_cfg_double(cfg, "trial", "state_timeout_s", 0.0, 0.0, 3600.0);
     if (p->h_leave < p->h_ground)
         hrl_cfg_fail(cfg, "[trial] h_leave_m = %g is below h_ground_m = %g", p->h_leave, p->h_ground);
     return hrl_cfg_error(cfg) ? -1 : 0;
@@ -408,6 +409,25 @@ void hrl_learner_on_state(hrl_learner_t *ln, const hrl_robot_state_t *st, hrl_le
         ln->pending = *st;
         ln->has_pending = 1;
     }
+}
+
+int hrl_learner_in_trial(const hrl_learner_t *ln)
+{
+    return ln->phase == HRL_LN_RUNNING || ln->phase == HRL_LN_WAIT_SUBGOAL;
+}
+
+void hrl_learner_states_lost(hrl_learner_t *ln, hrl_learner_out_t *out)
+{
+    memset(out, 0, sizeof *out);
+    if (!hrl_learner_in_trial(ln)) return;
+    hrl_robot_state_t st;
+    memset(&st, 0, sizeof st);
+    st.trial = ln->trial;
+    st.tick = ln->last_tick > 0 ? ln->last_tick : 0;
+    if (ln->has_pending) st = ln->pending;
+    if (ln->ac && !ln->begin_due) hrl_ac_end(ln->ac, 0.0, 0.0, 0); /* no update, like a stop */
+    fill_event(ln, &st, HRL_LOWER_EVENT_T_KIND_ABORT, 0.0, out);
+    end_trial(ln, out);
 }
 
 void hrl_learner_status(const hrl_learner_t *ln, hrl_learner_status_t *s)

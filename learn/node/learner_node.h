@@ -45,6 +45,9 @@ typedef struct {
                                this of TRIAL's start posture, every angle (0: not checked) */
     double start_rate_tol;  /* rad/s, [trial] start_rate_tol_deg_s: ... and this still (0: not
                                checked); else the trial ends at once with KIND_NOT_READY */
+    double state_timeout;   /* s, [trial] state_timeout_s: a running trial with no state for this
+                               long (wall time: hrl-learner measures it) ends with KIND_ABORT
+                               (0: never; the robot config sets it: a driver fault stops states) */
 } hrl_trial_params_t;
 
 int hrl_trial_params_from_config(hrl_trial_params_t *p, hrl_cfg_t *cfg);
@@ -106,6 +109,11 @@ void hrl_learner_on_subgoal(hrl_learner_t *ln, const hrl_subgoal_t *sg, hrl_lear
  * came (a lost reply on the robot), on the first state of the next learner_every ticks. */
 void hrl_learner_on_state(hrl_learner_t *ln, const hrl_robot_state_t *st, hrl_learner_out_t *out);
 void hrl_learner_status(const hrl_learner_t *ln, hrl_learner_status_t *s);
+/* The states stopped during a trial (the caller timed [trial] state_timeout_s): the trial ends with
+ * KIND_ABORT, nothing learnt from it. No output when no trial runs. */
+void hrl_learner_states_lost(hrl_learner_t *ln, hrl_learner_out_t *out);
+/* 1 while a trial runs (waiting for its sub-goal or running its module). */
+int hrl_learner_in_trial(const hrl_learner_t *ln);
 
 /* The whole learned state (lower level or plain learner) to/from a checkpoint file. */
 int hrl_learner_save(const hrl_learner_t *ln, FILE *f);

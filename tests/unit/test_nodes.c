@@ -302,6 +302,34 @@ START_TEST(learner_not_ready_unless_lying_still)
 }
 END_TEST
 
+/* The states stopped mid-trial (the driver faulted): the trial ends aborted, with no update; with
+ * no trial running nothing happens. */
+START_TEST(learner_states_lost_aborts_the_trial)
+{
+    hrl_learner_states_lost(&ln, &lo);
+    ck_assert_int_eq(lo.has_event + lo.ended, 0);
+    start(1);
+    const double goal[3] = {90, -50, 0};
+    subgoal(1, 0, 11, goal, 0);
+    for (int64_t k = 0; k <= 30; k += 10) {
+        hrl_robot_state_t s = state(1, k, 90, 0, 0);
+        hrl_learner_on_state(&ln, &s, &lo);
+        ck_assert_int_eq(lo.has_output, 1);
+    }
+    ck_assert(hrl_learner_in_trial(&ln));
+    hrl_learner_states_lost(&ln, &lo);
+    ck_assert_int_eq(lo.has_event, 1);
+    ck_assert_int_eq(lo.event.kind, HRL_LOWER_EVENT_T_KIND_ABORT);
+    ck_assert_int_eq(lo.event.trial, 1);
+    ck_assert_int_eq(lo.event.tick, 30);
+    ck_assert_int_eq(lo.ended, 1);
+    ck_assert(!hrl_learner_in_trial(&ln));
+    hrl_robot_state_t s = state(1, 40, 90, 0, 0); /* a late state changes nothing */
+    hrl_learner_on_state(&ln, &s, &lo);
+    ck_assert_int_eq(lo.has_output + lo.has_event, 0);
+}
+END_TEST
+
 /* A lost state on the robot (no reply for that tick): the learner steps on the first state after
  * it instead of waiting 10 ms more; in lockstep every tick comes, so only multiples of 10 act. */
 START_TEST(learner_steps_after_a_lost_state)
@@ -775,6 +803,7 @@ int main(void)
     tcase_set_timeout(l, 60);
     tcase_add_test(l, learner_not_ready_unless_lying_still);
     tcase_add_test(l, learner_steps_after_a_lost_state);
+    tcase_add_test(l, learner_states_lost_aborts_the_trial);
     tcase_add_test(l, learner_waits_for_its_subgoal);
     tcase_add_test(l, learner_reached_waits_then_answers_with_the_next_module);
     tcase_add_test(l, learner_fall_after_leaving_the_ground);
