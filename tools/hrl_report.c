@@ -30,13 +30,14 @@ static void usage(FILE *out)
             "Reads every message of a run (LCM eventlog file, or live over LCM) and writes into DIR:\n"
             "  <CHANNEL>.csv       every message of that channel, one row each; the header names\n"
             "                      each field with its unit (SI as on the wire, e.g. theta1[rad])\n"
-            "  trials.csv          one row per finished trial (TRIAL PHASE_END): result, perf index\n"
+            "  trials.csv          one row per finished trial (TRIAL PHASE_END): result, perf index,\n"
+            "                      and the gaps in its ROBOT_STATE ticks (states lost on the way)\n"
             "  subgoal_blocks.csv  mean sub-goals reached and success rate per block of trials\n"
             "  trace*.csv          the chosen trial: joint angles (deg), sub-goals, lower events\n"
             "  standup.dat, plots.gp and the plots learning_curve.png, subgoals.png,\n"
             "  standup.png (stick figures of the chosen trial with its sub-goal postures) and\n"
             "  joints.png (joint angles over time with the sub-goal switches)\n"
-            "  summary.txt         messages and rows per channel, trials, what was chosen\n"
+            "  summary.txt         messages and rows per channel, trials, what was chosen, tick gaps\n"
             "Options:\n"
             "  -i, --input LOG        LCM log file to read (lcm-logger's format)\n"
             "      --live             listen on LCM instead (e.g. while lcm-logplayer replays)\n"
@@ -62,7 +63,9 @@ static void usage(FILE *out)
             "      --demo-seconds S   seconds per demo trial (default 2)\n" HRL_CFG_USAGE
             "  -h, --help             this text\n"
             "Config: [report] every, frames, block; [robot] (kinematics for the stick figures).\n"
-            "Exit status: 0 done, 1 bad input or an output that could not be written.\n");
+            "A LOG that is not a whole LCM log (not a regular file, no event marker, garbage, a last\n"
+            "event cut short) is refused with one line naming the byte, before anything is written.\n"
+            "Exit status: 0 done, 1 bad input (such a LOG) or an output that could not be written.\n");
 }
 
 typedef struct {
@@ -86,6 +89,12 @@ static int on_event(void *user, const char *channel, const void *data, int len, 
     hrl_report_add(&c->run, data, len);
     if (hrl_report_csv_event(c->csv, channel, data, len)) c->write_error = 1;
     return c->write_error || !hrl_running;
+}
+
+static int count_only(void *user, const char *channel, const void *data, int len, int64_t ts)
+{
+    (void)user, (void)channel, (void)data, (void)len, (void)ts;
+    return !hrl_running;
 }
 
 static void on_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -208,6 +217,10 @@ int main(int argc, char **argv)
     }
     if (!!input == live) hrl_die(prog, "give either -i LOG or --live (see -h)");
 
+    char why[4600];
+    /* a file that is not a whole LCM log is refused before any output is written */
+    if (input && hrl_log_read(input, count_only, NULL, why, sizeof why) < 0) hrl_die(prog, "%s", why);
+
     ctx_t *c = calloc(1, sizeof *c);
     if (!c) hrl_die(prog, "out of memory");
     hrl_report_init(&c->run, (int32_t)trial);
@@ -216,8 +229,7 @@ int main(int argc, char **argv)
     hrl_proc_signals();
 
     if (input) {
-        if (hrl_log_each(input, on_event, c) < 0)
-            hrl_die(prog, "cannot read %s: %s", input, strerror(errno));
+        if (hrl_log_read(input, on_event, c, why, sizeof why) < 0) hrl_die(prog, "%s", why);
     } else {
         const char *url = hrl_lcm_url(lcm_cli, cfg_url);
         lcm_t *lcm = lcm_create(url);
@@ -259,6 +271,8 @@ int main(int argc, char **argv)
                 kept->truncated ? " (truncated)" : "");
     else
         fprintf(sum, "chosen trial: none%s\n", trial ? " (the asked-for trial is not in the log)" : "");
+    fprintf(sum, "ROBOT_STATE tick gaps: %lld (%lld states missing, in %d trials)\n",
+            (long long)c->run.state_gaps, (long long)c->run.states_missing, (int)c->run.gap_trials);
     if (c->run.oom) fprintf(sum, "out of memory: the tables are incomplete\n");
     if (fclose(sum)) rc = -1, hrl_warn(prog, "cannot write %s", path);
 
@@ -273,6 +287,11 @@ int main(int argc, char **argv)
     if (c->run.unknown || c->run.undecodable)
         hrl_warn(prog, "%lld messages of unknown type, %lld undecodable (see %s)",
                  (long long)c->run.unknown, (long long)c->run.undecodable, path);
+    if (c->run.state_gaps)
+        hrl_warn(prog, "messages were lost: %lld gaps in ROBOT_STATE ticks, %lld states missing, in "
+                       "%d trials (per trial in trials.csv)",
+                 (long long)c->run.state_gaps, (long long)c->run.states_missing,
+                 (int)c->run.gap_trials);
     fprintf(stderr, "%s: %ld events, %zu trials (%d successes) -> %s/\n", prog, c->events,
             c->run.ntrials, successes, outdir);
     hrl_report_free(&c->run);

@@ -1,74 +1,194 @@
-/* LCM log reading and comparison (see report_log.h), over lcm/eventlog.h. */
+/* LCM log reading and comparison (see report_log.h). Our own reader of lcm-logger's format rather
+ * than lcm/eventlog.h's: that one skips anything that is not an event marker without saying so (a
+ * text file reads as an empty run, /dev/zero is scanned forever) and allocates whatever length an
+ * event header claims. Format, big-endian: magic 0xEDA1DA01, int64 event number, int64 timestamp
+ * (us), int32 channel length, int32 data length, the channel (no NUL), the data. */
 #include "tools/report_log.h"
 
 #include <errno.h>
-#include <lcm/eventlog.h>
+#include <fcntl.h>
+#include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#define LOG_MAGIC 0xEDA1DA01u
+#define HEADER_LEN 28
+#define MAX_CHANNEL 255          /* LCM's own limit is 63; a longer name is not a log */
+#define MAX_DATA (64 << 20)      /* an LCM message is at most 4 GB in theory; ours are < 1 kB */
+
+typedef struct {
+    FILE *f;
+    const char *path;
+    long long size, pos; /* file size, offset of the next event */
+    long n;              /* events read */
+    char channel[MAX_CHANNEL + 1];
+    uint8_t *data;
+    size_t cap;
+    int32_t datalen;
+    int64_t timestamp;
+} reader_t;
+
+static uint32_t be32(const uint8_t *p)
+{
+    return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3];
+}
+static int64_t be64(const uint8_t *p) { return (int64_t)((uint64_t)be32(p) << 32 | be32(p + 4)); }
+
+static void say(char *why, size_t cap, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void say(char *why, size_t cap, const char *fmt, ...)
+{
+    if (!why || !cap) return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(why, cap, fmt, ap);
+    va_end(ap);
+}
+
+/* Opens a regular, non-empty file that starts with an event marker. 0, or -1 and why. */
+static int reader_open(reader_t *r, const char *path, char *why, size_t cap)
+{
+    memset(r, 0, sizeof *r);
+    r->path = path;
+    /* O_NONBLOCK: a FIFO must not block the open; it is refused below anyway */
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) return say(why, cap, "%s: %s", path, strerror(errno)), -1;
+    struct stat st;
+    if (fstat(fd, &st) < 0 || !S_ISREG(st.st_mode)) {
+        say(why, cap, "%s: not a regular file (a log is a file lcm-logger wrote)", path);
+        close(fd);
+        return -1;
+    }
+    if (!(r->f = fdopen(fd, "rb"))) {
+        say(why, cap, "%s: %s", path, strerror(errno));
+        close(fd);
+        return -1;
+    }
+    r->size = (long long)st.st_size;
+    uint8_t m[4];
+    if (r->size < HEADER_LEN || fread(m, 1, 4, r->f) != 4 || be32(m) != LOG_MAGIC) {
+        say(why, cap, "%s: not an LCM log (%s)", path,
+            r->size == 0 ? "empty file" : "no event marker at its start");
+        fclose(r->f);
+        r->f = NULL;
+        return -1;
+    }
+    rewind(r->f);
+    return 0;
+}
+
+static void reader_close(reader_t *r)
+{
+    if (r->f) fclose(r->f);
+    free(r->data);
+    r->f = NULL;
+    r->data = NULL;
+}
+
+/* 1: an event read; 0: the clean end of the file; -1: not a complete log (why says where). */
+static int reader_next(reader_t *r, char *why, size_t cap)
+{
+    if (r->pos == r->size) return 0;
+    uint8_t h[HEADER_LEN];
+    if (r->size - r->pos < HEADER_LEN || fread(h, 1, HEADER_LEN, r->f) != HEADER_LEN)
+        return say(why, cap, "%s: truncated: %lld bytes at byte %lld after event %ld are not a "
+                             "whole event", r->path, r->size - r->pos, r->pos, r->n), -1;
+    if (be32(h) != LOG_MAGIC)
+        return say(why, cap, "%s: corrupt: no event marker at byte %lld (after event %ld)", r->path,
+                   r->pos, r->n), -1;
+    int32_t chlen = (int32_t)be32(h + 20), dlen = (int32_t)be32(h + 24);
+    if (chlen <= 0 || chlen > MAX_CHANNEL || dlen < 0 || dlen > MAX_DATA)
+        return say(why, cap, "%s: corrupt: event %ld at byte %lld claims a %d-byte channel and "
+                             "%d bytes of data", r->path, r->n, r->pos, (int)chlen, (int)dlen), -1;
+    if ((long long)HEADER_LEN + chlen + dlen > r->size - r->pos)
+        return say(why, cap, "%s: truncated: event %ld at byte %lld needs %lld bytes, the file "
+                             "ends after %lld", r->path, r->n, r->pos,
+                   (long long)HEADER_LEN + chlen + dlen, r->size - r->pos), -1;
+    if ((size_t)dlen > r->cap) {
+        size_t nc = (size_t)dlen < 4096 ? 4096 : (size_t)dlen;
+        uint8_t *d = realloc(r->data, nc);
+        if (!d) return say(why, cap, "%s: out of memory at event %ld", r->path, r->n), -1;
+        r->data = d;
+        r->cap = nc;
+    }
+    if (fread(r->channel, 1, (size_t)chlen, r->f) != (size_t)chlen ||
+        fread(r->data, 1, (size_t)dlen, r->f) != (size_t)dlen)
+        return say(why, cap, "%s: read error at event %ld: %s", r->path, r->n,
+                   ferror(r->f) ? strerror(errno) : "file shrank while read"), -1;
+    r->channel[chlen] = 0;
+    if (memchr(r->channel, 0, (size_t)chlen))
+        return say(why, cap, "%s: corrupt: event %ld at byte %lld has a NUL in its channel name",
+                   r->path, r->n, r->pos), -1;
+    r->datalen = dlen;
+    r->timestamp = be64(h + 12);
+    r->pos += HEADER_LEN + chlen + dlen;
+    r->n++;
+    return 1;
+}
+
+long hrl_log_read(const char *path, hrl_log_fn fn, void *user, char *why, size_t cap)
+{
+    reader_t r;
+    if (reader_open(&r, path, why, cap) < 0) return -1;
+    int k;
+    while ((k = reader_next(&r, why, cap)) == 1)
+        if (fn(user, r.channel, r.data ? r.data : (const uint8_t *)"", r.datalen, r.timestamp))
+            break;
+    long n = r.n;
+    reader_close(&r);
+    return k < 0 ? -1 : n;
+}
 
 long hrl_log_each(const char *path, hrl_log_fn fn, void *user)
 {
-    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
-    if (!log) {
-        if (!errno) errno = ENOENT;
-        return -1;
-    }
-    long n = 0;
-    lcm_eventlog_event_t *ev;
-    while ((ev = lcm_eventlog_read_next_event(log))) {
-        n++;
-        int stop = fn(user, ev->channel, ev->data, (int)ev->datalen, ev->timestamp);
-        lcm_eventlog_free_event(ev);
-        if (stop) break;
-    }
-    lcm_eventlog_destroy(log);
-    return n;
+    return hrl_log_read(path, fn, user, NULL, 0);
 }
 
 /* The next event that is part of the run: LCM_SELF_TEST is LCM's own start-up probe, published
  * by every process that opens udpm://, so a recorder sees as many as processes started. */
-static lcm_eventlog_event_t *next_run_event(lcm_eventlog_t *log)
+static int next_run_event(reader_t *r, char *why, size_t cap)
 {
-    lcm_eventlog_event_t *ev;
-    while ((ev = lcm_eventlog_read_next_event(log)) && !strcmp(ev->channel, "LCM_SELF_TEST"))
-        lcm_eventlog_free_event(ev);
-    return ev;
+    int k;
+    while ((k = reader_next(r, why, cap)) == 1 && !strcmp(r->channel, "LCM_SELF_TEST")) {
+    }
+    return k;
 }
 
 int hrl_log_compare(const char *a, const char *b, char *why, size_t cap)
 {
-    lcm_eventlog_t *la = lcm_eventlog_create(a, "r");
-    lcm_eventlog_t *lb = la ? lcm_eventlog_create(b, "r") : NULL;
-    if (!la || !lb) {
-        snprintf(why, cap, "%s: %s", la ? b : a, strerror(errno ? errno : ENOENT));
-        if (la) lcm_eventlog_destroy(la);
+    reader_t la, lb;
+    if (reader_open(&la, a, why, cap) < 0) return -1;
+    if (reader_open(&lb, b, why, cap) < 0) {
+        reader_close(&la);
         return -1;
     }
     int rc = 0;
     for (long i = 0;; i++) {
-        lcm_eventlog_event_t *ea = next_run_event(la);
-        lcm_eventlog_event_t *eb = next_run_event(lb);
-        if (!ea || !eb) {
-            if (ea || eb)
-                snprintf(why, cap, "event %ld: %s ends first (%s has more, next on %s)", i,
-                         ea ? b : a, ea ? a : b, (ea ? ea : eb)->channel), rc = 1;
-            else
-                snprintf(why, cap, "%ld events, same channels and payloads", i);
-            if (ea) lcm_eventlog_free_event(ea);
-            if (eb) lcm_eventlog_free_event(eb);
+        int ka = next_run_event(&la, why, cap);
+        int kb = ka < 0 ? 0 : next_run_event(&lb, why, cap);
+        if (ka < 0 || kb < 0) {
+            rc = -1;
             break;
         }
-        if (strcmp(ea->channel, eb->channel))
-            snprintf(why, cap, "event %ld: channel %s in %s, %s in %s", i, ea->channel, a,
-                     eb->channel, b), rc = 1;
-        else if (ea->datalen != eb->datalen || memcmp(ea->data, eb->data, ea->datalen))
-            snprintf(why, cap, "event %ld on %s: payloads differ (%d and %d bytes)", i,
-                     ea->channel, (int)ea->datalen, (int)eb->datalen), rc = 1;
-        lcm_eventlog_free_event(ea);
-        lcm_eventlog_free_event(eb);
+        if (!ka || !kb) {
+            if (ka || kb)
+                say(why, cap, "event %ld: %s ends first (%s has more, next on %s)", i, ka ? b : a,
+                    ka ? a : b, ka ? la.channel : lb.channel), rc = 1;
+            else
+                say(why, cap, "%ld events, same channels and payloads", i);
+            break;
+        }
+        if (strcmp(la.channel, lb.channel))
+            say(why, cap, "event %ld: channel %s in %s, %s in %s", i, la.channel, a, lb.channel, b),
+                rc = 1;
+        else if (la.datalen != lb.datalen || memcmp(la.data, lb.data, (size_t)la.datalen))
+            say(why, cap, "event %ld on %s: payloads differ (%d and %d bytes)", i, la.channel,
+                (int)la.datalen, (int)lb.datalen), rc = 1;
         if (rc) break;
     }
-    lcm_eventlog_destroy(la);
-    lcm_eventlog_destroy(lb);
+    reader_close(&la);
+    reader_close(&lb);
     return rc;
 }

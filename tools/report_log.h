@@ -11,12 +11,18 @@
 typedef int (*hrl_log_fn)(void *user, const char *channel, const void *data, int len,
                           int64_t timestamp_us);
 
-/* Reads `path` to its end. Returns the number of events read, or -1 (errno set) when the file
- * cannot be opened. A truncated last event (a log still being written) ends the reading. */
+/* Reads `path` to its end (or until fn returns non-zero). Returns the number of events read, or -1
+ * when the file is not a complete LCM log: it cannot be opened, is not a regular file (a device, a
+ * FIFO), does not start with an event marker, has anything but whole events in it (garbage, or a
+ * last event cut short: a crashed recorder or a log still being written), or claims an event
+ * larger than 64 MB. `why` (may be NULL) gets one line naming the file and the byte offset. Events
+ * before the fault have been passed to fn by then. Reads are bounded by the file's size. */
+long hrl_log_read(const char *path, hrl_log_fn fn, void *user, char *why, size_t cap);
+/* The same without the reason. */
 long hrl_log_each(const char *path, hrl_log_fn fn, void *user);
 
 /* 0: same channels and payloads in the same order; 1: they differ, `why` says where (event
- * number, channel); -1: a file cannot be read, `why` says which. */
+ * number, channel); -1: a file cannot be read or is not a complete log, `why` says which. */
 int hrl_log_compare(const char *a, const char *b, char *why, size_t cap);
 
 #endif

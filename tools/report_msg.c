@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/lcm_safe.h"
 #include "hrl_actor_output_t.h"
 #include "hrl_can_status_t.h"
 #include "hrl_joint_command_t.h"
@@ -205,7 +206,9 @@ int hrl_msg_csv_row(hrl_msg_type_t t, const void *data, int len, char *buf, size
     case HRL_MSG_TRIAL: {
         hrl_trial_t m;
         memset(&m, 0, sizeof m);
-        /* lcm-gen's decode allocates the array before reading it and leaves it on failure */
+        /* lcm-gen's decode allocates whatever n_cells claims before reading the cells, and leaves
+         * it on failure: the claim is checked against the payload first */
+        if (!hrl_trial_lengths_ok(data, len)) return -1;
         if (hrl_trial_t_decode(data, 0, len, &m) < 0) return free(m.cells), -1;
         addl(&r, m.utime), addl(&r, m.tick), addl(&r, m.trial), addl(&r, m.phase);
         addl(&r, m.result), addv(&r, m.start_theta, 3), addv(&r, m.start_theta_dot, 3);
@@ -223,6 +226,9 @@ int hrl_msg_csv_row(hrl_msg_type_t t, const void *data, int len, char *buf, size
     case HRL_MSG_OPERATOR: {
         hrl_operator_t m;
         memset(&m, 0, sizeof m);
+        /* the generated decoder copies origin's bytes as they are: without its NUL the string
+         * would be read past the message's end */
+        if (!hrl_operator_lengths_ok(data, len)) return -1;
         if (hrl_operator_t_decode(data, 0, len, &m) < 0) return free(m.origin), -1;
         addl(&r, m.utime), addl(&r, m.seq), addl(&r, m.command), adds(&r, m.origin);
         hrl_operator_t_decode_cleanup(&m);

@@ -255,12 +255,13 @@ int hrl_report_write_derived(const hrl_report_t *r, const hrl_report_trace_t *ke
     }
     FILE *f = out_open(&fs, "trials.csv");
     if (f) {
-        fprintf(f, "trial,result,success,perf_index[m*s],duration[s],n_subgoals,successes\n");
+        fprintf(f, "trial,result,success,perf_index[m*s],duration[s],n_subgoals,successes,"
+                   "state_gaps,states_missing\n");
         for (size_t i = 0; i < r->ntrials; i++) {
             const hrl_report_trial_t *t = &r->trials[i];
-            fprintf(f, "%d,%s,%d,%.9g,%.9g,%d,%d\n", t->trial, result_name(t->result),
+            fprintf(f, "%d,%s,%d,%.9g,%.9g,%d,%d,%d,%lld\n", t->trial, result_name(t->result),
                     t->result == HRL_TRIAL_T_RESULT_SUCCESS, t->perf_index, t->duration,
-                    t->n_subgoals, t->successes);
+                    t->n_subgoals, t->successes, t->state_gaps, (long long)t->states_missing);
         }
     }
     out_close(&fs, f, "trials.csv");

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/lcm_safe.h"
 #include "hrl_lower_event_t.h"
 #include "hrl_robot_state_t.h"
 #include "hrl_subgoal_t.h"
@@ -85,8 +86,34 @@ static int enter(hrl_report_t *r, int32_t trial, int force)
     return 1;
 }
 
+/* The tick gap tracker follows the newest trial; a START begins any trial (as enter()'s force). */
+static void gap_begin(hrl_report_t *r, int32_t trial)
+{
+    r->gap.trial = trial;
+    r->gap.last_tick = -1;
+    r->gap.ended = 0;
+    r->gap.gaps = 0;
+    r->gap.missing = 0;
+}
+
+static void gap_state(hrl_report_t *r, int32_t trial, int64_t tick)
+{
+    if (trial <= 0 || trial < r->gap.trial) return; /* before the first trial, or a late packet */
+    if (trial > r->gap.trial) gap_begin(r, trial);
+    if (r->gap.ended) return;
+    if (r->gap.last_tick >= 0 && tick > r->gap.last_tick + 1) {
+        if (!r->gap.gaps) r->gap_trials++;
+        r->gap.gaps++;
+        r->gap.missing += tick - r->gap.last_tick - 1;
+        r->state_gaps++;
+        r->states_missing += tick - r->gap.last_tick - 1;
+    }
+    if (tick > r->gap.last_tick) r->gap.last_tick = tick;
+}
+
 static void add_state(hrl_report_t *r, const hrl_robot_state_t *m)
 {
+    gap_state(r, m->trial, m->tick);
     hrl_report_trace_t *t = &r->cur;
     if (!enter(r, m->trial, 0) || t->ended) return;
     if (t->n >= HRL_REPORT_MAX_SAMPLES) {
@@ -137,6 +164,7 @@ static void add_trial(hrl_report_t *r, const hrl_trial_t *m)
 {
     if (m->phase == HRL_TRIAL_T_PHASE_START) {
         enter(r, m->trial, 1);
+        if (m->trial > 0 && m->trial != r->gap.trial) gap_begin(r, m->trial);
         return;
     }
     if (m->phase != HRL_TRIAL_T_PHASE_END) return;
@@ -147,7 +175,12 @@ static void add_trial(hrl_report_t *r, const hrl_trial_t *m)
     r->trials[r->ntrials++] = (hrl_report_trial_t){m->trial,      m->result,
                                                    m->tick,       m->duration,
                                                    m->perf_index, m->successes,
-                                                   m->n_subgoals};
+                                                   m->n_subgoals, 0, 0};
+    if (m->trial == r->gap.trial) {
+        r->trials[r->ntrials - 1].state_gaps = r->gap.gaps;
+        r->trials[r->ntrials - 1].states_missing = r->gap.missing;
+        r->gap.ended = 1;
+    }
     hrl_report_trace_t *t = &r->cur;
     if (m->trial == t->trial) {
         t->result = m->result;
@@ -187,7 +220,12 @@ int hrl_report_add(hrl_report_t *r, const void *data, int len)
     case HRL_MSG_TRIAL: {
         hrl_trial_t m;
         memset(&m, 0, sizeof m);
-        /* lcm-gen's decode allocates cells[] before reading it and leaves it on failure */
+        /* lcm-gen's decode allocates whatever n_cells claims before reading it, and leaves it on
+         * failure: the claim is checked against the payload first */
+        if (!hrl_trial_lengths_ok(data, len)) {
+            bad = 1;
+            break;
+        }
         if ((bad = hrl_trial_t_decode(data, 0, len, &m) < 0)) {
             free(m.cells);
             break;

@@ -18,6 +18,8 @@ typedef struct {
     double perf_index;  /* m s */
     int32_t successes;
     int32_t n_subgoals;
+    int32_t state_gaps;     /* runs of ROBOT_STATE ticks missing between two states of it */
+    int64_t states_missing; /* ticks missing in them */
 } hrl_report_trial_t;
 
 typedef struct {
@@ -65,6 +67,16 @@ typedef struct {
     int64_t undecodable;         /* known fingerprint, payload did not decode */
     int64_t unknown;             /* fingerprint of no hrl type */
     int oom;                     /* an allocation failed: results are incomplete */
+    /* Lost states: gaps in the ROBOT_STATE ticks between consecutive states of one trial (until
+     * its PHASE_END). A repeated or older tick (a resend) and a later trial's restart are none. */
+    int64_t state_gaps, states_missing;
+    int32_t gap_trials;          /* trials with at least one gap */
+    struct {
+        int32_t trial;           /* 0: none yet */
+        int64_t last_tick;
+        int ended, gaps;
+        int64_t missing;
+    } gap;
 } hrl_report_t;
 
 /* want_trial: > 0 keeps that trial's trace, 0 the last successful one (or, when no trial

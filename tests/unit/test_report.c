@@ -358,6 +358,144 @@ START_TEST(test_log_compare)
 }
 END_TEST
 
+/* Files that are not complete LCM logs are refused (hrl_log_each < 0), never read as an empty or
+ * shorter run: random bytes, text, an empty file, a log cut inside its last event, garbage in the
+ * middle of a log, and a device that never ends (/dev/zero: the reader must not scan it forever). */
+static void write_bytes(const char *path, const void *d, size_t n)
+{
+    FILE *f = fopen(path, "wb");
+    ck_assert_ptr_nonnull(f);
+    ck_assert_uint_eq(fwrite(d, 1, n, f), n);
+    ck_assert_int_eq(fclose(f), 0);
+}
+static int count_cb(void *user, const char *ch, const void *d, int len, int64_t ts)
+{
+    (void)ch, (void)d, (void)len, (void)ts;
+    (*(long *)user)++;
+    return 0;
+}
+static long file_size(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    ck_assert_ptr_nonnull(f);
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    fclose(f);
+    return n;
+}
+
+START_TEST(test_log_refuses_non_logs)
+{
+    char p[] = "/tmp/test_report_bad_XXXXXX";
+    close(mkstemp(p));
+    long seen = 0;
+    uint8_t junk[20000];
+    uint32_t x = 12345;
+    for (size_t i = 0; i < sizeof junk; i++) junk[i] = (uint8_t)((x = x * 1103515245u + 12345u) >> 16);
+    write_bytes(p, junk, sizeof junk);
+    ck_assert_int_lt(hrl_log_each(p, count_cb, &seen), 0);
+    const char *text = "# hrl\n\nA control stack in C for a three-link robot.\n";
+    write_bytes(p, text, strlen(text));
+    ck_assert_int_lt(hrl_log_each(p, count_cb, &seen), 0);
+    write_bytes(p, "", 0);
+    ck_assert_int_lt(hrl_log_each(p, count_cb, &seen), 0);
+    /* a good log, then cut 5 bytes short: its last event is incomplete */
+    write_log(p, 20, 0, -1, NULL, 0);
+    seen = 0;
+    ck_assert_int_eq(hrl_log_each(p, count_cb, &seen), 20);
+    long n = file_size(p);
+    ck_assert_int_eq(truncate(p, n - 5), 0);
+    ck_assert_int_lt(hrl_log_each(p, count_cb, &seen), 0);
+    /* garbage between two good parts: LCM's reader would skip to the next marker silently */
+    write_log(p, 20, 0, -1, NULL, 0);
+    FILE *f = fopen(p, "ab");
+    ck_assert_ptr_nonnull(f);
+    fwrite(junk, 1, 300, f);
+    fclose(f);
+    ck_assert_int_lt(hrl_log_each(p, count_cb, &seen), 0);
+    ck_assert_int_lt(hrl_log_each("/dev/zero", count_cb, &seen), 0);
+    unlink(p);
+}
+END_TEST
+
+/* An OPERATOR whose origin string lacks its NUL (every length claim fits the message) is refused,
+ * not read past its end (the generated decoder copies the bytes as they are). */
+START_TEST(test_operator_without_nul)
+{
+    hrl_operator_t m = {1, 2, HRL_OPERATOR_T_CMD_ESTOP, (char *)"host:1"};
+    uint8_t b[64];
+    int len = hrl_operator_t_encode(b, 0, sizeof b, &m);
+    ck_assert_int_gt(len, 0);
+    char row[512];
+    ck_assert_int_gt(hrl_msg_csv_row(HRL_MSG_OPERATOR, b, len, row, sizeof row), 0);
+    /* the NUL is the last byte: copy into a buffer of exactly len bytes so ASan sees an over-read */
+    uint8_t *exact = malloc((size_t)len);
+    memcpy(exact, b, (size_t)len);
+    exact[len - 1] = 'X';
+    ck_assert_int_eq(hrl_msg_csv_row(HRL_MSG_OPERATOR, exact, len, row, sizeof row), -1);
+    hrl_report_t r;
+    hrl_report_init(&r, 0);
+    ck_assert_int_eq(hrl_report_add(&r, exact, len), -2);
+    ck_assert_int_eq(r.undecodable, 1);
+    hrl_report_free(&r);
+    free(exact);
+}
+END_TEST
+
+/* Lost ROBOT_STATE messages show as gaps in the ticks of one trial (a replay through a full queue,
+ * a recorder that fell behind): counted per trial and in all. A resent state (same tick), states
+ * past the trial's end, a late state of an earlier trial and the next trial's restart at tick 0
+ * are no gaps. Oracle: the ticks left out are exactly the ones counted missing. */
+static void add_states(hrl_report_t *r, int32_t trial, int64_t from, int64_t to, const int64_t *skip,
+                       int nskip)
+{
+    for (int64_t t = from; t <= to; t++) {
+        int drop = 0;
+        for (int i = 0; i < nskip; i++) drop |= skip[i] == t;
+        if (drop) continue;
+        int len = enc_state(trial, t, 0.0);
+        ck_assert_int_eq(hrl_report_add(r, buf, len), HRL_MSG_ROBOT_STATE);
+    }
+}
+
+START_TEST(test_state_tick_gaps)
+{
+    hrl_report_t r;
+    hrl_report_init(&r, 0);
+    int len = enc_trial(1, HRL_TRIAL_T_PHASE_START, 0, 0, 0);
+    hrl_report_add(&r, buf, len);
+    const int64_t skip1[] = {100, 101, 102, 103, 104, 200};
+    add_states(&r, 1, 0, 299, skip1, 6);
+    len = enc_state(1, 50, 0.0); /* a resend of an old tick */
+    hrl_report_add(&r, buf, len);
+    len = enc_trial(1, HRL_TRIAL_T_PHASE_END, HRL_TRIAL_T_RESULT_FALL, 299, 0);
+    hrl_report_add(&r, buf, len);
+    add_states(&r, 1, 305, 310, NULL, 0); /* past the end, after a jump */
+    len = enc_trial(2, HRL_TRIAL_T_PHASE_START, 0, 0, 0);
+    hrl_report_add(&r, buf, len);
+    add_states(&r, 2, 0, 49, NULL, 0);
+    len = enc_state(1, 400, 0.0); /* late packet of trial 1 */
+    hrl_report_add(&r, buf, len);
+    const int64_t skip2[] = {60};
+    add_states(&r, 2, 50, 99, skip2, 1);
+    len = enc_trial(2, HRL_TRIAL_T_PHASE_END, HRL_TRIAL_T_RESULT_SUCCESS, 99, 1);
+    hrl_report_add(&r, buf, len);
+    len = enc_trial(3, HRL_TRIAL_T_PHASE_START, 0, 0, 0);
+    hrl_report_add(&r, buf, len);
+    add_states(&r, 3, 0, 99, NULL, 0);
+    hrl_report_finish(&r);
+    ck_assert_int_eq(r.state_gaps, 3);
+    ck_assert_int_eq(r.states_missing, 7);
+    ck_assert_int_eq(r.gap_trials, 2);
+    ck_assert_uint_eq(r.ntrials, 2);
+    ck_assert_int_eq(r.trials[0].state_gaps, 2);
+    ck_assert_int_eq(r.trials[0].states_missing, 6);
+    ck_assert_int_eq(r.trials[1].state_gaps, 1);
+    ck_assert_int_eq(r.trials[1].states_missing, 1);
+    hrl_report_free(&r);
+}
+END_TEST
+
 typedef struct {
     hrl_report_t run;
     hrl_report_csv_t *csv;
@@ -445,6 +583,9 @@ int main(void)
     tcase_add_test(tc, test_stick_on_ground);
     tcase_add_test(tc, test_frame_indices);
     tcase_add_test(tc, test_log_compare);
+    tcase_add_test(tc, test_log_refuses_non_logs);
+    tcase_add_test(tc, test_operator_without_nul);
+    tcase_add_test(tc, test_state_tick_gaps);
     tcase_add_test(tc, test_outputs_from_synthetic_log);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
