@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "common/config.h"
+#include "common/lcm_safe.h"
 #include "common/proc.h"
 #include "hrl_can_status_t.h"
 #include "hrl_learner_status_t.h"
@@ -30,36 +31,51 @@ static void usage(FILE *out)
 {
     fprintf(out,
             "Usage: hrl-ctl [options] COMMAND\n"
-            "Commands (each published once as operator_t on OPERATOR, seq increasing, origin\n"
-            "host:pid):\n"
+            "Commands (operator_t on OPERATOR, seq increasing, origin host:pid):\n"
             "  start     start the next trial (on hardware: after the robot is placed)\n"
             "  stop      end the current trial; the robot is held limp or damped\n"
             "  estop     emergency stop: the servo and the CAN driver go to zero torque at once,\n"
-            "            not through the learner; nothing but clear lifts it\n"
+            "            not through the learner; nothing but clear lifts it. Resent every 30 ms\n"
+            "            (same seq) until the latch is reported, for at most --timeout seconds:\n"
+            "            by hrl-servo (SERVO_STATUS safety ESTOP) and by the plant's driver\n"
+            "            (CAN_STATUS state ESTOP). hrl-sim reports no latch (SIM_STATUS has no such\n"
+            "            field): in simulation the servo's report is taken for it. Says which\n"
+            "            confirmed; exit 3 when not all did in time\n"
             "  resume    go on after a stop (the planner starts trials again)\n"
-            "  clear     lift an e-stop (the operator has checked the robot)\n"
+            "  clear     lift an e-stop (the operator has checked the robot); resent like estop\n"
+            "            until hrl-can (state no longer ESTOP) and a clocked hrl-servo (safety no\n"
+            "            longer ESTOP) report it lifted. A lockstep servo keeps the safety of its\n"
+            "            last state until the next trial's first, so it cannot confirm a clear;\n"
+            "            with nothing else that can (simulation), clear says so and exits 0\n"
             "  quit      ask every process of the stack to shut down cleanly\n"
             "  status    show the stack's state: listen --wait seconds, print it once, exit\n"
             "            (exit 2 when nothing was heard)\n"
-            "  status --watch   refresh every --period seconds until Ctrl-C: a full screen on a\n"
-            "            terminal, where keys send commands too (s start, o stop, e or space\n"
-            "            e-stop, r resume, C clear, Q quit the stack, q leave the view); one line\n"
+            "  status --watch   refresh every --period seconds until Ctrl-C or a closed output:\n"
+            "            a full screen on a terminal, where keys send commands too (s start,\n"
+            "            o stop, e or space e-stop, r resume, C clear, Q quit the stack, q leave\n"
+            "            the view; e-stop and clear resent as above, the outcome shown); one line\n"
             "            per refresh when the output is not a terminal\n"
+            "start, stop, resume and quit are published once (or --repeat times): the receivers\n"
+            "do not drop repeats by (origin, seq), so a repeated start or resume could start a\n"
+            "second trial. estop and clear are safe to repeat: both only set or lift a latch.\n"
             "The status view reads TRIAL, SUBGOAL, LOWER_EVENT, SERVO_STATUS, LEARNER_STATUS,\n"
-            "CAN_STATUS and SIM_STATUS; a line older than --stale seconds is marked stale.\n"
+            "CAN_STATUS and SIM_STATUS; a line older than --stale seconds is marked stale. TRIAL\n"
+            "messages whose lengths do not fit them are dropped, not decoded.\n"
             "Options:\n"
             "      --lcm URL          LCM URL (default: [lcm] url, $LCM_DEFAULT_URL, else\n"
             "                         " HRL_LCM_DEFAULT_URL ")\n"
+            "      --timeout S        estop, clear: how long to resend and wait for the\n"
+            "                         confirmations (default 2, at most 60)\n"
             "      --watch            with status: keep refreshing\n"
             "      --period S         refresh period of --watch (default 0.5)\n"
             "      --wait S           how long status listens before printing (default 1.5)\n"
             "      --stale S          age after which a channel is shown as stale (default 2)\n"
-            "      --repeat N         send the command N times with the same seq, 20 ms apart, for a\n"
-            "                         lossy network (default 1). Only for estop, stop, clear and\n"
-            "                         quit: the receivers do not drop repeats by (origin, seq), so\n"
-            "                         a repeated start or resume could start a second trial\n" HRL_CFG_USAGE
+            "      --repeat N         stop and quit: send N times with the same seq, 20 ms apart,\n"
+            "                         for a lossy network (default 1)\n" HRL_CFG_USAGE
             "  -h, --help             this text\n"
-            "Exit status: 0 sent or shown, 1 bad input or LCM unavailable, 2 status heard nothing.\n");
+            "Exit status: 0 sent (estop, clear: and confirmed) or shown, 1 bad input or LCM\n"
+            "unavailable, 2 status heard nothing, 3 estop or clear not confirmed in time (the\n"
+            "line on stderr says by whom).\n");
 }
 
 /* ---- sending ----------------------------------------------------------------------------------- */
@@ -124,7 +140,7 @@ typedef struct {
     seen_t sm;
     long heard;
     int32_t cur_trial; /* from the latest message that names one: the view may start mid-trial */
-    char last_sent[64];
+    char last_sent[1024];
 } status_t;
 
 static void on_trial(const lcm_recv_buf_t *rb, const char *ch, const hrl_trial_t *m, void *u)
@@ -159,6 +175,146 @@ KEEP(on_servo, hrl_servo_status_t, servo, sv, m->trial)
 KEEP(on_learner, hrl_learner_status_t, learner, ln, m->trial)
 KEEP(on_can, hrl_can_status_t, can, cn, 0)
 KEEP(on_sim, hrl_sim_status_t, sim, sm, m->trial)
+
+/* ---- confirming estop and clear ---------------------------------------------------------------- */
+
+#define RESEND_US 30000 /* estop/clear resend period */
+#define MIN_SENDS 3     /* even when a status confirms at once: it may predate our command */
+
+typedef struct {
+    int8_t cmd;           /* 0: nothing pending */
+    int64_t t0, deadline, next_send;
+    int sends;
+    int servo_ok, can_ok; /* a report of the wanted latch state heard after t0 */
+    int8_t servo_safety, servo_mode, can_state;
+    int servo_heard, can_heard, sim_heard; /* after t0 */
+} confirm_t;
+
+static int latch_wanted(const confirm_t *c) { return c->cmd == HRL_OPERATOR_T_CMD_ESTOP; }
+
+/* Takes in what the status channels said since the command was first sent. */
+static void confirm_update(confirm_t *c, const status_t *s)
+{
+    if (!c->cmd) return;
+    int want = latch_wanted(c);
+    if (s->sv.rx_us > c->t0) {
+        c->servo_heard = 1;
+        c->servo_safety = s->servo.safety;
+        c->servo_mode = s->servo.mode;
+        if ((s->servo.safety == HRL_SERVO_STATUS_T_SAFE_ESTOP) == want) c->servo_ok = 1;
+    }
+    if (s->cn.rx_us > c->t0) {
+        c->can_heard = 1;
+        c->can_state = s->can.state;
+        if ((s->can.state == HRL_CAN_STATUS_T_STATE_ESTOP) == want) c->can_ok = 1;
+    }
+    if (s->sm.rx_us > c->t0) c->sim_heard = 1;
+}
+
+/* Whether the servo's report is needed: for a clear, a lockstep servo cannot give it (its safety
+ * is that of its last state, and a stopped lockstep has none after the clear). */
+static int servo_needed(const confirm_t *c)
+{
+    return latch_wanted(c) || !c->servo_heard || c->servo_mode != HRL_SERVO_STATUS_T_MODE_LOCKSTEP;
+}
+
+/* 1 when everything that can confirm has. */
+static int confirm_done(const confirm_t *c)
+{
+    if (c->sends < MIN_SENDS) return 0;
+    int servo = c->servo_ok || (!servo_needed(c) && c->servo_heard);
+    int plant = c->can_heard ? c->can_ok : c->sim_heard;
+    return servo && plant;
+}
+
+/* What confirmed (ok) or what is missing (!ok), as one line. */
+static void confirm_say(const confirm_t *c, int ok, char *buf, size_t cap)
+{
+    int want = latch_wanted(c);
+    const char *name = want ? "estop" : "clear";
+    size_t n = 0;
+#define SAY(...) (n += (size_t)snprintf(buf + n, n < cap ? cap - n : 0, __VA_ARGS__))
+    if (ok && !c->servo_ok && !c->can_ok) /* a clear in simulation: nobody can report it */
+        SAY("%s sent %d times, nothing here can confirm it:", name, c->sends);
+    else if (ok) SAY("%s confirmed (seq sent %d times):", name, c->sends);
+    else SAY("%s NOT confirmed within %.1f s (%d sends):", name, (c->deadline - c->t0) * 1e-6, c->sends);
+    if (c->servo_ok)
+        SAY(" hrl-servo reports %s;", want ? "safety ESTOP" : "the latch lifted");
+    else if (!c->servo_heard)
+        SAY(" hrl-servo: no SERVO_STATUS heard;");
+    else if (!servo_needed(c))
+        SAY(" hrl-servo (lockstep) still reports ESTOP: it keeps its last state's safety until the "
+            "next trial's first state;");
+    else
+        SAY(" hrl-servo reports safety %d, not %s;", c->servo_safety, want ? "ESTOP" : "lifted");
+    if (c->can_heard) {
+        if (c->can_ok) SAY(" hrl-can reports %s", want ? "state ESTOP" : "the latch lifted");
+        else SAY(" hrl-can reports state %d, %s", c->can_state, want ? "not ESTOP" : "still ESTOP");
+    } else if (c->sim_heard) {
+        SAY(" hrl-sim reports no e-stop latch (SIM_STATUS has no such field): the servo's report "
+            "stands for it");
+    } else {
+        SAY(" the plant: no CAN_STATUS or SIM_STATUS heard");
+    }
+#undef SAY
+}
+
+static void confirm_start(confirm_t *c, int8_t cmd, double timeout_s)
+{
+    memset(c, 0, sizeof *c);
+    c->cmd = cmd;
+    c->t0 = hrl_now_us();
+    c->deadline = c->t0 + (int64_t)(timeout_s * 1e6);
+    c->next_send = c->t0;
+}
+
+/* Sends when due. -1 when publishing failed. */
+static int confirm_send(confirm_t *c, sender_t *snd, const hrl_operator_t *m)
+{
+    int64_t now = hrl_now_us();
+    if (now < c->next_send) return 0;
+    c->sends++;
+    c->next_send = now + RESEND_US;
+    return hrl_operator_t_publish(snd->lcm, "OPERATOR", m) != 0 ? -1 : 0;
+}
+
+static void subscribe_status(lcm_t *lcm, status_t *st)
+{
+    hrl_subscribe_trial(lcm, "TRIAL", on_trial, st);
+    hrl_subgoal_t_subscribe(lcm, "SUBGOAL", on_subgoal, st);
+    hrl_lower_event_t_subscribe(lcm, "LOWER_EVENT", on_event, st);
+    hrl_servo_status_t_subscribe(lcm, "SERVO_STATUS", on_servo, st);
+    hrl_learner_status_t_subscribe(lcm, "LEARNER_STATUS", on_learner, st);
+    hrl_can_status_t_subscribe(lcm, "CAN_STATUS", on_can, st);
+    hrl_sim_status_t_subscribe(lcm, "SIM_STATUS", on_sim, st);
+}
+
+/* hrl-ctl estop / clear: resend until confirmed or the deadline. 0 confirmed, 3 not, 1 LCM. */
+static int confirmed_command(sender_t *snd, status_t *st, int8_t cmd, double timeout_s)
+{
+    hrl_operator_t m = {hrl_wall_us(), ++snd->seq, cmd, snd->origin};
+    confirm_t c;
+    confirm_start(&c, cmd, timeout_s);
+    int fd = lcm_get_fileno(snd->lcm);
+    while (hrl_running) {
+        if (confirm_send(&c, snd, &m) < 0) hrl_die(prog, "cannot publish on OPERATOR");
+        int64_t now = hrl_now_us();
+        if (now >= c.deadline) break;
+        int64_t until = c.next_send < c.deadline ? c.next_send : c.deadline;
+        struct pollfd p = {fd, POLLIN, 0};
+        int k = poll(&p, 1, (int)((until - now) / 1000) + 1);
+        if (k < 0 && errno != EINTR) hrl_die(prog, "poll: %s", strerror(errno));
+        if (k > 0 && lcm_handle(snd->lcm) != 0) hrl_die(prog, "LCM receive failed");
+        confirm_update(&c, st);
+        if (confirm_done(&c)) break;
+    }
+    char line[1024];
+    int ok = confirm_done(&c);
+    confirm_say(&c, ok, line, sizeof line);
+    if (ok) printf("%s (seq %d, origin %s)\n", line, m.seq, snd->origin);
+    else fprintf(stderr, "%s: %s (seq %d)\n", prog, line, m.seq);
+    return ok ? 0 : 3;
+}
 
 static const char *phase_name(int p)
 {
@@ -335,7 +491,7 @@ static double parse_double(const char *s, const char *what, double min, double m
     return v;
 }
 
-enum { OPT_LCM = 2000, OPT_WATCH, OPT_PERIOD, OPT_WAIT, OPT_STALE, OPT_REPEAT };
+enum { OPT_LCM = 2000, OPT_WATCH, OPT_PERIOD, OPT_WAIT, OPT_STALE, OPT_REPEAT, OPT_TIMEOUT };
 
 int main(int argc, char **argv)
 {
@@ -345,6 +501,7 @@ int main(int argc, char **argv)
                                              {"wait", required_argument, NULL, OPT_WAIT},
                                              {"stale", required_argument, NULL, OPT_STALE},
                                              {"repeat", required_argument, NULL, OPT_REPEAT},
+                                             {"timeout", required_argument, NULL, OPT_TIMEOUT},
                                              {"help", no_argument, NULL, 'h'},
                                              HRL_CFG_LONG_OPTIONS,
                                              {NULL, 0, NULL, 0}};
@@ -352,7 +509,7 @@ int main(int argc, char **argv)
     if (!cfg) hrl_die(prog, "out of memory");
     const char *lcm_cli = NULL;
     int watch = 0, repeat = 1;
-    double period = 0.5, wait_s = 1.5, stale = 2.0;
+    double period = 0.5, wait_s = 1.5, stale = 2.0, timeout_s = 2.0;
     int opt;
     while ((opt = getopt_long(argc, argv, "c:h", longopts, NULL)) != -1) {
         int r = hrl_cfg_option(cfg, opt, optarg);
@@ -365,6 +522,7 @@ int main(int argc, char **argv)
         case OPT_WAIT: wait_s = parse_double(optarg, "--wait", 0, 3600); break;
         case OPT_STALE: stale = parse_double(optarg, "--stale", 0.01, 3600); break;
         case OPT_REPEAT: repeat = (int)parse_double(optarg, "--repeat", 1, 100); break;
+        case OPT_TIMEOUT: timeout_s = parse_double(optarg, "--timeout", 0.05, 60); break;
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 1;
         }
@@ -382,8 +540,9 @@ int main(int argc, char **argv)
         hrl_die(prog, "unknown command '%s' (start, stop, estop, resume, clear, quit, status)",
                 command);
     if (watch && cmd) hrl_die(prog, "--watch goes with status only");
-    if (repeat > 1 && (cmd == HRL_OPERATOR_T_CMD_START || cmd == HRL_OPERATOR_T_CMD_RESUME || !cmd))
-        hrl_die(prog, "--repeat is for estop, stop, clear and quit only (see -h)");
+    if (repeat > 1 && cmd != HRL_OPERATOR_T_CMD_STOP && cmd != HRL_OPERATOR_T_CMD_QUIT)
+        hrl_die(prog, "--repeat is for stop and quit only: estop and clear resend until confirmed, "
+                      "start and resume must not be repeated (see -h)");
 
     const char *url = hrl_lcm_url(lcm_cli, cfg_url);
     sender_t snd = {0};
@@ -394,24 +553,26 @@ int main(int argc, char **argv)
     snd.lcm = lcm_create(url);
     if (!snd.lcm) hrl_die(prog, "cannot open LCM at %s", url);
 
+    status_t *st = calloc(1, sizeof *st);
+    if (!st) hrl_die(prog, "out of memory");
+    subscribe_status(snd.lcm, st);
+    hrl_proc_signals();
+
+    if (cmd == HRL_OPERATOR_T_CMD_ESTOP || cmd == HRL_OPERATOR_T_CMD_CLEAR) {
+        int rc = confirmed_command(&snd, st, cmd, timeout_s);
+        lcm_destroy(snd.lcm);
+        free(st);
+        hrl_cfg_free(cfg);
+        return rc;
+    }
     if (cmd) {
         if (send_command(&snd, cmd)) hrl_die(prog, "cannot publish on OPERATOR at %s", url);
         printf("sent %s (seq %d, origin %s) on OPERATOR\n", command, snd.seq, snd.origin);
         lcm_destroy(snd.lcm);
+        free(st);
         hrl_cfg_free(cfg);
         return 0;
     }
-
-    status_t *st = calloc(1, sizeof *st);
-    if (!st) hrl_die(prog, "out of memory");
-    hrl_trial_t_subscribe(snd.lcm, "TRIAL", on_trial, st);
-    hrl_subgoal_t_subscribe(snd.lcm, "SUBGOAL", on_subgoal, st);
-    hrl_lower_event_t_subscribe(snd.lcm, "LOWER_EVENT", on_event, st);
-    hrl_servo_status_t_subscribe(snd.lcm, "SERVO_STATUS", on_servo, st);
-    hrl_learner_status_t_subscribe(snd.lcm, "LEARNER_STATUS", on_learner, st);
-    hrl_can_status_t_subscribe(snd.lcm, "CAN_STATUS", on_can, st);
-    hrl_sim_status_t_subscribe(snd.lcm, "SIM_STATUS", on_sim, st);
-    hrl_proc_signals();
 
     const int tty = watch && isatty(STDOUT_FILENO);
     const int keys = tty && isatty(STDIN_FILENO);
@@ -429,7 +590,23 @@ int main(int argc, char **argv)
     int fd = lcm_get_fileno(snd.lcm);
     int64_t t0 = hrl_now_us(), next_draw = t0 + (int64_t)((watch ? period : wait_s) * 1e6);
     int rc = 0;
+    confirm_t pend = {0}; /* an e-stop or clear sent from the keys, resent until confirmed */
+    hrl_operator_t pend_msg = {0};
     while (hrl_running) {
+        if (pend.cmd) {
+            confirm_update(&pend, st);
+            int done = confirm_done(&pend);
+            if (done || hrl_now_us() >= pend.deadline) {
+                char line[1024];
+                confirm_say(&pend, done, line, sizeof line);
+                snprintf(st->last_sent, sizeof st->last_sent, "%s", line);
+                pend.cmd = 0;
+                next_draw = hrl_now_us();
+            } else if (confirm_send(&pend, &snd, &pend_msg) < 0) {
+                snprintf(st->last_sent, sizeof st->last_sent, "%s FAILED", command_name(pend.cmd));
+                pend.cmd = 0;
+            }
+        }
         int64_t now = hrl_now_us();
         if (now >= next_draw) {
             if (!watch) break;
@@ -443,11 +620,15 @@ int main(int argc, char **argv)
             } else {
                 print_line(stdout, st, stale);
             }
+            /* a closed pipe (| head -1) or a full disk: nobody reads the view any more */
+            if (ferror(stdout)) break;
             next_draw += (int64_t)(period * 1e6);
             if (next_draw < now) next_draw = now + (int64_t)(period * 1e6);
         }
         struct pollfd p[2] = {{fd, POLLIN, 0}, {STDIN_FILENO, POLLIN, 0}};
-        int timeout_ms = (int)((next_draw - now) / 1000) + 1;
+        int64_t until = next_draw;
+        if (pend.cmd && pend.next_send < until) until = pend.next_send;
+        int timeout_ms = until > now ? (int)((until - now) / 1000) + 1 : 0;
         int k = poll(p, keys ? 2 : 1, timeout_ms);
         if (k < 0) {
             if (errno == EINTR) continue;
@@ -469,7 +650,14 @@ int main(int argc, char **argv)
             case 'q': hrl_running = 0; break;
             default: break;
             }
-            if (kc) {
+            if (kc == HRL_OPERATOR_T_CMD_ESTOP || kc == HRL_OPERATOR_T_CMD_CLEAR) {
+                /* a new e-stop replaces a pending clear (and the other way round) */
+                pend_msg = (hrl_operator_t){hrl_wall_us(), ++snd.seq, kc, snd.origin};
+                confirm_start(&pend, kc, timeout_s);
+                snprintf(st->last_sent, sizeof st->last_sent, "%s (seq %d) sent, waiting for "
+                         "the confirmation", command_name(kc), snd.seq);
+                next_draw = hrl_now_us();
+            } else if (kc) {
                 if (send_command(&snd, kc))
                     snprintf(st->last_sent, sizeof st->last_sent, "%s FAILED", command_name(kc));
                 else

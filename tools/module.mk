@@ -25,3 +25,14 @@ INTEGRATION_TESTS += tests/integration/tools_replay.sh tests/integration/tools_c
 .PHONY: spy
 spy: $(JAR)
 	LCM_URL='$(LCM_URL)' tools/spy.sh $(if $(LOG),--replay '$(LOG)' --loop)
+
+# The stand-in receivers of tools_ctl.sh (latching servo and CAN driver, a TRIAL flood): built
+# with the unit tests into build/tests, never installed.
+CTL_PEER := $(B)/tests/ctl_peer
+CTL_PEER_OBJ := $(call obj,tests/integration/ctl_peer.c)
+$(CTL_PEER): $(CTL_PEER_OBJ) $(call libfiles,common lcmtypes)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
+$(CTL_PEER_OBJ): | $(GEN)/.stamp
+-include $(CTL_PEER_OBJ:.o=.d)
+unit-tests: $(CTL_PEER)
