@@ -17,7 +17,7 @@ hrl-ctl_SRCS := tools/hrl_ctl.c
 hrl-ctl_DEPS := common lcmtypes
 
 INTEGRATION_TESTS += tests/integration/tools_replay.sh tests/integration/tools_ctl.sh \
-                     tests/integration/tools_report.sh \
+                     tests/integration/tools_report.sh tests/integration/tools_train_out.sh \
                      tests/integration/tools_java_decode.sh
 
 # make spy [LCM_URL=...] [LOG=run.lcm]: lcm-spy with the project's types, on the running stack's

@@ -4,7 +4,9 @@
 #include <lcm/eventlog.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <errno.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "common/proc.h"
@@ -26,7 +28,12 @@ static void usage(FILE *f)
             "\nOptions:\n" HRL_CFG_USAGE
             "  -s, --seed N           random seed (required)\n"
             "  -o, --out DIR          run folder (required)\n"
-            "      --resume DIR       continue from DIR/learner.ckpt and DIR/planner.ckpt\n"
+            "      --resume DIR       continue from DIR/learner.ckpt and DIR/planner.ckpt; into an -o\n"
+            "                         folder that holds a run, its log.lcm, trials.csv, summary.ini and\n"
+            "                         config.ini are first moved into -o DIR/previous-N/\n"
+            "      --force            write into an -o folder that already holds a run (log.lcm,\n"
+            "                         checkpoints/, trials.csv or summary.ini), overwriting it;\n"
+            "                         without --force or --resume such a folder is refused\n"
             "      --new-run          with --resume: keep the learned state, count trials and successes\n"
             "                         from zero\n"
             "      --transfer DIR     the learned state of DIR's checkpoints with this run's learning\n"
@@ -36,6 +43,37 @@ static void usage(FILE *f)
             "      --no-log           no log.lcm\n"
             "  -q, --quiet            no progress line\n"
             "  -h, --help             this text\n");
+}
+
+/* A run folder: what an earlier hrl-train or run-sim.sh left, which a new run would overwrite. */
+static const char *const run_files[] = {"log.lcm", "trials.csv", "summary.ini", "config.ini"};
+static int holds_run(const char *dir)
+{
+    char p[4200];
+    for (size_t i = 0; i < sizeof run_files / sizeof *run_files; i++) {
+        snprintf(p, sizeof p, "%s/%s", dir, run_files[i]);
+        if (i < 3 && access(p, F_OK) == 0) return 1;
+    }
+    snprintf(p, sizeof p, "%s/checkpoints", dir);
+    return access(p, F_OK) == 0;
+}
+
+/* --resume into a run folder: its record goes to DIR/previous-N/ (the first free N); the
+ * checkpoints stay, the run continues from them. */
+static void move_aside(const char *dir)
+{
+    char sub[4200], from[4300], to[4400];
+    for (int n = 1;; n++) {
+        snprintf(sub, sizeof sub, "%s/previous-%d", dir, n);
+        if (mkdir(sub, 0777) == 0) break;
+        if (errno != EEXIST || n > 10000) hrl_die(prog, "%s: cannot create: %s", sub, strerror(errno));
+    }
+    for (size_t i = 0; i < sizeof run_files / sizeof *run_files; i++) {
+        snprintf(from, sizeof from, "%s/%s", dir, run_files[i]);
+        snprintf(to, sizeof to, "%s/%s", sub, run_files[i]);
+        if (rename(from, to) < 0 && errno != ENOENT)
+            hrl_die(prog, "cannot move %s to %s: %s", from, to, strerror(errno));
+    }
 }
 
 typedef struct {
@@ -61,6 +99,7 @@ int main(int argc, char **argv)
                                          {"seed", required_argument, NULL, 's'},
                                          {"out", required_argument, NULL, 'o'},
                                          {"resume", required_argument, NULL, 'R'},
+                                         {"force", no_argument, NULL, 'F'},
                                          {"new-run", no_argument, NULL, 'W'},
                                          {"transfer", required_argument, NULL, 'T'},
                                          {"log-every", required_argument, NULL, 'E'},
@@ -71,7 +110,7 @@ int main(int argc, char **argv)
     hrl_cfg_t *cfg = hrl_cfg_new();
     if (!cfg) hrl_die(prog, "out of memory");
     unsigned long long seed = 0;
-    int have_seed = 0, log_every = 10, no_log = 0, new_run = 0;
+    int have_seed = 0, log_every = 10, no_log = 0, new_run = 0, force = 0;
     const char *out = NULL, *resume = NULL, *transfer = NULL;
     prog_ctx_t pc = {0, isatty(2), 0};
     int c;
@@ -89,6 +128,7 @@ int main(int argc, char **argv)
         case 'o': out = optarg; break;
         case 'R': resume = optarg; break;
         case 'W': new_run = 1; break;
+        case 'F': force = 1; break;
         case 'T': transfer = optarg; break;
         case 'E':
             log_every = (int)strtol(optarg, &end, 10);
@@ -103,6 +143,13 @@ int main(int argc, char **argv)
     if (optind < argc) hrl_die(prog, "unexpected argument '%s' (see -h)", argv[optind]);
     if (!have_seed) hrl_die(prog, "-s SEED is required (see -h)");
     if (!out) hrl_die(prog, "-o DIR is required (see -h)");
+    if (force && resume) hrl_die(prog, "--force and --resume exclude each other");
+    if (holds_run(out) && !force) {
+        if (!resume)
+            hrl_die(prog, "%s already holds a run (log.lcm, checkpoints/, trials.csv or summary.ini): "
+                          "another -o, --resume to continue it, or --force to overwrite it", out);
+        move_aside(out);
+    }
 
     static hrl_train_t t;
     if (hrl_train_init(&t, cfg, seed, out, log_every) < 0)
