@@ -2,17 +2,23 @@
 # Starts the whole simulated stack in lockstep (hrl-sim, hrl-servo, hrl-learner, hrl-planner and
 # lcm-logger), shows the progress until the run ends (10 stand-ups or the trial limit), and leaves a
 # run folder: log.lcm, checkpoints/, trials.csv, summary.ini, plots. If any process dies, the others
-# are stopped (the servo first sends zero torque) and the script says which died and how.
+# are stopped (the servo first sends zero torque) and the script says which died and how; lcm-logger
+# is watched the same way (its death loses the record: the run is stopped, exit 1).
 # Run it inside the private network: `scripts/netns-run.sh scripts/run-sim.sh` (make run does).
 #
 # Usage: scripts/run-sim.sh [-c FILE] [-s SEED] [-o DIR] [--set SEC.KEY=VAL ...] [--resume CKPT_DIR]
-#                           [--no-log] [--no-report]
+#                           [--force] [--no-log] [--no-report]
 #   -c FILE     experiment config (default: none, the built-in defaults, as hrl-train without -c:
 #               the paper's Section 3.1 with its printed parameters; make run passes
 #               config/experiments/3.1-two-joint.ini)
 #   -s SEED     random seed (default 1)
-#   -o DIR      run folder (default runs/sim-YYYYmmdd-HHMMSS)
+#   -o DIR      run folder (default runs/sim-YYYYmmdd-HHMMSS); one that already holds a run
+#               (log.lcm, checkpoints/, trials.csv, summary.ini) is refused unless --force
+#               (overwrite it) or --resume (continue: its log.lcm, trials.csv, summary.ini and
+#               report/ are first moved into DIR/previous-N/)
 #   --resume D  continue learning from the checkpoints folder D (the newest learner/planner pair)
+#   While it runs, DIR/stack.pid holds this script's pid (inside the stack's private network):
+#   `make spy JOIN=DIR` joins that network and no other.
 #   Scheduling from the config: [rt] <proc>_priority (SCHED_FIFO 1..89, 0: none) and <proc>_cpu
 #   (-1: any) for proc = sim servo learner planner logger; the processes get the config without
 #   these keys. Defaults: none, the logger SCHED_FIFO 20 where allowed.
@@ -29,6 +35,7 @@ sets=()
 resume=""
 log=1
 report=1
+force=0
 while [ $# -gt 0 ]; do
   case "$1" in
     -c) cfg=$2; shift 2 ;;
@@ -38,7 +45,8 @@ while [ $# -gt 0 ]; do
     --resume) resume=$2; shift 2 ;;
     --no-log) log=0; shift ;;
     --no-report) report=0; shift ;;
-    -h|--help) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --force) force=1; shift ;;
+    -h|--help) sed -n '2,27p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "run-sim: unknown argument '$1' (see -h)" >&2; exit 1 ;;
   esac
 done
@@ -49,6 +57,18 @@ done
 if [ "${HRL_IN_NETNS:-0}" != 1 ] && [ "${HRL_NETNS:-private}" != host ]; then
   echo "run-sim: not inside the private network; use scripts/netns-run.sh $0 (or HRL_NETNS=host)" >&2
   exit 1
+fi
+[ $force = 1 ] && [ -n "$resume" ] && { echo "run-sim: --force and --resume exclude each other" >&2; exit 1; }
+held=""
+for f in log.lcm checkpoints trials.csv summary.ini; do [ -e "$out/$f" ] && held="$held $f"; done
+if [ -n "$held" ] && [ $force = 0 ]; then
+  if [ -z "$resume" ]; then
+    echo "run-sim: $out already holds a run ($held ): another -o, --resume to continue it, or --force to overwrite it" >&2
+    exit 1
+  fi
+  n=1; while [ -e "$out/previous-$n" ]; do n=$((n + 1)); done
+  mkdir "$out/previous-$n"
+  for f in log.lcm trials.csv summary.ini report; do [ -e "$out/$f" ] && mv "$out/$f" "$out/previous-$n/"; done
 fi
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
@@ -133,7 +153,9 @@ stop_all() {
   done
   wait 2>/dev/null || true
 }
-trap 'echo; echo "run-sim: interrupted, stopping the stack" >&2; stop_all; exit 130' INT TERM
+trap 'echo; echo "run-sim: interrupted, stopping the stack" >&2; stop_all; rm -f "$out/stack.pid"; exit 130' INT TERM
+# who runs this stack, for `make spy JOIN=DIR` (tools/spy.sh): this script's pid, in its network
+echo $$ >"$out/stack.pid"
 
 start() { # start NAME CMD... : output to $out/NAME.log, the command line to commands.txt
   local n=$1; shift
@@ -141,8 +163,10 @@ start() { # start NAME CMD... : output to $out/NAME.log, the command line to com
   "$@" >"$out/$n.log" 2>&1 &
   pid[$n]=$!
   name[${pid[$n]}]=$n
+  echo "$n ${pid[$n]}" >>"$out/pids"
 }
 
+: >"$out/pids"
 t0=$(date +%s.%N)
 if [ $log = 1 ]; then
   # lcm-logger drops what does not fit its short queue: it must not wait for the CPU behind the
@@ -150,6 +174,7 @@ if [ $log = 1 ]; then
   sep='?'; case "$url" in *\?*) sep='&' ;; esac
   start logger "${pre_logger[@]}" lcm-logger -q -f --lcm-url="${url}${sep}recv_buf_size=4194304" "$out/log.lcm"
   sleep 0.3
+  kill -0 "${pid[logger]}" 2>/dev/null || die "lcm-logger did not start: $(tail -n 2 "$out/logger.log" | tr '\n' ' ')"
 fi
 start sim "${pre_sim[@]}" "$BIN/hrl-sim" "${common[@]}" --set sim.session="$session"
 start servo "${pre_servo[@]}" "$BIN/hrl-servo" "${common[@]}" --mode lockstep --set servo.session="$session"
@@ -160,12 +185,15 @@ printf 'planner: %s\n' "${pre_planner[*]} $BIN/hrl-planner ${common[*]} -s $seed
   2> >(tee "$out/planner.log" >&2) &
 pid[planner]=$!
 name[${pid[planner]}]=planner
+echo "planner ${pid[planner]}" >>"$out/pids"
+watched=("${pid[planner]}" "${pid[sim]}" "${pid[servo]}" "${pid[learner]}")
+[ $log = 1 ] && watched+=("${pid[logger]}")
 
 # Wait for the first process to end. The planner ending with 0 is the run's normal end: the others
 # follow it (they exit on TRIAL PHASE_DONE). Anything else ending first is a failure.
 status=0
 set +e
-wait -n "${pid[planner]}" "${pid[sim]}" "${pid[servo]}" "${pid[learner]}"
+wait -n "${watched[@]}"
 rc=$?
 set -e
 # The others exit on TRIAL PHASE_DONE, which the planner publishes before it writes its summary and
@@ -175,7 +203,10 @@ if [ $rc -eq 0 ] && kill -0 "${pid[planner]}" 2>/dev/null; then
   if ! kill -0 "${pid[planner]}" 2>/dev/null; then set +e; wait "${pid[planner]}"; rc=$?; set -e; fi
 fi
 first=""
-for p in planner sim servo learner; do
+# lcm-logger first: its death is a failure whatever else happened (the record is incomplete)
+procs=(planner sim servo learner)
+[ $log = 1 ] && procs=(logger "${procs[@]}")
+for p in "${procs[@]}"; do
   if ! kill -0 "${pid[$p]}" 2>/dev/null; then first=$p; break; fi
 done
 if [ "$first" = planner ] && [ $rc -eq 0 ]; then
@@ -188,11 +219,20 @@ if [ "$first" = planner ] && [ $rc -eq 0 ]; then
       wait "${pid[$p]}" 2>/dev/null || { echo "run-sim: hrl-$p ended with an error: $(tail -n 1 "$out/$p.log")" >&2; status=1; }
     fi
   done
+elif [ "$first" = logger ]; then
+  lrc=$rc; [ $lrc -gt 128 ] && lrc="signal $((lrc - 128))"
+  echo "run-sim: lcm-logger died ($lrc): the log ends there, the run is stopped: $(tail -n 2 "$out/logger.log" 2>/dev/null | tr '\n' ' ')" >&2
+  status=1
 else
   echo "run-sim: hrl-$first died first (exit $rc): $(tail -n 2 "$out/$first.log" 2>/dev/null | tr '\n' ' ')" >&2
   status=1
 fi
+if [ $log = 1 ] && [ "$first" != logger ] && ! kill -0 "${pid[logger]}" 2>/dev/null; then
+  echo "run-sim: lcm-logger died before the stack stopped: the log is incomplete" >&2
+  status=1
+fi
 stop_all
+rm -f "$out/stack.pid"
 t1=$(date +%s.%N)
 wall=$(awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.1f", b-a}')
 echo "stack_wall_s = $wall" >>"$out/summary.ini" 2>/dev/null || true
@@ -207,7 +247,7 @@ echo "Run folder: $out   (wall time ${wall} s)"
 [ -f "$out/summary.ini" ] && sed -n 's/^\(trials\|successes\|trials_to_10th_success\|simulated_s\|subgoals_per_success\) = /  \1: /p' "$out/summary.ini"
 [ -d "$out/report" ] && echo "  plots: $out/report/*.png"
 cat <<MSG
-Replay the log into lcm-spy:
+Replay the log into lcm-spy (in a private network of its own, never into a running stack):
   make spy LOG=$out/log.lcm
 or read it offline:  build/bin/hrl-report -i $out/log.lcm -o $out/report
 MSG
