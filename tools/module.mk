@@ -17,14 +17,17 @@ hrl-ctl_SRCS := tools/hrl_ctl.c
 hrl-ctl_DEPS := common lcmtypes
 
 INTEGRATION_TESTS += tests/integration/tools_replay.sh tests/integration/tools_ctl.sh \
+                     tests/integration/tools_spy.sh \
                      tests/integration/tools_report.sh tests/integration/tools_train_out.sh \
                      tests/integration/tools_java_decode.sh
 
-# make spy [LCM_URL=...] [LOG=run.lcm]: lcm-spy with the project's types, on the running stack's
-# private network (or a new one, replaying LOG); HRL_NETNS=host for the robot's network.
+# make spy [JOIN=RUN_DIR|PID | LOG=run.lcm] [LCM_URL=...]: lcm-spy with the project's types.
+# JOIN: the private network of the stack scripts/run-sim.sh runs for that run folder (or of that
+# process), named exactly, never guessed; LOG: replays it in a loop into a new private network of
+# its own, never into a running stack; neither: an empty new one. HRL_NETNS=host: the robot's.
 .PHONY: spy
 spy: $(JAR)
-	LCM_URL='$(LCM_URL)' tools/spy.sh $(if $(LOG),--replay '$(LOG)' --loop)
+	LCM_URL='$(LCM_URL)' tools/spy.sh $(if $(JOIN),--join '$(JOIN)') $(if $(LOG),--replay '$(LOG)' --loop)
 
 # The stand-in receivers of tools_ctl.sh (latching servo and CAN driver, a TRIAL flood): built
 # with the unit tests into build/tests, never installed.
