@@ -2,6 +2,7 @@
 # sanitizer build of the tests). Each folder adds its libraries, programs and tests in its module.mk.
 #   make            build everything       make test    unit tests (plain + ASan/UBSan) and integration
 #   make run        the simulated stack learns to stand up (over LCM, in a private network)
+#   make robot-demo Section 4 over the hardware path: hrl-can and the clocked servo drive hrl-vrobot
 #   make bench      benchmarks that print figures         make install PREFIX=/usr/local DESTDIR=
 .DEFAULT_GOAL := all
 SHELL := /bin/bash
@@ -125,6 +126,7 @@ test:
 	$(MAKE) --no-print-directory run-unit-tests
 	$(MAKE) --no-print-directory SAN=1 OPT=-O1 run-unit-tests
 	$(MAKE) --no-print-directory run-integration-tests
+	$(MAKE) --no-print-directory fuzz-short
 	@echo "make test: all suites passed"
 
 bench: all $(BENCH_FILES)

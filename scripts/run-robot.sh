@@ -187,8 +187,9 @@ sep='?'; case "$url" in *\?*) sep='&' ;; esac
 order=(logger can servo learner planner) # started in this order
 for p in "${order[@]}"; do sched "$p"; done
 cmd_logger+=(lcm-logger -q -f "--lcm-url=${url}${sep}recv_buf_size=4194304" "$out/log.lcm")
+# -v: every state and watchdog change, with a fault's cause, goes to can.log
 cmd_can+=("$BIN/hrl-can" "${common[@]}" -i "$iface" --realtime --priority "${prio[can]}"
-  --set can.session="$session")
+  --set can.session="$session" -v)
 cmd_servo+=("$BIN/hrl-servo" "${common[@]}" --mode clocked --realtime --priority "${prio[servo]}"
   --cpu "${cpu[servo]}" --set servo.session="$session")
 # a new run on the robot takes the simulated learned state with the hardware's learning parameters

@@ -150,7 +150,10 @@ static void on_trial(const lcm_recv_buf_t *rb, const char *ch, const hrl_trial_t
     s->trial.rx_us = hrl_now_us();
     s->heard++;
     hrl_trial_t *dst = m->phase == HRL_TRIAL_T_PHASE_END ? &s->trial_end : &s->trial_start;
-    if (m->phase == HRL_TRIAL_T_PHASE_START) s->start_rx_us = s->trial.rx_us;
+    /* the planner resends its last answer: only a new trial's START starts the clock */
+    if (m->phase == HRL_TRIAL_T_PHASE_START &&
+        !(s->have_start && s->trial_start.phase == HRL_TRIAL_T_PHASE_START && s->trial_start.trial == m->trial))
+        s->start_rx_us = s->trial.rx_us;
     if (m->phase == HRL_TRIAL_T_PHASE_END) s->have_end = 1;
     else s->have_start = 1;
     if (m->trial > 0) s->cur_trial = m->trial;
@@ -374,17 +377,27 @@ static void print_view(FILE *o, const status_t *s, const char *url, double stale
     strftime(clock, sizeof clock, "%H:%M:%S", localtime(&now));
     fprintf(o, "hrl-ctl status   %s   %s%s", url, clock, eol);
     if (!age(&s->trial, stale, a, sizeof a)) {
-        if (s->cur_trial > 0)
+        int fresh_servo = s->sv.rx_us && (hrl_now_us() - s->sv.rx_us) * 1e-6 <= stale;
+        if (s->cur_trial > 0 && fresh_servo && s->servo.trial == s->cur_trial)
+            fprintf(o, "trial     %d (nothing on TRIAL yet; tick %.1f s by the servo's clock)%s",
+                    s->cur_trial, s->servo.tick * 1e-3, eol);
+        else if (s->cur_trial > 0)
             fprintf(o, "trial     %d (nothing on TRIAL yet)%s", s->cur_trial, eol);
         else
             fprintf(o, "trial     -- nothing on TRIAL yet%s", eol);
     } else {
         const hrl_trial_t *t = &s->trial_start;
-        if (s->have_start && t->trial == s->cur_trial)
-            fprintf(o, "trial     %d %s (%.1f s since it started)", t->trial, phase_name(t->phase),
-                    (hrl_now_us() - s->start_rx_us) * 1e-6);
-        else if (s->have_end && s->trial_end.trial == s->cur_trial)
+        /* the servo's tick is the running trial's time in ms (lockstep and clocked alike) */
+        int servo_clock = s->sv.rx_us && (hrl_now_us() - s->sv.rx_us) * 1e-6 <= stale &&
+                          s->servo.trial == t->trial;
+        if (s->have_end && s->trial_end.trial == s->cur_trial)
             fprintf(o, "trial     %d ended", s->cur_trial);
+        else if (s->have_start && t->phase == HRL_TRIAL_T_PHASE_DONE)
+            fprintf(o, "trial     %d: the run is over", t->trial);
+        else if (s->have_start && t->trial == s->cur_trial)
+            fprintf(o, "trial     %d %s (%.1f s %s)", t->trial, phase_name(t->phase),
+                    servo_clock ? s->servo.tick * 1e-3 : (hrl_now_us() - s->start_rx_us) * 1e-6,
+                    servo_clock ? "by the servo's clock" : "since its START was heard");
         else if (s->cur_trial > 0)
             fprintf(o, "trial     %d (started before this view)", s->cur_trial);
         else

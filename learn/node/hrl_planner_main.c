@@ -17,6 +17,7 @@
 #include "hrl_servo_status_t.h"
 #include "hrl_sim_status_t.h"
 #include "learn/node/ckpt.h"
+#include "learn/serial.h"
 #include "learn/node/planner_node.h"
 
 static const char *prog = "hrl-planner";
@@ -74,6 +75,9 @@ static void checkpoint(app_t *a, const hrl_planner_out_t *o)
     char path[4200], err[512];
     snprintf(path, sizeof path, "%s/checkpoints", a->dir);
     hrl_ckpt_bytes_t b = {o->snapshot, o->snapshot_len};
+    if (!o->snapshot) /* the state could not be serialised (a non-finite value): say which */
+        snprintf(err, sizeof err, "planner: %s",
+                 hrl_ser_refusal()[0] ? hrl_ser_refusal() : "cannot serialise the planner");
     if (!o->snapshot || hrl_ckpt_write(path, "planner", hrl_ckpt_write_bytes, &b, err, sizeof err) < 0) {
         fprintf(stderr, "%s: checkpoint: %s\n", prog, err);
         a->fatal = 1;

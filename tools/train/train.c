@@ -9,6 +9,7 @@
 
 #include "common/atomic_file.h"
 #include "learn/node/ckpt.h"
+#include "learn/serial.h"
 #include "common/proc.h"
 
 enum {
@@ -73,7 +74,13 @@ static void planner_out(hrl_train_t *t, const hrl_planner_out_t *o)
         push_trial(t, &o->end);
         /* the state at the trial's end, as hrl-planner saves it */
         hrl_ckpt_bytes_t b = {o->snapshot, o->snapshot_len};
-        if (o->snapshot) checkpoint(t, "planner", hrl_ckpt_write_bytes, &b);
+        if (o->snapshot) {
+            checkpoint(t, "planner", hrl_ckpt_write_bytes, &b);
+        } else if (t->dir[0]) { /* the state could not be saved (non-finite): never go on unsaved */
+            snprintf(t->err, sizeof t->err, "checkpoint: planner: %s",
+                     hrl_ser_refusal()[0] ? hrl_ser_refusal() : "cannot serialise the planner");
+            t->fatal = 1;
+        }
         if (t->trials) {
             hrl_planner_trials_line(&o->end, t->trials);
             fflush(t->trials);
