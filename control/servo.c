@@ -31,6 +31,7 @@ void hrl_servo_params_default(hrl_servo_params_t *p)
     p->status_hz = 10.0;
     p->idle = HRL_SERVO_IDLE_DAMP;
     p->idle_kd = 1.0;
+    p->idle_tau_max = 5.0;
 }
 
 int hrl_servo_params_from_config(hrl_servo_params_t *p, hrl_cfg_t *cfg)
@@ -60,9 +61,10 @@ int hrl_servo_params_from_config(hrl_servo_params_t *p, hrl_cfg_t *cfg)
     p->period_us = hrl_cfg_int(cfg, S, "period_us", 1000, 50, 1000000);
     p->status_hz = hrl_cfg_double(cfg, S, "status_hz", 10.0, 0.1, 1000.0);
     p->session = hrl_cfg_int(cfg, S, "session", 0, 0, LONG_MAX);
-    static const char *const idles[] = {"damp", "zero", "hold", NULL};
+    static const char *const idles[] = {"damp", "zero", "hold", "straight", NULL};
     p->idle = hrl_cfg_choice(cfg, S, "between_trials", idles, HRL_SERVO_IDLE_DAMP);
     p->idle_kd = hrl_cfg_double(cfg, S, "idle_kd", 1.0, 0.0, 50.0);
+    p->idle_tau_max = hrl_cfg_double(cfg, S, "idle_tau_max", 5.0, 0.0, 1000.0);
     return hrl_cfg_error(cfg) ? -1 : 0;
 }
 
@@ -149,6 +151,18 @@ static void make_cmd(hrl_servo_t *s, int64_t utime, int64_t age_us, hrl_joint_co
     if (s->safety != HRL_SERVO_STATUS_T_SAFE_OK) {
         cmd->mode = HRL_JOINT_COMMAND_T_MODE_ZERO;
         s->holding = 0; /* after a zero spell, hold the posture the robot has then, not the old one */
+        return;
+    }
+    if (s->p.clocked && !s->ck_in_trial && s->p.idle == HRL_SERVO_IDLE_STRAIGHT) {
+        /* the law's PD to straight joints, u = 0, gently clamped: a placed robot then rests where
+         * the model's start posture assumes ([robot] lying_deg: sagging under this hold) */
+        static const double straight[2] = {0.0, 0.0}, no_u[2] = {0.0, 0.0};
+        const double q[2] = {s->st.theta[1], s->st.theta[2]};
+        const double qd[2] = {s->st.theta_dot[1], s->st.theta_dot[2]};
+        s->holding = 0;
+        cmd->mode = HRL_JOINT_COMMAND_T_MODE_TORQUE;
+        hrl_servo_law(&s->p, straight, no_u, q, qd, cmd->tau);
+        for (int j = 0; j < 2; j++) cmd->tau[j] = clamp(cmd->tau[j], s->p.idle_tau_max);
         return;
     }
     if (s->p.clocked && !s->ck_in_trial && s->p.idle != HRL_SERVO_IDLE_HOLD) {

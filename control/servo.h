@@ -17,7 +17,8 @@
 
 enum { HRL_SERVO_HOLD_NONE = -1, HRL_SERVO_HOLD_HIP = 0, HRL_SERVO_HOLD_KNEE = 1 };
 /* Clocked, between trials (before the first START, after a trial's END): what the motors get. */
-enum { HRL_SERVO_IDLE_DAMP = 0, HRL_SERVO_IDLE_ZERO = 1, HRL_SERVO_IDLE_HOLD = 2 };
+enum { HRL_SERVO_IDLE_DAMP = 0, HRL_SERVO_IDLE_ZERO = 1, HRL_SERVO_IDLE_HOLD = 2,
+       HRL_SERVO_IDLE_STRAIGHT = 3 };
 
 typedef struct {
     double k;                  /* N m/rad   (config k_deg, N m/deg: 0.26) */
@@ -39,6 +40,7 @@ typedef struct {
                                   session (0: none configured, matches an unconfigured plant) */
     int idle;                  /* clocked: HRL_SERVO_IDLE_*, [servo] between_trials */
     double idle_kd;            /* N m s/rad at the joint: MODE_DAMP between trials */
+    double idle_tau_max;       /* N m: straight, the law's PD to straight joints clamped to this */
 } hrl_servo_params_t;
 
 void hrl_servo_params_default(hrl_servo_params_t *p);

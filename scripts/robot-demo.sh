@@ -3,7 +3,10 @@
 # (one seed that stands up), then scripts/run-robot.sh resumes that run and drives hrl-vrobot (the
 # ODE robot with the "hardware" model behind the MIT motor and pitch-sensor protocol) through
 # hrl-can and the clocked 1 kHz servo in real time. The virtual robot's --auto-place plays the bench
-# operator: it places the robot lying after each trial and sends `hrl-ctl start`'s OPERATOR START.
+# operator: it places the robot lying after each trial and sends `hrl-ctl start`'s OPERATOR START,
+# and (--auto-clear) clears a fault of hrl-can after a second, as that operator would after a look
+# (on a loaded, non-real-time machine the virtual motors can fall silent for 20 ms); each clear is
+# in vrobot.log and counted at its end.
 # Learning goes on until the 10th stand-up or 200 trials, as on the real robot; the run folder is
 # the one run-robot.sh leaves (log.lcm, trials.csv, summary.ini, checkpoints/, report/ with plots).
 #
@@ -14,7 +17,7 @@
 #   --sim DIR    skip the simulated learning: resume this hrl-train run folder instead
 #   -h           this text
 # Runs inside a private network namespace (make robot-demo does that); real time: about 1 s of
-# wall time per simulated second of the trials, 5-15 minutes in all.
+# wall time per simulated second of the trials plus 1.5 s of placing each, 3-15 minutes in all.
 set -euo pipefail
 prog=robot-demo
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -30,7 +33,7 @@ while [ $# -gt 0 ]; do
     -o) [ $# -ge 2 ] || die "-o needs a value (see -h)"; out=$2; shift 2 ;;
     --trials) [ $# -ge 2 ] || die "--trials needs a value (see -h)"; trials=$2; shift 2 ;;
     --sim) [ $# -ge 2 ] || die "--sim needs a value (see -h)"; sim=$2; shift 2 ;;
-    -h|--help) sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown argument '$1' (see -h)" ;;
   esac
 done
@@ -58,7 +61,7 @@ chrt -f 1 true 2>/dev/null && vrobot_rt=(chrt -f 70)
 echo "$prog: 2. hrl-vrobot (hardware model) on a unix socket, --auto-place"
 sock=$out/bus.sock
 "${vrobot_rt[@]}" "$BIN/hrl-vrobot" -c "$here/config/vrobot.ini" -c "$here/config/experiments/hardware-model.ini" \
-  -i "unix:$sock" --auto-place -v 2>"$out/vrobot.log" &
+  -i "unix:$sock" --auto-place --auto-clear -v 2>"$out/vrobot.log" &
 vr=$!
 trap 'kill $vr 2>/dev/null || true' EXIT
 for _ in $(seq 50); do [ -S "$sock" ] && break; sleep 0.1; done
@@ -72,5 +75,6 @@ kill -INT $vr 2>/dev/null || true
 wait $vr 2>/dev/null || true
 trap - EXIT
 echo "$prog: the robot run: $out/robot (summary.ini, trials.csv, report/)"
+echo "$prog: $(grep 'placed .* times' "$out/vrobot.log" | tail -n 1)"
 [ -r "$out/robot/summary.ini" ] && sed -n 's/^/  /p' "$out/robot/summary.ini"
 exit $rc

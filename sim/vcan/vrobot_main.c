@@ -54,6 +54,10 @@ static void usage(FILE *f)
             "                         settle_s, then publish OPERATOR START (origin hrl-vrobot:auto-\n"
             "                         place), the first one as soon as hrl-can is running; never while\n"
             "                         an e-stop is latched or after TRIAL DONE (needs LCM: --lcm)\n"
+            "      --auto-clear       with --auto-place, for unattended demos of the virtual robot\n"
+            "                         only: a FAULT of hrl-can (never an e-stop) is cleared after 1 s\n"
+            "                         with OPERATOR CLEAR, as the bench operator would after a look;\n"
+            "                         each one is said on stderr and counted at exit\n"
             "  -v, --verbose          a line on stderr when a peer connects or leaves, and at exit\n"
             "\n"
             "The operator's act, on the --control FIFO: 'place' puts the robot back lying at rest at\n"
@@ -166,12 +170,13 @@ static int plant_place(void *c)
  * running. A START that no TRIAL START follows within 2 s is sent again. */
 typedef struct {
     bool on;
+    bool clear_faults;  /* --auto-clear: a fault of hrl-can (never an e-stop) is cleared too */
     lcm_t *lcm;
     double delay_s, settle_s;
     int64_t place_at, start_at, resend_at; /* us, 0: nothing due */
     int32_t seq, trial_started;
-    bool estop, done, can_running, in_trial;
-    int64_t places, starts;
+    bool estop, done, can_running, can_fault, in_trial;
+    int64_t places, starts, clears, clear_at;
 } autop_t;
 
 static autop_t AP;
@@ -204,20 +209,20 @@ static void ap_on_can(const lcm_recv_buf_t *rb, const char *ch, const hrl_can_st
 {
     (void)rb, (void)ch, (void)u;
     AP.can_running = s->state == HRL_CAN_STATUS_T_STATE_RUNNING;
+    AP.can_fault = s->state == HRL_CAN_STATUS_T_STATE_FAULT;
 }
 
-static void ap_start(void)
+static void ap_send(int8_t command)
 {
     hrl_operator_t o;
     memset(&o, 0, sizeof o);
     o.utime = hrl_wall_us();
     o.seq = ++AP.seq;
-    o.command = HRL_OPERATOR_T_CMD_START;
+    o.command = command;
     char origin[64];
     snprintf(origin, sizeof origin, "hrl-vrobot:auto-place:%d", (int)getpid());
     o.origin = origin;
     hrl_operator_t_publish(AP.lcm, "OPERATOR", &o);
-    AP.starts++;
 }
 
 /* Called every loop: the placing and the start, when due. */
@@ -231,8 +236,23 @@ static void ap_poll(hrl_vcan_t *v, plant_t *plant, int64_t now)
         AP.start_at = now + (int64_t)((plant->place_steps * 0.001 + AP.settle_s) * 1e6);
     }
     int64_t due = AP.start_at ? AP.start_at : AP.resend_at;
+    /* --auto-clear: hrl-can in a fault (a motor silent on a loaded machine, say) is cleared after 1 s,
+     * as the bench operator would after a look; never an e-stop, which only a person lifts */
+    if (AP.clear_faults && AP.can_fault && !AP.estop && !AP.in_trial) {
+        if (!AP.clear_at) AP.clear_at = now + 1000000;
+        if (now >= AP.clear_at) {
+            fprintf(stderr, "%s: auto-place: hrl-can is in a fault: sending CLEAR (--auto-clear)\n", PROG);
+            ap_send(HRL_OPERATOR_T_CMD_CLEAR);
+            AP.clears++;
+            AP.clear_at = now + 3000000; /* again if it stays in the fault */
+            if (!AP.start_at) AP.start_at = now; /* and the next trial once it runs */
+        }
+    } else {
+        AP.clear_at = 0;
+    }
     if (due && now >= due && !AP.in_trial && !AP.estop && AP.can_running && plant->place_left == 0) {
-        ap_start();
+        ap_send(HRL_OPERATOR_T_CMD_START);
+        AP.starts++;
         AP.start_at = 0;
         AP.resend_at = now + 2000000;
     }
@@ -249,7 +269,7 @@ static hrl_vcan_t V; /* large: static */
 
 int main(int argc, char **argv)
 {
-    enum { OPT_LCM = 2000, OPT_TRUTH, OPT_CONTROL, OPT_AUTO };
+    enum { OPT_LCM = 2000, OPT_TRUTH, OPT_CONTROL, OPT_AUTO, OPT_CLEAR };
     static const struct option longopts[] = {
         {"help", no_argument, NULL, 'h'}, HRL_CFG_LONG_OPTIONS,
         {"interface", required_argument, NULL, 'i'},
@@ -257,6 +277,7 @@ int main(int argc, char **argv)
         {"lcm", required_argument, NULL, OPT_LCM},
         {"control", required_argument, NULL, OPT_CONTROL},
         {"auto-place", no_argument, NULL, OPT_AUTO},
+        {"auto-clear", no_argument, NULL, OPT_CLEAR},
         {"verbose", no_argument, NULL, 'v'},
         {NULL, 0, NULL, 0}};
     hrl_cfg_t *cfg = hrl_cfg_new();
@@ -274,6 +295,7 @@ int main(int argc, char **argv)
         case OPT_LCM: lcm_cli = optarg; break;
         case OPT_CONTROL: control = optarg; break;
         case OPT_AUTO: AP.on = true; break;
+        case OPT_CLEAR: AP.clear_faults = true; break;
         case 'v': verbose = 1; break;
         default: usage(stderr); return 1;
         }
@@ -308,6 +330,7 @@ int main(int argc, char **argv)
 
     lcm_t *lcm = NULL;
     if (url && !(lcm = lcm_create(url))) hrl_die(PROG, "cannot open LCM at %s", url);
+    if (AP.clear_faults && !AP.on) hrl_die(PROG, "--auto-clear goes with --auto-place");
     if (AP.on) {
         AP.lcm = lcm;
         if (!hrl_subscribe_trial(lcm, "TRIAL", ap_on_trial, NULL) ||
@@ -424,8 +447,8 @@ int main(int argc, char **argv)
                 PROG, (long long)V.steps, (long long)V.frames_rx, (long long)V.frames_tx,
                 (long long)V.frames_bad, (long long)V.tx_dropped, (long long)V.timeouts, (long long)send_fail);
     if (AP.on || V.placed)
-        fprintf(stderr, "%s: placed %lld times, auto-place sent %lld starts\n", PROG,
-                (long long)V.placed, (long long)AP.starts);
+        fprintf(stderr, "%s: placed %lld times, auto-place sent %lld starts and %lld clears\n", PROG,
+                (long long)V.placed, (long long)AP.starts, (long long)AP.clears);
     hrl_can_tp_close(&tp);
     if (ctl.fd >= 0) close(ctl.fd);
     if (made_fifo) unlink(control);

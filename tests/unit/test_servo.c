@@ -637,8 +637,9 @@ END_TEST
 /* Between trials the motors get [servo] between_trials, never the last trial's output. */
 START_TEST(clocked_between_trials)
 {
-    const int idles[] = {HRL_SERVO_IDLE_DAMP, HRL_SERVO_IDLE_ZERO, HRL_SERVO_IDLE_HOLD};
-    for (int i = 0; i < 3; i++) {
+    const int idles[] = {HRL_SERVO_IDLE_DAMP, HRL_SERVO_IDLE_ZERO, HRL_SERVO_IDLE_HOLD,
+                         HRL_SERVO_IDLE_STRAIGHT};
+    for (int i = 0; i < 4; i++) {
         P.idle = idles[i];
         P.idle_kd = 2.5;
         init_node(1);
@@ -654,9 +655,14 @@ START_TEST(clocked_between_trials)
                 ck_assert_double_eq(C.kd[1], 2.5);
             } else if (P.idle == HRL_SERVO_IDLE_ZERO) {
                 ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_ZERO);
-            } else {
+            } else if (P.idle == HRL_SERVO_IDLE_HOLD) {
                 ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_TORQUE);
                 ck_assert_double_eq_tol(C.tau[0], 0.0, 1e-15); /* holds where it is */
+            } else {
+                /* PD from 10 deg to straight, 2.6 N m, under the 5 N m clamp */
+                ck_assert_int_eq(C.mode, HRL_JOINT_COMMAND_T_MODE_TORQUE);
+                ck_assert_double_eq_tol(C.tau[0], -24.0 * hrl_servo_h(2.6 / 24.0), 1e-9);
+                ck_assert(fabs(C.tau[0]) <= P.idle_tau_max);
             }
             if (pass) break;
             trial_msg(1, HRL_TRIAL_T_PHASE_START);
