@@ -15,6 +15,7 @@
 
 #include "common/config.h"
 #include "common/lcm_safe.h"
+#include "common/msg_names.h"
 #include "common/proc.h"
 #include "hrl_can_status_t.h"
 #include "hrl_learner_status_t.h"
@@ -305,7 +306,10 @@ static int confirmed_command(sender_t *snd, status_t *st, int8_t cmd, double tim
         if (now >= c.deadline) break;
         int64_t until = c.next_send < c.deadline ? c.next_send : c.deadline;
         struct pollfd p = {fd, POLLIN, 0};
-        int k = poll(&p, 1, (int)((until - now) / 1000) + 1);
+        /* a resend already due (a late wake-up on a loaded machine) polls without waiting: a
+         * negative timeout would wait for ever */
+        int64_t wait_ms = until > now ? (until - now) / 1000 + 1 : 0;
+        int k = poll(&p, 1, (int)wait_ms);
         if (k < 0 && errno != EINTR) hrl_die(prog, "poll: %s", strerror(errno));
         if (k > 0 && lcm_handle(snd->lcm) != 0) hrl_die(prog, "LCM receive failed");
         confirm_update(&c, st);
@@ -319,43 +323,6 @@ static int confirmed_command(sender_t *snd, status_t *st, int8_t cmd, double tim
     return ok ? 0 : 3;
 }
 
-static const char *phase_name(int p)
-{
-    switch (p) {
-    case HRL_TRIAL_T_PHASE_START: return "running";
-    case HRL_TRIAL_T_PHASE_END: return "ended";
-    case HRL_TRIAL_T_PHASE_IDLE: return "idle";
-    case HRL_TRIAL_T_PHASE_DONE: return "done";
-    default: return "?";
-    }
-}
-static const char *result_name(int r)
-{
-    static const char *n[] = {"none", "success", "fall", "timeout", "abort"};
-    return r >= 0 && r <= 4 ? n[r] : "?";
-}
-static const char *event_name(int k)
-{
-    static const char *n[] = {"?", "reached", "fall", "timeout", "stood", "abort"};
-    return k >= 0 && k <= 5 ? n[k] : "?";
-}
-static const char *safety_name(int s)
-{
-    static const char *n[] = {"OK", "NO_STATE", "STALE_STATE", "NONFINITE", "JOINT_LIMIT",
-                              "ESTOP", "STOPPED"};
-    return s >= 0 && s <= 6 ? n[s] : "?";
-}
-static const char *can_state_name(int s)
-{
-    static const char *n[] = {"INIT", "WAIT_DEVICES", "RUNNING", "SAFE", "FAULT", "ESTOP",
-                              "BUS_OFF"};
-    return s >= 0 && s <= 6 ? n[s] : "?";
-}
-static const char *wd_name(int s)
-{
-    static const char *n[] = {"OK", "ZERO", "DAMP", "DISABLED"};
-    return s >= 0 && s <= 3 ? n[s] : "?";
-}
 
 /* "", " (stale 3.1 s)" or NULL when never heard */
 static const char *age(const seen_t *v, double stale_s, char *buf, size_t cap)
@@ -395,7 +362,7 @@ static void print_view(FILE *o, const status_t *s, const char *url, double stale
         else if (s->have_start && t->phase == HRL_TRIAL_T_PHASE_DONE)
             fprintf(o, "trial     %d: the run is over", t->trial);
         else if (s->have_start && t->trial == s->cur_trial)
-            fprintf(o, "trial     %d %s (%.1f s %s)", t->trial, phase_name(t->phase),
+            fprintf(o, "trial     %d %s (%.1f s %s)", t->trial, hrl_name_phase(t->phase),
                     servo_clock ? s->servo.tick * 1e-3 : (hrl_now_us() - s->start_rx_us) * 1e-6,
                     servo_clock ? "by the servo's clock" : "since its START was heard");
         else if (s->cur_trial > 0)
@@ -406,7 +373,7 @@ static void print_view(FILE *o, const status_t *s, const char *url, double stale
             const hrl_trial_t *e = &s->trial_end;
             fprintf(o, "   successes %d   last ended: trial %d %s, %.2f s, perf %.3f m s, %d "
                        "sub-goals",
-                    e->successes, e->trial, result_name(e->result), e->duration, e->perf_index,
+                    e->successes, e->trial, hrl_name_result(e->result), e->duration, e->perf_index,
                     e->n_subgoals);
         }
         fprintf(o, "%s%s", a, eol);
@@ -421,7 +388,7 @@ static void print_view(FILE *o, const status_t *s, const char *url, double stale
     if (age(&s->ev, stale, a, sizeof a)) {
         const hrl_lower_event_t *e = &s->event;
         fprintf(o, "event     %s at %.2f s (trial %d step %d), head %.2f m%s%s",
-                event_name(e->kind), e->t_trial, e->trial, e->step, e->head_height, a, eol);
+                hrl_name_event(e->kind), e->t_trial, e->trial, e->step, e->head_height, a, eol);
     } else
         fprintf(o, "event     --%s", eol);
     if (age(&s->sv, stale, a, sizeof a)) {
@@ -429,7 +396,7 @@ static void print_view(FILE *o, const status_t *s, const char *url, double stale
         fprintf(o, "servo     %s  %s  periods %lld overruns %lld  latency p50/p99/max "
                    "%d/%d/%d us  state age %d us  rejected %lld%s%s",
                 v->mode == HRL_SERVO_STATUS_T_MODE_CLOCKED ? "clocked" : "lockstep",
-                safety_name(v->safety), (long long)v->periods, (long long)v->overruns,
+                hrl_name_safety(v->safety), (long long)v->periods, (long long)v->overruns,
                 v->latency_p50_us, v->latency_p99_us, v->latency_max_us, v->state_age_us,
                 (long long)v->rejected, a, eol);
     } else
@@ -446,7 +413,7 @@ static void print_view(FILE *o, const status_t *s, const char *url, double stale
         const hrl_can_status_t *c = &s->can;
         fprintf(o, "can       %s  watchdog %s  motors %s/%s  errors %d/%d  temp %.1f/%.1f C  "
                    "bus-off %d  tx %lld rx %lld bad %lld err-frames %lld  cmd age %d us%s%s",
-                can_state_name(c->state), wd_name(c->watchdog), c->motor_ok[0] ? "ok" : "SILENT",
+                hrl_name_can_state(c->state), hrl_name_watchdog(c->watchdog), c->motor_ok[0] ? "ok" : "SILENT",
                 c->motor_ok[1] ? "ok" : "SILENT", c->motor_error[0], c->motor_error[1],
                 c->motor_temp[0], c->motor_temp[1], c->bus_off_count, (long long)c->frames_tx,
                 (long long)c->frames_rx, (long long)c->frames_bad, (long long)c->error_frames,
@@ -471,14 +438,14 @@ static void print_line(FILE *o, const status_t *s, double stale)
     const char *phase = "?";
     if (s->have_end && s->trial_end.trial == s->cur_trial) phase = "ended";
     else if (s->have_start && s->trial_start.trial == s->cur_trial)
-        phase = phase_name(s->trial_start.phase);
+        phase = hrl_name_phase(s->trial_start.phase);
     if (s->cur_trial > 0) fprintf(o, " trial=%d phase=%s", s->cur_trial, phase);
     else fprintf(o, " trial=- phase=%s", phase);
     fprintf(o, " successes=%d", s->have_end ? s->trial_end.successes : 0);
     if (s->sg.rx_us) fprintf(o, " step=%d cell=%d", s->subgoal.step, s->subgoal.cell);
-    fprintf(o, " servo=%s", age(&s->sv, stale, a, sizeof a) ? (a[0] ? "stale" : safety_name(s->servo.safety)) : "-");
+    fprintf(o, " servo=%s", age(&s->sv, stale, a, sizeof a) ? (a[0] ? "stale" : hrl_name_safety(s->servo.safety)) : "-");
     fprintf(o, " can=%s", age(&s->cn, stale, a, sizeof a)
-                              ? (a[0] ? "stale" : can_state_name(s->can.state)) : "-");
+                              ? (a[0] ? "stale" : hrl_name_can_state(s->can.state)) : "-");
     fprintf(o, " learner=%s", age(&s->ln, stale, a, sizeof a) ? (a[0] ? "stale" : "ok") : "-");
     fprintf(o, " sim=%s\n", age(&s->sm, stale, a, sizeof a) ? (a[0] ? "stale" : "ok") : "-");
     fflush(o);

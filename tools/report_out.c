@@ -180,6 +180,7 @@ static const char *event_name(int k)
     case HRL_LOWER_EVENT_T_KIND_TIMEOUT: return "timeout";
     case HRL_LOWER_EVENT_T_KIND_STOOD: return "stood";
     case HRL_LOWER_EVENT_T_KIND_ABORT: return "abort";
+    case HRL_LOWER_EVENT_T_KIND_NOT_READY: return "not-ready";
     default: return "event";
     }
 }

@@ -11,6 +11,7 @@
 #include "hrl_servo_status_t.h"
 #include "hrl_subgoal_t.h"
 #include "hrl_trial_t.h"
+#include "common/msg_names.h"
 #include "tools/report_run.h"
 
 #define HRL_PN_CELLS_MAX 4096 /* cells drawn: far more than any grid of the experiments */
@@ -145,33 +146,6 @@ bad:
 
 /* ---- names ------------------------------------------------------------------------------------- */
 
-static const char *phase_name(int p)
-{
-    static const char *n[] = {"--", "running", "ended", "idle", "done"};
-    return p >= 0 && p <= 4 ? n[p] : "?";
-}
-static const char *event_name(int k)
-{
-    static const char *n[] = {"?", "reached", "fall", "timeout", "stood", "abort"};
-    return k >= 0 && k <= 5 ? n[k] : "?";
-}
-static const char *safety_name(int s)
-{
-    static const char *n[] = {"OK", "NO_STATE", "STALE_STATE", "NONFINITE", "JOINT_LIMIT",
-                              "ESTOP", "STOPPED"};
-    return s >= 0 && s <= 6 ? n[s] : "?";
-}
-static const char *can_state_name(int s)
-{
-    static const char *n[] = {"INIT", "WAIT_DEVICES", "RUNNING", "SAFE", "FAULT", "ESTOP",
-                              "BUS_OFF"};
-    return s >= 0 && s <= 6 ? n[s] : "?";
-}
-static const char *wd_name(int s)
-{
-    static const char *n[] = {"OK", "ZERO", "DAMP", "DISABLED"};
-    return s >= 0 && s <= 3 ? n[s] : "?";
-}
 
 static double age_s(const hrl_view_seen_t *s, int64_t now) { return (now - s->rx_us) * 1e-6; }
 
@@ -195,16 +169,16 @@ void hrl_view_alarm(const hrl_view_t *v, int64_t now, char *buf, size_t cap)
     if (v->have_servo && v->servo_safety != HRL_SERVO_STATUS_T_SAFE_OK &&
         v->servo_safety != HRL_SERVO_STATUS_T_SAFE_ESTOP &&
         v->servo_safety != HRL_SERVO_STATUS_T_SAFE_STOPPED)
-        cat(buf, cap, "servo %s", safety_name(v->servo_safety), 0);
+        cat(buf, cap, "servo %s", hrl_name_safety(v->servo_safety), 0);
     if (v->have_servo && age_s(&v->servo_seen, now) > v->stale_s)
         cat(buf, cap, "%sSERVO_STATUS silent %.1f s", "", age_s(&v->servo_seen, now));
     if (v->have_can) {
         if (v->can_state == HRL_CAN_STATUS_T_STATE_SAFE ||
             v->can_state == HRL_CAN_STATUS_T_STATE_FAULT ||
             v->can_state == HRL_CAN_STATUS_T_STATE_BUS_OFF)
-            cat(buf, cap, "CAN %s", can_state_name(v->can_state), 0);
+            cat(buf, cap, "CAN %s", hrl_name_can_state(v->can_state), 0);
         if (v->can_watchdog != HRL_CAN_STATUS_T_WD_OK)
-            cat(buf, cap, "CAN watchdog %s", wd_name(v->can_watchdog), 0);
+            cat(buf, cap, "CAN watchdog %s", hrl_name_watchdog(v->can_watchdog), 0);
         if (v->can_state == HRL_CAN_STATUS_T_STATE_RUNNING)
             for (int j = 0; j < 2; j++)
                 if (!v->motor_ok[j]) cat(buf, cap, "%s motor silent", j ? "knee" : "hip", 0);
@@ -535,7 +509,7 @@ static void draw_text(cairo_t *cr, const hrl_view_t *v, const hrl_view_layout_t 
     rgb(cr, 0x202020, 1);
     if (v->cur_trial > 0) {
         int running = v->phase_trial == v->cur_trial ? v->phase : 0;
-        snprintf(s, sizeof s, "trial %d  %s", v->cur_trial, phase_name(running));
+        snprintf(s, sizeof s, "trial %d  %s", v->cur_trial, hrl_name_phase(running));
     } else {
         snprintf(s, sizeof s, "trial --");
     }
@@ -573,13 +547,13 @@ static void draw_text(cairo_t *cr, const hrl_view_t *v, const hrl_view_layout_t 
     text_at(cr, x, y2, s, 13, 0);
     x += text_w(cr, s) + 14;
     if (v->have_event) {
-        snprintf(s, sizeof s, "event %s at %.2f s", event_name(v->event_kind), v->event_t);
+        snprintf(s, sizeof s, "event %s at %.2f s", hrl_name_event(v->event_kind), v->event_t);
         text_at(cr, x, y2, s, 13, 0);
         x += text_w(cr, s) + 14;
     }
     snprintf(s, sizeof s, "servo %s   can %s",
-             v->have_servo ? safety_name(v->servo_safety) : "--",
-             v->have_can ? can_state_name(v->can_state) : "--");
+             v->have_servo ? hrl_name_safety(v->servo_safety) : "--",
+             v->have_can ? hrl_name_can_state(v->can_state) : "--");
     text_at(cr, x, y2, s, 13, 0);
     x += text_w(cr, s) + 14;
     hrl_view_alarm(v, now, s, sizeof s);
