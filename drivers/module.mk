@@ -49,7 +49,7 @@ bench_can_DEPS := vcan drivers common lcmtypes
 # make test / make bench when qemu is installed. It skips when the kernel package cannot be fetched,
 # unless HRL_REQUIRE_VM=1.
 .PHONY: test-can-vm
-test-can-vm: $(B)/bin/hrl-can $(B)/bin/hrl-vrobot $(B)/bin/hrl-servo $(CAN_VMTOOL)
+test-can-vm: bins $(CAN_VMTOOL)
 	tests/vm/can_vm.sh
 ifneq ($(shell command -v qemu-system-x86_64 2>/dev/null),)
 INTEGRATION_TESTS += tests/vm/can_vm.sh

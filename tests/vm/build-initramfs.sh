@@ -3,10 +3,13 @@
 # libraries they need (from ldd), iproute2's ip (busybox's cannot make a vxcan pair), candump and
 # lcm-logger, the config, the kernel modules the test needs with their dependencies in load order,
 # and tests/vm/guest-init.sh as /init.
-# Usage: tests/vm/build-initramfs.sh KERNEL_DIR OUT.cpio.gz
+# For the trial through the whole robot stack also bash, scripts/run-robot.sh and its library,
+# hrl-learner, hrl-planner, hrl-ctl, and the checkpoints to resume from (CKPT_DIR, as /hrl/ckpt).
+# Usage: tests/vm/build-initramfs.sh KERNEL_DIR OUT.cpio.gz [CKPT_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 kdir=${1:?usage: build-initramfs.sh KERNEL_DIR OUT}; out=${2:?usage: build-initramfs.sh KERNEL_DIR OUT}
+ckpt=${3:-}
 root=$(mktemp -d); trap 'rm -rf "$root"' EXIT
 mkdir -p "$root"/{bin,sbin,usr/bin,usr/sbin,proc,sys,dev,tmp,out,modules,hrl/bin,etc}
 
@@ -15,11 +18,23 @@ if ldd "$busybox" >/dev/null 2>&1; then echo "build-initramfs: $busybox is not s
 cp "$busybox" "$root/bin/busybox"
 ln -s busybox "$root/bin/sh"   # /init runs before busybox --install
 
-bins=(build/bin/hrl-can build/bin/hrl-vrobot build/bin/hrl-servo build/tests/can_vmtool)
-tools=("$(command -v candump)" "$(command -v lcm-logger)" "$(readlink -f "$(command -v ip)")")
+bins=(build/bin/hrl-can build/bin/hrl-vrobot build/bin/hrl-servo build/tests/can_vmtool
+      build/bin/hrl-learner build/bin/hrl-planner build/bin/hrl-ctl)
+tools=("$(command -v candump)" "$(command -v lcm-logger)" "$(readlink -f "$(command -v ip)")"
+       "$(readlink -f "$(command -v bash)")" "$(readlink -f "$(command -v chrt)")"
+       "$(readlink -f "$(command -v taskset)")" "$(readlink -f "$(command -v setsid)")")
 for b in "${bins[@]}"; do [ -x "$b" ] || { echo "build-initramfs: $b not built" >&2; exit 1; }; cp "$b" "$root/hrl/bin/"; done
 cp "${tools[0]}" "${tools[1]}" "$root/usr/bin/"
 cp "${tools[2]}" "$root/hrl/bin/ip-full"   # a name busybox --install leaves alone
+cp "${tools[3]}" "$root/hrl/bin/bash"      # run-robot.sh is bash, busybox's sh is not
+for t in chrt taskset setsid; do cp "$(readlink -f "$(command -v $t)")" "$root/hrl/bin/"; done # util-linux's
+mkdir -p "$root/hrl/scripts/lib"
+cp scripts/run-robot.sh "$root/hrl/scripts/"
+cp scripts/lib/stack-config.sh "$root/hrl/scripts/lib/"
+if [ -n "$ckpt" ]; then
+  mkdir -p "$root/hrl/ckpt"
+  cp "$ckpt"/learner.ckpt "$ckpt"/planner.ckpt "$root/hrl/ckpt/"
+fi
 # every library at the path ldd names, so the loader finds it as on the host
 for f in "${bins[@]}" "${tools[@]}"; do
   ldd "$f" | awk '/=> \// {print $3} /^\t\/.*ld-linux/ {print $1}'

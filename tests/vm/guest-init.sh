@@ -9,6 +9,7 @@ mount -t proc proc /proc
 mount -t sysfs sys /sys
 mount -t devtmpfs dev /dev
 mount -t tmpfs tmp /tmp
+ln -sf /proc/self/fd /dev/fd   # bash process substitution (run-robot.sh)
 say() { echo "vm: $*"; }
 arg() { sed -n "s/.*\\b$1=\\([^ ]*\\).*/\\1/p" /proc/cmdline; }
 hold=$(arg hrl_hold); hold=${hold:-2500}
@@ -63,6 +64,47 @@ can_vmtool check --lcm-log /out/session.lcm --candump /out/candump.log --hip -20
   --watchdog --min-states 500 >/out/check.out 2>&1
 echo "$?" >/out/check.rc
 sed 's/^/vm: /' /out/check.out
+
+# Part 2: one trial through the whole robot stack, as docs/operating.md 2.6 runs it: hrl-vrobot (the
+# robot lying on the ground) on vxcan0, scripts/run-robot.sh (lcm-logger, hrl-can on vxcan1, the
+# clocked hrl-servo, hrl-learner and hrl-planner resumed from /hrl/ckpt, waiting for the operator),
+# then `place` and `hrl-ctl start`; the run ends after its one trial. The CAN interface check is
+# skipped (a vxcan has no bitrate or error state); timeouts widened for TCG as above.
+if [ -r /hrl/ckpt/learner.ckpt ]; then
+  say "part 2: one trial through run-robot.sh"
+  candump -L any >/out/candump-trial.log 2>/dev/null &
+  cd2_pid=$!
+  hrl-vrobot -c config/vrobot.ini -i vxcan0 --set vrobot.can_timeout_us=$((25 * period)) \
+    --control /tmp/vctl -v 2>/out/vrobot-trial.err &
+  vr2_pid=$!
+  sleep 1
+  HRL_ROBOT_SKIP_CAN_CHECK=1 BIN=/hrl/bin bash scripts/run-robot.sh -i vxcan1 --resume /hrl/ckpt \
+    -o /out/robot --set run.max_trials=1 --set trial.state_timeout_s=3 $canset $servoset \
+    >/out/run-robot.out 2>/out/run-robot.err &
+  rr_pid=$!
+  up=0
+  for i in $(seq 40); do
+    if hrl-ctl --lcm 'udpm://239.255.76.67:7667?ttl=1' status 2>/dev/null | grep -qi '^can .*running'; then up=1; break; fi
+  done
+  say "part 2: hrl-can running: $up"
+  echo place >/tmp/vctl
+  sleep 2
+  hrl-ctl --lcm 'udpm://239.255.76.67:7667?ttl=1' start >/out/ctl-start.out 2>&1
+  # the trial's end (a line in trials.csv), at most 90 s; the run then ends by itself (its one
+  # counted trial), or the operator ends it (an aborted trial does not count)
+  for i in $(seq 90); do [ "$(wc -l </out/robot/trials.csv 2>/dev/null)" -ge 2 ] && break; sleep 1; done
+  for i in $(seq 10); do kill -0 $rr_pid 2>/dev/null || break; sleep 1; done
+  kill -0 $rr_pid 2>/dev/null && hrl-ctl --lcm 'udpm://239.255.76.67:7667?ttl=1' quit >/dev/null 2>&1
+  for i in $(seq 10); do kill -0 $rr_pid 2>/dev/null || break; sleep 1; done
+  kill -INT $rr_pid 2>/dev/null
+  wait $rr_pid
+  echo "$?" >/out/run-robot.rc
+  for f in can learner planner servo; do tail -n 3 /out/robot/$f.log 2>/dev/null | sed "s/^/vm: $f.log: /"; done
+  kill $vr2_pid $cd2_pid
+  wait
+  sed 's/^/vm: run-robot: /' /out/run-robot.err | tail -n 6
+  sed 's/^/vm: trials.csv: /' /out/robot/trials.csv 2>/dev/null
+fi
 (cd /out && tar cf /dev/vda .) && sync
 say "done"
 poweroff -f
