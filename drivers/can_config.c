@@ -61,6 +61,8 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
     snprintf(c->ifname, sizeof c->ifname, "%.127s", ifn);
     c->master_id = (int)hrl_cfg_int(cfg, "can", "master_id", c->master_id, 0, 0x7FF);
     c->period_us = (int)hrl_cfg_int(cfg, "can", "period_us", c->period_us, 100, 100000);
+    static const char *const rid[] = {"auto", "master", "motor", NULL}; /* HRL_CAN_REPLY_* order */
+    c->reply_id = hrl_cfg_choice(cfg, "can", "reply_id", rid, c->reply_id);
     c->tau_max = hrl_cfg_double(cfg, "can", "tau_max", c->tau_max, 0.0, 1000.0);
     c->damp_kd = hrl_cfg_double(cfg, "can", "damp_kd", c->damp_kd, 0.0, 100.0);
     c->kd_max = hrl_cfg_double(cfg, "can", "kd_max", c->kd_max, 0.0, 100.0);

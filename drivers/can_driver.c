@@ -144,6 +144,8 @@ static void begin_startup(hrl_can_t *d)
     d->fault_cause = HRL_CAN_FAULT_NONE;
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         d->m[j].answered = false;
+        /* auto: each probe learns again which id the motor answers on (it may have been swapped) */
+        d->m[j].reply_id = (int8_t)d->c.reply_id;
         d->m[j].error = 0;
         d->m[j].have_pos = false;
     }
@@ -233,16 +235,25 @@ static void publish_state(hrl_can_t *d, int64_t now_us)
     d->state_ready = true;
 }
 
-static void on_reply(hrl_can_t *d, const struct can_frame *f, int64_t now_us)
+/* A reply names its motor in byte 0, on the master id (bgkatz) or on the motor's own id (CubeMars AK
+ * V1.x): `on` says which id it came on. A motor takes replies on the convention configured or, for
+ * auto, on the one its first answer used (learnt at the probe, shown in CAN_STATUS reply_id). On the
+ * motor's own id byte 0 must name that same motor: anything else there (another master's command
+ * to it) is not a reply. */
+static void on_reply(hrl_can_t *d, const struct can_frame *f, int on, int64_t now_us)
 {
     int j = -1;
+    int id = (int)(f->can_id & CAN_SFF_MASK);
     for (int k = 0; k < HRL_CAN_MOTORS && f->can_dlc >= 1; k++)
-        if (f->data[0] == d->c.motor[k].id) j = k;
+        if (f->data[0] == d->c.motor[k].id && (on == HRL_CAN_REPLY_MASTER || id == d->c.motor[k].id))
+            j = k;
     hrl_mit_reply_t r;
-    if (j < 0 || hrl_mit_decode_reply(&d->c.motor[j].range, f->data, f->can_dlc, &r) < 0) {
+    if (j < 0 || (d->m[j].reply_id != HRL_CAN_REPLY_AUTO && d->m[j].reply_id != on) ||
+        hrl_mit_decode_reply(&d->c.motor[j].range, f->data, f->can_dlc, &r) < 0) {
         d->frames_bad++;
         return;
     }
+    d->m[j].reply_id = (int8_t)on;
     const hrl_can_motor_cfg_t *mc = &d->c.motor[j];
     hrl_can_motor_t *m = &d->m[j];
     double dt = (m->asked > 0 ? m->asked : 1) * d->c.period_us * 1e-6;
@@ -346,7 +357,10 @@ void hrl_can_on_frame(hrl_can_t *d, const struct can_frame *f, int64_t now_us)
         return;
     }
     int id = (int)(f->can_id & CAN_SFF_MASK);
-    if (id == d->c.master_id) on_reply(d, f, now_us);
+    bool motor_id = false;
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) motor_id = motor_id || id == d->c.motor[j].id;
+    if (id == d->c.master_id) on_reply(d, f, HRL_CAN_REPLY_MASTER, now_us);
+    else if (motor_id) on_reply(d, f, HRL_CAN_REPLY_MOTOR, now_us);
     else if (id == d->c.pitch.id) on_pitch(d, f);
     else d->frames_bad++;
     if (d->state == ST(WAIT_DEVICES)) {
@@ -541,6 +555,7 @@ void hrl_can_status(const hrl_can_t *d, hrl_can_status_t *s, int64_t now_us)
         s->motor_ok[j] = m->answered && !late && m->error == 0;
         s->motor_error[j] = (int8_t)m->error;
         s->motor_temp[j] = m->temp_c;
+        s->reply_id[j] = m->reply_id;
     }
     int64_t age = now_us - d->last_cmd_us;
     s->cmd_age_us = age > INT32_MAX ? INT32_MAX : (int32_t)age;

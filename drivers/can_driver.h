@@ -43,10 +43,15 @@ typedef struct {
 } hrl_can_pitch_cfg_t;
 
 enum { HRL_CAN_RATE_DIFF = 0, HRL_CAN_RATE_MOTOR = 1 };
+/* Which id the motors reply on ([can] reply_id): the master id (bgkatz firmware), the motor's own
+ * (CubeMars AK V1.x MIT mode), or either, learnt per motor from its first answer at the probe.
+ * Byte 0 names the motor in both. The values are CAN_STATUS's REPLY_* (auto = unknown). */
+enum { HRL_CAN_REPLY_AUTO = 0, HRL_CAN_REPLY_MASTER = 1, HRL_CAN_REPLY_MOTOR = 2 };
 
 typedef struct {
     char ifname[128];       /* SocketCAN interface, or unix:PATH (the virtual robot's socket) */
-    int master_id;          /* id the motors reply on (byte 0 names the motor) */
+    int master_id;          /* the master id (the bgkatz firmware replies on it) */
+    int reply_id;           /* HRL_CAN_REPLY_*: the id the replies come on */
     int period_us;          /* the driver's period */
     hrl_can_motor_cfg_t motor[HRL_CAN_MOTORS];
     hrl_can_pitch_cfg_t pitch;
@@ -74,6 +79,7 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
 
 typedef struct {
     bool answered;   /* since the last start-up began */
+    int8_t reply_id; /* HRL_CAN_REPLY_MASTER or _MOTOR: the id its replies come on; AUTO: not yet */
     bool fresh;      /* replied since the last published state */
     bool pending;    /* asked and not yet answered */
     int64_t pending_since;  /* us, time of the oldest unanswered request */

@@ -190,10 +190,14 @@ int main(int argc, char **argv)
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
 
     app_t *a = &A;
-    int ids[3] = {c.master_id, c.pitch.id};
+    /* the replies' ids ([can] reply_id): the master id, the motors' own, or both for auto */
+    int ids[2 + HRL_CAN_MOTORS], nids = 0;
+    if (c.reply_id != HRL_CAN_REPLY_MOTOR) ids[nids++] = c.master_id;
+    ids[nids++] = c.pitch.id;
+    for (int j = 0; j < HRL_CAN_MOTORS && c.reply_id != HRL_CAN_REPLY_MASTER; j++) ids[nids++] = c.motor[j].id;
     unsigned errmask = CAN_ERR_TX_TIMEOUT | CAN_ERR_CRTL | CAN_ERR_PROT | CAN_ERR_TRX | CAN_ERR_ACK |
                        CAN_ERR_BUSOFF | CAN_ERR_BUSERROR | CAN_ERR_RESTARTED;
-    if (hrl_can_tp_open_spec(&a->tp, c.ifname, ids, 2, errmask, err, sizeof err) < 0)
+    if (hrl_can_tp_open_spec(&a->tp, c.ifname, ids, nids, errmask, err, sizeof err) < 0)
         hrl_die(PROG, "%s", err);
     a->lcm = lcm_create(url);
     if (!a->lcm) hrl_die(PROG, "cannot open LCM at %s", url);
@@ -221,9 +225,19 @@ int main(int argc, char **argv)
         hrl_warn(PROG, "[can] session is 0: any publisher of session-0 commands drives the motors "
                        "(scripts/run-robot.sh sets a random one; docs/security.md)");
 
+    int8_t said_reply[HRL_CAN_MOTORS] = {0};
     while (hrl_running) {
         flush(a);
         now = hrl_now_us();
+        for (int j = 0; j < HRL_CAN_MOTORS; j++) /* which reply id each motor was found on */
+            if (a->d.m[j].reply_id != said_reply[j] && a->d.m[j].answered) {
+                said_reply[j] = a->d.m[j].reply_id;
+                fprintf(stderr, "%s: motor%d (id %d) replies on %s (reply_id %s)\n", PROG, j,
+                        c.motor[j].id,
+                        said_reply[j] == HRL_CAN_REPLY_MOTOR ? "its own id (CubeMars AK V1.x)"
+                                                             : "the master id (bgkatz firmware)",
+                        c.reply_id == HRL_CAN_REPLY_AUTO ? "auto: learnt at the probe" : "as configured");
+            }
         if (a->d.state != last_state || a->d.wd != last_wd) {
             if (verbose)
                 fprintf(stderr, "%s: %s, watchdog %s%s%s\n", PROG, hrl_can_state_name(a->d.state),

@@ -175,10 +175,12 @@ long hrl_synth_write(const char *path, const hrl_synth_opts_t *o, const hrl_robo
                 hrl_sim_status_t sm = {w->now_us, tick, trial, total_ticks + tick, trial - 1, 0,
                                        2.5 + head, 1.0};
                 PUT(w, sim_status_t, "SIM_STATUS", &sm);
-                hrl_can_status_t cs = {w->now_us, HRL_CAN_STATUS_T_STATE_RUNNING,
-                                       HRL_CAN_STATUS_T_WD_OK, (total_ticks + tick) * 2,
-                                       (total_ticks + tick) * 2, 0, 0, 0, {1, 1}, {0, 0},
-                                       {31.5, 32.0}, 250, 0};
+                /* named fields: the type grows (hrl-can's issue 18 added some); the rest are 0 */
+                hrl_can_status_t cs = {.utime = w->now_us, .state = HRL_CAN_STATUS_T_STATE_RUNNING,
+                                       .watchdog = HRL_CAN_STATUS_T_WD_OK,
+                                       .frames_tx = (total_ticks + tick) * 2,
+                                       .frames_rx = (total_ticks + tick) * 2, .motor_ok = {1, 1},
+                                       .motor_temp = {31.5, 32.0}, .cmd_age_us = 250};
                 PUT(w, can_status_t, "CAN_STATUS", &cs);
             }
 

@@ -15,6 +15,7 @@ void hrl_vcan_params_default(hrl_vcan_params_t *p)
     p->extended_reply = true;
     p->temp_c = 30.0;
     p->pitch_idle_us = 10000;
+    p->reply_id = HRL_CAN_REPLY_MASTER;
 }
 
 int hrl_vcan_params_read(hrl_vcan_params_t *p, hrl_cfg_t *cfg, char *err, size_t errlen)
@@ -25,6 +26,9 @@ int hrl_vcan_params_read(hrl_vcan_params_t *p, hrl_cfg_t *cfg, char *err, size_t
     p->extended_reply = hrl_cfg_bool(cfg, "vrobot", "extended_reply", p->extended_reply);
     p->temp_c = hrl_cfg_double(cfg, "vrobot", "temp_c", p->temp_c, -40.0, 200.0);
     p->pitch_idle_us = (int)hrl_cfg_int(cfg, "vrobot", "pitch_idle_us", p->pitch_idle_us, 100, 10000000);
+    static const char *const rid[] = {"master", "motor", NULL};
+    p->reply_id = hrl_cfg_choice(cfg, "vrobot", "reply_id", rid, 0) == 1 ? HRL_CAN_REPLY_MOTOR
+                                                                         : HRL_CAN_REPLY_MASTER;
     if (hrl_cfg_error(cfg)) {
         snprintf(err, errlen, "%s", hrl_cfg_error(cfg));
         return -1;
@@ -84,7 +88,8 @@ static void reply(hrl_vcan_t *v, int j)
     hrl_vcan_motor_state(v, j, &r.p, &r.v);
     uint8_t b[8];
     int len = hrl_mit_encode_reply(&mc->range, &r, b);
-    push(v, v->p.bus.master_id, b, m->short_reply ? 5 : len);
+    int id = v->p.reply_id == HRL_CAN_REPLY_MOTOR ? mc->id : v->p.bus.master_id;
+    push(v, id, b, m->short_reply ? 5 : len);
 }
 
 static void send_pitch(hrl_vcan_t *v, int64_t now_us)

@@ -30,6 +30,7 @@ typedef struct {
     bool extended_reply;   /* 8-byte replies with temperature and error code */
     double temp_c;         /* temperature the motors report */
     int pitch_idle_us;     /* the pitch sensor also sends this often when no step happens */
+    int reply_id;          /* HRL_CAN_REPLY_MASTER (bgkatz) or _MOTOR (CubeMars AK V1.x) */
 } hrl_vcan_params_t;
 
 /* Reads [vrobot] (and the bus sections through hrl_can_cfg_read). 0, or -1 with err. */

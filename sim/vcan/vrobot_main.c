@@ -65,7 +65,9 @@ static void usage(FILE *f)
             "config/experiments/hardware-model.ini for Section 4's.\n"
             "\n"
             "Config sections: [vrobot] (interface, start_deg (default: [robot] lying_deg, the\n"
-            "planner's start posture), can_timeout_us, extended_reply, temp_c, pitch_idle_us, place_s,\n"
+            "planner's start posture), can_timeout_us, extended_reply, reply_id (master: replies on [can]\n"
+            "master_id, as the bgkatz firmware; motor: on the motor's own id, as CubeMars AK V1.x),\n"
+            "temp_c, pitch_idle_us, place_s,\n"
             "place_delay_s, settle_s), the bus as hrl-can reads it ([can] master_id, [motor0],\n"
             "[motor1], [pitch]), and the sim's [robot], [sim], [sensors]; see config/vrobot.ini.\n"
             "SIGINT/SIGTERM: exit. Exit status: 0 after a signal, 1 on bad input or a bus failure.\n",

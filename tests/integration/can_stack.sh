@@ -15,6 +15,9 @@ bus="unix:$tmp/bus.sock"
 # the shank welded upright without ground: a robot on a stand, so the posture is the servo's to hold
 # the supine reading on the stand: the postures and figures below were set for its gravity torques
 rig=(--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=false --set robot.hip_sign=1)
+# the motors reply on their own ids (CubeMars AK V1.x) here, on the master id in fault_can.sh: hrl-can's
+# reply_id = auto must learn either
+rig+=(--set vrobot.reply_id=motor)
 
 build/bin/hrl-vrobot -c config/vrobot.ini -i "$bus" "${rig[@]}" --truth VROBOT_TRUTH -v 2>"$tmp/vrobot.err" &
 vr=$!; pids+=($vr)
@@ -36,5 +39,6 @@ sleep 0.2; kill $lg $vr; wait $lg $vr 2>/dev/null || true
 sed 's/^/hrl-can: /' "$tmp/can.err"; cat "$tmp/can.out"; cat "$tmp/vrobot.err"
 [ $crc -eq 0 ] || { echo "FAIL: hrl-can exited $crc after SIGTERM"; exit 1; }
 grep -q "safe, watchdog disabled" "$tmp/can.err" || { echo "FAIL: hrl-can never reached safe/disabled"; exit 1; }
+grep -q "motor1 (id 2) replies on its own id" "$tmp/can.err" || { echo "FAIL: hrl-can did not say which reply id it found"; exit 1; }
 build/tests/can_vmtool check --lcm-log "$tmp/session.lcm" --hip -20 --knee 10 --tol 5 \
   --truth-tol 0.05 --watchdog --min-states 2000

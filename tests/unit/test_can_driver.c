@@ -786,6 +786,7 @@ START_TEST(config_reads_and_checks)
     ck_assert(c.pitch.pitch.big_endian);
     ck_assert_int_eq(c.pitch.id, 0x21);
     ck_assert_double_eq_tol(c.motor[0].offset, M_PI / 2, 1e-12);
+    ck_assert_int_eq(c.reply_id, HRL_CAN_REPLY_AUTO); /* the default */
     static const char *const owned[] = {"can", "motor0", "motor1", "pitch", NULL};
     ck_assert_int_eq(hrl_cfg_finish(cfg, owned), 0);
     hrl_cfg_free(cfg);
@@ -800,6 +801,12 @@ START_TEST(config_reads_and_checks)
     hrl_cfg_set(cfg, "pitch.rate_start=3");
     ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), -1);
     ck_assert_ptr_nonnull(strstr(err, "dlc"));
+    hrl_cfg_free(cfg);
+
+    cfg = hrl_cfg_new();
+    hrl_cfg_set(cfg, "can.reply_id=motor");
+    ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), 0);
+    ck_assert_int_eq(c.reply_id, HRL_CAN_REPLY_MOTOR);
     hrl_cfg_free(cfg);
 
     cfg = hrl_cfg_new();
@@ -936,6 +943,85 @@ START_TEST(estop_from_anyone_in_every_state)
 }
 END_TEST
 
+/* ---- reply identifiers (issue 18): bgkatz replies on the master id, CubeMars AK V1.x on the motor's
+ * own; byte 0 names the motor either way -------------------------------------------------------------- */
+
+/* the oracle for every pairing: the driver runs (or, for a mismatched pair, never enters motor
+ * mode) and every state it publishes is the robot's within quantisation */
+static void run_reply_pair(int drv, int bot, bool works)
+{
+    R->c.reply_id = drv;
+    R->vp.bus = R->c;
+    R->vp.reply_id = bot;
+    rig_start(R);
+    for (int i = 0; i < 100 && R->d.state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
+    if (!works) {
+        ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_WAIT_DEVICES);
+        ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+        ck_assert_int_gt(status(R).frames_bad, 0);
+        return;
+    }
+    ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    for (int i = 0; i < 100; i++) {
+        ck_assert_int_eq(command(R, 0.5, -0.3), 1);
+        periods(R, 1);
+        ck_assert_double_eq_tol(R->st.theta[1], R->toy.pre_th[1], 25.0 / 65535 + 1e-9);
+        ck_assert_double_eq_tol(R->st.theta[2], R->toy.pre_th[2], 25.0 / 65535 / 2 + 1e-9);
+    }
+    ck_assert_int_ge(R->states, 100);
+    hrl_can_status_t s = status(R);
+    for (int j = 0; j < HRL_CAN_MOTORS; j++)
+        ck_assert_int_eq(s.reply_id[j], bot); /* which convention each motor was found to use */
+}
+
+START_TEST(reply_id_auto_learns_master)
+{
+    run_reply_pair(HRL_CAN_REPLY_AUTO, HRL_CAN_REPLY_MASTER, true);
+}
+END_TEST
+
+START_TEST(reply_id_auto_learns_motor)
+{
+    run_reply_pair(HRL_CAN_REPLY_AUTO, HRL_CAN_REPLY_MOTOR, true);
+}
+END_TEST
+
+START_TEST(reply_id_motor_takes_motor_replies)
+{
+    run_reply_pair(HRL_CAN_REPLY_MOTOR, HRL_CAN_REPLY_MOTOR, true);
+}
+END_TEST
+
+START_TEST(reply_id_mismatch_never_enters_motor_mode)
+{
+    run_reply_pair(HRL_CAN_REPLY_MASTER, HRL_CAN_REPLY_MOTOR, false);
+}
+END_TEST
+
+START_TEST(reply_id_mismatch_never_enters_motor_mode2)
+{
+    run_reply_pair(HRL_CAN_REPLY_MOTOR, HRL_CAN_REPLY_MASTER, false);
+}
+END_TEST
+
+START_TEST(reply_on_motor_id_must_name_that_motor)
+{
+    R->c.reply_id = HRL_CAN_REPLY_MOTOR;
+    R->vp.bus = R->c;
+    R->vp.reply_id = HRL_CAN_REPLY_MOTOR;
+    start_running(R);
+    run_commanded(R, 5, 1.0, 1.0);
+    int64_t bad = status(R).frames_bad;
+    /* on motor 1's id but byte 0 names motor 2 (or another master's command frame): not a reply */
+    uint8_t d[8] = {2, 0x80, 0, 0x80, 0x08, 0, 0x41, 0};
+    inject(R, (canid_t)R->c.motor[0].id, 8, d);
+    d[0] = 0x7F;
+    inject(R, (canid_t)R->c.motor[0].id, 8, d);
+    ck_assert_int_eq(status(R).frames_bad, bad + 2);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_driver");
@@ -956,6 +1042,9 @@ int main(void)
         T(random_frames_crash_nothing), T(shutdown_zero_then_exit), T(config_reads_and_checks),
         T(pitch_without_rate_signal_is_differentiated), T(session_other_commands_never_reach_a_motor),
         T(session_default_zero_obeys_only_zero), T(estop_from_anyone_in_every_state),
+        T(reply_id_auto_learns_master), T(reply_id_auto_learns_motor),
+        T(reply_id_motor_takes_motor_replies), T(reply_id_mismatch_never_enters_motor_mode),
+        T(reply_id_mismatch_never_enters_motor_mode2), T(reply_on_motor_id_must_name_that_motor),
 #undef T
     };
     for (size_t i = 0; i < sizeof tests / sizeof tests[0]; i++) {
