@@ -35,6 +35,7 @@ void hrl_can_cfg_default(hrl_can_cfg_t *c)
     c->wd_damp_periods = 50;
     c->wd_disable_periods = 1000;
     c->reply_timeout_periods = 20;
+    c->max_lost_replies = 3;
     c->probe_periods = 10;
     c->rate_source = HRL_CAN_RATE_DIFF;
     c->rate_cutoff_hz = 50.0;
@@ -74,6 +75,7 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
     c->reply_timeout_periods =
         (int)hrl_cfg_int(cfg, "can", "reply_timeout_periods", c->reply_timeout_periods, 1, 100000);
     c->probe_periods = (int)hrl_cfg_int(cfg, "can", "probe_periods", c->probe_periods, 1, 100000);
+    c->max_lost_replies = (int)hrl_cfg_int(cfg, "can", "max_lost_replies", c->max_lost_replies, 0, 100000);
     static const char *const rs[] = {"diff", "motor", NULL};
     c->rate_source = hrl_cfg_choice(cfg, "can", "rate_source", rs, c->rate_source);
     c->rate_cutoff_hz = hrl_cfg_double(cfg, "can", "rate_cutoff_hz", c->rate_cutoff_hz, 0.0, 1e5);

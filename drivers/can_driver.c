@@ -83,7 +83,8 @@ static void ask(hrl_can_t *d, int j)
         m->pending = true;
         m->pending_since = d->now;
     }
-    m->asked++;
+    m->req_us = d->now;
+    m->lost_counted = false;
 }
 
 static void send_special(hrl_can_t *d, int j, hrl_mit_special_t s)
@@ -109,7 +110,10 @@ static void send_cmd(hrl_can_t *d, int j, double tau_j, double kd_j)
     if (hrl_mit_decode_special(b, 8) != HRL_MIT_NONE) b[7] ^= 1;
     push(d, mc->id, b);
     ask(d, j);
+    memcpy(d->m[j].last_cmd, b, 8);
+    d->m[j].have_cmd = true;
 }
+
 
 static void send_all_zero(hrl_can_t *d)
 {
@@ -119,6 +123,21 @@ static void send_all_zero(hrl_can_t *d)
 static void send_all_damp(hrl_can_t *d)
 {
     for (int j = 0; j < HRL_CAN_MOTORS; j++) send_cmd(d, j, 0.0, d->c.damp_kd);
+}
+
+/* The current command again, to every motor (one bus cycle): a reply was lost. */
+static void resend_all(hrl_can_t *d)
+{
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        if (!d->m[j].have_cmd) {
+            send_all_zero(d);
+            return;
+        }
+    }
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        push(d, d->c.motor[j].id, d->m[j].last_cmd);
+        ask(d, j);
+    }
 }
 
 static void send_all_special(hrl_can_t *d, hrl_mit_special_t s)
@@ -132,7 +151,7 @@ static void clear_pending(hrl_can_t *d)
 {
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         d->m[j].pending = false;
-        d->m[j].asked = 0;
+        d->m[j].lost_run = 0;
     }
 }
 
@@ -161,6 +180,7 @@ static void enter_motor_mode(hrl_can_t *d)
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         d->m[j].have_pos = false;
         d->m[j].rate = 0.0;
+        d->m[j].have_cmd = false;
     }
     send_all_special(d, HRL_MIT_ENTER);
     d->state = ST(RUNNING);
@@ -256,7 +276,12 @@ static void on_reply(hrl_can_t *d, const struct can_frame *f, int on, int64_t no
     d->m[j].reply_id = (int8_t)on;
     const hrl_can_motor_cfg_t *mc = &d->c.motor[j];
     hrl_can_motor_t *m = &d->m[j];
-    double dt = (m->asked > 0 ? m->asked : 1) * d->c.period_us * 1e-6;
+    /* the true interval the difference covers: between the requests the two replies answer (the
+     * motor samples when a request comes), however many replies were lost between them; in
+     * lockstep it is a whole number of periods */
+    int64_t dt_us = m->ans_req_us > 0 ? m->req_us - m->ans_req_us : 0;
+    double dt = (dt_us > 0 ? (double)dt_us : (double)d->c.period_us) * 1e-6;
+    m->ans_req_us = m->req_us;
     double motor_p = hrl_mit_unwrap(&m->uw, &mc->range, r.p);
     double pos = mc->sign * (motor_p / mc->gear - mc->offset);
     double rate;
@@ -270,7 +295,7 @@ static void on_reply(hrl_can_t *d, const struct can_frame *f, int on, int64_t no
     m->torque = mc->sign * r.t * mc->gear;
     m->answered = true;
     m->pending = false;
-    m->asked = 0;
+    m->lost_run = 0;
     m->fresh = true;
     if (r.extended) {
         m->temp_c = r.temp_c;
@@ -477,10 +502,28 @@ static void tick(hrl_can_t *d, bool sent)
         return;
     }
 
+    /* A reply that has not come a full period after its request is lost (a bus glitch, a dropped
+     * frame): while running it is counted and the current command goes out again this period, so
+     * the motors stay driven and the servo's next state is one period late, no more; more than
+     * max_lost_replies in a row is the silent-motor fault (as is reply_timeout_periods of
+     * silence). It used to send nothing while a reply was pending, so the servo starved, the
+     * watchdog zeroed the torque and the differentiated rate assumed a too short interval. */
+    bool lost = false;
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        hrl_can_motor_t *m = &d->m[j];
+        if (!m->pending || m->lost_counted || d->now - m->req_us < d->c.period_us) continue;
+        m->lost_counted = true;
+        m->lost++;
+        m->lost_run++;
+        if (m->lost_run > d->c.max_lost_replies) fault(d, HRL_CAN_FAULT_SILENT);
+        else if (d->state == ST(RUNNING)) lost = true;
+    }
     /* faults first: they start the safe sequence whatever else holds */
     for (int j = 0; j < HRL_CAN_MOTORS; j++)
         if (d->m[j].pending && elapsed(d, d->m[j].pending_since, d->c.reply_timeout_periods))
             fault(d, HRL_CAN_FAULT_SILENT);
+    /* only a robot being driven is kept driven; the safe steps go out once each, as before */
+    lost = lost && d->state == ST(RUNNING) && d->wd == WD(OK);
     if (d->wd != WD(DISABLED) && elapsed(d, d->pitch_us, d->c.pitch.timeout_periods))
         fault(d, HRL_CAN_FAULT_PITCH);
 
@@ -507,17 +550,18 @@ static void tick(hrl_can_t *d, bool sent)
     /* one bus cycle a period: none more when a command or a fault already sent this period's, and
      * no poll while the last one is unanswered, so a slow robot is not flooded (its silence is the
      * reply timeout's to judge) */
-    if (sent || d->sent_this_period) return;
+    if ((sent || d->sent_this_period) && !lost) return;
     /* A new step is not a poll: its frames go out at once, also while a motor has not answered,
      * else the motors still listening keep the last torque until the reply timeout (found by
      * tests/integration/fault_can.sh: a silent motor stopped the states, the watchdog went to
      * zero and sent nothing for 20 periods, then went straight on to damping). */
-    bool due = d->step_due;
+    bool due = d->step_due || lost;
     for (int j = 0; j < HRL_CAN_MOTORS && !due; j++)
         if (d->m[j].pending && !elapsed(d, d->m[j].pending_since, d->c.reply_timeout_periods)) return;
     d->step_due = false;
     if (d->wd == WD(ZERO)) send_all_zero(d);
     else if (d->wd == WD(DAMP)) send_all_damp(d);
+    else if (d->wd == WD(OK) && lost) resend_all(d);
 }
 
 void hrl_can_tick(hrl_can_t *d, int64_t now_us)
@@ -552,10 +596,11 @@ void hrl_can_status(const hrl_can_t *d, hrl_can_status_t *s, int64_t now_us)
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         const hrl_can_motor_t *m = &d->m[j];
         bool late = m->pending && now_us - m->pending_since >= (int64_t)d->c.reply_timeout_periods * d->c.period_us;
-        s->motor_ok[j] = m->answered && !late && m->error == 0;
+        s->motor_ok[j] = m->answered && !late && m->lost_run <= d->c.max_lost_replies && m->error == 0;
         s->motor_error[j] = (int8_t)m->error;
         s->motor_temp[j] = m->temp_c;
         s->reply_id[j] = m->reply_id;
+        s->lost_replies[j] = m->lost;
     }
     int64_t age = now_us - d->last_cmd_us;
     s->cmd_age_us = age > INT32_MAX ? INT32_MAX : (int32_t)age;

@@ -63,6 +63,7 @@ typedef struct {
     int wd_damp_periods;    /* then this long at zero -> damping */
     int wd_disable_periods; /* then this long damping -> motors disabled */
     int reply_timeout_periods; /* a motor silent this long while asked -> fault */
+    int max_lost_replies;   /* replies of a motor lost in a row that are tolerated; one more: fault */
     int probe_periods;      /* start-up: probe unanswered devices this often */
     int rate_source;        /* HRL_CAN_RATE_* */
     double rate_cutoff_hz;  /* first-order low-pass on the joint rates; 0 = none */
@@ -83,7 +84,13 @@ typedef struct {
     bool fresh;      /* replied since the last published state */
     bool pending;    /* asked and not yet answered */
     int64_t pending_since;  /* us, time of the oldest unanswered request */
-    int asked;       /* requests since the last reply: the reply covers that many periods */
+    int64_t req_us;  /* time of the latest request */
+    int64_t ans_req_us; /* time of the request the previous reply answered (0: none yet) */
+    bool lost_counted; /* the latest request's reply has been counted lost */
+    int lost_run;    /* replies lost in a row */
+    int64_t lost;    /* replies lost, in all (CAN_STATUS lost_replies) */
+    uint8_t last_cmd[8]; /* the last command frame sent (re-sent when its reply was lost) */
+    bool have_cmd;
     hrl_mit_unwrap_t uw;
     bool have_pos;
     double pos, rate, torque; /* joint side: rad, rad/s, N m */

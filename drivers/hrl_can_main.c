@@ -32,7 +32,9 @@ static void usage(FILE *f)
             "and the latest pitch becomes one ROBOT_STATE (source CAN). No fresh command for\n"
             "[can] wd_zero_periods -> zero torque, wd_damp_periods later -> damping, wd_disable_periods\n"
             "later -> motors disabled; OPERATOR ESTOP starts that sequence at once (CLEAR lifts it).\n"
-            "A silent motor, a motor error code or over-temperature, or the pitch sensor's silence is\n"
+            "A lost reply (none a period after the request) re-sends the current command; more than\n"
+            "[can] max_lost_replies in a row, a silent motor, a motor error code or over-temperature,\n"
+            "or the pitch sensor's silence is\n"
             "a FAULT with the same sequence (CLEAR re-probes); bus-off sends nothing until the\n"
             "controller's restart, then disables the motors and waits in FAULT for CLEAR. Frames of\n"
             "unknown id or wrong length are counted.\n"
@@ -294,11 +296,12 @@ int main(int argc, char **argv)
     hrl_can_status_t s;
     hrl_can_status(&a->d, &s, hrl_now_us());
     printf("%s: frames tx %lld rx %lld bad %lld, error frames %lld, bus-off %d, rejected %lld "
-           "(of another session %lld), tx dropped %lld, send errors %lld%s%s\n",
+           "(of another session %lld), tx dropped %lld, send errors %lld, lost replies %lld/%lld%s%s\n",
            PROG, (long long)s.frames_tx, (long long)s.frames_rx, (long long)s.frames_bad,
            (long long)s.error_frames, (int)s.bus_off_count, (long long)s.rejected,
            (long long)a->d.rejected_session,
-           (long long)a->d.tx_dropped, (long long)a->send_errors, a->send_errors ? ", last: " : "",
+           (long long)a->d.tx_dropped, (long long)a->send_errors, (long long)s.lost_replies[0],
+           (long long)s.lost_replies[1], a->send_errors ? ", last: " : "",
            a->send_errors ? strerror(a->last_errno) : "");
     hrl_joint_command_t_unsubscribe(a->lcm, s_cmd);
     lcm_unsubscribe(a->lcm, s_op);

@@ -82,6 +82,10 @@ static void reply(hrl_vcan_t *v, int j)
 {
     hrl_vcan_motor_t *m = &v->m[j];
     if (m->silent) return;
+    if (m->drop > 0) {
+        m->drop--;
+        return;
+    }
     const hrl_can_motor_cfg_t *mc = &v->p.bus.motor[j];
     hrl_mit_reply_t r = {.id = mc->id, .extended = v->p.extended_reply, .temp_c = v->p.temp_c,
                          .error = m->error, .t = m->torque};
@@ -245,8 +249,9 @@ int hrl_vcan_control(hrl_vcan_t *v, const char *line, char *err, size_t errlen)
         if (!strcmp(key, "silent")) m->silent = on;
         else if (!strcmp(key, "short")) m->short_reply = on;
         else if (!strcmp(key, "error") && x >= 0 && x <= 255 && x == (int)x) m->error = (int)x;
+        else if (!strcmp(key, "drop") && x >= 0 && x <= 1e6 && x == (int)x) m->drop = (int)x;
         else {
-            snprintf(err, errlen, "motor %d: '%s %g': want silent 0|1, short 0|1 or error 0..255", j, key, x);
+            snprintf(err, errlen, "motor %d: '%s %g': want silent 0|1, short 0|1, error 0..255 or drop N", j, key, x);
             return -1;
         }
         return 0;
@@ -260,6 +265,6 @@ int hrl_vcan_control(hrl_vcan_t *v, const char *line, char *err, size_t errlen)
         return 0;
     }
     snprintf(err, errlen, "control '%s': want 'place', 'motor J silent|short 0|1', 'motor J error "
-             "CODE', 'pitch silent 0|1' or 'temp DEG_C'", line);
+             "CODE', 'motor J drop N', 'pitch silent 0|1' or 'temp DEG_C'", line);
     return -1;
 }

@@ -50,6 +50,7 @@ typedef struct {
     bool silent;         /* receives but never answers */
     int error;           /* HRL_MIT_ERR_* reported in 8-byte replies */
     bool short_reply;    /* answers with a 5-byte frame (wrong length) */
+    int drop;            /* the next this many replies are lost (a bus glitch) */
 } hrl_vcan_motor_t;
 
 typedef struct {
@@ -76,7 +77,8 @@ int hrl_vcan_take_frame(hrl_vcan_t *v, struct can_frame *f);
 void hrl_vcan_motor_state(const hrl_vcan_t *v, int j, double *p, double *vel);
 /* Runtime control (hrl-vrobot --control): one command line,
  *   place   (the operator's act: the robot back lying at rest, the motors as they were)
- *   motor J silent 0|1    motor J error CODE    motor J short 0|1    pitch silent 0|1    temp DEG_C
+ *   motor J silent 0|1    motor J error CODE    motor J short 0|1    motor J drop N (the next N
+ *   replies lost)    pitch silent 0|1    temp DEG_C
  * (J = 0 hip, 1 knee; CODE = HRL_MIT_ERR_*). 0 when applied, -1 with a one-line reason in err. */
 int hrl_vcan_control(hrl_vcan_t *v, const char *line, char *err, size_t errlen);
 

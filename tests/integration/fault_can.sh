@@ -28,7 +28,7 @@ rig=(--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=
 # a shared 2-core machine stalls a process for 100 ms and more at times (a soak beside it): silence
 # means 250 ms here (20 and 50 periods by default); the disable step is 300 periods (1000 by default)
 # to keep the test short
-canset=(--set can.reply_timeout_periods=250 --set pitch.timeout_periods=250 --set can.wd_disable_periods=300)
+canset=(--set can.reply_timeout_periods=250 --set can.max_lost_replies=250 --set pitch.timeout_periods=250 --set can.wd_disable_periods=300)
 
 cat >"$tmp/scenario" <<EOF
 # ---- start-up: the driver probes, enters motor mode, the servo drives the posture

@@ -519,8 +519,11 @@ START_TEST(silent_motor_is_a_fault)
         periods(R, 1);
     }
     ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
-    ck_assert_int_ge(i, R->c.reply_timeout_periods - 1);
-    ck_assert_int_le(i, R->c.reply_timeout_periods + 1);
+    /* more than max_lost_replies lost in a row, or reply_timeout_periods of silence: the earlier */
+    int limit = R->c.max_lost_replies + 1 < R->c.reply_timeout_periods ? R->c.max_lost_replies + 1
+                                                                         : R->c.reply_timeout_periods;
+    ck_assert_int_ge(i, limit - 1);
+    ck_assert_int_le(i, limit + 1);
     ck_assert_int_eq(status(R).motor_ok[0], 0);
     ck_assert_int_eq(status(R).motor_ok[1], 1);
     ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_SILENT);
@@ -545,6 +548,7 @@ END_TEST
  * that stopped answering (it used to send nothing until the reply timeout, then damp). */
 START_TEST(watchdog_zero_reaches_the_listening_motor_while_one_is_silent)
 {
+    R->c.max_lost_replies = R->c.reply_timeout_periods; /* the silence outlasts the zero step */
     start_running(R);
     run_commanded(R, 10, 3.0, 3.0);
     ck_assert(fabs(R->v.m[1].cmd.t) > 1.0);
@@ -713,7 +717,7 @@ START_TEST(bad_frames_counted)
         periods(R, 1);
     }
     /* the servo's commands are taken until the motor's silence is a fault, none after */
-    ck_assert_int_ge(accepted, R->c.reply_timeout_periods - 1);
+    ck_assert_int_ge(accepted, R->c.max_lost_replies);
     ck_assert_int_lt(accepted, 2 * R->c.reply_timeout_periods);
     ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
     ck_assert_int_eq(command(R, 1.0, 1.0), 0);
@@ -1022,6 +1026,102 @@ START_TEST(reply_on_motor_id_must_name_that_motor)
 }
 END_TEST
 
+/* ---- lost replies (issue 18): one missing reply must not stop the robot ----------------------------- */
+
+/* A clocked servo: it commands once per new ROBOT_STATE, as hrl-servo does. Runs n periods; the
+ * oracle, every period: the watchdog stays ok, every torque frame the driver sends carries the
+ * servo's torque (no zero-torque frame), and every published rate is finite and the toy's
+ * velocity (constant: no torque on a frozen-free toy with tau = 0 would still move it; here the
+ * commanded torque is tiny against the inertia). Returns the commands the servo got to send. */
+static int clocked_servo(rig_t *r, int n, double tau, double vel_tol)
+{
+    int sent = 0, seen = r->states - 1; /* the last state is still to be answered */
+    for (int i = 0; i < n; i++) {
+        if (r->states != seen) {
+            seen = r->states;
+            ck_assert_int_eq(command(r, tau, tau), 1);
+            sent++;
+        }
+        r->nlog = 0;
+        int before = r->states;
+        periods(r, 1);
+        ck_assert_int_eq(status(r).watchdog, HRL_CAN_STATUS_T_WD_OK);
+        ck_assert_int_eq(status(r).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+        for (int k = 0; k < r->nlog; k++) {
+            int j = (int)r->log[k].can_id == r->c.motor[0].id ? 0 : 1;
+            hrl_mit_cmd_t c;
+            ck_assert_int_eq(hrl_mit_decode_cmd(&r->c.motor[j].range, r->log[k].data, 8, &c), 0);
+            double joint = r->c.motor[j].sign * c.t * r->c.motor[j].gear;
+            ck_assert_double_eq_tol(joint, tau, 2 * r->c.motor[j].gear * LSB_T(r->c.motor[j].range));
+        }
+        if (r->states != before)
+            for (int j = 1; j < 3; j++) {
+                ck_assert(isfinite(r->st.theta_dot[j]));
+                ck_assert_double_eq_tol(r->st.theta_dot[j], r->toy.pre_thd[j], vel_tol);
+            }
+    }
+    return sent;
+}
+
+static void start_moving(rig_t *r)
+{
+    r->c.rate_cutoff_hz = 0; /* raw differences: the rate over the wrong interval shows at once */
+    r->vp.bus = r->c;
+    start_running(r);
+    r->toy.inertia = 1e6; /* the joints coast at constant velocity */
+    r->toy.thd[1] = 2.0;
+    r->toy.thd[2] = -1.5;
+    for (int i = 0; i < 5; i++) { /* the first differences */
+        ck_assert_int_eq(command(r, 0.5, 0.5), 1);
+        periods(r, 1);
+    }
+}
+
+/* 16-bit encoder over 25 rad, differentiated over 1 ms: one LSB is 0.38 rad/s (0.19 at the geared
+ * knee); two LSB of tolerance */
+#define VEL_TOL (2 * 25.0 / 65535 / 0.001 + 1e-6)
+
+START_TEST(lost_reply_keeps_the_robot_driven)
+{
+    R->c.max_lost_replies = 3;
+    start_moving(R);
+    for (int lost = 1; lost <= R->c.max_lost_replies; lost++)
+        for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+            char line[64], err[128];
+            snprintf(line, sizeof line, "motor %d drop %d", j, lost);
+            ck_assert_int_eq(hrl_vcan_control(&R->v, line, err, sizeof err), 0);
+            int sent = clocked_servo(R, 50, 0.5, VEL_TOL);
+            /* the servo lost a period for each reply lost, no more */
+            ck_assert_int_ge(sent, 50 - lost - 2);
+        }
+    hrl_can_status_t s = status(R);
+    int want = R->c.max_lost_replies * (R->c.max_lost_replies + 1) / 2;
+    ck_assert_int_eq(s.lost_replies[0], want);
+    ck_assert_int_eq(s.lost_replies[1], want);
+}
+END_TEST
+
+START_TEST(lost_replies_past_the_limit_are_a_fault)
+{
+    R->c.max_lost_replies = 2;
+    start_moving(R);
+    char err[128];
+    ck_assert_int_eq(hrl_vcan_control(&R->v, "motor 1 drop 3", err, sizeof err), 0);
+    int i = 0, seen = R->states - 1;
+    for (; i < 50 && status(R).state == HRL_CAN_STATUS_T_STATE_RUNNING; i++) {
+        if (R->states != seen) {
+            seen = R->states;
+            command(R, 0.5, 0.5);
+        }
+        periods(R, 1);
+    }
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_SILENT);
+    ck_assert_int_le(i, R->c.max_lost_replies + 2);
+    ck_assert_int_eq(status(R).lost_replies[1], R->c.max_lost_replies + 1);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_driver");
@@ -1045,6 +1145,7 @@ int main(void)
         T(reply_id_auto_learns_master), T(reply_id_auto_learns_motor),
         T(reply_id_motor_takes_motor_replies), T(reply_id_mismatch_never_enters_motor_mode),
         T(reply_id_mismatch_never_enters_motor_mode2), T(reply_on_motor_id_must_name_that_motor),
+        T(lost_reply_keeps_the_robot_driven), T(lost_replies_past_the_limit_are_a_fault),
 #undef T
     };
     for (size_t i = 0; i < sizeof tests / sizeof tests[0]; i++) {
