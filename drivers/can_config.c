@@ -1,6 +1,7 @@
 /* hrl-can's configuration: [can] (bus, watchdog, limits), [motor0] and [motor1] (id, MIT ranges,
  * gear, sign, offset) and [pitch] (the sensor's frame as DBC-style signals). */
 #include <limits.h>
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -18,6 +19,8 @@ void hrl_can_cfg_default(hrl_can_cfg_t *c)
         c->motor[j].gear = 1.0;
         c->motor[j].sign = 1.0;
         c->motor[j].offset = 0.0;
+        c->motor[j].start_min = -INFINITY;
+        c->motor[j].start_max = INFINITY;
     }
     c->pitch.id = 0x10;
     c->pitch.dlc = 4;
@@ -36,6 +39,8 @@ void hrl_can_cfg_default(hrl_can_cfg_t *c)
     c->wd_disable_periods = 1000;
     c->reply_timeout_periods = 20;
     c->max_lost_replies = 3;
+    c->reset_jump_rad = 0.1;
+    c->reset_torque_nm = 2.0;
     c->probe_periods = 10;
     c->rate_source = HRL_CAN_RATE_DIFF;
     c->rate_cutoff_hz = 50.0;
@@ -76,6 +81,8 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
         (int)hrl_cfg_int(cfg, "can", "reply_timeout_periods", c->reply_timeout_periods, 1, 100000);
     c->probe_periods = (int)hrl_cfg_int(cfg, "can", "probe_periods", c->probe_periods, 1, 100000);
     c->max_lost_replies = (int)hrl_cfg_int(cfg, "can", "max_lost_replies", c->max_lost_replies, 0, 100000);
+    c->reset_jump_rad = hrl_cfg_double(cfg, "can", "reset_jump_rad", c->reset_jump_rad, 1e-3, 1e3);
+    c->reset_torque_nm = hrl_cfg_double(cfg, "can", "reset_torque_nm", c->reset_torque_nm, 0.01, 1e3);
     static const char *const rs[] = {"diff", "motor", NULL};
     c->rate_source = hrl_cfg_choice(cfg, "can", "rate_source", rs, c->rate_source);
     c->rate_cutoff_hz = hrl_cfg_double(cfg, "can", "rate_cutoff_hz", c->rate_cutoff_hz, 0.0, 1e5);
@@ -101,6 +108,11 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
         static const char *const signs[] = {"1", "-1", "+1", NULL};
         m->sign = hrl_cfg_choice(cfg, sec, "sign", signs, 0) == 1 ? -1.0 : 1.0;
         m->offset = hrl_cfg_deg(cfg, sec, "offset_deg", m->offset, -36000.0, 36000.0);
+        /* where the joint may read at start-up (a lying robot); absent: anywhere */
+        m->start_min = hrl_cfg_deg(cfg, sec, "start_min_deg", -1e300, -1e300, 36000.0);
+        m->start_max = hrl_cfg_deg(cfg, sec, "start_max_deg", 1e300, -36000.0, 1e300);
+        if (m->start_min < -1e200) m->start_min = -INFINITY;
+        if (m->start_max > 1e200) m->start_max = INFINITY;
     }
 
     hrl_can_pitch_cfg_t *p = &c->pitch;
@@ -124,6 +136,9 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
         snprintf(why, sizeof why, "pitch.pitch_*: signal does not fit in dlc %d bytes", p->dlc);
     else if (p->rate.length > 0 && hrl_can_signal_check(&p->rate, p->dlc) < 0)
         snprintf(why, sizeof why, "pitch.rate_*: signal does not fit in dlc %d bytes", p->dlc);
+    for (int j = 0; j < HRL_CAN_MOTORS && !why[0]; j++)
+        if (!(c->motor[j].start_min < c->motor[j].start_max))
+            snprintf(why, sizeof why, "motor%d.start_min_deg must be below start_max_deg", j);
     for (int j = 0; j < HRL_CAN_MOTORS && !why[0]; j++) {
         int id = c->motor[j].id;
         if (id == c->master_id || id == p->id)

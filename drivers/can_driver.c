@@ -5,9 +5,15 @@
 
 #include <linux/can/error.h>
 #include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
 #include <string.h>
 
 #define ST(x) HRL_CAN_STATUS_T_STATE_##x
+_Static_assert(HRL_CAN_FAULT_START_POSE == HRL_CAN_STATUS_T_FAULT_START_POSE &&
+                   HRL_CAN_FAULT_SILENT == HRL_CAN_STATUS_T_FAULT_SILENT &&
+                   HRL_CAN_REPLY_MOTOR == HRL_CAN_STATUS_T_REPLY_MOTOR,
+               "the driver's codes are CAN_STATUS's");
 #define WD(x) HRL_CAN_STATUS_T_WD_##x
 
 const char *hrl_can_state_name(int s)
@@ -26,7 +32,8 @@ const char *hrl_can_wd_name(int w)
 const char *hrl_can_fault_name(int c)
 {
     static const char *const n[] = {"none", "a motor went silent", "a motor error code",
-                                    "motor over-temperature", "the pitch sensor went silent", "bus-off"};
+                                    "motor over-temperature", "the pitch sensor went silent", "bus-off",
+                                    "a motor reset (brown-out)", "the pose at start-up is implausible"};
     return c >= 0 && c < (int)(sizeof n / sizeof n[0]) ? n[c] : "?";
 }
 
@@ -93,6 +100,15 @@ static void send_special(hrl_can_t *d, int j, hrl_mit_special_t s)
     hrl_mit_encode_special(s, b);
     push(d, d->c.motor[j].id, b);
     ask(d, j);
+    hrl_can_motor_t *m = &d->m[j];
+    if (s == HRL_MIT_ENTER) { /* the firmware starts from a zero command */
+        memset(&m->cur, 0, sizeof m->cur);
+        m->prev = m->cur;
+        m->driven = true;
+        m->torque_off_run = 0;
+    } else if (s == HRL_MIT_EXIT) {
+        m->driven = false;
+    }
 }
 
 /* Joint-side command for motor j: torque tau_j (N m) and damping kd_j (N m s/rad) about zero
@@ -112,6 +128,9 @@ static void send_cmd(hrl_can_t *d, int j, double tau_j, double kd_j)
     ask(d, j);
     memcpy(d->m[j].last_cmd, b, 8);
     d->m[j].have_cmd = true;
+    hrl_mit_decode_cmd(&mc->range, b, 8, &c); /* as the motor reads it */
+    d->m[j].prev = d->m[j].cur;
+    d->m[j].cur = c;
 }
 
 
@@ -137,6 +156,7 @@ static void resend_all(hrl_can_t *d)
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         push(d, d->c.motor[j].id, d->m[j].last_cmd);
         ask(d, j);
+        d->m[j].prev = d->m[j].cur;
     }
 }
 
@@ -167,6 +187,8 @@ static void begin_startup(hrl_can_t *d)
         d->m[j].reply_id = (int8_t)d->c.reply_id;
         d->m[j].error = 0;
         d->m[j].have_pos = false;
+        d->m[j].have_raw = false;
+        d->m[j].driven = false;
     }
     clear_pending(d);
     /* the first probe goes out now; FD is harmless in any motor state and every motor answers it */
@@ -179,6 +201,7 @@ static void enter_motor_mode(hrl_can_t *d)
     /* the robot may have moved while the motors were off: rates start again from these replies */
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         d->m[j].have_pos = false;
+        d->m[j].have_raw = false;
         d->m[j].rate = 0.0;
         d->m[j].have_cmd = false;
     }
@@ -203,12 +226,39 @@ static void go_safe(hrl_can_t *d, int8_t state)
     }
 }
 
-static void fault(hrl_can_t *d, int cause)
+/* The cause and its one-line account (which motor, which value): kept for hrl-can's log and
+ * CAN_STATUS fault_cause; each new fault counts in fault_seq. */
+static void note_fault(hrl_can_t *d, int cause, const char *fmt, va_list ap)
+{
+    d->fault_cause = (int8_t)cause;
+    int n = snprintf(d->fault_text, sizeof d->fault_text, "%s: ", hrl_can_fault_name(cause));
+    if (n > 0 && n < (int)sizeof d->fault_text)
+        vsnprintf(d->fault_text + n, sizeof d->fault_text - (size_t)n, fmt, ap);
+    d->fault_seq++;
+}
+
+static void fault_why(hrl_can_t *d, int cause, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static void fault_why(hrl_can_t *d, int cause, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    note_fault(d, cause, fmt, ap);
+    va_end(ap);
+}
+
+static void fault(hrl_can_t *d, int cause, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void fault(hrl_can_t *d, int cause, const char *fmt, ...)
 {
     if (d->state == ST(FAULT) || d->state == ST(WAIT_DEVICES) || d->state == ST(BUS_OFF)) return;
-    d->fault_cause = (int8_t)cause;
+    va_list ap;
+    va_start(ap, fmt);
+    note_fault(d, cause, fmt, ap);
+    va_end(ap);
     go_safe(d, ST(FAULT));
 }
+
+static const char *const JOINT[HRL_CAN_MOTORS] = {"hip", "knee"};
 
 void hrl_can_init(hrl_can_t *d, const hrl_can_cfg_t *c, int64_t now_us)
 {
@@ -283,6 +333,31 @@ static void on_reply(hrl_can_t *d, const struct can_frame *f, int on, int64_t no
     double dt = (dt_us > 0 ? (double)dt_us : (double)d->c.period_us) * 1e-6;
     m->ans_req_us = m->req_us;
     double motor_p = hrl_mit_unwrap(&m->uw, &mc->range, r.p);
+    /* A brown-out: the motor boots again in idle mode with its turn count lost. Its position steps
+     * further than its velocity allows over the interval (checked only over a few periods: a
+     * robot moved while nothing was asked is not a reset), or, in motor mode, the torque it
+     * reports is not the one commanded (kp = 0: t - kd v), several replies in a row. */
+    bool active = d->state != ST(WAIT_DEVICES) && d->wd != WD(DISABLED);
+    if (active && m->have_raw && dt_us > 0 && dt_us <= (int64_t)(d->c.max_lost_replies + 2) * d->c.period_us) {
+        double vmax = fmax(fabs(m->raw_v), fabs(r.v));
+        if (fabs(motor_p - m->raw_p) > vmax * dt + d->c.reset_jump_rad)
+            fault(d, HRL_CAN_FAULT_MOTOR_RESET,
+                  "motor%d (%s, id %d) position stepped %.3f rad in %.1f ms at %.2f rad/s (motor side)",
+                  j, JOINT[j], mc->id, motor_p - m->raw_p, dt * 1e3, vmax);
+    }
+    if (active && m->driven) {
+        double want = m->prev.t - m->prev.kd * r.v;
+        want = want < mc->range.t_min ? mc->range.t_min : want > mc->range.t_max ? mc->range.t_max : want;
+        if (fabs(r.t - want) * mc->gear > d->c.reset_torque_nm) m->torque_off_run++;
+        else m->torque_off_run = 0;
+        if (m->torque_off_run >= 3)
+            fault(d, HRL_CAN_FAULT_MOTOR_RESET,
+                  "motor%d (%s, id %d) reports %.2f N m, commanded %.2f N m (motor side), %d replies in a row",
+                  j, JOINT[j], mc->id, r.t, want, m->torque_off_run);
+    }
+    m->raw_p = motor_p;
+    m->raw_v = r.v;
+    m->have_raw = true;
     double pos = mc->sign * (motor_p / mc->gear - mc->offset);
     double rate;
     if (d->c.rate_source == HRL_CAN_RATE_MOTOR || !m->have_pos)
@@ -300,8 +375,12 @@ static void on_reply(hrl_can_t *d, const struct can_frame *f, int on, int64_t no
     if (r.extended) {
         m->temp_c = r.temp_c;
         m->error = r.error;
-        if (r.error != HRL_MIT_ERR_NONE) fault(d, HRL_CAN_FAULT_MOTOR_ERROR);
-        else if (r.temp_c > d->c.temp_max_c) fault(d, HRL_CAN_FAULT_OVER_TEMP);
+        if (r.error != HRL_MIT_ERR_NONE)
+            fault(d, HRL_CAN_FAULT_MOTOR_ERROR, "motor%d (%s, id %d) error code %d (%s)", j, JOINT[j],
+                  mc->id, r.error, hrl_mit_error_name(r.error));
+        else if (r.temp_c > d->c.temp_max_c)
+            fault(d, HRL_CAN_FAULT_OVER_TEMP, "motor%d (%s, id %d) at %.0f deg C (temp_max_c %.0f)", j,
+                  JOINT[j], mc->id, r.temp_c, d->c.temp_max_c);
     }
     if (d->state == ST(WAIT_DEVICES)) return;
     bool all = d->pitch_seen;
@@ -336,10 +415,13 @@ static void on_error_frame(hrl_can_t *d, const struct can_frame *f)
 {
     d->error_frames++;
     if (f->can_id & CAN_ERR_BUSOFF) {
-        if (d->state != ST(BUS_OFF)) d->bus_off_count++;
+        bool first = d->state != ST(BUS_OFF);
+        if (first) d->bus_off_count++;
         d->state = ST(BUS_OFF);
         d->wd = WD(DISABLED);
-        d->fault_cause = HRL_CAN_FAULT_BUS_OFF;
+        if (first)
+            fault_why(d, HRL_CAN_FAULT_BUS_OFF, "the controller went bus-off (%lld error frames so far)",
+                      (long long)d->error_frames);
         clear_pending(d);
         d->tx_n = 0; /* nothing reaches the bus now; the motors' own timeouts zero them */
     } else if ((f->can_id & CAN_ERR_RESTARTED) && d->state == ST(BUS_OFF)) {
@@ -360,11 +442,30 @@ static void on_error_frame(hrl_can_t *d, const struct can_frame *f)
 
 /* What the probes' answers say about the motors before motor mode is entered (the fault checks of
  * on_reply do not act during start-up). */
-static int startup_fault(const hrl_can_t *d)
+static int startup_fault(hrl_can_t *d)
 {
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
-        if (d->m[j].error != HRL_MIT_ERR_NONE) return HRL_CAN_FAULT_MOTOR_ERROR;
-        if (d->m[j].temp_c > d->c.temp_max_c) return HRL_CAN_FAULT_OVER_TEMP;
+        const hrl_can_motor_t *m = &d->m[j];
+        const hrl_can_motor_cfg_t *mc = &d->c.motor[j];
+        if (m->error != HRL_MIT_ERR_NONE) {
+            fault_why(d, HRL_CAN_FAULT_MOTOR_ERROR, "at start-up motor%d (%s, id %d) reports error code %d (%s)",
+                      j, JOINT[j], mc->id, m->error, hrl_mit_error_name(m->error));
+            return HRL_CAN_FAULT_MOTOR_ERROR;
+        }
+        if (m->temp_c > d->c.temp_max_c) {
+            fault_why(d, HRL_CAN_FAULT_OVER_TEMP, "at start-up motor%d (%s, id %d) at %.0f deg C", j, JOINT[j],
+                      mc->id, m->temp_c);
+            return HRL_CAN_FAULT_OVER_TEMP;
+        }
+        /* the pose read must be one a lying robot can have: a motor that lost its turn count, or a
+         * robot not put down, reads elsewhere */
+        if (!(m->pos >= mc->start_min && m->pos <= mc->start_max)) {
+            fault_why(d, HRL_CAN_FAULT_START_POSE,
+                      "motor%d (%s, id %d) reads %.1f deg, outside start_min_deg %.1f .. start_max_deg %.1f",
+                      j, JOINT[j], mc->id, m->pos * 180 / M_PI, mc->start_min * 180 / M_PI,
+                      mc->start_max * 180 / M_PI);
+            return HRL_CAN_FAULT_START_POSE;
+        }
     }
     return HRL_CAN_FAULT_NONE;
 }
@@ -399,7 +500,6 @@ void hrl_can_on_frame(hrl_can_t *d, const struct can_frame *f, int64_t now_us)
             /* a CLEAR while a motor still reports its fault: no motor mode, the fault again */
             d->state = ST(FAULT);
             d->wd = WD(DISABLED);
-            d->fault_cause = (int8_t)cause;
         } else if (all) {
             enter_motor_mode(d);
         }
@@ -515,17 +615,22 @@ static void tick(hrl_can_t *d, bool sent)
         m->lost_counted = true;
         m->lost++;
         m->lost_run++;
-        if (m->lost_run > d->c.max_lost_replies) fault(d, HRL_CAN_FAULT_SILENT);
+        if (m->lost_run > d->c.max_lost_replies)
+            fault(d, HRL_CAN_FAULT_SILENT, "motor%d (%s, id %d): %d replies lost in a row (max_lost_replies %d)",
+                  j, JOINT[j], d->c.motor[j].id, m->lost_run, d->c.max_lost_replies);
         else if (d->state == ST(RUNNING)) lost = true;
     }
     /* faults first: they start the safe sequence whatever else holds */
     for (int j = 0; j < HRL_CAN_MOTORS; j++)
         if (d->m[j].pending && elapsed(d, d->m[j].pending_since, d->c.reply_timeout_periods))
-            fault(d, HRL_CAN_FAULT_SILENT);
+            fault(d, HRL_CAN_FAULT_SILENT, "motor%d (%s, id %d) silent for %.0f ms (reply_timeout_periods %d)",
+                  j, JOINT[j], d->c.motor[j].id, (double)(d->now - d->m[j].pending_since) * 1e-3,
+                  d->c.reply_timeout_periods);
     /* only a robot being driven is kept driven; the safe steps go out once each, as before */
     lost = lost && d->state == ST(RUNNING) && d->wd == WD(OK);
     if (d->wd != WD(DISABLED) && elapsed(d, d->pitch_us, d->c.pitch.timeout_periods))
-        fault(d, HRL_CAN_FAULT_PITCH);
+        fault(d, HRL_CAN_FAULT_PITCH, "no frame of id 0x%x for %.0f ms (pitch.timeout_periods %d)",
+              d->c.pitch.id, (double)(d->now - d->pitch_us) * 1e-3, d->c.pitch.timeout_periods);
 
     int64_t zero = d->c.wd_zero_periods, damp = d->c.wd_damp_periods, off = d->c.wd_disable_periods;
     if (d->state == ST(RUNNING) && d->wd == WD(OK) && elapsed(d, d->last_cmd_us, zero)) {
@@ -605,4 +710,5 @@ void hrl_can_status(const hrl_can_t *d, hrl_can_status_t *s, int64_t now_us)
     int64_t age = now_us - d->last_cmd_us;
     s->cmd_age_us = age > INT32_MAX ? INT32_MAX : (int32_t)age;
     s->rejected = d->rejected;
+    s->fault_cause = d->fault_cause;
 }

@@ -31,6 +31,7 @@ typedef struct {
     double gear;           /* motor radians per joint radian */
     double sign;           /* +1 or -1 */
     double offset;         /* rad: joint = sign * (motor / gear - offset) */
+    double start_min, start_max; /* rad, joint side: where the joint may read at start-up */
 } hrl_can_motor_cfg_t;
 
 typedef struct {
@@ -64,6 +65,8 @@ typedef struct {
     int wd_disable_periods; /* then this long damping -> motors disabled */
     int reply_timeout_periods; /* a motor silent this long while asked -> fault */
     int max_lost_replies;   /* replies of a motor lost in a row that are tolerated; one more: fault */
+    double reset_jump_rad;  /* motor rad: a position step beyond what the velocity allows -> reset */
+    double reset_torque_nm; /* N m at the joint: reported torque this far from the commanded -> reset */
     int probe_periods;      /* start-up: probe unanswered devices this often */
     int rate_source;        /* HRL_CAN_RATE_* */
     double rate_cutoff_hz;  /* first-order low-pass on the joint rates; 0 = none */
@@ -91,6 +94,14 @@ typedef struct {
     int64_t lost;    /* replies lost, in all (CAN_STATUS lost_replies) */
     uint8_t last_cmd[8]; /* the last command frame sent (re-sent when its reply was lost) */
     bool have_cmd;
+    /* brown-out detection: the motor's own position and velocity at its last reply, and the
+     * commands in force (kp is never used, so torque = t - kd v): `prev` acted when the motor
+     * packed the reply to `cur` */
+    bool driven;     /* in motor mode (FC sent, no FD since) */
+    bool have_raw;
+    double raw_p, raw_v;
+    hrl_mit_cmd_t cur, prev;
+    int torque_off_run; /* replies in a row whose torque was not the commanded */
     hrl_mit_unwrap_t uw;
     bool have_pos;
     double pos, rate, torque; /* joint side: rad, rad/s, N m */
@@ -110,7 +121,9 @@ typedef struct {
     bool shutting_down;
     bool sent_this_period;
     bool step_due;        /* a new watchdog step (zero, damp) whose frames have not gone out yet */
-    int8_t fault_cause;   /* HRL_CAN_FAULT_* */
+    int8_t fault_cause;   /* HRL_CAN_FAULT_* (CAN_STATUS FAULT_*) of the latest fault */
+    char fault_text[200]; /* its account: the cause, which motor, which value */
+    int64_t fault_seq;    /* faults noted so far (hrl-can logs each new one) */
 
     hrl_can_motor_t m[HRL_CAN_MOTORS];
     bool pitch_seen;
@@ -138,7 +151,8 @@ typedef struct {
 } hrl_can_t;
 
 enum { HRL_CAN_FAULT_NONE = 0, HRL_CAN_FAULT_SILENT = 1, HRL_CAN_FAULT_MOTOR_ERROR = 2,
-       HRL_CAN_FAULT_OVER_TEMP = 3, HRL_CAN_FAULT_PITCH = 4, HRL_CAN_FAULT_BUS_OFF = 5 };
+       HRL_CAN_FAULT_OVER_TEMP = 3, HRL_CAN_FAULT_PITCH = 4, HRL_CAN_FAULT_BUS_OFF = 5,
+       HRL_CAN_FAULT_MOTOR_RESET = 6, HRL_CAN_FAULT_START_POSE = 7 };
 
 /* Starts in WAIT_DEVICES and queues the first probes. */
 void hrl_can_init(hrl_can_t *d, const hrl_can_cfg_t *c, int64_t now_us);

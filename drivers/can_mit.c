@@ -128,3 +128,10 @@ double hrl_mit_unwrap(hrl_mit_unwrap_t *u, const hrl_mit_range_t *r, double raw)
     u->last_raw = raw;
     return raw + (double)u->turns * span;
 }
+
+const char *hrl_mit_error_name(int code)
+{
+    static const char *const n[] = {"none", "over-temperature", "over-current", "over-voltage",
+                                    "under-voltage", "encoder", "MOSFET over-temperature", "locked"};
+    return code >= 0 && code < (int)(sizeof n / sizeof n[0]) ? n[code] : "unknown";
+}

@@ -36,6 +36,7 @@ typedef struct {
 enum { HRL_MIT_ERR_NONE = 0, HRL_MIT_ERR_OVER_TEMP = 1, HRL_MIT_ERR_OVER_CURRENT = 2,
        HRL_MIT_ERR_OVER_VOLTAGE = 3, HRL_MIT_ERR_UNDER_VOLTAGE = 4, HRL_MIT_ERR_ENCODER = 5,
        HRL_MIT_ERR_MOSFET_TEMP = 6, HRL_MIT_ERR_LOCKED = 7 };
+const char *hrl_mit_error_name(int code);
 /* Byte 6 of the 8-byte reply carries temperature + this offset (so -40..215 deg C fit a byte). */
 #define HRL_MIT_TEMP_OFFSET 40
 

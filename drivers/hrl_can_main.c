@@ -228,6 +228,7 @@ int main(int argc, char **argv)
                        "(scripts/run-robot.sh sets a random one; docs/security.md)");
 
     int8_t said_reply[HRL_CAN_MOTORS] = {0};
+    int64_t said_fault = 0;
     while (hrl_running) {
         flush(a);
         now = hrl_now_us();
@@ -240,6 +241,10 @@ int main(int argc, char **argv)
                                                              : "the master id (bgkatz firmware)",
                         c.reply_id == HRL_CAN_REPLY_AUTO ? "auto: learnt at the probe" : "as configured");
             }
+        if (a->d.fault_seq != said_fault) { /* each fault's account, verbose or not */
+            said_fault = a->d.fault_seq;
+            fprintf(stderr, "%s: FAULT: %s\n", PROG, a->d.fault_text);
+        }
         if (a->d.state != last_state || a->d.wd != last_wd) {
             if (verbose)
                 fprintf(stderr, "%s: %s, watchdog %s%s%s\n", PROG, hrl_can_state_name(a->d.state),

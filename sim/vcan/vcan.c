@@ -250,8 +250,20 @@ int hrl_vcan_control(hrl_vcan_t *v, const char *line, char *err, size_t errlen)
         else if (!strcmp(key, "short")) m->short_reply = on;
         else if (!strcmp(key, "error") && x >= 0 && x <= 255 && x == (int)x) m->error = (int)x;
         else if (!strcmp(key, "drop") && x >= 0 && x <= 1e6 && x == (int)x) m->drop = (int)x;
+        else if (!strcmp(key, "reset") && on) {
+            /* a brown-out: the motor boots again in idle mode, its command gone, and its turn
+             * count lost: it reads its position within one rotor turn */
+            double p, vel;
+            hrl_vcan_motor_state(v, j, &p, &vel);
+            m->zero += floor(p / HRL_VCAN_ROTOR_TURN) * HRL_VCAN_ROTOR_TURN;
+            m->motor_mode = false;
+            m->fresh = false;
+            memset(&m->cmd, 0, sizeof m->cmd);
+            m->torque = 0.0;
+            m->resets++;
+        }
         else {
-            snprintf(err, errlen, "motor %d: '%s %g': want silent 0|1, short 0|1, error 0..255 or drop N", j, key, x);
+            snprintf(err, errlen, "motor %d: '%s %g': want silent 0|1, short 0|1, error 0..255, drop N or reset 1", j, key, x);
             return -1;
         }
         return 0;
@@ -265,6 +277,6 @@ int hrl_vcan_control(hrl_vcan_t *v, const char *line, char *err, size_t errlen)
         return 0;
     }
     snprintf(err, errlen, "control '%s': want 'place', 'motor J silent|short 0|1', 'motor J error "
-             "CODE', 'motor J drop N', 'pitch silent 0|1' or 'temp DEG_C'", line);
+             "CODE', 'motor J drop N', 'motor J reset 1', 'pitch silent 0|1' or 'temp DEG_C'", line);
     return -1;
 }

@@ -38,6 +38,8 @@ int hrl_vcan_params_read(hrl_vcan_params_t *p, hrl_cfg_t *cfg, char *err, size_t
 void hrl_vcan_params_default(hrl_vcan_params_t *p);
 
 #define HRL_VCAN_TXQ 64
+/* Motor rad per rotor turn: what a motor reads within after a reset (about an AK80-9's 2 pi / 9). */
+#define HRL_VCAN_ROTOR_TURN (2.0 * M_PI / 9.0)
 
 typedef struct {
     bool motor_mode;
@@ -51,6 +53,7 @@ typedef struct {
     int error;           /* HRL_MIT_ERR_* reported in 8-byte replies */
     bool short_reply;    /* answers with a 5-byte frame (wrong length) */
     int drop;            /* the next this many replies are lost (a bus glitch) */
+    int64_t resets;      /* brown-outs injected (`motor J reset 1`) */
 } hrl_vcan_motor_t;
 
 typedef struct {
@@ -78,7 +81,8 @@ void hrl_vcan_motor_state(const hrl_vcan_t *v, int j, double *p, double *vel);
 /* Runtime control (hrl-vrobot --control): one command line,
  *   place   (the operator's act: the robot back lying at rest, the motors as they were)
  *   motor J silent 0|1    motor J error CODE    motor J short 0|1    motor J drop N (the next N
- *   replies lost)    pitch silent 0|1    temp DEG_C
+ *   replies lost)    motor J reset 1 (a brown-out: idle mode, command and turn count lost)
+ *   pitch silent 0|1    temp DEG_C
  * (J = 0 hip, 1 knee; CODE = HRL_MIT_ERR_*). 0 when applied, -1 with a one-line reason in err. */
 int hrl_vcan_control(hrl_vcan_t *v, const char *line, char *err, size_t errlen);
 

@@ -48,7 +48,7 @@ static void usage(FILE *f)
             "                         this FIFO (made if missing): 'motor J silent 0|1', 'motor J error\n"
             "                         CODE' (the 8-byte reply's error code, 0 clears), 'motor J short\n"
             "                         0|1' (5-byte replies), 'motor J drop N' (the next N\n"
-            "                         replies lost), 'pitch silent 0|1', 'temp DEG_C'; J = 0 hip,\n"
+            "                         replies lost), 'motor J reset 1' (a brown-out), 'pitch silent 0|1', 'temp DEG_C'; J = 0 hip,\n"
             "                         1 knee. Each applied line is echoed on stderr with its wall time.\n"
             "      --auto-place       the bench operator of an unattended run: after each trial's\n"
             "                         TRIAL END, wait [vrobot] place_delay_s, place the robot, let it\n"

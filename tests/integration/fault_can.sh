@@ -29,6 +29,10 @@ rig=(--set vrobot.start_deg=0,0,0 --set sim.fixture=weld_shank --set sim.ground=
 # means 250 ms here (20 and 50 periods by default); the disable step is 300 periods (1000 by default)
 # to keep the test short
 canset=(--set can.reply_timeout_periods=250 --set can.max_lost_replies=250 --set pitch.timeout_periods=250 --set can.wd_disable_periods=300)
+# the robot is on a stand, not lying: after a fault its limp hip hangs at -70 deg, where a CLEAR
+# re-probes it (config/can.ini's start bounds are a lying robot's)
+canset+=(--set motor0.start_min_deg=-180 --set motor0.start_max_deg=180 --set motor1.start_min_deg=-180
+         --set motor1.start_max_deg=180)
 
 cat >"$tmp/scenario" <<EOF
 # ---- start-up: the driver probes, enters motor mode, the servo drives the posture
@@ -183,6 +187,8 @@ grep -q "the driver's last frames: zero zero exit exit" "$tmp/tap.out" ||
   { echo "fault_can: FAIL: hrl-can's shutdown was not zero torque then exit motor mode"; fail=1; }
 grep -q "fault, watchdog [a-z]*: a motor went silent" "$tmp/can.err" ||
   { echo "fault_can: FAIL: hrl-can did not name the silent motor"; fail=1; }
+grep -q "FAULT: a motor went silent: motor0 (hip, id 1)" "$tmp/can.err" ||
+  { echo "fault_can: FAIL: hrl-can's log did not tell which motor went silent"; fail=1; }
 grep -q "fault, watchdog [a-z]*: a motor error code" "$tmp/can.err" ||
   { echo "fault_can: FAIL: hrl-can did not name the motor error code"; fail=1; }
 [ $fail -eq 0 ] && echo "fault_can: all checks held"

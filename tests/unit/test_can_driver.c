@@ -18,6 +18,8 @@ typedef struct {
     double inertia;
     bool frozen; /* hold the joints where they are (a robot on a stand) */
     double pre_th[3], pre_thd[3]; /* before the last step: what the replies to it describe */
+    int place_steps, place_left;  /* hrl-vrobot's `place`: a smooth path from rest to rest */
+    double from[3], to[3];
 } toy_t;
 
 static int toy_step(void *c, const double tau[2])
@@ -27,6 +29,17 @@ static int toy_step(void *c, const double tau[2])
     memcpy(t->pre_th, t->th, sizeof t->th);
     memcpy(t->pre_thd, t->thd, sizeof t->thd);
     t->th[0] += t->thd[0] * dt;
+    if (t->place_left > 0) { /* as hrl-vrobot's plant: s(f) = (1 - cos(pi f)) / 2 */
+        t->place_left--;
+        double f = 1.0 - (double)t->place_left / t->place_steps;
+        double ds = 0.5 * M_PI * sin(M_PI * f) / (t->place_steps * dt);
+        for (int i = 1; i < 3; i++) {
+            double d = t->to[i] - t->from[i];
+            t->th[i] = t->from[i] + d * 0.5 * (1.0 - cos(M_PI * f));
+            t->thd[i] = t->place_left ? d * ds : 0.0;
+        }
+        return 0;
+    }
     for (int j = 0; j < 2 && !t->frozen; j++) {
         t->thd[1 + j] += tau[j] / t->inertia * dt;
         t->th[1 + j] += t->thd[1 + j] * dt;
@@ -1122,6 +1135,161 @@ START_TEST(lost_replies_past_the_limit_are_a_fault)
 }
 END_TEST
 
+/* ---- a motor that resets mid-run (brown-out), and the pose at start-up (issue 18) -------------------- */
+
+/* The oracle for every case: after the brown-out the driver is in FAULT with the reset as its cause
+ * within a few periods, and from the fault on no frame carries torque (|t_ff| <= 1 LSB). */
+static void reset_case(int j, double hip, double knee, double tau)
+{
+    teardown();
+    setup();
+    R->toy.frozen = true; /* the joints stay where they are put */
+    rig_start(R);
+    R->toy.th[1] = hip;
+    R->toy.th[2] = knee;
+    for (int i = 0; i < 50 && R->d.state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
+    ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    run_commanded(R, 20, tau, tau);
+    char line[32], err[128];
+    snprintf(line, sizeof line, "motor %d reset 1", j);
+    ck_assert_int_eq(hrl_vcan_control(&R->v, line, err, sizeof err), 0);
+    int i = 0;
+    for (; i < 20 && R->d.state == HRL_CAN_STATUS_T_STATE_RUNNING; i++) {
+        command(R, tau, tau);
+        periods(R, 1);
+    }
+    ck_assert_msg(R->d.state == HRL_CAN_STATUS_T_STATE_FAULT, "motor %d hip %g knee %g tau %g: state %d",
+                  j, hip, knee, tau, R->d.state);
+    ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_MOTOR_RESET);
+    ck_assert_int_le(i, 5);
+    R->nlog = 0;
+    for (int k = 0; k < 100; k++) {
+        command(R, tau, tau);
+        periods(R, 1);
+        for (int n = 0; n < R->nlog; n++) {
+            int m = (int)R->log[n].can_id == R->c.motor[0].id ? 0 : 1;
+            hrl_mit_cmd_t c;
+            if (hrl_mit_decode_cmd(&R->c.motor[m].range, R->log[n].data, 8, &c) == 0)
+                ck_assert(fabs(c.t) <= LSB_T(R->c.motor[m].range));
+        }
+        R->nlog = 0;
+    }
+}
+
+START_TEST(motor_reset_is_a_fault)
+{
+    /* positions whose turn count the reset loses (a jump), and positions within the first rotor turn
+     * (no jump: the torque the motor reports gives it away), with and without torque commanded */
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        reset_case(j, -0.4, 0.3, 0.0);
+        reset_case(j, -0.4, 0.3, 3.0);
+        reset_case(j, 1.9, -2.2, -2.0);
+        reset_case(j, 0.3, -0.05, 3.0);  /* motor side 0.3 rad each: no jump */
+        reset_case(j, 0.3, -0.05, -6.0);
+    }
+}
+END_TEST
+
+/* hrl-vrobot's `place` moves the robot back lying over 0.5 s: smooth, the motors as they were.
+ * Neither it nor lost replies on the way nor torque commands that change every period are a reset. */
+START_TEST(smooth_place_is_not_a_reset)
+{
+    start_running(R);
+    R->toy.inertia = 1e6;
+    for (int round = 0; round < 3; round++) {
+        memcpy(R->toy.from, R->toy.th, sizeof R->toy.th);
+        R->toy.to[1] = round % 2 ? -1.5 : 1.6;
+        R->toy.to[2] = round % 2 ? 2.0 : -1.2;
+        R->toy.place_steps = R->toy.place_left = 500;
+        for (int i = 0; i < 600; i++) {
+            if (i % 97 == 5) {
+                char err[128];
+                ck_assert_int_eq(hrl_vcan_control(&R->v, i % 2 ? "motor 0 drop 2" : "motor 1 drop 3", err,
+                                                  sizeof err), 0);
+            }
+            double tau = 10.0 * sin(i * 0.7);
+            command(R, tau, -tau);
+            periods(R, 1);
+            ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_RUNNING);
+        }
+    }
+    ck_assert_int_gt(status(R).lost_replies[1], 0);
+}
+END_TEST
+
+START_TEST(startup_pose_out_of_bounds_never_enters_motor_mode)
+{
+    /* bounds for a lying robot; the hip reads 90 deg (a motor that lost its turn count, the robot
+     * not put down) */
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        R->c.motor[j].start_min = -40 * M_PI / 180;
+        R->c.motor[j].start_max = 40 * M_PI / 180;
+    }
+    R->vp.bus = R->c;
+    rig_start(R);
+    R->toy.frozen = true;
+    R->toy.th[1] = M_PI / 2;
+    periods(R, 200);
+    ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_START_POSE);
+    for (int n = 0; n < R->nlog; n++) /* only probes: no motor mode, no command */
+        ck_assert(hrl_mit_decode_special(R->log[n].data, 8) == HRL_MIT_EXIT);
+    ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+    ck_assert_int_eq(command(R, 1.0, 1.0), 0);
+    /* put down: CLEAR re-probes and the pose is fine now */
+    R->toy.th[1] = 0.1;
+    hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_CLEAR, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &op, R->now);
+    for (int i = 0; i < 50 && R->d.state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
+    ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_RUNNING);
+}
+END_TEST
+
+/* ---- fault causes (issue 18): CAN_STATUS carries the cause, the log its account ---------------------- */
+
+typedef struct {
+    const char *inject; /* a vrobot --control line, or "" */
+    int cause;
+    const char *text;   /* the account must say this */
+} fault_case_t;
+
+START_TEST(every_fault_has_its_cause_and_account)
+{
+    const fault_case_t cases[] = {
+        {"motor 1 silent 1", HRL_CAN_FAULT_SILENT, "motor1 (knee, id 2)"},
+        {"motor 0 error 2", HRL_CAN_FAULT_MOTOR_ERROR, "motor0 (hip, id 1) error code 2 (over-current)"},
+        {"temp 95", HRL_CAN_FAULT_OVER_TEMP, "95 deg C"},
+        {"pitch silent 1", HRL_CAN_FAULT_PITCH, "id 0x10"},
+        {"motor 1 reset 1", HRL_CAN_FAULT_MOTOR_RESET, "motor1 (knee, id 2)"},
+        {"", HRL_CAN_FAULT_BUS_OFF, "bus-off"},
+    };
+    for (unsigned k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        teardown();
+        setup();
+        start_running(R);
+        run_commanded(R, 10, 2.0, 2.0);
+        ck_assert_int_eq(status(R).fault_cause, HRL_CAN_FAULT_NONE);
+        int64_t seq = R->d.fault_seq;
+        char err[128];
+        if (cases[k].inject[0]) ck_assert_int_eq(hrl_vcan_control(&R->v, cases[k].inject, err, sizeof err), 0);
+        else inject(R, CAN_ERR_FLAG | CAN_ERR_BUSOFF, 8, NULL);
+        for (int i = 0; i < 100 && R->d.fault_seq == seq; i++) {
+            command(R, 2.0, 2.0);
+            periods(R, 1);
+        }
+        hrl_can_status_t st = status(R);
+        ck_assert_msg(st.fault_cause == cases[k].cause, "%s: cause %d", cases[k].inject, st.fault_cause);
+        ck_assert_msg(strstr(R->d.fault_text, cases[k].text) != NULL, "%s: '%s'", cases[k].inject,
+                      R->d.fault_text);
+        ck_assert_ptr_nonnull(strstr(R->d.fault_text, hrl_can_fault_name(cases[k].cause)));
+        /* the first fault is the one told: what follows while in FAULT does not overwrite it */
+        periods(R, 50);
+        ck_assert_int_eq(R->d.fault_seq, seq + 1);
+        ck_assert_int_eq(status(R).fault_cause, cases[k].cause);
+    }
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_driver");
@@ -1146,6 +1314,8 @@ int main(void)
         T(reply_id_motor_takes_motor_replies), T(reply_id_mismatch_never_enters_motor_mode),
         T(reply_id_mismatch_never_enters_motor_mode2), T(reply_on_motor_id_must_name_that_motor),
         T(lost_reply_keeps_the_robot_driven), T(lost_replies_past_the_limit_are_a_fault),
+        T(motor_reset_is_a_fault), T(smooth_place_is_not_a_reset),
+        T(startup_pose_out_of_bounds_never_enters_motor_mode), T(every_fault_has_its_cause_and_account),
 #undef T
     };
     for (size_t i = 0; i < sizeof tests / sizeof tests[0]; i++) {
