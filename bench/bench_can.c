@@ -61,6 +61,7 @@ int main(void)
 {
     hrl_can_cfg_t c;
     hrl_can_cfg_default(&c);
+    c.armed = true; /* motor mode after the probe, as hrl-can --armed */
     hrl_vcan_params_t vp;
     hrl_vcan_params_default(&vp);
     vp.bus = c;

@@ -87,6 +87,7 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
     c->rate_source = hrl_cfg_choice(cfg, "can", "rate_source", rs, c->rate_source);
     c->rate_cutoff_hz = hrl_cfg_double(cfg, "can", "rate_cutoff_hz", c->rate_cutoff_hz, 0.0, 1e5);
     c->session = hrl_cfg_int(cfg, "can", "session", c->session, 0, LONG_MAX);
+    c->armed = hrl_cfg_bool(cfg, "can", "armed", c->armed);
 
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         char sec[24];

@@ -270,6 +270,10 @@ void hrl_can_init(hrl_can_t *d, const hrl_can_cfg_t *c, int64_t now_us)
     d->last_cmd_us = now_us;
     d->out.theta[0] = NAN;
     for (int j = 0; j < HRL_CAN_MOTORS; j++) d->m[j].temp_c = NAN;
+    /* Not armed (the default): a driver that starts, or starts again after a crash or kill -9,
+     * cannot know whether an e-stop was latched before it, so it holds as under one: the devices
+     * are probed, motor mode waits for the operator's CLEAR (docs/can.md, "Start-up"). */
+    d->estop = !c->armed;
     begin_startup(d);
 }
 

@@ -70,6 +70,7 @@ typedef struct {
     int probe_periods;      /* start-up: probe unanswered devices this often */
     int rate_source;        /* HRL_CAN_RATE_* */
     double rate_cutoff_hz;  /* first-order low-pass on the joint rates; 0 = none */
+    bool armed;             /* start into motor mode after the probe (else wait for CLEAR) */
     int64_t session;        /* the only JOINT_COMMAND session obeyed ([can] session; 0: none
                                configured, matches a servo with none configured) */
 } hrl_can_cfg_t;

@@ -26,9 +26,10 @@ static void usage(FILE *f)
     fprintf(f,
             "Usage: hrl-can [OPTIONS]\n"
             "SocketCAN driver for the two MIT-mode joint motors and the pitch sensor. Start-up: probes\n"
-            "every device until each has answered, then motor mode, then zero torque until the first\n"
-            "fresh JOINT_COMMAND. Each fresh command becomes one frame per motor (torque mode: kp = kd\n"
-            "= 0, t_ff = tau clamped to [can] tau_max; damping mode: kd); each complete set of replies\n"
+            "every device until each has answered, then waits for the operator's CLEAR (unless\n"
+            "--armed), then motor mode, then zero torque until the first fresh JOINT_COMMAND. Each\n"
+            "fresh command becomes one frame per motor (torque mode: kp = kd = 0, t_ff = tau clamped\n"
+            "to [can] tau_max; damping mode: kd); each complete set of replies\n"
             "and the latest pitch becomes one ROBOT_STATE (source CAN). No fresh command for\n"
             "[can] wd_zero_periods -> zero torque, wd_damp_periods later -> damping, wd_disable_periods\n"
             "later -> motors disabled; OPERATOR ESTOP starts that sequence at once (CLEAR lifts it).\n"
@@ -54,6 +55,9 @@ static void usage(FILE *f)
             "      --lcm URL          LCM URL (default: [lcm] url, $LCM_DEFAULT_URL, %s)\n"
             "  -i, --interface IF     CAN interface, or unix:PATH for the virtual robot's socket\n"
             "                         (default: [can] interface, can0)\n"
+            "      --armed            enter motor mode after the probe ([can] armed = true); without\n"
+            "                         it hrl-can holds as under an e-stop until the operator's CLEAR,\n"
+            "                         so a restarted driver never drives the motors by itself\n"
             "      --realtime         SCHED_FIFO and mlockall (a warning, not a failure, if refused)\n"
             "      --priority N       SCHED_FIFO priority 1..%d (default: [rt] priority)\n"
             "  -v, --verbose          one line on stderr at each state or watchdog change\n"
@@ -141,7 +145,7 @@ static int receive(app_t *a)
 
 int main(int argc, char **argv)
 {
-    enum { OPT_LCM = 2000, OPT_RT, OPT_PRIO };
+    enum { OPT_LCM = 2000, OPT_RT, OPT_PRIO, OPT_ARMED };
     static const struct option longopts[] = {
         {"help", no_argument, NULL, 'h'},   HRL_CFG_LONG_OPTIONS,
         {"lcm", required_argument, NULL, OPT_LCM},
@@ -149,11 +153,12 @@ int main(int argc, char **argv)
         {"realtime", no_argument, NULL, OPT_RT},
         {"priority", required_argument, NULL, OPT_PRIO},
         {"verbose", no_argument, NULL, 'v'},
+        {"armed", no_argument, NULL, OPT_ARMED},
         {NULL, 0, NULL, 0}};
     hrl_cfg_t *cfg = hrl_cfg_new();
     if (!cfg) hrl_die(PROG, "out of memory");
     const char *lcm_cli = NULL, *if_cli = NULL, *prio_cli = NULL;
-    int realtime = 0, verbose = 0, opt;
+    int realtime = 0, verbose = 0, armed = 0, opt;
     while ((opt = getopt_long(argc, argv, "hc:i:v", longopts, NULL)) != -1) {
         int r = hrl_cfg_option(cfg, opt, optarg);
         if (r < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
@@ -165,6 +170,7 @@ int main(int argc, char **argv)
         case OPT_RT: realtime = 1; break;
         case OPT_PRIO: prio_cli = optarg; break;
         case 'v': verbose = 1; break;
+        case OPT_ARMED: armed = 1; break;
         default: usage(stderr); return 1;
         }
     }
@@ -174,6 +180,7 @@ int main(int argc, char **argv)
         snprintf(a, sizeof a, "can.interface=%s", if_cli);
         if (hrl_cfg_set(cfg, a) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     }
+    if (armed && hrl_cfg_set(cfg, "can.armed=true") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     if (realtime && hrl_cfg_set(cfg, "rt.realtime=true") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     if (prio_cli) {
         char a[64];
@@ -223,6 +230,9 @@ int main(int argc, char **argv)
     int8_t last_state = -1, last_wd = -1;
     int lcm_fd = lcm_get_fileno(a->lcm), rc = 0;
     if (verbose) fprintf(stderr, "%s: on %s, LCM %s\n", PROG, c.ifname, url);
+    if (!c.armed)
+        fprintf(stderr, "%s: not armed: the devices are probed, motor mode waits for the operator's "
+                        "CLEAR (hrl-ctl clear; --armed or [can] armed = true starts armed)\n", PROG);
     if (c.session == 0)
         hrl_warn(PROG, "[can] session is 0: any publisher of session-0 commands drives the motors "
                        "(scripts/run-robot.sh sets a random one; docs/security.md)");

@@ -24,7 +24,7 @@ vr=$!; pids+=($vr)
 for _ in $(seq 50); do [ -S "$tmp/bus.sock" ] && break; sleep 0.1; done
 lcm-logger -q "$tmp/session.lcm" & lg=$!; pids+=($lg)
 # a shared 2-core machine stalls a process for tens of ms at times: silence means 100 ms here
-build/bin/hrl-can -c config/can.ini -i "$bus" --set can.reply_timeout_periods=100 --set can.max_lost_replies=100 \
+build/bin/hrl-can -c config/can.ini -i "$bus" --armed --set can.reply_timeout_periods=100 --set can.max_lost_replies=100 \
   --set pitch.timeout_periods=100 -v >"$tmp/can.out" 2>"$tmp/can.err" &
 cn=$!; pids+=($cn)
 sleep 0.5

@@ -13,7 +13,10 @@ for b in build/bin/hrl-vrobot build/bin/hrl-can build/bin/hrl-servo build/bin/hr
 done
 tmp=$(mktemp -d)
 pids=()
-cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; rm -rf "$tmp"; }
+cleanup() {
+  for p in "${pids[@]}" $(cat "$tmp"/can2.pid "$tmp"/servo2.pid 2>/dev/null); do kill "$p" 2>/dev/null || true; done
+  wait 2>/dev/null || true; rm -rf "$tmp"
+}
 trap cleanup EXIT
 wait_for() { for _ in $(seq 100); do [ -e "$1" ] && return 0; sleep 0.1; done; echo "fault_can: FAIL: no $1"; cat "$tmp"/*.out "$tmp"/*.err 2>/dev/null; exit 1; }
 
@@ -151,6 +154,28 @@ window-begin final
 sleep 1.5
 window-end final
 check-posture final -20 10 5
+# ---- 4. the e-stop survives a restart (issue 18): latched, hrl-can and hrl-servo killed with -9
+# and started again as the start script would (no --armed), no CLEAR: no torque frame, no motor
+# mode, for 3 s; the operator's CLEAR then arms it
+operator estop
+expect-zero 0.5
+expect-status state estop 1
+sleep 0.2
+spawn kill -9 \$(cat $tmp/can.pid) \$(cat $tmp/servo.pid)
+sleep 0.3
+spawn build/bin/hrl-can -c config/can.ini -i unix:$tmp/bus.sock ${canset[*]} -v >$tmp/can2.out 2>$tmp/can2.err & echo \$! >$tmp/can2.pid
+spawn build/bin/hrl-servo -c config/servo.ini --mode clocked >$tmp/servo2.out 2>$tmp/servo2.err & echo \$! >$tmp/servo2.pid
+mark
+window-begin restart
+sleep 3
+window-end restart
+check restart torque == 0
+check restart enter == 0
+expect-status state estop 0
+operator clear
+expect-status state running 2
+expect-torque 2
+sleep 1
 EOF
 
 build/bin/hrl-vrobot -c config/vrobot.ini -i "unix:$tmp/robot.sock" "${rig[@]}" --control "$tmp/vrobot.ctl" \
@@ -161,23 +186,36 @@ build/tests/can_tap -c config/can.ini --listen "$tmp/bus.sock" --robot "$tmp/rob
   --vrobot-ctl "$tmp/vrobot.ctl" --scenario "$tmp/scenario" --done "$tmp/done" >"$tmp/tap.out" 2>&1 &
 pids+=($!); tap=$!
 wait_for "$tmp/bus.sock"
-build/bin/hrl-can -c config/can.ini -i "unix:$tmp/bus.sock" "${canset[@]}" -v >"$tmp/can.out" 2>"$tmp/can.err" &
-pids+=($!); cn=$!
+build/bin/hrl-can -c config/can.ini -i "unix:$tmp/bus.sock" --armed "${canset[@]}" -v >"$tmp/can.out" 2>"$tmp/can.err" &
+pids+=($!); cn=$!; echo $cn >"$tmp/can.pid"
 sleep 0.3
 build/bin/hrl-servo -c config/servo.ini --mode clocked >"$tmp/servo.out" 2>"$tmp/servo.err" &
-pids+=($!); sv=$!
+pids+=($!); sv=$!; echo $sv >"$tmp/servo.pid"
 build/tests/can_vmtool posture --hip -20 --knee 10 2>"$tmp/posture.err" &
 pids+=($!); po=$!
 
-# the scenario takes about 25 s; 90 s at most
+# the scenario takes about 30 s; 90 s at most
 for _ in $(seq 900); do [ -e "$tmp/done" ] && break; kill -0 $tap 2>/dev/null || break; sleep 0.1; done
 kill $po $sv 2>/dev/null || true; wait $po $sv 2>/dev/null || true
-kill $cn; crc=0; wait $cn || crc=$?
+[ -s "$tmp/servo2.pid" ] && { kill "$(cat "$tmp/servo2.pid")" 2>/dev/null || true; }
+crc=0
+if [ -s "$tmp/can2.pid" ]; then
+  # section 4 restarted the driver through the tap's shell: not this script's child, so its exit
+  # status is not ours to read; it must leave on SIGTERM (can_stack.sh checks the status itself)
+  c2=$(cat "$tmp/can2.pid"); kill "$c2" 2>/dev/null || true
+  for _ in $(seq 50); do kill -0 "$c2" 2>/dev/null || break; sleep 0.1; done
+  kill -0 "$c2" 2>/dev/null && { echo "fault_can: FAIL: the restarted hrl-can did not exit on SIGTERM"; crc=1; }
+  wait $cn 2>/dev/null || true
+else
+  kill $cn; wait $cn || crc=$?
+fi
 sleep 0.2
 kill $tap; trc=0; wait $tap || trc=$?
 kill $vr; wait $vr 2>/dev/null || true
 cat "$tmp/tap.out"
-sed 's/^/hrl-can: /' "$tmp/can.err"; cat "$tmp/can.out"; cat "$tmp/vrobot.err"
+sed 's/^/hrl-can: /' "$tmp/can.err"; cat "$tmp/can.out"
+[ -e "$tmp/can2.err" ] && { sed 's/^/hrl-can (restarted): /' "$tmp/can2.err"; cat "$tmp/can2.out"; }
+cat "$tmp/vrobot.err"
 fail=0
 [ -e "$tmp/done" ] || { echo "fault_can: FAIL: the scenario did not end within 90 s"; fail=1; }
 [ $trc -eq 0 ] || { echo "fault_can: FAIL: the scenario failed (can_tap exit $trc)"; fail=1; }
@@ -191,5 +229,7 @@ grep -q "FAULT: a motor went silent: motor0 (hip, id 1)" "$tmp/can.err" ||
   { echo "fault_can: FAIL: hrl-can's log did not tell which motor went silent"; fail=1; }
 grep -q "fault, watchdog [a-z]*: a motor error code" "$tmp/can.err" ||
   { echo "fault_can: FAIL: hrl-can did not name the motor error code"; fail=1; }
+grep -q "not armed: the devices are probed" "$tmp/can2.err" 2>/dev/null ||
+  { echo "fault_can: FAIL: the restarted hrl-can did not say it waits for CLEAR"; fail=1; }
 [ $fail -eq 0 ] && echo "fault_can: all checks held"
 exit $fail

@@ -123,7 +123,7 @@ can_up() { # can_up DIR SESSION: vrobot and hrl-can on their own bus socket, log
   lcm-logger -q "$d/log.lcm" &
   lg=$!
   pids+=($lg)
-  "$BIN/hrl-can" -c "$here/config/can.ini" -i "unix:$d/bus.sock" --set can.reply_timeout_periods=100 --set can.max_lost_replies=100 \
+  "$BIN/hrl-can" -c "$here/config/can.ini" -i "unix:$d/bus.sock" --armed --set can.reply_timeout_periods=100 --set can.max_lost_replies=100 \
     --set pitch.timeout_periods=100 --set can.session="$2" \
     >"$d/can.out" 2>"$d/can.err" &
   cn=$!

@@ -138,6 +138,7 @@ static void setup(void)
     R->c.motor[1].gear = 2.0;
     R->c.motor[1].sign = -1.0;
     R->c.motor[1].offset = 0.1;
+    R->c.armed = true; /* the rig is a first start (--armed); restart_waits_for_clear is not */
     hrl_vcan_params_default(&R->vp);
     R->vp.bus = R->c;
 }
@@ -1290,6 +1291,78 @@ START_TEST(every_fault_has_its_cause_and_account)
 }
 END_TEST
 
+/* ---- a restarted hrl-can does not re-arm by itself (issue 18) ------------------------------------------ */
+
+/* The measurement of the issue: e-stop latched, hrl-can and the servo killed (-9: no goodbye) and
+ * restarted, no CLEAR: the new driver probed and went into motor mode by itself (5,614 torque
+ * frames in 3 s). The oracle: no frame but a probe (FD) reaches a motor before CLEAR, whatever the
+ * servo sends; after CLEAR torque flows. */
+static int torque_frames(rig_t *r)
+{
+    int n = 0;
+    for (int k = 0; k < r->nlog; k++) {
+        int m = (int)r->log[k].can_id == r->c.motor[0].id ? 0 : 1;
+        hrl_mit_cmd_t c;
+        if (hrl_mit_decode_special(r->log[k].data, 8) == HRL_MIT_ENTER) n++;
+        else if (hrl_mit_decode_cmd(&r->c.motor[m].range, r->log[k].data, 8, &c) == 0) n++;
+    }
+    r->nlog = 0;
+    return n;
+}
+
+START_TEST(restart_waits_for_clear)
+{
+    start_running(R);
+    run_commanded(R, 20, 5.0, 5.0);
+    estop_from_stranger(R);
+    periods(R, 30);
+    /* kill -9 of hrl-can and the servo: a new driver on the same bus, the robot as it was */
+    R->c.armed = false; /* the default: config/can.ini says so too */
+    hrl_can_init(&R->d, &R->c, R->now);
+    R->trial = 0;
+    R->tick = 0;
+    R->nlog = 0;
+    int n = 0;
+    for (int i = 0; i < 3000; i++) { /* 3 s: the servo restarted commands every period */
+        command(R, 5.0, 5.0);
+        periods(R, 1);
+        n += torque_frames(R);
+    }
+    ck_assert_int_eq(n, 0);
+    ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_ESTOP);
+    /* START and RESUME are not the operator's confirmation either */
+    hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_START, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &op, R->now);
+    op.command = HRL_OPERATOR_T_CMD_RESUME;
+    hrl_can_on_operator(&R->d, &op, R->now);
+    for (int i = 0; i < 100; i++) {
+        command(R, 5.0, 5.0);
+        periods(R, 1);
+        n += torque_frames(R);
+    }
+    ck_assert_int_eq(n, 0);
+    op.command = HRL_OPERATOR_T_CMD_CLEAR;
+    hrl_can_on_operator(&R->d, &op, R->now);
+    pump(R);
+    for (int i = 0; i < 20; i++) {
+        command(R, 5.0, 5.0);
+        periods(R, 1);
+    }
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    ck_assert_double_eq_tol(R->v.m[0].cmd.t, 5.0, LSB_T(R->c.motor[0].range));
+}
+END_TEST
+
+START_TEST(armed_start_enters_motor_mode)
+{
+    R->c.armed = true; /* --armed: the start script's first start of a session */
+    start_running(R);
+    run_commanded(R, 5, 1.0, 1.0);
+    ck_assert_double_eq_tol(R->v.m[0].cmd.t, 1.0, LSB_T(R->c.motor[0].range));
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_driver");
@@ -1316,6 +1389,7 @@ int main(void)
         T(lost_reply_keeps_the_robot_driven), T(lost_replies_past_the_limit_are_a_fault),
         T(motor_reset_is_a_fault), T(smooth_place_is_not_a_reset),
         T(startup_pose_out_of_bounds_never_enters_motor_mode), T(every_fault_has_its_cause_and_account),
+        T(restart_waits_for_clear), T(armed_start_enters_motor_mode),
 #undef T
     };
     for (size_t i = 0; i < sizeof tests / sizeof tests[0]; i++) {

@@ -39,7 +39,7 @@ hrl-vrobot -c config/vrobot.ini -i vxcan0 $rig --set vrobot.can_timeout_us=$((25
 vr_pid=$!
 lcm-logger -q /out/session.lcm 2>/out/logger.err &
 lg_pid=$!
-hrl-can -c config/can.ini -i vxcan1 $canset -v >/out/can.out 2>/out/can.err &
+hrl-can -c config/can.ini -i vxcan1 --armed $canset -v >/out/can.out 2>/out/can.err &
 can_pid=$!
 sleep 1
 hrl-servo -c config/servo.ini --mode clocked $servoset >/out/servo.out 2>/out/servo.err &
