@@ -21,6 +21,8 @@ void hrl_can_cfg_default(hrl_can_cfg_t *c)
         c->motor[j].offset = 0.0;
         c->motor[j].start_min = -INFINITY;
         c->motor[j].start_max = INFINITY;
+        c->motor[j].joint_min = -INFINITY;
+        c->motor[j].joint_max = INFINITY;
     }
     c->pitch.id = 0x10;
     c->pitch.dlc = 4;
@@ -94,6 +96,15 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
         snprintf(sec, sizeof sec, "motor%d", j);
         hrl_can_motor_cfg_t *m = &c->motor[j];
         hrl_mit_range_t *r = &m->range;
+        /* the motor model's ranges scale every frame: no silent AK70-10 default for any of them */
+        static const char *const need[] = {"p_min", "p_max", "v_min", "v_max", "kp_min",
+                                           "kp_max", "kd_min", "kd_max", "t_min", "t_max", NULL};
+        for (int k = 0; need[k]; k++)
+            if (!hrl_cfg_has(cfg, sec, need[k])) {
+                snprintf(err, errlen, "%s.%s is missing: give each motor's ranges explicitly (the "
+                         "firmware's P_MIN .. T_MAX; config/can.ini has an AK70-10's)", sec, need[k]);
+                return -1;
+            }
         m->id = (int)hrl_cfg_int(cfg, sec, "id", m->id, 1, 0x7FF);
         r->p_min = hrl_cfg_double(cfg, sec, "p_min", r->p_min, -1e4, 0.0);
         r->p_max = hrl_cfg_double(cfg, sec, "p_max", r->p_max, 1e-3, 1e4);
@@ -114,6 +125,11 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
         m->start_max = hrl_cfg_deg(cfg, sec, "start_max_deg", 1e300, -36000.0, 1e300);
         if (m->start_min < -1e200) m->start_min = -INFINITY;
         if (m->start_max > 1e200) m->start_max = INFINITY;
+        /* soft limits: past one, no torque that pushes the joint further out; absent: none */
+        m->joint_min = hrl_cfg_deg(cfg, sec, "joint_min_deg", -1e300, -1e300, 36000.0);
+        m->joint_max = hrl_cfg_deg(cfg, sec, "joint_max_deg", 1e300, -36000.0, 1e300);
+        if (m->joint_min < -1e200) m->joint_min = -INFINITY;
+        if (m->joint_max > 1e200) m->joint_max = INFINITY;
     }
 
     hrl_can_pitch_cfg_t *p = &c->pitch;
@@ -140,6 +156,8 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
     for (int j = 0; j < HRL_CAN_MOTORS && !why[0]; j++)
         if (!(c->motor[j].start_min < c->motor[j].start_max))
             snprintf(why, sizeof why, "motor%d.start_min_deg must be below start_max_deg", j);
+        else if (!(c->motor[j].joint_min < c->motor[j].joint_max))
+            snprintf(why, sizeof why, "motor%d.joint_min_deg must be below joint_max_deg", j);
     for (int j = 0; j < HRL_CAN_MOTORS && !why[0]; j++) {
         int id = c->motor[j].id;
         if (id == c->master_id || id == p->id)

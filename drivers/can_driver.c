@@ -33,7 +33,8 @@ const char *hrl_can_fault_name(int c)
 {
     static const char *const n[] = {"none", "a motor went silent", "a motor error code",
                                     "motor over-temperature", "the pitch sensor went silent", "bus-off",
-                                    "a motor reset (brown-out)", "the pose at start-up is implausible"};
+                                    "a motor reset (brown-out)", "the pose at start-up is implausible",
+                                    "the CAN interface went down"};
     return c >= 0 && c < (int)(sizeof n / sizeof n[0]) ? n[c] : "?";
 }
 
@@ -94,6 +95,14 @@ static void ask(hrl_can_t *d, int j)
     m->lost_counted = false;
 }
 
+static void remember(hrl_can_motor_t *m, const hrl_mit_cmd_t *c, int64_t now_us)
+{
+    m->hist_head = (m->hist_head + 1) % HRL_CAN_CMD_HIST;
+    m->hist[m->hist_head] = *c;
+    m->hist_us[m->hist_head] = now_us;
+    if (m->nhist < HRL_CAN_CMD_HIST) m->nhist++;
+}
+
 static void send_special(hrl_can_t *d, int j, hrl_mit_special_t s)
 {
     uint8_t b[8];
@@ -102,8 +111,9 @@ static void send_special(hrl_can_t *d, int j, hrl_mit_special_t s)
     ask(d, j);
     hrl_can_motor_t *m = &d->m[j];
     if (s == HRL_MIT_ENTER) { /* the firmware starts from a zero command */
-        memset(&m->cur, 0, sizeof m->cur);
-        m->prev = m->cur;
+        hrl_mit_cmd_t zero = {0};
+        m->nhist = 0;
+        remember(m, &zero, d->now);
         m->driven = true;
         m->torque_off_run = 0;
     } else if (s == HRL_MIT_EXIT) {
@@ -129,8 +139,7 @@ static void send_cmd(hrl_can_t *d, int j, double tau_j, double kd_j)
     memcpy(d->m[j].last_cmd, b, 8);
     d->m[j].have_cmd = true;
     hrl_mit_decode_cmd(&mc->range, b, 8, &c); /* as the motor reads it */
-    d->m[j].prev = d->m[j].cur;
-    d->m[j].cur = c;
+    remember(&d->m[j], &c, d->now);
 }
 
 
@@ -156,7 +165,6 @@ static void resend_all(hrl_can_t *d)
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         push(d, d->c.motor[j].id, d->m[j].last_cmd);
         ask(d, j);
-        d->m[j].prev = d->m[j].cur;
     }
 }
 
@@ -349,10 +357,22 @@ static void on_reply(hrl_can_t *d, const struct can_frame *f, int on, int64_t no
                   "motor%d (%s, id %d) position stepped %.3f rad in %.1f ms at %.2f rad/s (motor side)",
                   j, JOINT[j], mc->id, motor_p - m->raw_p, dt * 1e3, vmax);
     }
-    if (active && m->driven) {
-        double want = m->prev.t - m->prev.kd * r.v;
-        want = want < mc->range.t_min ? mc->range.t_min : want > mc->range.t_max ? mc->range.t_max : want;
-        if (fabs(r.t - want) * mc->gear > d->c.reset_torque_nm) m->torque_off_run++;
+    int64_t since = d->now - (int64_t)(d->c.max_lost_replies + 2) * d->c.period_us;
+    int oldest = (m->hist_head - m->nhist + 1 + HRL_CAN_CMD_HIST) % HRL_CAN_CMD_HIST;
+    bool covered = m->nhist > 0 && (m->nhist < HRL_CAN_CMD_HIST || m->hist_us[oldest] < since);
+    if (active && m->driven && covered) {
+        bool off = true;
+        double want = 0.0, nearest = NAN;
+        for (int k = 0; k < m->nhist && off; k++) {
+            int i = (m->hist_head - k + HRL_CAN_CMD_HIST) % HRL_CAN_CMD_HIST;
+            if (k >= 2 && m->hist_us[i] < since) break;
+            want = m->hist[i].t - m->hist[i].kd * r.v;
+            want = want < mc->range.t_min ? mc->range.t_min : want > mc->range.t_max ? mc->range.t_max : want;
+            off = fabs(r.t - want) * mc->gear > d->c.reset_torque_nm;
+            if (k == 0) nearest = want;
+        }
+        want = nearest;
+        if (off) m->torque_off_run++;
         else m->torque_off_run = 0;
         if (m->torque_off_run >= 3)
             fault(d, HRL_CAN_FAULT_MOTOR_RESET,
@@ -376,6 +396,7 @@ static void on_reply(hrl_can_t *d, const struct can_frame *f, int on, int64_t no
     m->pending = false;
     m->lost_run = 0;
     m->fresh = true;
+    m->temp_unmonitored = !r.extended;
     if (r.extended) {
         m->temp_c = r.temp_c;
         m->error = r.error;
@@ -415,6 +436,8 @@ static void on_pitch(hrl_can_t *d, const struct can_frame *f)
     d->pitch_us = d->now;
 }
 
+static void bus_back(hrl_can_t *d);
+
 static void on_error_frame(hrl_can_t *d, const struct can_frame *f)
 {
     d->error_frames++;
@@ -428,19 +451,45 @@ static void on_error_frame(hrl_can_t *d, const struct can_frame *f)
                       (long long)d->error_frames);
         clear_pending(d);
         d->tx_n = 0; /* nothing reaches the bus now; the motors' own timeouts zero them */
-    } else if ((f->can_id & CAN_ERR_RESTARTED) && d->state == ST(BUS_OFF)) {
+    } else if ((f->can_id & CAN_ERR_RESTARTED) && d->state == ST(BUS_OFF) && !d->link_down) {
         /* The controller is back (restart-ms or by hand), which is no operator's confirmation: the
          * motors are told to leave motor mode and the driver waits in FAULT (cause bus-off) until
-         * CLEAR re-probes them. It used to start up and drive again on its own. Under an e-stop
-         * the start-up itself holds motor mode back (ESTOP once every device answered). */
-        if (d->estop) {
-            begin_startup(d);
-        } else {
-            d->state = ST(FAULT);
-            d->wd = WD(DISABLED);
-            send_all_special(d, HRL_MIT_EXIT);
-            clear_pending(d);
-        }
+         * CLEAR re-probes them. It used to start up and drive again on its own. */
+        bus_back(d);
+    }
+}
+
+/* The controller or the interface is back: no operator's confirmation. The motors leave motor mode
+ * and the driver waits in FAULT (the cause kept) for CLEAR; under an e-stop the start-up itself
+ * holds motor mode back (ESTOP once every device answered). */
+static void bus_back(hrl_can_t *d)
+{
+    if (d->estop) {
+        int8_t cause = d->fault_cause;
+        begin_startup(d);
+        d->fault_cause = cause;
+    } else {
+        d->state = ST(FAULT);
+        d->wd = WD(DISABLED);
+        send_all_special(d, HRL_MIT_EXIT);
+        clear_pending(d);
+    }
+}
+
+void hrl_can_on_link(hrl_can_t *d, bool up, int64_t now_us)
+{
+    clock_to(d, now_us);
+    if (!up && !d->link_down) {
+        d->link_down = true;
+        bool was = d->state == ST(BUS_OFF);
+        d->state = ST(BUS_OFF);
+        d->wd = WD(DISABLED);
+        if (!was) fault_why(d, HRL_CAN_FAULT_LINK_DOWN, "the interface is down (ENETDOWN)");
+        clear_pending(d);
+        d->tx_n = 0;
+    } else if (up && d->link_down) {
+        d->link_down = false;
+        if (d->state == ST(BUS_OFF)) bus_back(d);
     }
 }
 
@@ -547,9 +596,17 @@ int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *c, int64_t now_u
     d->wd = WD(OK);
     d->step_due = false;
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
-        if (c->mode == HRL_JOINT_COMMAND_T_MODE_TORQUE)
-            send_cmd(d, j, clamp(c->tau[j], -d->c.tau_max, d->c.tau_max), 0.0);
-        else if (c->mode == HRL_JOINT_COMMAND_T_MODE_DAMP)
+        if (c->mode == HRL_JOINT_COMMAND_T_MODE_TORQUE) {
+            double tau = clamp(c->tau[j], -d->c.tau_max, d->c.tau_max);
+            /* soft limits: past one, no torque that pushes the joint further out */
+            const hrl_can_motor_t *m = &d->m[j];
+            if (m->have_pos && ((m->pos > d->c.motor[j].joint_max && tau > 0) ||
+                                (m->pos < d->c.motor[j].joint_min && tau < 0))) {
+                tau = 0.0;
+                d->limited++;
+            }
+            send_cmd(d, j, tau, 0.0);
+        } else if (c->mode == HRL_JOINT_COMMAND_T_MODE_DAMP)
             send_cmd(d, j, 0.0, clamp(c->kd[j], 0.0, d->c.kd_max));
         else
             send_cmd(d, j, 0.0, 0.0);
@@ -715,4 +772,5 @@ void hrl_can_status(const hrl_can_t *d, hrl_can_status_t *s, int64_t now_us)
     s->cmd_age_us = age > INT32_MAX ? INT32_MAX : (int32_t)age;
     s->rejected = d->rejected;
     s->fault_cause = d->fault_cause;
+    s->tx_dropped = d->tx_dropped;
 }

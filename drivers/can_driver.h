@@ -32,6 +32,7 @@ typedef struct {
     double sign;           /* +1 or -1 */
     double offset;         /* rad: joint = sign * (motor / gear - offset) */
     double start_min, start_max; /* rad, joint side: where the joint may read at start-up */
+    double joint_min, joint_max; /* rad, joint side: soft limits (no torque further out past them) */
 } hrl_can_motor_cfg_t;
 
 typedef struct {
@@ -95,14 +96,22 @@ typedef struct {
     int64_t lost;    /* replies lost, in all (CAN_STATUS lost_replies) */
     uint8_t last_cmd[8]; /* the last command frame sent (re-sent when its reply was lost) */
     bool have_cmd;
-    /* brown-out detection: the motor's own position and velocity at its last reply, and the
-     * commands in force (kp is never used, so torque = t - kd v): `prev` acted when the motor
-     * packed the reply to `cur` */
+    /* brown-out detection: the motor's own position and velocity at its last reply, and the last
+     * commands sent (kp is never used, so torque = t - kd v). A reply reports the torque of the
+     * command before the one it answers, and with replies late (a slow robot: the VM test saw
+     * them 5 periods late, and after a stall of the robot's process a backlog of them) it may
+     * answer an older one than the latest: any command of the last max_lost_replies + 2 periods
+     * (a later reply is counted lost) may be the one in force. A ring of the latest commands; when
+     * it does not reach back that far the torque is not judged (ambiguous). */
     bool driven;     /* in motor mode (FC sent, no FD since) */
     bool have_raw;
     double raw_p, raw_v;
-    hrl_mit_cmd_t cur, prev;
+#define HRL_CAN_CMD_HIST 256
+    hrl_mit_cmd_t hist[HRL_CAN_CMD_HIST];
+    int64_t hist_us[HRL_CAN_CMD_HIST];
+    int hist_head, nhist; /* hist[hist_head] the latest */
     int torque_off_run; /* replies in a row whose torque was not the commanded */
+    bool temp_unmonitored; /* its replies are 6 bytes: no temperature, no error code */
     hrl_mit_unwrap_t uw;
     bool have_pos;
     double pos, rate, torque; /* joint side: rad, rad/s, N m */
@@ -149,11 +158,13 @@ typedef struct {
     int64_t frames_tx, frames_rx, frames_bad, error_frames, rejected, tx_dropped;
     int64_t rejected_session; /* of `rejected`: commands of another session (replay, second stack) */
     int32_t bus_off_count;
+    bool link_down;       /* the interface is down (hrl_can_on_link) */
+    int64_t limited;      /* motor commands whose torque a soft limit cut to zero */
 } hrl_can_t;
 
 enum { HRL_CAN_FAULT_NONE = 0, HRL_CAN_FAULT_SILENT = 1, HRL_CAN_FAULT_MOTOR_ERROR = 2,
        HRL_CAN_FAULT_OVER_TEMP = 3, HRL_CAN_FAULT_PITCH = 4, HRL_CAN_FAULT_BUS_OFF = 5,
-       HRL_CAN_FAULT_MOTOR_RESET = 6, HRL_CAN_FAULT_START_POSE = 7 };
+       HRL_CAN_FAULT_MOTOR_RESET = 6, HRL_CAN_FAULT_START_POSE = 7, HRL_CAN_FAULT_LINK_DOWN = 8 };
 
 /* Starts in WAIT_DEVICES and queues the first probes. */
 void hrl_can_init(hrl_can_t *d, const hrl_can_cfg_t *c, int64_t now_us);
@@ -162,6 +173,11 @@ void hrl_can_on_frame(hrl_can_t *d, const struct can_frame *f, int64_t now_us);
 /* Returns 1 when the command was taken as fresh, 0 when rejected (another session, stale,
  * duplicate, NaN/Inf, or not running). A command of another session changes nothing at all. */
 int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *cmd, int64_t now_us);
+/* The interface went down (ENETDOWN: `ip link set can0 down`, a USB adapter unplugged) or came up
+ * again. Down: as bus-off, nothing is sent (the motors' own CAN timeouts zero them), cause
+ * link-down. Up: as the controller's restart after a bus-off, the motors are told to leave motor
+ * mode and the driver waits in FAULT for the operator's CLEAR (under an e-stop: re-probes, holds). */
+void hrl_can_on_link(hrl_can_t *d, bool up, int64_t now_us);
 /* OPERATOR carries no session: ESTOP is taken from anyone, in any state (the e-stop always wins). */
 void hrl_can_on_operator(hrl_can_t *d, const hrl_operator_t *op, int64_t now_us);
 /* The period clock: call once per period. Watchdog, start-up probes, reply and pitch timeouts; the

@@ -63,6 +63,13 @@ int hrl_can_tp_open(hrl_can_tp_t *t, const char *ifname, const int *ids, int nid
         what = "setsockopt(CAN_RAW_LOOPBACK)";
         goto fail;
     }
+    /* never this socket's own frames back (the kernel's default, said explicitly: the driver must
+     * not read its commands as traffic; on reply_id = motor they share the motors' ids) */
+    int own = 0;
+    if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, &own, sizeof own) < 0) {
+        what = "setsockopt(CAN_RAW_RECV_OWN_MSGS)";
+        goto fail;
+    }
     unsigned idx = if_nametoindex(ifname);
     if (!idx) {
         snprintf(err, errlen, "CAN interface '%s': %s", ifname, strerror(errno));
@@ -167,7 +174,8 @@ int hrl_can_tp_open_spec(hrl_can_tp_t *t, const char *spec, const int *ids, int 
                          unsigned err_mask, char *err, size_t errlen)
 {
     if (!strncmp(spec, "unix:", 5)) return hrl_can_tp_connect_unix(t, spec + 5, err, errlen);
-    return hrl_can_tp_open(t, spec, ids, nids, err_mask, 0, err, errlen);
+    /* loopback on: other sockets of this host (candump on the robot) see the commands */
+    return hrl_can_tp_open(t, spec, ids, nids, err_mask, 1, err, errlen);
 }
 
 int hrl_can_tp_send(hrl_can_tp_t *t, const struct can_frame *f)
@@ -209,4 +217,14 @@ void hrl_can_tp_close(hrl_can_tp_t *t)
     if (t->fd >= 0) close(t->fd);
     t->fd = -1;
     t->kind = HRL_CAN_TP_NONE;
+}
+
+int hrl_can_tp_link_up(const hrl_can_tp_t *t, const char *ifname)
+{
+    if (t->kind != HRL_CAN_TP_SOCKETCAN || t->fd < 0) return -1;
+    struct ifreq ifr;
+    memset(&ifr, 0, sizeof ifr);
+    snprintf(ifr.ifr_name, sizeof ifr.ifr_name, "%s", ifname);
+    if (ioctl(t->fd, SIOCGIFFLAGS, &ifr) < 0) return -1;
+    return (ifr.ifr_flags & IFF_UP) ? 1 : 0;
 }

@@ -17,8 +17,9 @@ typedef struct {
 
 /* PF_CAN/SOCK_RAW/CAN_RAW bound to ifname, receiving only `ids` (standard 11-bit, exact match) and,
  * when err_mask is non-zero, the error frames of that class mask (CAN_RAW_ERR_FILTER). loopback
- * off: this process does not read its own frames back (CAN_RAW_RECV_OWN_MSGS is off anyway) and
- * other sockets of this host do not see them either. 0, or -1 with a reason in err. */
+ * (CAN_RAW_LOOPBACK) on: other sockets of this host (candump) see the frames sent; off: they do
+ * not. CAN_RAW_RECV_OWN_MSGS is always off: this socket never reads its own frames back. 0, or -1
+ * with a reason in err. */
 int hrl_can_tp_open(hrl_can_tp_t *t, const char *ifname, const int *ids, int nids,
                     unsigned err_mask, int loopback, char *err, size_t errlen);
 /* Two connected ends of a socketpair. 0 or -1 (errno set). */
@@ -29,7 +30,8 @@ int hrl_can_tp_pair(hrl_can_tp_t *a, hrl_can_tp_t *b);
 int hrl_can_tp_listen_unix(int *listen_fd, const char *path, char *err, size_t errlen);
 int hrl_can_tp_accept_unix(hrl_can_tp_t *t, int listen_fd); /* 1 a peer, 0 none yet, -1 error */
 int hrl_can_tp_connect_unix(hrl_can_tp_t *t, const char *path, char *err, size_t errlen);
-/* "unix:PATH" connects there; anything else is a SocketCAN interface name (hrl_can_tp_open). */
+/* "unix:PATH" connects there; anything else is a SocketCAN interface name (hrl_can_tp_open, with
+ * loopback on: candump on the robot sees hrl-can's commands). */
 int hrl_can_tp_open_spec(hrl_can_tp_t *t, const char *spec, const int *ids, int nids,
                          unsigned err_mask, char *err, size_t errlen);
 
@@ -38,5 +40,7 @@ int hrl_can_tp_send(hrl_can_tp_t *t, const struct can_frame *f);
 /* 1 a frame read, 0 none waiting, -1 an error or the other end closed (errno, 0 for closed). */
 int hrl_can_tp_recv(hrl_can_tp_t *t, struct can_frame *f);
 void hrl_can_tp_close(hrl_can_tp_t *t);
+/* A SocketCAN transport's interface: 1 up (IFF_UP), 0 down, -1 unknown (not SocketCAN, an error). */
+int hrl_can_tp_link_up(const hrl_can_tp_t *t, const char *ifname);
 
 #endif

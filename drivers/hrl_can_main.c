@@ -36,8 +36,9 @@ static void usage(FILE *f)
             "A lost reply (none a period after the request) re-sends the current command; more than\n"
             "[can] max_lost_replies in a row, a silent motor, a motor error code or over-temperature,\n"
             "or the pitch sensor's silence is\n"
-            "a FAULT with the same sequence (CLEAR re-probes); bus-off sends nothing until the\n"
-            "controller's restart, then disables the motors and waits in FAULT for CLEAR. Frames of\n"
+            "a FAULT with the same sequence (CLEAR re-probes); bus-off or the interface down (ENETDOWN)\n"
+            "sends nothing until the controller's restart or the interface up again, then disables\n"
+            "the motors and waits in FAULT for CLEAR. Frames of\n"
             "unknown id or wrong length are counted.\n"
             "\n"
             "A command is fresh when its (trial, tick), which the clocked servo owns, comes after the\n"
@@ -121,6 +122,8 @@ static void flush(app_t *a)
         if (r < 0) {
             a->send_errors++;
             a->last_errno = errno;
+            /* `ip link set can0 down`: as bus-off, until the interface is up again */
+            if (errno == ENETDOWN) hrl_can_on_link(&a->d, false, hrl_now_us());
         }
     }
     hrl_robot_state_t s;
@@ -135,7 +138,10 @@ static int receive(app_t *a)
         int r = hrl_can_tp_recv(&a->tp, &f);
         if (r == 0) return 0;
         if (r < 0) {
-            if (errno == ENETDOWN) return 0; /* the interface went down: bus-off logic handles it */
+            if (errno == ENETDOWN) { /* the interface went down: as bus-off until it is up again */
+                hrl_can_on_link(&a->d, false, hrl_now_us());
+                return 0;
+            }
             return -1;
         }
         hrl_can_on_frame(&a->d, &f, hrl_now_us());
@@ -238,7 +244,8 @@ int main(int argc, char **argv)
                        "(scripts/run-robot.sh sets a random one; docs/security.md)");
 
     int8_t said_reply[HRL_CAN_MOTORS] = {0};
-    int64_t said_fault = 0;
+    int64_t said_fault = 0, next_link = 0;
+    bool said_temp[HRL_CAN_MOTORS] = {false};
     while (hrl_running) {
         flush(a);
         now = hrl_now_us();
@@ -250,6 +257,13 @@ int main(int argc, char **argv)
                         said_reply[j] == HRL_CAN_REPLY_MOTOR ? "its own id (CubeMars AK V1.x)"
                                                              : "the master id (bgkatz firmware)",
                         c.reply_id == HRL_CAN_REPLY_AUTO ? "auto: learnt at the probe" : "as configured");
+            }
+        for (int j = 0; j < HRL_CAN_MOTORS; j++)
+            if (a->d.m[j].temp_unmonitored && !said_temp[j]) {
+                said_temp[j] = true;
+                hrl_warn(PROG, "motor%d (id %d) replies in 6 bytes: its temperature and error code are "
+                               "NOT monitored (temp_max_c does not act; CAN_STATUS motor_temp is NaN)",
+                         j, c.motor[j].id);
             }
         if (a->d.fault_seq != said_fault) { /* each fault's account, verbose or not */
             said_fault = a->d.fault_seq;
@@ -290,6 +304,15 @@ int main(int argc, char **argv)
             break;
         }
         now = hrl_now_us();
+        if (a->d.link_down && now >= next_link) { /* no RESTARTED comes after a down/up: look */
+            next_link = now + 100000;
+            if (hrl_can_tp_link_up(&a->tp, c.ifname) == 1) {
+                hrl_can_on_link(&a->d, true, now);
+                fprintf(stderr, "%s: CAN interface %s is up again: motors told to leave motor mode, "
+                                "%s\n", PROG, c.ifname,
+                        a->d.estop ? "probing, then holding for CLEAR (e-stop)" : "waiting for CLEAR");
+            }
+        }
         if (now >= next) {
             hrl_can_tick(&a->d, now);
             next += period;

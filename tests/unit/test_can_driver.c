@@ -70,6 +70,10 @@ typedef struct {
     int frames_to_bus;
     struct can_frame log[256]; /* the driver's frames, in order */
     int nlog;
+    int64_t hold_us;             /* the robot's frames reach the driver this late (a slow robot) */
+    struct can_frame held[4096];
+    int64_t held_due[4096];
+    int nheld;
 } rig_t;
 
 static rig_t *R;
@@ -88,9 +92,25 @@ static void pump(rig_t *r)
             moved = 1;
         }
         while (hrl_vcan_take_frame(&r->v, &f)) {
+            if (r->hold_us > 0 && r->nheld < 4096) {
+                r->held[r->nheld] = f;
+                r->held_due[r->nheld++] = r->now + r->hold_us;
+                continue;
+            }
             ck_assert_int_eq(hrl_can_tp_send(&r->b, &f), 1);
             moved = 1;
         }
+        int kept = 0;
+        for (int k = 0; k < r->nheld; k++) {
+            if (r->held_due[k] <= r->now) {
+                ck_assert_int_eq(hrl_can_tp_send(&r->b, &r->held[k]), 1);
+                moved = 1;
+            } else {
+                r->held[kept] = r->held[k];
+                r->held_due[kept++] = r->held_due[k];
+            }
+        }
+        r->nheld = kept;
         while (hrl_can_tp_recv(&r->b, &f) == 1) {
             hrl_vcan_on_frame(&r->v, &f, r->now);
             moved = 1;
@@ -788,9 +808,24 @@ END_TEST
 
 /* ---- config -------------------------------------------------------------------------------------- */
 
-START_TEST(config_reads_and_checks)
+/* the motor model's ranges, explicitly, as config/can.ini carries them (there are no defaults) */
+static hrl_cfg_t *cfg_with_ranges(void)
 {
     hrl_cfg_t *cfg = hrl_cfg_new();
+    static const char *const keys[] = {"p_min=-12.5", "p_max=12.5", "v_min=-50", "v_max=50", "kp_min=0",
+                                       "kp_max=500", "kd_min=0", "kd_max=5", "t_min=-25", "t_max=25"};
+    for (int j = 0; j < 2; j++)
+        for (unsigned k = 0; k < sizeof keys / sizeof keys[0]; k++) {
+            char a[64];
+            snprintf(a, sizeof a, "motor%d.%s", j, keys[k]);
+            ck_assert_int_eq(hrl_cfg_set(cfg, a), 0);
+        }
+    return cfg;
+}
+
+START_TEST(config_reads_and_checks)
+{
+    hrl_cfg_t *cfg = cfg_with_ranges();
     char err[256];
     hrl_can_cfg_t c;
     ck_assert_int_eq(hrl_cfg_set(cfg, "motor1.gear=6"), 0);
@@ -809,25 +844,25 @@ START_TEST(config_reads_and_checks)
     ck_assert_int_eq(hrl_cfg_finish(cfg, owned), 0);
     hrl_cfg_free(cfg);
 
-    cfg = hrl_cfg_new();
+    cfg = cfg_with_ranges();
     hrl_cfg_set(cfg, "motor1.id=1");
     ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), -1);
     ck_assert_ptr_nonnull(strstr(err, "used twice"));
     hrl_cfg_free(cfg);
 
-    cfg = hrl_cfg_new();
+    cfg = cfg_with_ranges();
     hrl_cfg_set(cfg, "pitch.rate_start=3");
     ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), -1);
     ck_assert_ptr_nonnull(strstr(err, "dlc"));
     hrl_cfg_free(cfg);
 
-    cfg = hrl_cfg_new();
+    cfg = cfg_with_ranges();
     hrl_cfg_set(cfg, "can.reply_id=motor");
     ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), 0);
     ck_assert_int_eq(c.reply_id, HRL_CAN_REPLY_MOTOR);
     hrl_cfg_free(cfg);
 
-    cfg = hrl_cfg_new();
+    cfg = cfg_with_ranges();
     hrl_cfg_set(cfg, "motor0.sign=2");
     ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), -1);
     ck_assert_ptr_nonnull(strstr(err, "motor0.sign"));
@@ -1363,6 +1398,186 @@ START_TEST(armed_start_enters_motor_mode)
 }
 END_TEST
 
+/* ---- the interface down and up again (issue 18): `ip link set can0 down/up` sends no RESTARTED --------- */
+
+START_TEST(link_down_and_up_waits_for_clear)
+{
+    start_running(R);
+    run_commanded(R, 10, 4.0, 4.0);
+    int64_t tx = R->d.frames_tx;
+    hrl_can_on_link(&R->d, false, R->now);
+    pump(R);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_BUS_OFF);
+    ck_assert_int_eq(status(R).fault_cause, HRL_CAN_FAULT_LINK_DOWN);
+    for (int i = 0; i < 100; i++) {
+        ck_assert_int_eq(command(R, 4.0, 4.0), 0);
+        periods(R, 1);
+    }
+    ck_assert_int_eq(R->d.frames_tx, tx); /* nothing goes to a bus that is not there */
+    /* up again: the motors told to leave motor mode, FAULT until CLEAR, and no torque frame till then */
+    R->nlog = 0;
+    hrl_can_on_link(&R->d, true, R->now);
+    pump(R);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_eq(R->nlog, HRL_CAN_MOTORS);
+    for (int i = 0; i < R->nlog; i++) ck_assert(hrl_mit_decode_special(R->log[i].data, 8) == HRL_MIT_EXIT);
+    R->nlog = 0;
+    int n = 0;
+    for (int i = 0; i < 200; i++) {
+        command(R, 4.0, 4.0);
+        periods(R, 1);
+        n += torque_frames(R);
+    }
+    ck_assert_int_eq(n, 0);
+    ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+    /* a RESTARTED error frame while the link is down is not the link back */
+    hrl_can_on_link(&R->d, false, R->now);
+    inject(R, CAN_ERR_FLAG | CAN_ERR_RESTARTED, 8, NULL);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_BUS_OFF);
+    hrl_can_on_link(&R->d, true, R->now);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_CLEAR, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &op, R->now);
+    for (int i = 0; i < 50 && status(R).state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    ck_assert_int_eq(command(R, 4.0, 4.0), 1);
+}
+END_TEST
+
+/* Found by the VM test (TCG, replies later than a period): a reply that answers an older request
+ * than the latest reports the torque of an older command; that is no reset. */
+START_TEST(late_replies_are_not_a_reset)
+{
+  /* five and a half periods late, as the VM test saw them; and 300 periods late (a stalled robot
+   * process: its backlog of replies reports commands long replaced) */
+  const int64_t holds[] = {5500, 300000};
+  for (unsigned h = 0; h < 2; h++) {
+    teardown();
+    setup();
+    R->c.max_lost_replies = 1000;
+    R->c.reply_timeout_periods = 1000;
+    R->c.pitch.timeout_periods = 1000;
+    R->vp.bus = R->c;
+    start_running(R);
+    R->toy.inertia = 1e3;
+    R->hold_us = holds[h];
+    for (int i = 0; i < 900; i++) {
+        double tau = (i / 10) % 2 ? 6.0 : -6.0;
+        if (i % 200 < 150) command(R, tau, -tau); /* then the servo pauses: the watchdog's zero step */
+        periods(R, 1);
+        ck_assert_msg(R->d.state == HRL_CAN_STATUS_T_STATE_RUNNING, "hold %lld period %d: %s",
+                      (long long)holds[h], i, R->d.fault_text);
+    }
+    ck_assert_int_gt(status(R).lost_replies[0], 0);
+  }
+}
+END_TEST
+
+/* ---- scale and safety checks (issue 18) ----------------------------------------------------------------- */
+
+START_TEST(config_refuses_missing_ranges)
+{
+    static const char *const keys[] = {"p_min", "p_max", "v_min", "v_max", "kp_min",
+                                       "kp_max", "kd_min", "kd_max", "t_min", "t_max"};
+    char err[256];
+    hrl_can_cfg_t c;
+    for (int j = 0; j < 2; j++)
+        for (unsigned k = 0; k < sizeof keys / sizeof keys[0]; k++) {
+            /* every range but one given: no silent AK70-10 default for it */
+            hrl_cfg_t *full = cfg_with_ranges();
+            hrl_cfg_t *cfg = hrl_cfg_new();
+            static const char *const vals[] = {"-12.5", "12.5", "-50", "50", "0", "500", "0", "5", "-25", "25"};
+            for (int jj = 0; jj < 2; jj++)
+                for (unsigned kk = 0; kk < sizeof keys / sizeof keys[0]; kk++) {
+                    if (jj == j && kk == k) continue;
+                    char a[64];
+                    snprintf(a, sizeof a, "motor%d.%s=%s", jj, keys[kk], vals[kk]);
+                    ck_assert_int_eq(hrl_cfg_set(cfg, a), 0);
+                }
+            ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), -1);
+            char want[32];
+            snprintf(want, sizeof want, "motor%d.%s", j, keys[k]);
+            ck_assert_msg(strstr(err, want) != NULL, "%s: '%s'", want, err);
+            ck_assert_int_eq(hrl_can_cfg_read(&c, full, err, sizeof err), 0);
+            hrl_cfg_free(cfg);
+            hrl_cfg_free(full);
+        }
+}
+END_TEST
+
+START_TEST(tx_drops_in_status)
+{
+    start_running(R);
+    run_commanded(R, 3, 1.0, 1.0);
+    /* the socket queue full (nothing taken): the driver's own queue overflows, and sends fail */
+    for (int i = 0; i < HRL_CAN_TXQ; i++) hrl_can_on_command(&R->d, &(hrl_joint_command_t){
+        .tick = ++R->tick, .trial = R->trial, .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {1, 1}},
+        R->now);
+    hrl_can_sent(&R->d, false);
+    ck_assert_int_eq(status(R).tx_dropped, HRL_CAN_TXQ + 1);
+}
+END_TEST
+
+START_TEST(six_byte_replies_leave_temperature_unmonitored)
+{
+    R->vp.extended_reply = false;
+    start_running(R);
+    run_commanded(R, 5, 1.0, 1.0);
+    hrl_can_status_t s = status(R);
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        ck_assert(isnan(s.motor_temp[j]));
+        ck_assert(R->d.m[j].temp_unmonitored); /* hrl-can warns once per motor */
+    }
+    teardown();
+    setup();
+    start_running(R);
+    run_commanded(R, 5, 1.0, 1.0);
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) ck_assert(!R->d.m[j].temp_unmonitored);
+}
+END_TEST
+
+/* The oracle: while a joint is past a soft limit, no frame carries torque that pushes it further
+ * out; torque back inwards goes through. */
+START_TEST(soft_limits_never_push_further_out)
+{
+    R->c.motor[0].joint_min = -0.5;
+    R->c.motor[0].joint_max = 0.5;
+    R->c.motor[1].joint_min = -0.5;
+    R->c.motor[1].joint_max = 0.5;
+    R->vp.bus = R->c;
+    const double where[] = {-0.9, -0.6, -0.3, 0.0, 0.3, 0.6, 0.9};
+    for (unsigned w = 0; w < sizeof where / sizeof where[0]; w++) {
+        teardown();
+        setup();
+        R->c.motor[0].joint_min = R->c.motor[1].joint_min = -0.5;
+        R->c.motor[0].joint_max = R->c.motor[1].joint_max = 0.5;
+        R->vp.bus = R->c;
+        rig_start(R);
+        R->toy.frozen = true;
+        R->toy.th[1] = where[w];
+        R->toy.th[2] = -where[w];
+        for (int i = 0; i < 50 && R->d.state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
+        ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_RUNNING);
+        for (int i = 0; i < 40; i++) {
+            double tau = (i % 4 - 1.5) * 6.0; /* -9, -3, 3, 9 */
+            R->nlog = 0;
+            command(R, tau, tau);
+            periods(R, 1);
+            for (int k = 0; k < R->nlog; k++) {
+                int j = (int)R->log[k].can_id == R->c.motor[0].id ? 0 : 1;
+                hrl_mit_cmd_t c;
+                if (hrl_mit_decode_cmd(&R->c.motor[j].range, R->log[k].data, 8, &c) < 0) continue;
+                double joint_tau = R->c.motor[j].sign * R->c.motor[j].gear * c.t;
+                double q = R->toy.th[1 + j], lsb = R->c.motor[j].gear * LSB_T(R->c.motor[j].range);
+                if (q > 0.5) ck_assert_msg(joint_tau <= lsb, "q %g tau %g", q, joint_tau);
+                if (q < -0.5) ck_assert_msg(joint_tau >= -lsb, "q %g tau %g", q, joint_tau);
+                if (q >= -0.5 && q <= 0.5) ck_assert_double_eq_tol(joint_tau, tau, 2 * lsb);
+            }
+        }
+    }
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_driver");
@@ -1390,6 +1605,9 @@ int main(void)
         T(motor_reset_is_a_fault), T(smooth_place_is_not_a_reset),
         T(startup_pose_out_of_bounds_never_enters_motor_mode), T(every_fault_has_its_cause_and_account),
         T(restart_waits_for_clear), T(armed_start_enters_motor_mode),
+        T(link_down_and_up_waits_for_clear), T(late_replies_are_not_a_reset),
+        T(config_refuses_missing_ranges), T(tx_drops_in_status),
+        T(six_byte_replies_leave_temperature_unmonitored), T(soft_limits_never_push_further_out),
 #undef T
     };
     for (size_t i = 0; i < sizeof tests / sizeof tests[0]; i++) {

@@ -51,6 +51,20 @@ echo "can_vm: the driver's last four frames: $tail_frames"
 if ! echo "$tail_frames" | grep -Eq '^001#7FFF7FF0000007FF 002#7FFF7FF0000007FF 001#FFFFFFFFFFFFFFFD 002#FFFFFFFFFFFFFFFD $'; then
   echo "can_vm: FAIL: shutdown was not zero torque then exit motor mode"; fail=1
 fi
+# candump on the robot's computer must see the commands (CAN_RAW_LOOPBACK on in hrl-can): here its
+# own interface vxcan1 shows them as sent, not only the robot's end vxcan0 as received (issue 18)
+for id in 001 002; do
+  own=$(grep -c " vxcan1 $id#" build/can-vm-candump.log || true)
+  echo "can_vm: candump on hrl-can's interface vxcan1: $own frames to motor $id"
+  [ "$own" -gt 0 ] || { echo "can_vm: FAIL: candump on hrl-can's interface does not see its commands to $id"; fail=1; }
+done
+# the interface down and up again (guest-init.sh): noticed, then FAULT waiting for CLEAR
+grep -q "FAULT: the CAN interface went down" "$work/out/can.err" ||
+  { echo "can_vm: FAIL: hrl-can did not notice vxcan1 going down"; fail=1; }
+grep -q "CAN interface vxcan1 is up again" "$work/out/can.err" ||
+  { echo "can_vm: FAIL: hrl-can did not notice vxcan1 coming up again"; fail=1; }
+grep -q "fault, watchdog disabled: the CAN interface went down" "$work/out/can.err" ||
+  { echo "can_vm: FAIL: after the interface came up hrl-can was not in FAULT (disabled) waiting for CLEAR"; fail=1; }
 echo "can_vm: candump log: build/can-vm-candump.log ($(wc -l <build/can-vm-candump.log) frames)"
 echo "can_vm: LCM log:     build/can-vm-session.lcm ($(du -h build/can-vm-session.lcm | cut -f1))"
 [ $fail -eq 0 ] && echo "can_vm: all checks held"

@@ -51,6 +51,13 @@ timeout 60 can_vmtool posture --hip -20 --knee 10 --until-states "$hold" 2>/out/
 say "killing hrl-servo: the watchdog takes over"
 kill -9 $sv_pid   # no goodbye: the driver must notice the silence itself
 sleep $(( (5 + 50 + 250) * period / 1000000 + 1 ))
+# `ip link set ... down/up` sends no RESTARTED error frame: hrl-can must see the interface go down
+# (ENETDOWN) and come up again, then wait in FAULT for CLEAR (issue 18)
+say "ip link set vxcan1 down, then up"
+ip-full link set vxcan1 down
+sleep 1
+ip-full link set vxcan1 up
+sleep 1
 say "SIGTERM to hrl-can"
 kill $can_pid
 wait $can_pid
@@ -59,7 +66,10 @@ sleep 0.3
 kill $lg_pid $vr_pid $cd_pid
 wait
 for f in can.err can.out vrobot.err servo.out servo.err; do sed "s/^/vm: $f: /" /out/$f; done
-can_vmtool check --lcm-log /out/session.lcm --candump /out/candump.log --hip -20 --knee 10 --tol 5 \
+# the bus as the robot's side sees it: with CAN_RAW_LOOPBACK on, candump also shows hrl-can's
+# frames on its own vxcan1 (the host checks those), which would count them twice here
+grep ' vxcan0 ' /out/candump.log >/out/candump-vxcan0.log
+can_vmtool check --lcm-log /out/session.lcm --candump /out/candump-vxcan0.log --hip -20 --knee 10 --tol 5 \
   --watchdog --min-states 500 >/out/check.out 2>&1
 echo "$?" >/out/check.rc
 sed 's/^/vm: /' /out/check.out
