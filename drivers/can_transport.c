@@ -48,8 +48,9 @@ int hrl_can_tp_open(hrl_can_tp_t *t, const char *ifname, const int *ids, int nid
         flt[i].can_id = (canid_t)ids[i];
         flt[i].can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG; /* standard data frames only */
     }
-    if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, nids ? flt : NULL,
-                   (socklen_t)(nids * sizeof flt[0])) < 0) {
+    /* ids NULL: no filter, every frame (hrl-can-probe); else exactly these */
+    if (ids && setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, nids ? flt : NULL,
+                          (socklen_t)(nids * sizeof flt[0])) < 0) {
         what = "setsockopt(CAN_RAW_FILTER)";
         goto fail;
     }

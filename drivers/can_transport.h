@@ -15,7 +15,8 @@ typedef struct {
     hrl_can_tp_kind_t kind;
 } hrl_can_tp_t;
 
-/* PF_CAN/SOCK_RAW/CAN_RAW bound to ifname, receiving only `ids` (standard 11-bit, exact match) and,
+/* PF_CAN/SOCK_RAW/CAN_RAW bound to ifname, receiving only `ids` (standard 11-bit, exact match; ids
+ * NULL: every frame) and,
  * when err_mask is non-zero, the error frames of that class mask (CAN_RAW_ERR_FILTER). loopback
  * (CAN_RAW_LOOPBACK) on: other sockets of this host (candump) see the frames sent; off: they do
  * not. CAN_RAW_RECV_OWN_MSGS is always off: this socket never reads its own frames back. 0, or -1

@@ -2,7 +2,7 @@
 # hrl-can. The VM test of the real SocketCAN path: make test-can-vm.
 LIBS += drivers
 drivers_SRCS := drivers/can_mit.c drivers/can_signal.c drivers/can_transport.c \
-                drivers/can_config.c drivers/can_driver.c
+                drivers/can_config.c drivers/can_driver.c drivers/can_probe.c
 
 UNIT_TESTS += test_can_codec
 test_can_codec_SRCS := tests/unit/test_can_codec.c
@@ -16,6 +16,11 @@ BINS += hrl-can
 hrl-can_SRCS := drivers/hrl_can_main.c
 hrl-can_DEPS := drivers common lcmtypes
 
+# the bring-up tool: who answers on which id, in which reply convention
+BINS += hrl-can-probe
+hrl-can-probe_SRCS := drivers/hrl_can_probe_main.c
+hrl-can-probe_DEPS := drivers common lcmtypes
+
 # The helper of the CAN integration and VM tests (posture player, log checker): built with the unit
 # tests into build/tests, never installed.
 CAN_VMTOOL := $(B)/tests/can_vmtool
@@ -27,7 +32,7 @@ $(CAN_VMTOOL_OBJ): | $(GEN)/.stamp
 -include $(CAN_VMTOOL_OBJ:.o=.d)
 unit-tests: $(CAN_VMTOOL)
 
-INTEGRATION_TESTS += tests/integration/can_stack.sh
+INTEGRATION_TESTS += tests/integration/can_stack.sh tests/integration/can_probe.sh
 
 # The bus between hrl-can and hrl-vrobot for the CAN fault tests (flood, faults, bus-off, e-stop):
 # built with the unit tests into build/tests, never installed.

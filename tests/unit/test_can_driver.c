@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "drivers/can_driver.h"
+#include "drivers/can_probe.h"
 #include "drivers/can_transport.h"
 #include "sim/vcan/vcan.h"
 
@@ -1578,6 +1579,52 @@ START_TEST(soft_limits_never_push_further_out)
 }
 END_TEST
 
+/* ---- hrl-can-probe's matcher (issue 18, bring-up): which id answered, on which convention ---------------- */
+
+START_TEST(probe_reads_either_convention)
+{
+    for (int conv = HRL_CAN_REPLY_MASTER; conv <= HRL_CAN_REPLY_MOTOR; conv++)
+        for (int ext = 0; ext < 2; ext++) {
+            teardown();
+            setup();
+            R->vp.reply_id = conv;
+            R->vp.extended_reply = ext;
+            R->vp.temp_c = 41;
+            rig_start(R);
+            R->toy.frozen = true;
+            /* the probe: FD to id 2, then every frame that comes back */
+            struct can_frame f = {.can_id = (canid_t)R->c.motor[1].id, .can_dlc = 8};
+            hrl_mit_encode_special(HRL_MIT_EXIT, f.data);
+            hrl_vcan_on_frame(&R->v, &f, R->now);
+            hrl_vcan_poll(&R->v, R->now + 20000); /* the pitch sensor's idle frame too */
+            hrl_can_probe_t p = {0};
+            int found = 0;
+            while (hrl_vcan_take_frame(&R->v, &f)) {
+                hrl_can_probe_t q;
+                if (hrl_can_probe_match(&f, R->c.motor[1].id, R->c.master_id, &R->c.motor[1].range, &q)) {
+                    p = q;
+                    found++;
+                }
+            }
+            ck_assert_int_eq(found, 1);
+            ck_assert_int_eq(p.reply_id, conv);
+            ck_assert_int_eq(p.dlc, ext ? 8 : 6);
+            double motor_p = R->c.motor[1].gear * (R->c.motor[1].sign * R->toy.th[2] + R->c.motor[1].offset);
+            ck_assert_double_eq_tol(p.p, motor_p, 25.0 / 65535 + 1e-9);
+            if (ext) ck_assert_double_eq_tol(p.temp_c, 41, 0.5);
+            else ck_assert(isnan(p.temp_c));
+            /* the probe to id 1 is not an answer of id 2 */
+            struct can_frame g = {.can_id = (canid_t)R->c.motor[0].id, .can_dlc = 8};
+            hrl_mit_encode_special(HRL_MIT_EXIT, g.data);
+            hrl_vcan_on_frame(&R->v, &g, R->now);
+            while (hrl_vcan_take_frame(&R->v, &g)) {
+                hrl_can_probe_t q;
+                ck_assert(!hrl_can_probe_match(&g, R->c.motor[1].id, R->c.master_id, &R->c.motor[1].range, &q));
+            }
+        }
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_driver");
@@ -1608,6 +1655,7 @@ int main(void)
         T(link_down_and_up_waits_for_clear), T(late_replies_are_not_a_reset),
         T(config_refuses_missing_ranges), T(tx_drops_in_status),
         T(six_byte_replies_leave_temperature_unmonitored), T(soft_limits_never_push_further_out),
+        T(probe_reads_either_convention),
 #undef T
     };
     for (size_t i = 0; i < sizeof tests / sizeof tests[0]; i++) {
