@@ -40,7 +40,7 @@ void hrl_can_cfg_default(hrl_can_cfg_t *c)
     c->wd_damp_periods = 50;
     c->wd_disable_periods = 1000;
     c->reply_timeout_periods = 20;
-    c->max_lost_replies = 3;
+    c->max_lost_replies = 5; /* the open-loop time the watchdog allows already (wd_zero_periods) */
     c->reset_jump_rad = 0.1;
     c->reset_torque_nm = 2.0;
     c->probe_periods = 10;

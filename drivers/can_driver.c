@@ -361,18 +361,23 @@ static void on_reply(hrl_can_t *d, const struct can_frame *f, int on, int64_t no
     int oldest = (m->hist_head - m->nhist + 1 + HRL_CAN_CMD_HIST) % HRL_CAN_CMD_HIST;
     bool covered = m->nhist > 0 && (m->nhist < HRL_CAN_CMD_HIST || m->hist_us[oldest] < since);
     if (active && m->driven && covered) {
-        bool off = true;
+        /* Only pure torque commands are judged: with damping (kd > 0) the motor's torque used the
+         * velocity of its own step, which the host never sees (a joint braking hard changes it a
+         * lot within a period: found by the VM test) */
+        bool off = true, damped = false;
         double want = 0.0, nearest = NAN;
         for (int k = 0; k < m->nhist && off; k++) {
             int i = (m->hist_head - k + HRL_CAN_CMD_HIST) % HRL_CAN_CMD_HIST;
             if (k >= 2 && m->hist_us[i] < since) break;
-            want = m->hist[i].t - m->hist[i].kd * r.v;
+            if (m->hist[i].kd > 0) damped = true;
+            want = m->hist[i].t;
             want = want < mc->range.t_min ? mc->range.t_min : want > mc->range.t_max ? mc->range.t_max : want;
             off = fabs(r.t - want) * mc->gear > d->c.reset_torque_nm;
             if (k == 0) nearest = want;
         }
         want = nearest;
-        if (off) m->torque_off_run++;
+        if (damped) m->torque_off_run = 0;
+        else if (off) m->torque_off_run++;
         else m->torque_off_run = 0;
         if (m->torque_off_run >= 3)
             fault(d, HRL_CAN_FAULT_MOTOR_RESET,

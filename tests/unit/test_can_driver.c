@@ -1625,6 +1625,25 @@ START_TEST(probe_reads_either_convention)
 }
 END_TEST
 
+/* Found by the VM test: under damping the torque the motor computed used the velocity of its
+ * step, not the one its reply carries; a robot braking hard is no reset. */
+START_TEST(damping_a_fast_joint_is_not_a_reset)
+{
+    start_running(R);
+    R->toy.inertia = 0.01;
+    R->toy.thd[1] = 30.0;
+    R->toy.thd[2] = -30.0;
+    for (int i = 0; i < 200; i++) {
+        hrl_joint_command_t c = {.tick = ++R->tick, .trial = R->trial, .mode = HRL_JOINT_COMMAND_T_MODE_DAMP,
+                                 .kd = {4.0, 4.0}};
+        ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 1);
+        pump(R);
+        periods(R, 1);
+        ck_assert_msg(R->d.state == HRL_CAN_STATUS_T_STATE_RUNNING, "period %d: %s", i, R->d.fault_text);
+    }
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_driver");
@@ -1655,7 +1674,7 @@ int main(void)
         T(link_down_and_up_waits_for_clear), T(late_replies_are_not_a_reset),
         T(config_refuses_missing_ranges), T(tx_drops_in_status),
         T(six_byte_replies_leave_temperature_unmonitored), T(soft_limits_never_push_further_out),
-        T(probe_reads_either_convention),
+        T(probe_reads_either_convention), T(damping_a_fast_joint_is_not_a_reset),
 #undef T
     };
     for (size_t i = 0; i < sizeof tests / sizeof tests[0]; i++) {
