@@ -5,9 +5,15 @@
 
 #include <linux/can/error.h>
 #include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
 #include <string.h>
 
 #define ST(x) HRL_CAN_STATUS_T_STATE_##x
+_Static_assert(HRL_CAN_FAULT_START_POSE == HRL_CAN_STATUS_T_FAULT_START_POSE &&
+                   HRL_CAN_FAULT_SILENT == HRL_CAN_STATUS_T_FAULT_SILENT &&
+                   HRL_CAN_REPLY_MOTOR == HRL_CAN_STATUS_T_REPLY_MOTOR,
+               "the driver's codes are CAN_STATUS's");
 #define WD(x) HRL_CAN_STATUS_T_WD_##x
 
 const char *hrl_can_state_name(int s)
@@ -26,7 +32,9 @@ const char *hrl_can_wd_name(int w)
 const char *hrl_can_fault_name(int c)
 {
     static const char *const n[] = {"none", "a motor went silent", "a motor error code",
-                                    "motor over-temperature", "the pitch sensor went silent", "bus-off"};
+                                    "motor over-temperature", "the pitch sensor went silent", "bus-off",
+                                    "a motor reset (brown-out)", "the pose at start-up is implausible",
+                                    "the CAN interface went down"};
     return c >= 0 && c < (int)(sizeof n / sizeof n[0]) ? n[c] : "?";
 }
 
@@ -83,7 +91,16 @@ static void ask(hrl_can_t *d, int j)
         m->pending = true;
         m->pending_since = d->now;
     }
-    m->asked++;
+    m->req_us = d->now;
+    m->lost_counted = false;
+}
+
+static void remember(hrl_can_motor_t *m, const hrl_mit_cmd_t *c, int64_t now_us)
+{
+    m->hist_head = (m->hist_head + 1) % HRL_CAN_CMD_HIST;
+    m->hist[m->hist_head] = *c;
+    m->hist_us[m->hist_head] = now_us;
+    if (m->nhist < HRL_CAN_CMD_HIST) m->nhist++;
 }
 
 static void send_special(hrl_can_t *d, int j, hrl_mit_special_t s)
@@ -92,6 +109,16 @@ static void send_special(hrl_can_t *d, int j, hrl_mit_special_t s)
     hrl_mit_encode_special(s, b);
     push(d, d->c.motor[j].id, b);
     ask(d, j);
+    hrl_can_motor_t *m = &d->m[j];
+    if (s == HRL_MIT_ENTER) { /* the firmware starts from a zero command */
+        hrl_mit_cmd_t zero = {0};
+        m->nhist = 0;
+        remember(m, &zero, d->now);
+        m->driven = true;
+        m->torque_off_run = 0;
+    } else if (s == HRL_MIT_EXIT) {
+        m->driven = false;
+    }
 }
 
 /* Joint-side command for motor j: torque tau_j (N m) and damping kd_j (N m s/rad) about zero
@@ -109,7 +136,12 @@ static void send_cmd(hrl_can_t *d, int j, double tau_j, double kd_j)
     if (hrl_mit_decode_special(b, 8) != HRL_MIT_NONE) b[7] ^= 1;
     push(d, mc->id, b);
     ask(d, j);
+    memcpy(d->m[j].last_cmd, b, 8);
+    d->m[j].have_cmd = true;
+    hrl_mit_decode_cmd(&mc->range, b, 8, &c); /* as the motor reads it */
+    remember(&d->m[j], &c, d->now);
 }
+
 
 static void send_all_zero(hrl_can_t *d)
 {
@@ -119,6 +151,21 @@ static void send_all_zero(hrl_can_t *d)
 static void send_all_damp(hrl_can_t *d)
 {
     for (int j = 0; j < HRL_CAN_MOTORS; j++) send_cmd(d, j, 0.0, d->c.damp_kd);
+}
+
+/* The current command again, to every motor (one bus cycle): a reply was lost. */
+static void resend_all(hrl_can_t *d)
+{
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        if (!d->m[j].have_cmd) {
+            send_all_zero(d);
+            return;
+        }
+    }
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        push(d, d->c.motor[j].id, d->m[j].last_cmd);
+        ask(d, j);
+    }
 }
 
 static void send_all_special(hrl_can_t *d, hrl_mit_special_t s)
@@ -132,7 +179,7 @@ static void clear_pending(hrl_can_t *d)
 {
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         d->m[j].pending = false;
-        d->m[j].asked = 0;
+        d->m[j].lost_run = 0;
     }
 }
 
@@ -144,8 +191,12 @@ static void begin_startup(hrl_can_t *d)
     d->fault_cause = HRL_CAN_FAULT_NONE;
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         d->m[j].answered = false;
+        /* auto: each probe learns again which id the motor answers on (it may have been swapped) */
+        d->m[j].reply_id = (int8_t)d->c.reply_id;
         d->m[j].error = 0;
         d->m[j].have_pos = false;
+        d->m[j].have_raw = false;
+        d->m[j].driven = false;
     }
     clear_pending(d);
     /* the first probe goes out now; FD is harmless in any motor state and every motor answers it */
@@ -158,7 +209,9 @@ static void enter_motor_mode(hrl_can_t *d)
     /* the robot may have moved while the motors were off: rates start again from these replies */
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         d->m[j].have_pos = false;
+        d->m[j].have_raw = false;
         d->m[j].rate = 0.0;
+        d->m[j].have_cmd = false;
     }
     send_all_special(d, HRL_MIT_ENTER);
     d->state = ST(RUNNING);
@@ -181,12 +234,39 @@ static void go_safe(hrl_can_t *d, int8_t state)
     }
 }
 
-static void fault(hrl_can_t *d, int cause)
+/* The cause and its one-line account (which motor, which value): kept for hrl-can's log and
+ * CAN_STATUS fault_cause; each new fault counts in fault_seq. */
+static void note_fault(hrl_can_t *d, int cause, const char *fmt, va_list ap)
+{
+    d->fault_cause = (int8_t)cause;
+    int n = snprintf(d->fault_text, sizeof d->fault_text, "%s: ", hrl_can_fault_name(cause));
+    if (n > 0 && n < (int)sizeof d->fault_text)
+        vsnprintf(d->fault_text + n, sizeof d->fault_text - (size_t)n, fmt, ap);
+    d->fault_seq++;
+}
+
+static void fault_why(hrl_can_t *d, int cause, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static void fault_why(hrl_can_t *d, int cause, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    note_fault(d, cause, fmt, ap);
+    va_end(ap);
+}
+
+static void fault(hrl_can_t *d, int cause, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void fault(hrl_can_t *d, int cause, const char *fmt, ...)
 {
     if (d->state == ST(FAULT) || d->state == ST(WAIT_DEVICES) || d->state == ST(BUS_OFF)) return;
-    d->fault_cause = (int8_t)cause;
+    va_list ap;
+    va_start(ap, fmt);
+    note_fault(d, cause, fmt, ap);
+    va_end(ap);
     go_safe(d, ST(FAULT));
 }
+
+static const char *const JOINT[HRL_CAN_MOTORS] = {"hip", "knee"};
 
 void hrl_can_init(hrl_can_t *d, const hrl_can_cfg_t *c, int64_t now_us)
 {
@@ -198,6 +278,10 @@ void hrl_can_init(hrl_can_t *d, const hrl_can_cfg_t *c, int64_t now_us)
     d->last_cmd_us = now_us;
     d->out.theta[0] = NAN;
     for (int j = 0; j < HRL_CAN_MOTORS; j++) d->m[j].temp_c = NAN;
+    /* Not armed (the default): a driver that starts, or starts again after a crash or kill -9,
+     * cannot know whether an e-stop was latched before it, so it holds as under one: the devices
+     * are probed, motor mode waits for the operator's CLEAR (docs/can.md, "Start-up"). */
+    d->estop = !c->armed;
     begin_startup(d);
 }
 
@@ -233,20 +317,76 @@ static void publish_state(hrl_can_t *d, int64_t now_us)
     d->state_ready = true;
 }
 
-static void on_reply(hrl_can_t *d, const struct can_frame *f, int64_t now_us)
+/* A reply names its motor in byte 0, on the master id (bgkatz) or on the motor's own id (CubeMars AK
+ * V1.x): `on` says which id it came on. A motor takes replies on the convention configured or, for
+ * auto, on the one its first answer used (learnt at the probe, shown in CAN_STATUS reply_id). On the
+ * motor's own id byte 0 must name that same motor: anything else there (another master's command
+ * to it) is not a reply. */
+static void on_reply(hrl_can_t *d, const struct can_frame *f, int on, int64_t now_us)
 {
     int j = -1;
+    int id = (int)(f->can_id & CAN_SFF_MASK);
     for (int k = 0; k < HRL_CAN_MOTORS && f->can_dlc >= 1; k++)
-        if (f->data[0] == d->c.motor[k].id) j = k;
+        if (f->data[0] == d->c.motor[k].id && (on == HRL_CAN_REPLY_MASTER || id == d->c.motor[k].id))
+            j = k;
     hrl_mit_reply_t r;
-    if (j < 0 || hrl_mit_decode_reply(&d->c.motor[j].range, f->data, f->can_dlc, &r) < 0) {
+    if (j < 0 || (d->m[j].reply_id != HRL_CAN_REPLY_AUTO && d->m[j].reply_id != on) ||
+        hrl_mit_decode_reply(&d->c.motor[j].range, f->data, f->can_dlc, &r) < 0) {
         d->frames_bad++;
         return;
     }
+    d->m[j].reply_id = (int8_t)on;
     const hrl_can_motor_cfg_t *mc = &d->c.motor[j];
     hrl_can_motor_t *m = &d->m[j];
-    double dt = (m->asked > 0 ? m->asked : 1) * d->c.period_us * 1e-6;
+    /* the true interval the difference covers: between the requests the two replies answer (the
+     * motor samples when a request comes), however many replies were lost between them; in
+     * lockstep it is a whole number of periods */
+    int64_t dt_us = m->ans_req_us > 0 ? m->req_us - m->ans_req_us : 0;
+    double dt = (dt_us > 0 ? (double)dt_us : (double)d->c.period_us) * 1e-6;
+    m->ans_req_us = m->req_us;
     double motor_p = hrl_mit_unwrap(&m->uw, &mc->range, r.p);
+    /* A brown-out: the motor boots again in idle mode with its turn count lost. Its position steps
+     * further than its velocity allows over the interval (checked only over a few periods: a
+     * robot moved while nothing was asked is not a reset), or, in motor mode, the torque it
+     * reports is not the one commanded (kp = 0: t - kd v), several replies in a row. */
+    bool active = d->state != ST(WAIT_DEVICES) && d->wd != WD(DISABLED);
+    if (active && m->have_raw && dt_us > 0 && dt_us <= (int64_t)(d->c.max_lost_replies + 2) * d->c.period_us) {
+        double vmax = fmax(fabs(m->raw_v), fabs(r.v));
+        if (fabs(motor_p - m->raw_p) > vmax * dt + d->c.reset_jump_rad)
+            fault(d, HRL_CAN_FAULT_MOTOR_RESET,
+                  "motor%d (%s, id %d) position stepped %.3f rad in %.1f ms at %.2f rad/s (motor side)",
+                  j, JOINT[j], mc->id, motor_p - m->raw_p, dt * 1e3, vmax);
+    }
+    int64_t since = d->now - (int64_t)(d->c.max_lost_replies + 2) * d->c.period_us;
+    int oldest = (m->hist_head - m->nhist + 1 + HRL_CAN_CMD_HIST) % HRL_CAN_CMD_HIST;
+    bool covered = m->nhist > 0 && (m->nhist < HRL_CAN_CMD_HIST || m->hist_us[oldest] < since);
+    if (active && m->driven && covered) {
+        /* Only pure torque commands are judged: with damping (kd > 0) the motor's torque used the
+         * velocity of its own step, which the host never sees (a joint braking hard changes it a
+         * lot within a period: found by the VM test) */
+        bool off = true, damped = false;
+        double want = 0.0, nearest = NAN;
+        for (int k = 0; k < m->nhist && off; k++) {
+            int i = (m->hist_head - k + HRL_CAN_CMD_HIST) % HRL_CAN_CMD_HIST;
+            if (k >= 2 && m->hist_us[i] < since) break;
+            if (m->hist[i].kd > 0) damped = true;
+            want = m->hist[i].t;
+            want = want < mc->range.t_min ? mc->range.t_min : want > mc->range.t_max ? mc->range.t_max : want;
+            off = fabs(r.t - want) * mc->gear > d->c.reset_torque_nm;
+            if (k == 0) nearest = want;
+        }
+        want = nearest;
+        if (damped) m->torque_off_run = 0;
+        else if (off) m->torque_off_run++;
+        else m->torque_off_run = 0;
+        if (m->torque_off_run >= 3)
+            fault(d, HRL_CAN_FAULT_MOTOR_RESET,
+                  "motor%d (%s, id %d) reports %.2f N m, commanded %.2f N m (motor side), %d replies in a row",
+                  j, JOINT[j], mc->id, r.t, want, m->torque_off_run);
+    }
+    m->raw_p = motor_p;
+    m->raw_v = r.v;
+    m->have_raw = true;
     double pos = mc->sign * (motor_p / mc->gear - mc->offset);
     double rate;
     if (d->c.rate_source == HRL_CAN_RATE_MOTOR || !m->have_pos)
@@ -259,13 +399,18 @@ static void on_reply(hrl_can_t *d, const struct can_frame *f, int64_t now_us)
     m->torque = mc->sign * r.t * mc->gear;
     m->answered = true;
     m->pending = false;
-    m->asked = 0;
+    m->lost_run = 0;
     m->fresh = true;
+    m->temp_unmonitored = !r.extended;
     if (r.extended) {
         m->temp_c = r.temp_c;
         m->error = r.error;
-        if (r.error != HRL_MIT_ERR_NONE) fault(d, HRL_CAN_FAULT_MOTOR_ERROR);
-        else if (r.temp_c > d->c.temp_max_c) fault(d, HRL_CAN_FAULT_OVER_TEMP);
+        if (r.error != HRL_MIT_ERR_NONE)
+            fault(d, HRL_CAN_FAULT_MOTOR_ERROR, "motor%d (%s, id %d) error code %d (%s)", j, JOINT[j],
+                  mc->id, r.error, hrl_mit_error_name(r.error));
+        else if (r.temp_c > d->c.temp_max_c)
+            fault(d, HRL_CAN_FAULT_OVER_TEMP, "motor%d (%s, id %d) at %.0f deg C (temp_max_c %.0f)", j,
+                  JOINT[j], mc->id, r.temp_c, d->c.temp_max_c);
     }
     if (d->state == ST(WAIT_DEVICES)) return;
     bool all = d->pitch_seen;
@@ -296,39 +441,89 @@ static void on_pitch(hrl_can_t *d, const struct can_frame *f)
     d->pitch_us = d->now;
 }
 
+static void bus_back(hrl_can_t *d);
+
 static void on_error_frame(hrl_can_t *d, const struct can_frame *f)
 {
     d->error_frames++;
     if (f->can_id & CAN_ERR_BUSOFF) {
-        if (d->state != ST(BUS_OFF)) d->bus_off_count++;
+        bool first = d->state != ST(BUS_OFF);
+        if (first) d->bus_off_count++;
         d->state = ST(BUS_OFF);
         d->wd = WD(DISABLED);
-        d->fault_cause = HRL_CAN_FAULT_BUS_OFF;
+        if (first)
+            fault_why(d, HRL_CAN_FAULT_BUS_OFF, "the controller went bus-off (%lld error frames so far)",
+                      (long long)d->error_frames);
         clear_pending(d);
         d->tx_n = 0; /* nothing reaches the bus now; the motors' own timeouts zero them */
-    } else if ((f->can_id & CAN_ERR_RESTARTED) && d->state == ST(BUS_OFF)) {
+    } else if ((f->can_id & CAN_ERR_RESTARTED) && d->state == ST(BUS_OFF) && !d->link_down) {
         /* The controller is back (restart-ms or by hand), which is no operator's confirmation: the
          * motors are told to leave motor mode and the driver waits in FAULT (cause bus-off) until
-         * CLEAR re-probes them. It used to start up and drive again on its own. Under an e-stop
-         * the start-up itself holds motor mode back (ESTOP once every device answered). */
-        if (d->estop) {
-            begin_startup(d);
-        } else {
-            d->state = ST(FAULT);
-            d->wd = WD(DISABLED);
-            send_all_special(d, HRL_MIT_EXIT);
-            clear_pending(d);
-        }
+         * CLEAR re-probes them. It used to start up and drive again on its own. */
+        bus_back(d);
+    }
+}
+
+/* The controller or the interface is back: no operator's confirmation. The motors leave motor mode
+ * and the driver waits in FAULT (the cause kept) for CLEAR; under an e-stop the start-up itself
+ * holds motor mode back (ESTOP once every device answered). */
+static void bus_back(hrl_can_t *d)
+{
+    if (d->estop) {
+        int8_t cause = d->fault_cause;
+        begin_startup(d);
+        d->fault_cause = cause;
+    } else {
+        d->state = ST(FAULT);
+        d->wd = WD(DISABLED);
+        send_all_special(d, HRL_MIT_EXIT);
+        clear_pending(d);
+    }
+}
+
+void hrl_can_on_link(hrl_can_t *d, bool up, int64_t now_us)
+{
+    clock_to(d, now_us);
+    if (!up && !d->link_down) {
+        d->link_down = true;
+        bool was = d->state == ST(BUS_OFF);
+        d->state = ST(BUS_OFF);
+        d->wd = WD(DISABLED);
+        if (!was) fault_why(d, HRL_CAN_FAULT_LINK_DOWN, "the interface is down (ENETDOWN)");
+        clear_pending(d);
+        d->tx_n = 0;
+    } else if (up && d->link_down) {
+        d->link_down = false;
+        if (d->state == ST(BUS_OFF)) bus_back(d);
     }
 }
 
 /* What the probes' answers say about the motors before motor mode is entered (the fault checks of
  * on_reply do not act during start-up). */
-static int startup_fault(const hrl_can_t *d)
+static int startup_fault(hrl_can_t *d)
 {
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
-        if (d->m[j].error != HRL_MIT_ERR_NONE) return HRL_CAN_FAULT_MOTOR_ERROR;
-        if (d->m[j].temp_c > d->c.temp_max_c) return HRL_CAN_FAULT_OVER_TEMP;
+        const hrl_can_motor_t *m = &d->m[j];
+        const hrl_can_motor_cfg_t *mc = &d->c.motor[j];
+        if (m->error != HRL_MIT_ERR_NONE) {
+            fault_why(d, HRL_CAN_FAULT_MOTOR_ERROR, "at start-up motor%d (%s, id %d) reports error code %d (%s)",
+                      j, JOINT[j], mc->id, m->error, hrl_mit_error_name(m->error));
+            return HRL_CAN_FAULT_MOTOR_ERROR;
+        }
+        if (m->temp_c > d->c.temp_max_c) {
+            fault_why(d, HRL_CAN_FAULT_OVER_TEMP, "at start-up motor%d (%s, id %d) at %.0f deg C", j, JOINT[j],
+                      mc->id, m->temp_c);
+            return HRL_CAN_FAULT_OVER_TEMP;
+        }
+        /* the pose read must be one a lying robot can have: a motor that lost its turn count, or a
+         * robot not put down, reads elsewhere */
+        if (!(m->pos >= mc->start_min && m->pos <= mc->start_max)) {
+            fault_why(d, HRL_CAN_FAULT_START_POSE,
+                      "motor%d (%s, id %d) reads %.1f deg, outside start_min_deg %.1f .. start_max_deg %.1f",
+                      j, JOINT[j], mc->id, m->pos * 180 / M_PI, mc->start_min * 180 / M_PI,
+                      mc->start_max * 180 / M_PI);
+            return HRL_CAN_FAULT_START_POSE;
+        }
     }
     return HRL_CAN_FAULT_NONE;
 }
@@ -346,7 +541,10 @@ void hrl_can_on_frame(hrl_can_t *d, const struct can_frame *f, int64_t now_us)
         return;
     }
     int id = (int)(f->can_id & CAN_SFF_MASK);
-    if (id == d->c.master_id) on_reply(d, f, now_us);
+    bool motor_id = false;
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) motor_id = motor_id || id == d->c.motor[j].id;
+    if (id == d->c.master_id) on_reply(d, f, HRL_CAN_REPLY_MASTER, now_us);
+    else if (motor_id) on_reply(d, f, HRL_CAN_REPLY_MOTOR, now_us);
     else if (id == d->c.pitch.id) on_pitch(d, f);
     else d->frames_bad++;
     if (d->state == ST(WAIT_DEVICES)) {
@@ -360,7 +558,6 @@ void hrl_can_on_frame(hrl_can_t *d, const struct can_frame *f, int64_t now_us)
             /* a CLEAR while a motor still reports its fault: no motor mode, the fault again */
             d->state = ST(FAULT);
             d->wd = WD(DISABLED);
-            d->fault_cause = (int8_t)cause;
         } else if (all) {
             enter_motor_mode(d);
         }
@@ -404,9 +601,17 @@ int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *c, int64_t now_u
     d->wd = WD(OK);
     d->step_due = false;
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
-        if (c->mode == HRL_JOINT_COMMAND_T_MODE_TORQUE)
-            send_cmd(d, j, clamp(c->tau[j], -d->c.tau_max, d->c.tau_max), 0.0);
-        else if (c->mode == HRL_JOINT_COMMAND_T_MODE_DAMP)
+        if (c->mode == HRL_JOINT_COMMAND_T_MODE_TORQUE) {
+            double tau = clamp(c->tau[j], -d->c.tau_max, d->c.tau_max);
+            /* soft limits: past one, no torque that pushes the joint further out */
+            const hrl_can_motor_t *m = &d->m[j];
+            if (m->have_pos && ((m->pos > d->c.motor[j].joint_max && tau > 0) ||
+                                (m->pos < d->c.motor[j].joint_min && tau < 0))) {
+                tau = 0.0;
+                d->limited++;
+            }
+            send_cmd(d, j, tau, 0.0);
+        } else if (c->mode == HRL_JOINT_COMMAND_T_MODE_DAMP)
             send_cmd(d, j, 0.0, clamp(c->kd[j], 0.0, d->c.kd_max));
         else
             send_cmd(d, j, 0.0, 0.0);
@@ -463,12 +668,35 @@ static void tick(hrl_can_t *d, bool sent)
         return;
     }
 
+    /* A reply that has not come a full period after its request is lost (a bus glitch, a dropped
+     * frame): while running it is counted and the current command goes out again this period, so
+     * the motors stay driven and the servo's next state is one period late, no more; more than
+     * max_lost_replies in a row is the silent-motor fault (as is reply_timeout_periods of
+     * silence). It used to send nothing while a reply was pending, so the servo starved, the
+     * watchdog zeroed the torque and the differentiated rate assumed a too short interval. */
+    bool lost = false;
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        hrl_can_motor_t *m = &d->m[j];
+        if (!m->pending || m->lost_counted || d->now - m->req_us < d->c.period_us) continue;
+        m->lost_counted = true;
+        m->lost++;
+        m->lost_run++;
+        if (m->lost_run > d->c.max_lost_replies)
+            fault(d, HRL_CAN_FAULT_SILENT, "motor%d (%s, id %d): %d replies lost in a row (max_lost_replies %d)",
+                  j, JOINT[j], d->c.motor[j].id, m->lost_run, d->c.max_lost_replies);
+        else if (d->state == ST(RUNNING)) lost = true;
+    }
     /* faults first: they start the safe sequence whatever else holds */
     for (int j = 0; j < HRL_CAN_MOTORS; j++)
         if (d->m[j].pending && elapsed(d, d->m[j].pending_since, d->c.reply_timeout_periods))
-            fault(d, HRL_CAN_FAULT_SILENT);
+            fault(d, HRL_CAN_FAULT_SILENT, "motor%d (%s, id %d) silent for %.0f ms (reply_timeout_periods %d)",
+                  j, JOINT[j], d->c.motor[j].id, (double)(d->now - d->m[j].pending_since) * 1e-3,
+                  d->c.reply_timeout_periods);
+    /* only a robot being driven is kept driven; the safe steps go out once each, as before */
+    lost = lost && d->state == ST(RUNNING) && d->wd == WD(OK);
     if (d->wd != WD(DISABLED) && elapsed(d, d->pitch_us, d->c.pitch.timeout_periods))
-        fault(d, HRL_CAN_FAULT_PITCH);
+        fault(d, HRL_CAN_FAULT_PITCH, "no frame of id 0x%x for %.0f ms (pitch.timeout_periods %d)",
+              d->c.pitch.id, (double)(d->now - d->pitch_us) * 1e-3, d->c.pitch.timeout_periods);
 
     int64_t zero = d->c.wd_zero_periods, damp = d->c.wd_damp_periods, off = d->c.wd_disable_periods;
     if (d->state == ST(RUNNING) && d->wd == WD(OK) && elapsed(d, d->last_cmd_us, zero)) {
@@ -493,17 +721,18 @@ static void tick(hrl_can_t *d, bool sent)
     /* one bus cycle a period: none more when a command or a fault already sent this period's, and
      * no poll while the last one is unanswered, so a slow robot is not flooded (its silence is the
      * reply timeout's to judge) */
-    if (sent || d->sent_this_period) return;
+    if ((sent || d->sent_this_period) && !lost) return;
     /* A new step is not a poll: its frames go out at once, also while a motor has not answered,
      * else the motors still listening keep the last torque until the reply timeout (found by
      * tests/integration/fault_can.sh: a silent motor stopped the states, the watchdog went to
      * zero and sent nothing for 20 periods, then went straight on to damping). */
-    bool due = d->step_due;
+    bool due = d->step_due || lost;
     for (int j = 0; j < HRL_CAN_MOTORS && !due; j++)
         if (d->m[j].pending && !elapsed(d, d->m[j].pending_since, d->c.reply_timeout_periods)) return;
     d->step_due = false;
     if (d->wd == WD(ZERO)) send_all_zero(d);
     else if (d->wd == WD(DAMP)) send_all_damp(d);
+    else if (d->wd == WD(OK) && lost) resend_all(d);
 }
 
 void hrl_can_tick(hrl_can_t *d, int64_t now_us)
@@ -538,11 +767,15 @@ void hrl_can_status(const hrl_can_t *d, hrl_can_status_t *s, int64_t now_us)
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         const hrl_can_motor_t *m = &d->m[j];
         bool late = m->pending && now_us - m->pending_since >= (int64_t)d->c.reply_timeout_periods * d->c.period_us;
-        s->motor_ok[j] = m->answered && !late && m->error == 0;
+        s->motor_ok[j] = m->answered && !late && m->lost_run <= d->c.max_lost_replies && m->error == 0;
         s->motor_error[j] = (int8_t)m->error;
         s->motor_temp[j] = m->temp_c;
+        s->reply_id[j] = m->reply_id;
+        s->lost_replies[j] = m->lost;
     }
     int64_t age = now_us - d->last_cmd_us;
     s->cmd_age_us = age > INT32_MAX ? INT32_MAX : (int32_t)age;
     s->rejected = d->rejected;
+    s->fault_cause = d->fault_cause;
+    s->tx_dropped = d->tx_dropped;
 }

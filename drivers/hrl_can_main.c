@@ -26,15 +26,19 @@ static void usage(FILE *f)
     fprintf(f,
             "Usage: hrl-can [OPTIONS]\n"
             "SocketCAN driver for the two MIT-mode joint motors and the pitch sensor. Start-up: probes\n"
-            "every device until each has answered, then motor mode, then zero torque until the first\n"
-            "fresh JOINT_COMMAND. Each fresh command becomes one frame per motor (torque mode: kp = kd\n"
-            "= 0, t_ff = tau clamped to [can] tau_max; damping mode: kd); each complete set of replies\n"
+            "every device until each has answered, then waits for the operator's CLEAR (unless\n"
+            "--armed), then motor mode, then zero torque until the first fresh JOINT_COMMAND. Each\n"
+            "fresh command becomes one frame per motor (torque mode: kp = kd = 0, t_ff = tau clamped\n"
+            "to [can] tau_max; damping mode: kd); each complete set of replies\n"
             "and the latest pitch becomes one ROBOT_STATE (source CAN). No fresh command for\n"
             "[can] wd_zero_periods -> zero torque, wd_damp_periods later -> damping, wd_disable_periods\n"
             "later -> motors disabled; OPERATOR ESTOP starts that sequence at once (CLEAR lifts it).\n"
-            "A silent motor, a motor error code or over-temperature, or the pitch sensor's silence is\n"
-            "a FAULT with the same sequence (CLEAR re-probes); bus-off sends nothing until the\n"
-            "controller's restart, then disables the motors and waits in FAULT for CLEAR. Frames of\n"
+            "A lost reply (none a period after the request) re-sends the current command; more than\n"
+            "[can] max_lost_replies in a row, a silent motor, a motor error code or over-temperature,\n"
+            "or the pitch sensor's silence is\n"
+            "a FAULT with the same sequence (CLEAR re-probes); bus-off or the interface down (ENETDOWN)\n"
+            "sends nothing until the controller's restart or the interface up again, then disables\n"
+            "the motors and waits in FAULT for CLEAR. Frames of\n"
             "unknown id or wrong length are counted.\n"
             "\n"
             "A command is fresh when its (trial, tick), which the clocked servo owns, comes after the\n"
@@ -52,6 +56,9 @@ static void usage(FILE *f)
             "      --lcm URL          LCM URL (default: [lcm] url, $LCM_DEFAULT_URL, %s)\n"
             "  -i, --interface IF     CAN interface, or unix:PATH for the virtual robot's socket\n"
             "                         (default: [can] interface, can0)\n"
+            "      --armed            enter motor mode after the probe ([can] armed = true); without\n"
+            "                         it hrl-can holds as under an e-stop until the operator's CLEAR,\n"
+            "                         so a restarted driver never drives the motors by itself\n"
             "      --realtime         SCHED_FIFO and mlockall (a warning, not a failure, if refused)\n"
             "      --priority N       SCHED_FIFO priority 1..%d (default: [rt] priority)\n"
             "  -v, --verbose          one line on stderr at each state or watchdog change\n"
@@ -115,6 +122,8 @@ static void flush(app_t *a)
         if (r < 0) {
             a->send_errors++;
             a->last_errno = errno;
+            /* `ip link set can0 down`: as bus-off, until the interface is up again */
+            if (errno == ENETDOWN) hrl_can_on_link(&a->d, false, hrl_now_us());
         }
     }
     hrl_robot_state_t s;
@@ -129,7 +138,10 @@ static int receive(app_t *a)
         int r = hrl_can_tp_recv(&a->tp, &f);
         if (r == 0) return 0;
         if (r < 0) {
-            if (errno == ENETDOWN) return 0; /* the interface went down: bus-off logic handles it */
+            if (errno == ENETDOWN) { /* the interface went down: as bus-off until it is up again */
+                hrl_can_on_link(&a->d, false, hrl_now_us());
+                return 0;
+            }
             return -1;
         }
         hrl_can_on_frame(&a->d, &f, hrl_now_us());
@@ -139,7 +151,7 @@ static int receive(app_t *a)
 
 int main(int argc, char **argv)
 {
-    enum { OPT_LCM = 2000, OPT_RT, OPT_PRIO };
+    enum { OPT_LCM = 2000, OPT_RT, OPT_PRIO, OPT_ARMED };
     static const struct option longopts[] = {
         {"help", no_argument, NULL, 'h'},   HRL_CFG_LONG_OPTIONS,
         {"lcm", required_argument, NULL, OPT_LCM},
@@ -147,11 +159,12 @@ int main(int argc, char **argv)
         {"realtime", no_argument, NULL, OPT_RT},
         {"priority", required_argument, NULL, OPT_PRIO},
         {"verbose", no_argument, NULL, 'v'},
+        {"armed", no_argument, NULL, OPT_ARMED},
         {NULL, 0, NULL, 0}};
     hrl_cfg_t *cfg = hrl_cfg_new();
     if (!cfg) hrl_die(PROG, "out of memory");
     const char *lcm_cli = NULL, *if_cli = NULL, *prio_cli = NULL;
-    int realtime = 0, verbose = 0, opt;
+    int realtime = 0, verbose = 0, armed = 0, opt;
     while ((opt = getopt_long(argc, argv, "hc:i:v", longopts, NULL)) != -1) {
         int r = hrl_cfg_option(cfg, opt, optarg);
         if (r < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
@@ -163,6 +176,7 @@ int main(int argc, char **argv)
         case OPT_RT: realtime = 1; break;
         case OPT_PRIO: prio_cli = optarg; break;
         case 'v': verbose = 1; break;
+        case OPT_ARMED: armed = 1; break;
         default: usage(stderr); return 1;
         }
     }
@@ -172,6 +186,7 @@ int main(int argc, char **argv)
         snprintf(a, sizeof a, "can.interface=%s", if_cli);
         if (hrl_cfg_set(cfg, a) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     }
+    if (armed && hrl_cfg_set(cfg, "can.armed=true") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     if (realtime && hrl_cfg_set(cfg, "rt.realtime=true") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     if (prio_cli) {
         char a[64];
@@ -190,10 +205,14 @@ int main(int argc, char **argv)
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
 
     app_t *a = &A;
-    int ids[3] = {c.master_id, c.pitch.id};
+    /* the replies' ids ([can] reply_id): the master id, the motors' own, or both for auto */
+    int ids[2 + HRL_CAN_MOTORS], nids = 0;
+    if (c.reply_id != HRL_CAN_REPLY_MOTOR) ids[nids++] = c.master_id;
+    ids[nids++] = c.pitch.id;
+    for (int j = 0; j < HRL_CAN_MOTORS && c.reply_id != HRL_CAN_REPLY_MASTER; j++) ids[nids++] = c.motor[j].id;
     unsigned errmask = CAN_ERR_TX_TIMEOUT | CAN_ERR_CRTL | CAN_ERR_PROT | CAN_ERR_TRX | CAN_ERR_ACK |
                        CAN_ERR_BUSOFF | CAN_ERR_BUSERROR | CAN_ERR_RESTARTED;
-    if (hrl_can_tp_open_spec(&a->tp, c.ifname, ids, 2, errmask, err, sizeof err) < 0)
+    if (hrl_can_tp_open_spec(&a->tp, c.ifname, ids, nids, errmask, err, sizeof err) < 0)
         hrl_die(PROG, "%s", err);
     a->lcm = lcm_create(url);
     if (!a->lcm) hrl_die(PROG, "cannot open LCM at %s", url);
@@ -217,13 +236,39 @@ int main(int argc, char **argv)
     int8_t last_state = -1, last_wd = -1;
     int lcm_fd = lcm_get_fileno(a->lcm), rc = 0;
     if (verbose) fprintf(stderr, "%s: on %s, LCM %s\n", PROG, c.ifname, url);
+    if (!c.armed)
+        fprintf(stderr, "%s: not armed: the devices are probed, motor mode waits for the operator's "
+                        "CLEAR (hrl-ctl clear; --armed or [can] armed = true starts armed)\n", PROG);
     if (c.session == 0)
         hrl_warn(PROG, "[can] session is 0: any publisher of session-0 commands drives the motors "
                        "(scripts/run-robot.sh sets a random one; docs/security.md)");
 
+    int8_t said_reply[HRL_CAN_MOTORS] = {0};
+    int64_t said_fault = 0, next_link = 0;
+    bool said_temp[HRL_CAN_MOTORS] = {false};
     while (hrl_running) {
         flush(a);
         now = hrl_now_us();
+        for (int j = 0; j < HRL_CAN_MOTORS; j++) /* which reply id each motor was found on */
+            if (a->d.m[j].reply_id != said_reply[j] && a->d.m[j].answered) {
+                said_reply[j] = a->d.m[j].reply_id;
+                fprintf(stderr, "%s: motor%d (id %d) replies on %s (reply_id %s)\n", PROG, j,
+                        c.motor[j].id,
+                        said_reply[j] == HRL_CAN_REPLY_MOTOR ? "its own id (CubeMars AK V1.x)"
+                                                             : "the master id (bgkatz firmware)",
+                        c.reply_id == HRL_CAN_REPLY_AUTO ? "auto: learnt at the probe" : "as configured");
+            }
+        for (int j = 0; j < HRL_CAN_MOTORS; j++)
+            if (a->d.m[j].temp_unmonitored && !said_temp[j]) {
+                said_temp[j] = true;
+                hrl_warn(PROG, "motor%d (id %d) replies in 6 bytes: its temperature and error code are "
+                               "NOT monitored (temp_max_c does not act; CAN_STATUS motor_temp is NaN)",
+                         j, c.motor[j].id);
+            }
+        if (a->d.fault_seq != said_fault) { /* each fault's account, verbose or not */
+            said_fault = a->d.fault_seq;
+            fprintf(stderr, "%s: FAULT: %s\n", PROG, a->d.fault_text);
+        }
         if (a->d.state != last_state || a->d.wd != last_wd) {
             if (verbose)
                 fprintf(stderr, "%s: %s, watchdog %s%s%s\n", PROG, hrl_can_state_name(a->d.state),
@@ -259,6 +304,15 @@ int main(int argc, char **argv)
             break;
         }
         now = hrl_now_us();
+        if (a->d.link_down && now >= next_link) { /* no RESTARTED comes after a down/up: look */
+            next_link = now + 100000;
+            if (hrl_can_tp_link_up(&a->tp, c.ifname) == 1) {
+                hrl_can_on_link(&a->d, true, now);
+                fprintf(stderr, "%s: CAN interface %s is up again: motors told to leave motor mode, "
+                                "%s\n", PROG, c.ifname,
+                        a->d.estop ? "probing, then holding for CLEAR (e-stop)" : "waiting for CLEAR");
+            }
+        }
         if (now >= next) {
             hrl_can_tick(&a->d, now);
             next += period;
@@ -280,11 +334,12 @@ int main(int argc, char **argv)
     hrl_can_status_t s;
     hrl_can_status(&a->d, &s, hrl_now_us());
     printf("%s: frames tx %lld rx %lld bad %lld, error frames %lld, bus-off %d, rejected %lld "
-           "(of another session %lld), tx dropped %lld, send errors %lld%s%s\n",
+           "(of another session %lld), tx dropped %lld, send errors %lld, lost replies %lld/%lld%s%s\n",
            PROG, (long long)s.frames_tx, (long long)s.frames_rx, (long long)s.frames_bad,
            (long long)s.error_frames, (int)s.bus_off_count, (long long)s.rejected,
            (long long)a->d.rejected_session,
-           (long long)a->d.tx_dropped, (long long)a->send_errors, a->send_errors ? ", last: " : "",
+           (long long)a->d.tx_dropped, (long long)a->send_errors, (long long)s.lost_replies[0],
+           (long long)s.lost_replies[1], a->send_errors ? ", last: " : "",
            a->send_errors ? strerror(a->last_errno) : "");
     hrl_joint_command_t_unsubscribe(a->lcm, s_cmd);
     lcm_unsubscribe(a->lcm, s_op);

@@ -15,6 +15,7 @@ void hrl_vcan_params_default(hrl_vcan_params_t *p)
     p->extended_reply = true;
     p->temp_c = 30.0;
     p->pitch_idle_us = 10000;
+    p->reply_id = HRL_CAN_REPLY_MASTER;
 }
 
 int hrl_vcan_params_read(hrl_vcan_params_t *p, hrl_cfg_t *cfg, char *err, size_t errlen)
@@ -25,6 +26,9 @@ int hrl_vcan_params_read(hrl_vcan_params_t *p, hrl_cfg_t *cfg, char *err, size_t
     p->extended_reply = hrl_cfg_bool(cfg, "vrobot", "extended_reply", p->extended_reply);
     p->temp_c = hrl_cfg_double(cfg, "vrobot", "temp_c", p->temp_c, -40.0, 200.0);
     p->pitch_idle_us = (int)hrl_cfg_int(cfg, "vrobot", "pitch_idle_us", p->pitch_idle_us, 100, 10000000);
+    static const char *const rid[] = {"master", "motor", NULL};
+    p->reply_id = hrl_cfg_choice(cfg, "vrobot", "reply_id", rid, 0) == 1 ? HRL_CAN_REPLY_MOTOR
+                                                                         : HRL_CAN_REPLY_MASTER;
     if (hrl_cfg_error(cfg)) {
         snprintf(err, errlen, "%s", hrl_cfg_error(cfg));
         return -1;
@@ -78,13 +82,18 @@ static void reply(hrl_vcan_t *v, int j)
 {
     hrl_vcan_motor_t *m = &v->m[j];
     if (m->silent) return;
+    if (m->drop > 0) {
+        m->drop--;
+        return;
+    }
     const hrl_can_motor_cfg_t *mc = &v->p.bus.motor[j];
     hrl_mit_reply_t r = {.id = mc->id, .extended = v->p.extended_reply, .temp_c = v->p.temp_c,
                          .error = m->error, .t = m->torque};
     hrl_vcan_motor_state(v, j, &r.p, &r.v);
     uint8_t b[8];
     int len = hrl_mit_encode_reply(&mc->range, &r, b);
-    push(v, v->p.bus.master_id, b, m->short_reply ? 5 : len);
+    int id = v->p.reply_id == HRL_CAN_REPLY_MOTOR ? mc->id : v->p.bus.master_id;
+    push(v, id, b, m->short_reply ? 5 : len);
 }
 
 static void send_pitch(hrl_vcan_t *v, int64_t now_us)
@@ -240,8 +249,21 @@ int hrl_vcan_control(hrl_vcan_t *v, const char *line, char *err, size_t errlen)
         if (!strcmp(key, "silent")) m->silent = on;
         else if (!strcmp(key, "short")) m->short_reply = on;
         else if (!strcmp(key, "error") && x >= 0 && x <= 255 && x == (int)x) m->error = (int)x;
+        else if (!strcmp(key, "drop") && x >= 0 && x <= 1e6 && x == (int)x) m->drop = (int)x;
+        else if (!strcmp(key, "reset") && on) {
+            /* a brown-out: the motor boots again in idle mode, its command gone, and its turn
+             * count lost: it reads its position within one rotor turn */
+            double p, vel;
+            hrl_vcan_motor_state(v, j, &p, &vel);
+            m->zero += floor(p / HRL_VCAN_ROTOR_TURN) * HRL_VCAN_ROTOR_TURN;
+            m->motor_mode = false;
+            m->fresh = false;
+            memset(&m->cmd, 0, sizeof m->cmd);
+            m->torque = 0.0;
+            m->resets++;
+        }
         else {
-            snprintf(err, errlen, "motor %d: '%s %g': want silent 0|1, short 0|1 or error 0..255", j, key, x);
+            snprintf(err, errlen, "motor %d: '%s %g': want silent 0|1, short 0|1, error 0..255, drop N or reset 1", j, key, x);
             return -1;
         }
         return 0;
@@ -255,6 +277,6 @@ int hrl_vcan_control(hrl_vcan_t *v, const char *line, char *err, size_t errlen)
         return 0;
     }
     snprintf(err, errlen, "control '%s': want 'place', 'motor J silent|short 0|1', 'motor J error "
-             "CODE', 'pitch silent 0|1' or 'temp DEG_C'", line);
+             "CODE', 'motor J drop N', 'motor J reset 1', 'pitch silent 0|1' or 'temp DEG_C'", line);
     return -1;
 }

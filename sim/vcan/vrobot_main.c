@@ -47,12 +47,14 @@ static void usage(FILE *f)
             "      --control FIFO     test-only fault injection at run time: reads command lines from\n"
             "                         this FIFO (made if missing): 'motor J silent 0|1', 'motor J error\n"
             "                         CODE' (the 8-byte reply's error code, 0 clears), 'motor J short\n"
-            "                         0|1' (5-byte replies), 'pitch silent 0|1', 'temp DEG_C'; J = 0 hip,\n"
+            "                         0|1' (5-byte replies), 'motor J drop N' (the next N\n"
+            "                         replies lost), 'motor J reset 1' (a brown-out), 'pitch silent 0|1', 'temp DEG_C'; J = 0 hip,\n"
             "                         1 knee. Each applied line is echoed on stderr with its wall time.\n"
             "      --auto-place       the bench operator of an unattended run: after each trial's\n"
             "                         TRIAL END, wait [vrobot] place_delay_s, place the robot, let it\n"
             "                         settle_s, then publish OPERATOR START (origin hrl-vrobot:auto-\n"
-            "                         place), the first one as soon as hrl-can is running; never while\n"
+            "                         place), the first one as soon as hrl-can is running (it arms a\n"
+            "                         disarmed hrl-can with one CLEAR at the start); never while\n"
             "                         an e-stop is latched or after TRIAL DONE (needs LCM: --lcm)\n"
             "      --auto-clear       with --auto-place, for unattended demos of the virtual robot\n"
             "                         only: a FAULT of hrl-can (never an e-stop) is cleared after 1 s\n"
@@ -69,7 +71,9 @@ static void usage(FILE *f)
             "config/experiments/hardware-model.ini for Section 4's.\n"
             "\n"
             "Config sections: [vrobot] (interface, start_deg (default: [robot] lying_deg, the\n"
-            "planner's start posture), can_timeout_us, extended_reply, temp_c, pitch_idle_us, place_s,\n"
+            "planner's start posture), can_timeout_us, extended_reply, reply_id (master: replies on [can]\n"
+            "master_id, as the bgkatz firmware; motor: on the motor's own id, as CubeMars AK V1.x),\n"
+            "temp_c, pitch_idle_us, place_s,\n"
             "place_delay_s, settle_s), the bus as hrl-can reads it ([can] master_id, [motor0],\n"
             "[motor1], [pitch]), and the sim's [robot], [sim], [sensors]; see config/vrobot.ini.\n"
             "SIGINT/SIGTERM: exit. Exit status: 0 after a signal, 1 on bad input or a bus failure.\n",
@@ -175,7 +179,7 @@ typedef struct {
     double delay_s, settle_s;
     int64_t place_at, start_at, resend_at; /* us, 0: nothing due */
     int32_t seq, trial_started;
-    bool estop, done, can_running, can_fault, in_trial;
+    bool estop, done, can_running, can_fault, can_held, armed, in_trial;
     int64_t places, starts, clears, clear_at;
 } autop_t;
 
@@ -210,6 +214,7 @@ static void ap_on_can(const lcm_recv_buf_t *rb, const char *ch, const hrl_can_st
     (void)rb, (void)ch, (void)u;
     AP.can_running = s->state == HRL_CAN_STATUS_T_STATE_RUNNING;
     AP.can_fault = s->state == HRL_CAN_STATUS_T_STATE_FAULT;
+    AP.can_held = s->state == HRL_CAN_STATUS_T_STATE_ESTOP;
 }
 
 static void ap_send(int8_t command)
@@ -229,6 +234,13 @@ static void ap_send(int8_t command)
 static void ap_poll(hrl_vcan_t *v, plant_t *plant, int64_t now)
 {
     if (!AP.on || AP.done) return;
+    /* hrl-can starts disarmed, held as under an e-stop until the operator's CLEAR: the bench
+     * operator gives it once, at the start (never after an OPERATOR ESTOP: only a person lifts that) */
+    if (!AP.armed && AP.can_held && !AP.estop) {
+        fprintf(stderr, "%s: auto-place: arming hrl-can (CLEAR), as the operator does after starting the stack\n", PROG);
+        ap_send(HRL_OPERATOR_T_CMD_CLEAR);
+        AP.armed = true;
+    }
     if (AP.place_at && now >= AP.place_at) {
         AP.place_at = 0;
         char err[128];

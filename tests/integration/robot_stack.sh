@@ -58,10 +58,12 @@ rr=$!
 pids+=($rr)
 url=$(sed -n 's/^url = //p' config/robot-hw.ini | head -n 1)
 ctl() { "$BIN/hrl-ctl" --lcm "$url" "$@"; }
-# the operator waits for hrl-can to run (hrl-ctl status: its CAN line) before the first start
+# hrl-can starts disarmed (held as under an e-stop): the operator arms it with clear once it has
+# probed the motors, then waits for it to run (hrl-ctl status: its CAN line) before the first start
 up=0
 for _ in $(seq 30); do
-  if ctl status 2>/dev/null | grep -qi '^can .*running'; then up=1; break; fi
+  line=$(ctl status 2>/dev/null | grep -i '^can ' || true)
+  case "$line" in *RUNNING*) up=1; break ;; *ESTOP*) ctl clear >/dev/null 2>&1 || true ;; esac
 done
 [ $up = 1 ] || fail "hrl-can never reported 'running' in hrl-ctl status"
 trials_done() { [ -f "$T/robot/trials.csv" ] && echo $(($(wc -l <"$T/robot/trials.csv") - 1)) || echo 0; }

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "drivers/can_driver.h"
+#include "drivers/can_probe.h"
 #include "drivers/can_transport.h"
 #include "sim/vcan/vcan.h"
 
@@ -18,6 +19,8 @@ typedef struct {
     double inertia;
     bool frozen; /* hold the joints where they are (a robot on a stand) */
     double pre_th[3], pre_thd[3]; /* before the last step: what the replies to it describe */
+    int place_steps, place_left;  /* hrl-vrobot's `place`: a smooth path from rest to rest */
+    double from[3], to[3];
 } toy_t;
 
 static int toy_step(void *c, const double tau[2])
@@ -27,6 +30,17 @@ static int toy_step(void *c, const double tau[2])
     memcpy(t->pre_th, t->th, sizeof t->th);
     memcpy(t->pre_thd, t->thd, sizeof t->thd);
     t->th[0] += t->thd[0] * dt;
+    if (t->place_left > 0) { /* as hrl-vrobot's plant: s(f) = (1 - cos(pi f)) / 2 */
+        t->place_left--;
+        double f = 1.0 - (double)t->place_left / t->place_steps;
+        double ds = 0.5 * M_PI * sin(M_PI * f) / (t->place_steps * dt);
+        for (int i = 1; i < 3; i++) {
+            double d = t->to[i] - t->from[i];
+            t->th[i] = t->from[i] + d * 0.5 * (1.0 - cos(M_PI * f));
+            t->thd[i] = t->place_left ? d * ds : 0.0;
+        }
+        return 0;
+    }
     for (int j = 0; j < 2 && !t->frozen; j++) {
         t->thd[1 + j] += tau[j] / t->inertia * dt;
         t->th[1 + j] += t->thd[1 + j] * dt;
@@ -57,6 +71,10 @@ typedef struct {
     int frames_to_bus;
     struct can_frame log[256]; /* the driver's frames, in order */
     int nlog;
+    int64_t hold_us;             /* the robot's frames reach the driver this late (a slow robot) */
+    struct can_frame held[4096];
+    int64_t held_due[4096];
+    int nheld;
 } rig_t;
 
 static rig_t *R;
@@ -75,9 +93,25 @@ static void pump(rig_t *r)
             moved = 1;
         }
         while (hrl_vcan_take_frame(&r->v, &f)) {
+            if (r->hold_us > 0 && r->nheld < 4096) {
+                r->held[r->nheld] = f;
+                r->held_due[r->nheld++] = r->now + r->hold_us;
+                continue;
+            }
             ck_assert_int_eq(hrl_can_tp_send(&r->b, &f), 1);
             moved = 1;
         }
+        int kept = 0;
+        for (int k = 0; k < r->nheld; k++) {
+            if (r->held_due[k] <= r->now) {
+                ck_assert_int_eq(hrl_can_tp_send(&r->b, &r->held[k]), 1);
+                moved = 1;
+            } else {
+                r->held[kept] = r->held[k];
+                r->held_due[kept++] = r->held_due[k];
+            }
+        }
+        r->nheld = kept;
         while (hrl_can_tp_recv(&r->b, &f) == 1) {
             hrl_vcan_on_frame(&r->v, &f, r->now);
             moved = 1;
@@ -125,6 +159,7 @@ static void setup(void)
     R->c.motor[1].gear = 2.0;
     R->c.motor[1].sign = -1.0;
     R->c.motor[1].offset = 0.1;
+    R->c.armed = true; /* the rig is a first start (--armed); restart_waits_for_clear is not */
     hrl_vcan_params_default(&R->vp);
     R->vp.bus = R->c;
 }
@@ -519,8 +554,11 @@ START_TEST(silent_motor_is_a_fault)
         periods(R, 1);
     }
     ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
-    ck_assert_int_ge(i, R->c.reply_timeout_periods - 1);
-    ck_assert_int_le(i, R->c.reply_timeout_periods + 1);
+    /* more than max_lost_replies lost in a row, or reply_timeout_periods of silence: the earlier */
+    int limit = R->c.max_lost_replies + 1 < R->c.reply_timeout_periods ? R->c.max_lost_replies + 1
+                                                                         : R->c.reply_timeout_periods;
+    ck_assert_int_ge(i, limit - 1);
+    ck_assert_int_le(i, limit + 1);
     ck_assert_int_eq(status(R).motor_ok[0], 0);
     ck_assert_int_eq(status(R).motor_ok[1], 1);
     ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_SILENT);
@@ -545,6 +583,7 @@ END_TEST
  * that stopped answering (it used to send nothing until the reply timeout, then damp). */
 START_TEST(watchdog_zero_reaches_the_listening_motor_while_one_is_silent)
 {
+    R->c.max_lost_replies = R->c.reply_timeout_periods; /* the silence outlasts the zero step */
     start_running(R);
     run_commanded(R, 10, 3.0, 3.0);
     ck_assert(fabs(R->v.m[1].cmd.t) > 1.0);
@@ -713,7 +752,7 @@ START_TEST(bad_frames_counted)
         periods(R, 1);
     }
     /* the servo's commands are taken until the motor's silence is a fault, none after */
-    ck_assert_int_ge(accepted, R->c.reply_timeout_periods - 1);
+    ck_assert_int_ge(accepted, R->c.max_lost_replies);
     ck_assert_int_lt(accepted, 2 * R->c.reply_timeout_periods);
     ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
     ck_assert_int_eq(command(R, 1.0, 1.0), 0);
@@ -770,9 +809,24 @@ END_TEST
 
 /* ---- config -------------------------------------------------------------------------------------- */
 
-START_TEST(config_reads_and_checks)
+/* the motor model's ranges, explicitly, as config/can.ini carries them (there are no defaults) */
+static hrl_cfg_t *cfg_with_ranges(void)
 {
     hrl_cfg_t *cfg = hrl_cfg_new();
+    static const char *const keys[] = {"p_min=-12.5", "p_max=12.5", "v_min=-50", "v_max=50", "kp_min=0",
+                                       "kp_max=500", "kd_min=0", "kd_max=5", "t_min=-25", "t_max=25"};
+    for (int j = 0; j < 2; j++)
+        for (unsigned k = 0; k < sizeof keys / sizeof keys[0]; k++) {
+            char a[64];
+            snprintf(a, sizeof a, "motor%d.%s", j, keys[k]);
+            ck_assert_int_eq(hrl_cfg_set(cfg, a), 0);
+        }
+    return cfg;
+}
+
+START_TEST(config_reads_and_checks)
+{
+    hrl_cfg_t *cfg = cfg_with_ranges();
     char err[256];
     hrl_can_cfg_t c;
     ck_assert_int_eq(hrl_cfg_set(cfg, "motor1.gear=6"), 0);
@@ -786,23 +840,30 @@ START_TEST(config_reads_and_checks)
     ck_assert(c.pitch.pitch.big_endian);
     ck_assert_int_eq(c.pitch.id, 0x21);
     ck_assert_double_eq_tol(c.motor[0].offset, M_PI / 2, 1e-12);
+    ck_assert_int_eq(c.reply_id, HRL_CAN_REPLY_AUTO); /* the default */
     static const char *const owned[] = {"can", "motor0", "motor1", "pitch", NULL};
     ck_assert_int_eq(hrl_cfg_finish(cfg, owned), 0);
     hrl_cfg_free(cfg);
 
-    cfg = hrl_cfg_new();
+    cfg = cfg_with_ranges();
     hrl_cfg_set(cfg, "motor1.id=1");
     ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), -1);
     ck_assert_ptr_nonnull(strstr(err, "used twice"));
     hrl_cfg_free(cfg);
 
-    cfg = hrl_cfg_new();
+    cfg = cfg_with_ranges();
     hrl_cfg_set(cfg, "pitch.rate_start=3");
     ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), -1);
     ck_assert_ptr_nonnull(strstr(err, "dlc"));
     hrl_cfg_free(cfg);
 
-    cfg = hrl_cfg_new();
+    cfg = cfg_with_ranges();
+    hrl_cfg_set(cfg, "can.reply_id=motor");
+    ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), 0);
+    ck_assert_int_eq(c.reply_id, HRL_CAN_REPLY_MOTOR);
+    hrl_cfg_free(cfg);
+
+    cfg = cfg_with_ranges();
     hrl_cfg_set(cfg, "motor0.sign=2");
     ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), -1);
     ck_assert_ptr_nonnull(strstr(err, "motor0.sign"));
@@ -936,6 +997,653 @@ START_TEST(estop_from_anyone_in_every_state)
 }
 END_TEST
 
+/* ---- reply identifiers (issue 18): bgkatz replies on the master id, CubeMars AK V1.x on the motor's
+ * own; byte 0 names the motor either way -------------------------------------------------------------- */
+
+/* the oracle for every pairing: the driver runs (or, for a mismatched pair, never enters motor
+ * mode) and every state it publishes is the robot's within quantisation */
+static void run_reply_pair(int drv, int bot, bool works)
+{
+    R->c.reply_id = drv;
+    R->vp.bus = R->c;
+    R->vp.reply_id = bot;
+    rig_start(R);
+    for (int i = 0; i < 100 && R->d.state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
+    if (!works) {
+        ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_WAIT_DEVICES);
+        ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+        ck_assert_int_gt(status(R).frames_bad, 0);
+        return;
+    }
+    ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    for (int i = 0; i < 100; i++) {
+        ck_assert_int_eq(command(R, 0.5, -0.3), 1);
+        periods(R, 1);
+        ck_assert_double_eq_tol(R->st.theta[1], R->toy.pre_th[1], 25.0 / 65535 + 1e-9);
+        ck_assert_double_eq_tol(R->st.theta[2], R->toy.pre_th[2], 25.0 / 65535 / 2 + 1e-9);
+    }
+    ck_assert_int_ge(R->states, 100);
+    hrl_can_status_t s = status(R);
+    for (int j = 0; j < HRL_CAN_MOTORS; j++)
+        ck_assert_int_eq(s.reply_id[j], bot); /* which convention each motor was found to use */
+}
+
+START_TEST(reply_id_auto_learns_master)
+{
+    run_reply_pair(HRL_CAN_REPLY_AUTO, HRL_CAN_REPLY_MASTER, true);
+}
+END_TEST
+
+START_TEST(reply_id_auto_learns_motor)
+{
+    run_reply_pair(HRL_CAN_REPLY_AUTO, HRL_CAN_REPLY_MOTOR, true);
+}
+END_TEST
+
+START_TEST(reply_id_motor_takes_motor_replies)
+{
+    run_reply_pair(HRL_CAN_REPLY_MOTOR, HRL_CAN_REPLY_MOTOR, true);
+}
+END_TEST
+
+START_TEST(reply_id_mismatch_never_enters_motor_mode)
+{
+    run_reply_pair(HRL_CAN_REPLY_MASTER, HRL_CAN_REPLY_MOTOR, false);
+}
+END_TEST
+
+START_TEST(reply_id_mismatch_never_enters_motor_mode2)
+{
+    run_reply_pair(HRL_CAN_REPLY_MOTOR, HRL_CAN_REPLY_MASTER, false);
+}
+END_TEST
+
+START_TEST(reply_on_motor_id_must_name_that_motor)
+{
+    R->c.reply_id = HRL_CAN_REPLY_MOTOR;
+    R->vp.bus = R->c;
+    R->vp.reply_id = HRL_CAN_REPLY_MOTOR;
+    start_running(R);
+    run_commanded(R, 5, 1.0, 1.0);
+    int64_t bad = status(R).frames_bad;
+    /* on motor 1's id but byte 0 names motor 2 (or another master's command frame): not a reply */
+    uint8_t d[8] = {2, 0x80, 0, 0x80, 0x08, 0, 0x41, 0};
+    inject(R, (canid_t)R->c.motor[0].id, 8, d);
+    d[0] = 0x7F;
+    inject(R, (canid_t)R->c.motor[0].id, 8, d);
+    ck_assert_int_eq(status(R).frames_bad, bad + 2);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+}
+END_TEST
+
+/* ---- lost replies (issue 18): one missing reply must not stop the robot ----------------------------- */
+
+/* A clocked servo: it commands once per new ROBOT_STATE, as hrl-servo does. Runs n periods; the
+ * oracle, every period: the watchdog stays ok, every torque frame the driver sends carries the
+ * servo's torque (no zero-torque frame), and every published rate is finite and the toy's
+ * velocity (constant: no torque on a frozen-free toy with tau = 0 would still move it; here the
+ * commanded torque is tiny against the inertia). Returns the commands the servo got to send. */
+static int clocked_servo(rig_t *r, int n, double tau, double vel_tol)
+{
+    int sent = 0, seen = r->states - 1; /* the last state is still to be answered */
+    for (int i = 0; i < n; i++) {
+        if (r->states != seen) {
+            seen = r->states;
+            ck_assert_int_eq(command(r, tau, tau), 1);
+            sent++;
+        }
+        r->nlog = 0;
+        int before = r->states;
+        periods(r, 1);
+        ck_assert_int_eq(status(r).watchdog, HRL_CAN_STATUS_T_WD_OK);
+        ck_assert_int_eq(status(r).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+        for (int k = 0; k < r->nlog; k++) {
+            int j = (int)r->log[k].can_id == r->c.motor[0].id ? 0 : 1;
+            hrl_mit_cmd_t c;
+            ck_assert_int_eq(hrl_mit_decode_cmd(&r->c.motor[j].range, r->log[k].data, 8, &c), 0);
+            double joint = r->c.motor[j].sign * c.t * r->c.motor[j].gear;
+            ck_assert_double_eq_tol(joint, tau, 2 * r->c.motor[j].gear * LSB_T(r->c.motor[j].range));
+        }
+        if (r->states != before)
+            for (int j = 1; j < 3; j++) {
+                ck_assert(isfinite(r->st.theta_dot[j]));
+                ck_assert_double_eq_tol(r->st.theta_dot[j], r->toy.pre_thd[j], vel_tol);
+            }
+    }
+    return sent;
+}
+
+static void start_moving(rig_t *r)
+{
+    r->c.rate_cutoff_hz = 0; /* raw differences: the rate over the wrong interval shows at once */
+    r->vp.bus = r->c;
+    start_running(r);
+    r->toy.inertia = 1e6; /* the joints coast at constant velocity */
+    r->toy.thd[1] = 2.0;
+    r->toy.thd[2] = -1.5;
+    for (int i = 0; i < 5; i++) { /* the first differences */
+        ck_assert_int_eq(command(r, 0.5, 0.5), 1);
+        periods(r, 1);
+    }
+}
+
+/* 16-bit encoder over 25 rad, differentiated over 1 ms: one LSB is 0.38 rad/s (0.19 at the geared
+ * knee); two LSB of tolerance */
+#define VEL_TOL (2 * 25.0 / 65535 / 0.001 + 1e-6)
+
+START_TEST(lost_reply_keeps_the_robot_driven)
+{
+    R->c.max_lost_replies = 3;
+    start_moving(R);
+    for (int lost = 1; lost <= R->c.max_lost_replies; lost++)
+        for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+            char line[64], err[128];
+            snprintf(line, sizeof line, "motor %d drop %d", j, lost);
+            ck_assert_int_eq(hrl_vcan_control(&R->v, line, err, sizeof err), 0);
+            int sent = clocked_servo(R, 50, 0.5, VEL_TOL);
+            /* the servo lost a period for each reply lost, no more */
+            ck_assert_int_ge(sent, 50 - lost - 2);
+        }
+    hrl_can_status_t s = status(R);
+    int want = R->c.max_lost_replies * (R->c.max_lost_replies + 1) / 2;
+    ck_assert_int_eq(s.lost_replies[0], want);
+    ck_assert_int_eq(s.lost_replies[1], want);
+}
+END_TEST
+
+START_TEST(lost_replies_past_the_limit_are_a_fault)
+{
+    R->c.max_lost_replies = 2;
+    start_moving(R);
+    char err[128];
+    ck_assert_int_eq(hrl_vcan_control(&R->v, "motor 1 drop 3", err, sizeof err), 0);
+    int i = 0, seen = R->states - 1;
+    for (; i < 50 && status(R).state == HRL_CAN_STATUS_T_STATE_RUNNING; i++) {
+        if (R->states != seen) {
+            seen = R->states;
+            command(R, 0.5, 0.5);
+        }
+        periods(R, 1);
+    }
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_SILENT);
+    ck_assert_int_le(i, R->c.max_lost_replies + 2);
+    ck_assert_int_eq(status(R).lost_replies[1], R->c.max_lost_replies + 1);
+}
+END_TEST
+
+/* ---- a motor that resets mid-run (brown-out), and the pose at start-up (issue 18) -------------------- */
+
+/* The oracle for every case: after the brown-out the driver is in FAULT with the reset as its cause
+ * within a few periods, and from the fault on no frame carries torque (|t_ff| <= 1 LSB). */
+static void reset_case(int j, double hip, double knee, double tau)
+{
+    teardown();
+    setup();
+    R->toy.frozen = true; /* the joints stay where they are put */
+    rig_start(R);
+    R->toy.th[1] = hip;
+    R->toy.th[2] = knee;
+    for (int i = 0; i < 50 && R->d.state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
+    ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    run_commanded(R, 20, tau, tau);
+    char line[32], err[128];
+    snprintf(line, sizeof line, "motor %d reset 1", j);
+    ck_assert_int_eq(hrl_vcan_control(&R->v, line, err, sizeof err), 0);
+    int i = 0;
+    for (; i < 20 && R->d.state == HRL_CAN_STATUS_T_STATE_RUNNING; i++) {
+        command(R, tau, tau);
+        periods(R, 1);
+    }
+    ck_assert_msg(R->d.state == HRL_CAN_STATUS_T_STATE_FAULT, "motor %d hip %g knee %g tau %g: state %d",
+                  j, hip, knee, tau, R->d.state);
+    ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_MOTOR_RESET);
+    ck_assert_int_le(i, 5);
+    R->nlog = 0;
+    for (int k = 0; k < 100; k++) {
+        command(R, tau, tau);
+        periods(R, 1);
+        for (int n = 0; n < R->nlog; n++) {
+            int m = (int)R->log[n].can_id == R->c.motor[0].id ? 0 : 1;
+            hrl_mit_cmd_t c;
+            if (hrl_mit_decode_cmd(&R->c.motor[m].range, R->log[n].data, 8, &c) == 0)
+                ck_assert(fabs(c.t) <= LSB_T(R->c.motor[m].range));
+        }
+        R->nlog = 0;
+    }
+}
+
+START_TEST(motor_reset_is_a_fault)
+{
+    /* positions whose turn count the reset loses (a jump), and positions within the first rotor turn
+     * (no jump: the torque the motor reports gives it away), with and without torque commanded */
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        reset_case(j, -0.4, 0.3, 0.0);
+        reset_case(j, -0.4, 0.3, 3.0);
+        reset_case(j, 1.9, -2.2, -2.0);
+        reset_case(j, 0.3, -0.05, 3.0);  /* motor side 0.3 rad each: no jump */
+        reset_case(j, 0.3, -0.05, -6.0);
+    }
+}
+END_TEST
+
+/* hrl-vrobot's `place` moves the robot back lying over 0.5 s: smooth, the motors as they were.
+ * Neither it nor lost replies on the way nor torque commands that change every period are a reset. */
+START_TEST(smooth_place_is_not_a_reset)
+{
+    start_running(R);
+    R->toy.inertia = 1e6;
+    for (int round = 0; round < 3; round++) {
+        memcpy(R->toy.from, R->toy.th, sizeof R->toy.th);
+        R->toy.to[1] = round % 2 ? -1.5 : 1.6;
+        R->toy.to[2] = round % 2 ? 2.0 : -1.2;
+        R->toy.place_steps = R->toy.place_left = 500;
+        for (int i = 0; i < 600; i++) {
+            if (i % 97 == 5) {
+                char err[128];
+                ck_assert_int_eq(hrl_vcan_control(&R->v, i % 2 ? "motor 0 drop 2" : "motor 1 drop 3", err,
+                                                  sizeof err), 0);
+            }
+            double tau = 10.0 * sin(i * 0.7);
+            command(R, tau, -tau);
+            periods(R, 1);
+            ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_RUNNING);
+        }
+    }
+    ck_assert_int_gt(status(R).lost_replies[1], 0);
+}
+END_TEST
+
+START_TEST(startup_pose_out_of_bounds_never_enters_motor_mode)
+{
+    /* bounds for a lying robot; the hip reads 90 deg (a motor that lost its turn count, the robot
+     * not put down) */
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        R->c.motor[j].start_min = -40 * M_PI / 180;
+        R->c.motor[j].start_max = 40 * M_PI / 180;
+    }
+    R->vp.bus = R->c;
+    rig_start(R);
+    R->toy.frozen = true;
+    R->toy.th[1] = M_PI / 2;
+    periods(R, 200);
+    ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_START_POSE);
+    for (int n = 0; n < R->nlog; n++) /* only probes: no motor mode, no command */
+        ck_assert(hrl_mit_decode_special(R->log[n].data, 8) == HRL_MIT_EXIT);
+    ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+    ck_assert_int_eq(command(R, 1.0, 1.0), 0);
+    /* put down: CLEAR re-probes and the pose is fine now */
+    R->toy.th[1] = 0.1;
+    hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_CLEAR, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &op, R->now);
+    for (int i = 0; i < 50 && R->d.state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
+    ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_RUNNING);
+}
+END_TEST
+
+/* ---- fault causes (issue 18): CAN_STATUS carries the cause, the log its account ---------------------- */
+
+typedef struct {
+    const char *inject; /* a vrobot --control line, or "" */
+    int cause;
+    const char *text;   /* the account must say this */
+} fault_case_t;
+
+START_TEST(every_fault_has_its_cause_and_account)
+{
+    const fault_case_t cases[] = {
+        {"motor 1 silent 1", HRL_CAN_FAULT_SILENT, "motor1 (knee, id 2)"},
+        {"motor 0 error 2", HRL_CAN_FAULT_MOTOR_ERROR, "motor0 (hip, id 1) error code 2 (over-current)"},
+        {"temp 95", HRL_CAN_FAULT_OVER_TEMP, "95 deg C"},
+        {"pitch silent 1", HRL_CAN_FAULT_PITCH, "id 0x10"},
+        {"motor 1 reset 1", HRL_CAN_FAULT_MOTOR_RESET, "motor1 (knee, id 2)"},
+        {"", HRL_CAN_FAULT_BUS_OFF, "bus-off"},
+    };
+    for (unsigned k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        teardown();
+        setup();
+        start_running(R);
+        run_commanded(R, 10, 2.0, 2.0);
+        ck_assert_int_eq(status(R).fault_cause, HRL_CAN_FAULT_NONE);
+        int64_t seq = R->d.fault_seq;
+        char err[128];
+        if (cases[k].inject[0]) ck_assert_int_eq(hrl_vcan_control(&R->v, cases[k].inject, err, sizeof err), 0);
+        else inject(R, CAN_ERR_FLAG | CAN_ERR_BUSOFF, 8, NULL);
+        for (int i = 0; i < 100 && R->d.fault_seq == seq; i++) {
+            command(R, 2.0, 2.0);
+            periods(R, 1);
+        }
+        hrl_can_status_t st = status(R);
+        ck_assert_msg(st.fault_cause == cases[k].cause, "%s: cause %d", cases[k].inject, st.fault_cause);
+        ck_assert_msg(strstr(R->d.fault_text, cases[k].text) != NULL, "%s: '%s'", cases[k].inject,
+                      R->d.fault_text);
+        ck_assert_ptr_nonnull(strstr(R->d.fault_text, hrl_can_fault_name(cases[k].cause)));
+        /* the first fault is the one told: what follows while in FAULT does not overwrite it */
+        periods(R, 50);
+        ck_assert_int_eq(R->d.fault_seq, seq + 1);
+        ck_assert_int_eq(status(R).fault_cause, cases[k].cause);
+    }
+}
+END_TEST
+
+/* ---- a restarted hrl-can does not re-arm by itself (issue 18) ------------------------------------------ */
+
+/* The measurement of the issue: e-stop latched, hrl-can and the servo killed (-9: no goodbye) and
+ * restarted, no CLEAR: the new driver probed and went into motor mode by itself (5,614 torque
+ * frames in 3 s). The oracle: no frame but a probe (FD) reaches a motor before CLEAR, whatever the
+ * servo sends; after CLEAR torque flows. */
+static int torque_frames(rig_t *r)
+{
+    int n = 0;
+    for (int k = 0; k < r->nlog; k++) {
+        int m = (int)r->log[k].can_id == r->c.motor[0].id ? 0 : 1;
+        hrl_mit_cmd_t c;
+        if (hrl_mit_decode_special(r->log[k].data, 8) == HRL_MIT_ENTER) n++;
+        else if (hrl_mit_decode_cmd(&r->c.motor[m].range, r->log[k].data, 8, &c) == 0) n++;
+    }
+    r->nlog = 0;
+    return n;
+}
+
+START_TEST(restart_waits_for_clear)
+{
+    start_running(R);
+    run_commanded(R, 20, 5.0, 5.0);
+    estop_from_stranger(R);
+    periods(R, 30);
+    /* kill -9 of hrl-can and the servo: a new driver on the same bus, the robot as it was */
+    R->c.armed = false; /* the default: config/can.ini says so too */
+    hrl_can_init(&R->d, &R->c, R->now);
+    R->trial = 0;
+    R->tick = 0;
+    R->nlog = 0;
+    int n = 0;
+    for (int i = 0; i < 3000; i++) { /* 3 s: the servo restarted commands every period */
+        command(R, 5.0, 5.0);
+        periods(R, 1);
+        n += torque_frames(R);
+    }
+    ck_assert_int_eq(n, 0);
+    ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_ESTOP);
+    /* START and RESUME are not the operator's confirmation either */
+    hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_START, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &op, R->now);
+    op.command = HRL_OPERATOR_T_CMD_RESUME;
+    hrl_can_on_operator(&R->d, &op, R->now);
+    for (int i = 0; i < 100; i++) {
+        command(R, 5.0, 5.0);
+        periods(R, 1);
+        n += torque_frames(R);
+    }
+    ck_assert_int_eq(n, 0);
+    op.command = HRL_OPERATOR_T_CMD_CLEAR;
+    hrl_can_on_operator(&R->d, &op, R->now);
+    pump(R);
+    for (int i = 0; i < 20; i++) {
+        command(R, 5.0, 5.0);
+        periods(R, 1);
+    }
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    ck_assert_double_eq_tol(R->v.m[0].cmd.t, 5.0, LSB_T(R->c.motor[0].range));
+}
+END_TEST
+
+START_TEST(armed_start_enters_motor_mode)
+{
+    R->c.armed = true; /* --armed: the start script's first start of a session */
+    start_running(R);
+    run_commanded(R, 5, 1.0, 1.0);
+    ck_assert_double_eq_tol(R->v.m[0].cmd.t, 1.0, LSB_T(R->c.motor[0].range));
+}
+END_TEST
+
+/* ---- the interface down and up again (issue 18): `ip link set can0 down/up` sends no RESTARTED --------- */
+
+START_TEST(link_down_and_up_waits_for_clear)
+{
+    start_running(R);
+    run_commanded(R, 10, 4.0, 4.0);
+    int64_t tx = R->d.frames_tx;
+    hrl_can_on_link(&R->d, false, R->now);
+    pump(R);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_BUS_OFF);
+    ck_assert_int_eq(status(R).fault_cause, HRL_CAN_FAULT_LINK_DOWN);
+    for (int i = 0; i < 100; i++) {
+        ck_assert_int_eq(command(R, 4.0, 4.0), 0);
+        periods(R, 1);
+    }
+    ck_assert_int_eq(R->d.frames_tx, tx); /* nothing goes to a bus that is not there */
+    /* up again: the motors told to leave motor mode, FAULT until CLEAR, and no torque frame till then */
+    R->nlog = 0;
+    hrl_can_on_link(&R->d, true, R->now);
+    pump(R);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_eq(R->nlog, HRL_CAN_MOTORS);
+    for (int i = 0; i < R->nlog; i++) ck_assert(hrl_mit_decode_special(R->log[i].data, 8) == HRL_MIT_EXIT);
+    R->nlog = 0;
+    int n = 0;
+    for (int i = 0; i < 200; i++) {
+        command(R, 4.0, 4.0);
+        periods(R, 1);
+        n += torque_frames(R);
+    }
+    ck_assert_int_eq(n, 0);
+    ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+    /* a RESTARTED error frame while the link is down is not the link back */
+    hrl_can_on_link(&R->d, false, R->now);
+    inject(R, CAN_ERR_FLAG | CAN_ERR_RESTARTED, 8, NULL);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_BUS_OFF);
+    hrl_can_on_link(&R->d, true, R->now);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_CLEAR, .origin = (char *)"test"};
+    hrl_can_on_operator(&R->d, &op, R->now);
+    for (int i = 0; i < 50 && status(R).state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    ck_assert_int_eq(command(R, 4.0, 4.0), 1);
+}
+END_TEST
+
+/* Found by the VM test (TCG, replies later than a period): a reply that answers an older request
+ * than the latest reports the torque of an older command; that is no reset. */
+START_TEST(late_replies_are_not_a_reset)
+{
+  /* five and a half periods late, as the VM test saw them; and 300 periods late (a stalled robot
+   * process: its backlog of replies reports commands long replaced) */
+  const int64_t holds[] = {5500, 300000};
+  for (unsigned h = 0; h < 2; h++) {
+    teardown();
+    setup();
+    R->c.max_lost_replies = 1000;
+    R->c.reply_timeout_periods = 1000;
+    R->c.pitch.timeout_periods = 1000;
+    R->vp.bus = R->c;
+    start_running(R);
+    R->toy.inertia = 1e3;
+    R->hold_us = holds[h];
+    for (int i = 0; i < 900; i++) {
+        double tau = (i / 10) % 2 ? 6.0 : -6.0;
+        if (i % 200 < 150) command(R, tau, -tau); /* then the servo pauses: the watchdog's zero step */
+        periods(R, 1);
+        ck_assert_msg(R->d.state == HRL_CAN_STATUS_T_STATE_RUNNING, "hold %lld period %d: %s",
+                      (long long)holds[h], i, R->d.fault_text);
+    }
+    ck_assert_int_gt(status(R).lost_replies[0], 0);
+  }
+}
+END_TEST
+
+/* ---- scale and safety checks (issue 18) ----------------------------------------------------------------- */
+
+START_TEST(config_refuses_missing_ranges)
+{
+    static const char *const keys[] = {"p_min", "p_max", "v_min", "v_max", "kp_min",
+                                       "kp_max", "kd_min", "kd_max", "t_min", "t_max"};
+    char err[256];
+    hrl_can_cfg_t c;
+    for (int j = 0; j < 2; j++)
+        for (unsigned k = 0; k < sizeof keys / sizeof keys[0]; k++) {
+            /* every range but one given: no silent AK70-10 default for it */
+            hrl_cfg_t *full = cfg_with_ranges();
+            hrl_cfg_t *cfg = hrl_cfg_new();
+            static const char *const vals[] = {"-12.5", "12.5", "-50", "50", "0", "500", "0", "5", "-25", "25"};
+            for (int jj = 0; jj < 2; jj++)
+                for (unsigned kk = 0; kk < sizeof keys / sizeof keys[0]; kk++) {
+                    if (jj == j && kk == k) continue;
+                    char a[64];
+                    snprintf(a, sizeof a, "motor%d.%s=%s", jj, keys[kk], vals[kk]);
+                    ck_assert_int_eq(hrl_cfg_set(cfg, a), 0);
+                }
+            ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), -1);
+            char want[32];
+            snprintf(want, sizeof want, "motor%d.%s", j, keys[k]);
+            ck_assert_msg(strstr(err, want) != NULL, "%s: '%s'", want, err);
+            ck_assert_int_eq(hrl_can_cfg_read(&c, full, err, sizeof err), 0);
+            hrl_cfg_free(cfg);
+            hrl_cfg_free(full);
+        }
+}
+END_TEST
+
+START_TEST(tx_drops_in_status)
+{
+    start_running(R);
+    run_commanded(R, 3, 1.0, 1.0);
+    /* the socket queue full (nothing taken): the driver's own queue overflows, and sends fail */
+    for (int i = 0; i < HRL_CAN_TXQ; i++) hrl_can_on_command(&R->d, &(hrl_joint_command_t){
+        .tick = ++R->tick, .trial = R->trial, .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {1, 1}},
+        R->now);
+    hrl_can_sent(&R->d, false);
+    ck_assert_int_eq(status(R).tx_dropped, HRL_CAN_TXQ + 1);
+}
+END_TEST
+
+START_TEST(six_byte_replies_leave_temperature_unmonitored)
+{
+    R->vp.extended_reply = false;
+    start_running(R);
+    run_commanded(R, 5, 1.0, 1.0);
+    hrl_can_status_t s = status(R);
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        ck_assert(isnan(s.motor_temp[j]));
+        ck_assert(R->d.m[j].temp_unmonitored); /* hrl-can warns once per motor */
+    }
+    teardown();
+    setup();
+    start_running(R);
+    run_commanded(R, 5, 1.0, 1.0);
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) ck_assert(!R->d.m[j].temp_unmonitored);
+}
+END_TEST
+
+/* The oracle: while a joint is past a soft limit, no frame carries torque that pushes it further
+ * out; torque back inwards goes through. */
+START_TEST(soft_limits_never_push_further_out)
+{
+    R->c.motor[0].joint_min = -0.5;
+    R->c.motor[0].joint_max = 0.5;
+    R->c.motor[1].joint_min = -0.5;
+    R->c.motor[1].joint_max = 0.5;
+    R->vp.bus = R->c;
+    const double where[] = {-0.9, -0.6, -0.3, 0.0, 0.3, 0.6, 0.9};
+    for (unsigned w = 0; w < sizeof where / sizeof where[0]; w++) {
+        teardown();
+        setup();
+        R->c.motor[0].joint_min = R->c.motor[1].joint_min = -0.5;
+        R->c.motor[0].joint_max = R->c.motor[1].joint_max = 0.5;
+        R->vp.bus = R->c;
+        rig_start(R);
+        R->toy.frozen = true;
+        R->toy.th[1] = where[w];
+        R->toy.th[2] = -where[w];
+        for (int i = 0; i < 50 && R->d.state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
+        ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_RUNNING);
+        for (int i = 0; i < 40; i++) {
+            double tau = (i % 4 - 1.5) * 6.0; /* -9, -3, 3, 9 */
+            R->nlog = 0;
+            command(R, tau, tau);
+            periods(R, 1);
+            for (int k = 0; k < R->nlog; k++) {
+                int j = (int)R->log[k].can_id == R->c.motor[0].id ? 0 : 1;
+                hrl_mit_cmd_t c;
+                if (hrl_mit_decode_cmd(&R->c.motor[j].range, R->log[k].data, 8, &c) < 0) continue;
+                double joint_tau = R->c.motor[j].sign * R->c.motor[j].gear * c.t;
+                double q = R->toy.th[1 + j], lsb = R->c.motor[j].gear * LSB_T(R->c.motor[j].range);
+                if (q > 0.5) ck_assert_msg(joint_tau <= lsb, "q %g tau %g", q, joint_tau);
+                if (q < -0.5) ck_assert_msg(joint_tau >= -lsb, "q %g tau %g", q, joint_tau);
+                if (q >= -0.5 && q <= 0.5) ck_assert_double_eq_tol(joint_tau, tau, 2 * lsb);
+            }
+        }
+    }
+}
+END_TEST
+
+/* ---- hrl-can-probe's matcher (issue 18, bring-up): which id answered, on which convention ---------------- */
+
+START_TEST(probe_reads_either_convention)
+{
+    for (int conv = HRL_CAN_REPLY_MASTER; conv <= HRL_CAN_REPLY_MOTOR; conv++)
+        for (int ext = 0; ext < 2; ext++) {
+            teardown();
+            setup();
+            R->vp.reply_id = conv;
+            R->vp.extended_reply = ext;
+            R->vp.temp_c = 41;
+            rig_start(R);
+            R->toy.frozen = true;
+            /* the probe: FD to id 2, then every frame that comes back */
+            struct can_frame f = {.can_id = (canid_t)R->c.motor[1].id, .can_dlc = 8};
+            hrl_mit_encode_special(HRL_MIT_EXIT, f.data);
+            hrl_vcan_on_frame(&R->v, &f, R->now);
+            hrl_vcan_poll(&R->v, R->now + 20000); /* the pitch sensor's idle frame too */
+            hrl_can_probe_t p = {0};
+            int found = 0;
+            while (hrl_vcan_take_frame(&R->v, &f)) {
+                hrl_can_probe_t q;
+                if (hrl_can_probe_match(&f, R->c.motor[1].id, R->c.master_id, &R->c.motor[1].range, &q)) {
+                    p = q;
+                    found++;
+                }
+            }
+            ck_assert_int_eq(found, 1);
+            ck_assert_int_eq(p.reply_id, conv);
+            ck_assert_int_eq(p.dlc, ext ? 8 : 6);
+            double motor_p = R->c.motor[1].gear * (R->c.motor[1].sign * R->toy.th[2] + R->c.motor[1].offset);
+            ck_assert_double_eq_tol(p.p, motor_p, 25.0 / 65535 + 1e-9);
+            if (ext) ck_assert_double_eq_tol(p.temp_c, 41, 0.5);
+            else ck_assert(isnan(p.temp_c));
+            /* the probe to id 1 is not an answer of id 2 */
+            struct can_frame g = {.can_id = (canid_t)R->c.motor[0].id, .can_dlc = 8};
+            hrl_mit_encode_special(HRL_MIT_EXIT, g.data);
+            hrl_vcan_on_frame(&R->v, &g, R->now);
+            while (hrl_vcan_take_frame(&R->v, &g)) {
+                hrl_can_probe_t q;
+                ck_assert(!hrl_can_probe_match(&g, R->c.motor[1].id, R->c.master_id, &R->c.motor[1].range, &q));
+            }
+        }
+}
+END_TEST
+
+/* Found by the VM test: under damping the torque the motor computed used the velocity of its
+ * step, not the one its reply carries; a robot braking hard is no reset. */
+START_TEST(damping_a_fast_joint_is_not_a_reset)
+{
+    start_running(R);
+    R->toy.inertia = 0.01;
+    R->toy.thd[1] = 30.0;
+    R->toy.thd[2] = -30.0;
+    for (int i = 0; i < 200; i++) {
+        hrl_joint_command_t c = {.tick = ++R->tick, .trial = R->trial, .mode = HRL_JOINT_COMMAND_T_MODE_DAMP,
+                                 .kd = {4.0, 4.0}};
+        ck_assert_int_eq(hrl_can_on_command(&R->d, &c, R->now), 1);
+        pump(R);
+        periods(R, 1);
+        ck_assert_msg(R->d.state == HRL_CAN_STATUS_T_STATE_RUNNING, "period %d: %s", i, R->d.fault_text);
+    }
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_driver");
@@ -956,6 +1664,17 @@ int main(void)
         T(random_frames_crash_nothing), T(shutdown_zero_then_exit), T(config_reads_and_checks),
         T(pitch_without_rate_signal_is_differentiated), T(session_other_commands_never_reach_a_motor),
         T(session_default_zero_obeys_only_zero), T(estop_from_anyone_in_every_state),
+        T(reply_id_auto_learns_master), T(reply_id_auto_learns_motor),
+        T(reply_id_motor_takes_motor_replies), T(reply_id_mismatch_never_enters_motor_mode),
+        T(reply_id_mismatch_never_enters_motor_mode2), T(reply_on_motor_id_must_name_that_motor),
+        T(lost_reply_keeps_the_robot_driven), T(lost_replies_past_the_limit_are_a_fault),
+        T(motor_reset_is_a_fault), T(smooth_place_is_not_a_reset),
+        T(startup_pose_out_of_bounds_never_enters_motor_mode), T(every_fault_has_its_cause_and_account),
+        T(restart_waits_for_clear), T(armed_start_enters_motor_mode),
+        T(link_down_and_up_waits_for_clear), T(late_replies_are_not_a_reset),
+        T(config_refuses_missing_ranges), T(tx_drops_in_status),
+        T(six_byte_replies_leave_temperature_unmonitored), T(soft_limits_never_push_further_out),
+        T(probe_reads_either_convention), T(damping_a_fast_joint_is_not_a_reset),
 #undef T
     };
     for (size_t i = 0; i < sizeof tests / sizeof tests[0]; i++) {

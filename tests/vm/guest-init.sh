@@ -31,7 +31,7 @@ period=$(arg hrl_period_us); period=${period:-4000}
 # and an emulated process may stall for hundreds of ms on a loaded host (0.2-0.5 s seen while the
 # other core ran the paper's experiments): the silence that makes a fault is 1 s here, not what the
 # test measures (the watchdog's zero/damp/disable steps are)
-canset="--set can.period_us=$period --set can.wd_disable_periods=250 --set can.reply_timeout_periods=250"
+canset="--set can.period_us=$period --set can.wd_disable_periods=250 --set can.reply_timeout_periods=250 --set can.max_lost_replies=250"
 canset="$canset --set pitch.timeout_periods=250"
 servoset="--set servo.period_us=$period --set servo.max_state_age_us=$((5 * period))"
 candump -L any >/out/candump.log 2>/out/candump.err &
@@ -40,7 +40,7 @@ hrl-vrobot -c config/vrobot.ini -i vxcan0 $rig --set vrobot.can_timeout_us=$((25
 vr_pid=$!
 lcm-logger -q /out/session.lcm 2>/out/logger.err &
 lg_pid=$!
-hrl-can -c config/can.ini -i vxcan1 $canset -v >/out/can.out 2>/out/can.err &
+hrl-can -c config/can.ini -i vxcan1 --armed $canset -v >/out/can.out 2>/out/can.err &
 can_pid=$!
 sleep 1
 hrl-servo -c config/servo.ini --mode clocked $servoset >/out/servo.out 2>/out/servo.err &
@@ -52,6 +52,13 @@ timeout 60 can_vmtool posture --hip -20 --knee 10 --until-states "$hold" 2>/out/
 say "killing hrl-servo: the watchdog takes over"
 kill -9 $sv_pid   # no goodbye: the driver must notice the silence itself
 sleep $(( (5 + 50 + 250) * period / 1000000 + 1 ))
+# `ip link set ... down/up` sends no RESTARTED error frame: hrl-can must see the interface go down
+# (ENETDOWN) and come up again, then wait in FAULT for CLEAR (issue 18)
+say "ip link set vxcan1 down, then up"
+ip-full link set vxcan1 down
+sleep 1
+ip-full link set vxcan1 up
+sleep 1
 say "SIGTERM to hrl-can"
 kill $can_pid
 wait $can_pid
@@ -60,7 +67,10 @@ sleep 0.3
 kill $lg_pid $vr_pid $cd_pid
 wait
 for f in can.err can.out vrobot.err servo.out servo.err; do sed "s/^/vm: $f: /" /out/$f; done
-can_vmtool check --lcm-log /out/session.lcm --candump /out/candump.log --hip -20 --knee 10 --tol 5 \
+# the bus as the robot's side sees it: with CAN_RAW_LOOPBACK on, candump also shows hrl-can's
+# frames on its own vxcan1 (the host checks those), which would count them twice here
+grep ' vxcan0 ' /out/candump.log >/out/candump-vxcan0.log
+can_vmtool check --lcm-log /out/session.lcm --candump /out/candump-vxcan0.log --hip -20 --knee 10 --tol 5 \
   --watchdog --min-states 500 >/out/check.out 2>&1
 echo "$?" >/out/check.rc
 sed 's/^/vm: /' /out/check.out
@@ -84,7 +94,11 @@ if [ -r /hrl/ckpt/learner.ckpt ]; then
   rr_pid=$!
   up=0
   for i in $(seq 40); do
-    if hrl-ctl --lcm 'udpm://239.255.76.67:7667?ttl=1' status 2>/dev/null | grep -qi '^can .*running'; then up=1; break; fi
+    line=$(hrl-ctl --lcm 'udpm://239.255.76.67:7667?ttl=1' status 2>/dev/null | grep -i '^can ')
+    case "$line" in
+      *RUNNING*) up=1; break ;;
+      *ESTOP*) hrl-ctl --lcm 'udpm://239.255.76.67:7667?ttl=1' clear >/dev/null 2>&1 ;; # hrl-can starts disarmed
+    esac
   done
   say "part 2: hrl-can running: $up"
   echo place >/tmp/vctl
