@@ -216,25 +216,26 @@ int hrl_servo_on_state_at(hrl_servo_t *s, const hrl_robot_state_t *st, int64_t a
                           hrl_joint_command_t *cmd)
 {
     if (s->p.clocked) return clocked_state(s, st, arrival_us);
-    int new_trial = !s->have_state || st->trial > s->st.trial || (st->tick == 0 && s->restart);
-    if (!new_trial) {
-        int o = order(st->trial, st->tick, s->st.trial, s->st.tick);
-        /* lockstep answers each tick once; clocked takes the latest of the current trial, so a plant
-         * that restarts its tick count is not locked out */
-        if (o < 0 && (!s->p.clocked || st->trial < s->st.trial)) {
-            s->rejected++;
-            return -1;
-        }
-        if (o == 0 && !s->p.clocked) {
-            s->rejected++;
-            return -1;
-        }
+    /* Lockstep: the plant sends exactly one state next, so only that one is taken: tick 0 of the
+     * trial whose START was heard last, or tick k + 1 of the current trial once the command of tick
+     * k is out (while it waits for the learner, the plant cannot have stepped); before any state and
+     * any START, the first state (hrl-sim --start). Adopting any newer
+     * (trial, tick) instead let one forged or stray state lock the servo out of the real ones. */
+    int started = 0;
+    for (int i = 0; i < s->n_restart && st->tick == 0; i++) started |= st->trial == s->restart_trial[i];
+    int new_trial = (!s->have_state && !s->restart) || started;
+    int next_tick = s->have_state && st->trial == s->st.trial && st->tick == s->st.tick + 1 && !s->pending;
+    if (!new_trial && !next_tick) {
+        s->rejected++;
+        return -1;
     }
     if (s->pending) s->dropped++; /* a newer state supersedes the one still waiting */
     s->pending = 0;
     if (new_trial) {
         s->pending_ended = 0;
         s->restart = 0;
+        s->n_restart = 0;
+        s->ended = 0;
         s->have_out = 0;
         s->out_bad = 0;
         s->holding = 0;
@@ -365,12 +366,24 @@ void hrl_servo_on_trial(hrl_servo_t *s, const hrl_trial_t *t)
     }
     switch (t->phase) {
     case HRL_TRIAL_T_PHASE_START:
-        if (s->have_state && t->trial <= s->st.trial) break; /* resent, or old */
+        /* a resent START of the running trial changes nothing; another number makes its tick 0 the
+         * one state besides the next tick that is taken (the last 4 numbers heard are kept: one
+         * forged START cannot lock the planner's trial out) */
+        if (s->have_state && t->trial == s->st.trial) break;
+        for (int i = 0; i < s->n_restart; i++)
+            if (s->restart_trial[i] == t->trial) return;
+        if (s->n_restart == 4) {
+            memmove(s->restart_trial, s->restart_trial + 1, 3 * sizeof s->restart_trial[0]);
+            s->n_restart = 3;
+        }
+        s->restart_trial[s->n_restart++] = t->trial;
         s->restart = 1;
         if (s->pending) s->pending_ended = 1;
         break;
     case HRL_TRIAL_T_PHASE_END:
-        if (s->pending && t->trial == s->st.trial) s->pending_ended = 1;
+        /* the trial is over, whenever the END comes: a learner tick after it (the plant steps on
+         * while the END travels) is not answered by the learner either, so it is not waited on */
+        if (s->have_state && t->trial == s->st.trial) s->ended = 1;
         break;
     case HRL_TRIAL_T_PHASE_DONE:
         s->done = 1;
@@ -402,7 +415,12 @@ void hrl_servo_clocked(hrl_servo_t *s, int64_t now_us, hrl_joint_command_t *cmd)
     make_cmd(s, now_us, age, cmd);
 }
 
-int hrl_servo_waiting(const hrl_servo_t *s) { return s->pending && !s->pending_ended; }
+int hrl_servo_waiting(const hrl_servo_t *s) { return s->pending && !s->pending_ended && !s->ended; }
+
+int hrl_servo_in_trial(const hrl_servo_t *s)
+{
+    return !s->p.clocked && s->have_state && !s->ended && !s->done;
+}
 
 void hrl_servo_zero(const hrl_servo_t *s, int64_t utime, hrl_joint_command_t *cmd)
 {

@@ -71,7 +71,13 @@ typedef struct {
 
     int pending;               /* lockstep: the state's command waits for its ACTOR_OUTPUT */
     int pending_ended;         /* ... but its trial ended, so no answer is expected */
-    int restart;               /* TRIAL PHASE_START seen: tick 0 starts a new trial */
+    int restart;               /* TRIAL PHASE_START seen: tick 0 of one of restart_trial[] starts
+                                  it: the last 4 numbers heard since this trial began,
+                                  so that one forged START cannot push the planner's out */
+    int32_t restart_trial[4];
+    int n_restart;
+    int ended;                 /* TRIAL PHASE_END of the current state's trial heard: nothing more
+                                  is expected in it (no ACTOR_OUTPUT; the stack waits for a START) */
 
     int holding;               /* PD-only hold of the posture captured when holding began */
     double hold_pos[2];
@@ -102,8 +108,11 @@ typedef struct {
 void hrl_servo_init(hrl_servo_t *s, const hrl_servo_params_t *p);
 
 /* Lockstep: returns 1 and fills cmd when the command for this state can go out now; 0 when it must
- * wait for the ACTOR_OUTPUT of this tick (every learner_every-th tick); -1 when the state is ignored
- * (an old trial, or a tick not after the last one). Clocked: stores the state and returns 0 (or -1). */
+ * wait for the ACTOR_OUTPUT of this tick (every learner_every-th tick); -1 when the state is ignored.
+ * Lockstep takes only the state the plant can send next: tick k + 1 of the current trial once the
+ * command of tick k is out, or tick 0 of the trial of the latest TRIAL START heard (or, before any
+ * state, the first one). Anything else (a forged or replayed state, another stack's) is rejected
+ * and changes nothing. Clocked: stores the state and returns 0 (or -1). */
 int hrl_servo_on_state(hrl_servo_t *s, const hrl_robot_state_t *st, hrl_joint_command_t *cmd);
 /* The same, with the wall time the state arrived (clocked mode measures state age from it). */
 int hrl_servo_on_state_at(hrl_servo_t *s, const hrl_robot_state_t *st, int64_t arrival_us,
@@ -120,8 +129,11 @@ void hrl_servo_on_trial(hrl_servo_t *s, const hrl_trial_t *t);
  * period (a missed period is skipped, so tick stays the trial's time in ms). Between trials the
  * command is [servo] between_trials (damping by default), never the last trial's output. */
 void hrl_servo_clocked(hrl_servo_t *s, int64_t now_us, hrl_joint_command_t *cmd);
-/* Lockstep: 1 while a pending state waits for an answer that is expected (the process times it). */
+/* Lockstep: 1 while a pending state waits for an answer that is expected. */
 int hrl_servo_waiting(const hrl_servo_t *s);
+/* Lockstep: 1 while a trial runs (a state of it taken, its END not heard, the run not DONE): the
+ * stack must step, so a new tick answered is expected soon; the process times it (its watchdog). */
+int hrl_servo_in_trial(const hrl_servo_t *s);
 /* The command a safe shutdown sends: MODE_ZERO for the last state's tick and trial. */
 void hrl_servo_zero(const hrl_servo_t *s, int64_t utime, hrl_joint_command_t *cmd);
 /* Node fields of SERVO_STATUS; utime, overruns and latencies are the caller's (it owns the clock). */

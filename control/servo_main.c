@@ -28,9 +28,12 @@ static void usage(FILE *f)
             "\n"
             "Modes:\n"
             "  lockstep  answer each ROBOT_STATE with the command of its tick; on every learner_every-th\n"
-            "            tick wait for the ACTOR_OUTPUT of that tick first (longer than\n"
-            "            [servo] lockstep_timeout_s is an error: zero torque, exit 1). Exits on TRIAL\n"
-            "            PHASE_DONE.\n"
+            "            tick wait for the ACTOR_OUTPUT of that tick first. Takes only the state the\n"
+            "            plant sends next (tick k + 1, or tick 0 of a trial whose TRIAL START it heard).\n"
+            "            While a trial runs (until its TRIAL END), no new tick answered for [servo]\n"
+            "            lockstep_timeout_s (10) is an error: zero torque, one line, exit 1. Between\n"
+            "            trials (an operator's e-stop or stop) it waits as long as it takes. Exits on\n"
+            "            TRIAL PHASE_DONE.\n"
             "  clocked   own the clock: one command every [servo] period_us from the latest state and\n"
             "            output, sleeping to absolute deadlines; wake-up latency and overruns in\n"
             "            SERVO_STATUS and, at exit, on stdout.\n"
@@ -155,7 +158,7 @@ static void shutdown_zero(app_t *a)
 static int run_lockstep(app_t *a, int fd)
 {
     const int64_t status_every_us = (int64_t)(1e6 / a->servo.p.status_hz);
-    int64_t next_status = hrl_now_us() + status_every_us, wait_since = 0;
+    int64_t next_status = hrl_now_us() + status_every_us, wait_since = 0, last_periods = -1;
     while (hrl_running && !a->servo.done && !a->servo.quit) {
         struct pollfd p = {.fd = fd, .events = POLLIN};
         int r = poll(&p, 1, 20);
@@ -168,16 +171,25 @@ static int run_lockstep(app_t *a, int fd)
             return 1;
         }
         int64_t now = hrl_now_us();
-        if (hrl_servo_waiting(&a->servo)) {
+        /* The watchdog: while a trial runs the stack must step, so a new tick answered must come.
+         * It does not run between trials (after the trial's END: an operator's e-stop or stop
+         * waits for the operator as long as it takes) nor before the first. */
+        if (hrl_servo_in_trial(&a->servo) && a->servo.periods == last_periods) {
             if (!wait_since) wait_since = now;
             if (now - wait_since > (int64_t)(a->servo.p.lockstep_timeout_s * 1e6)) {
                 shutdown_zero(a);
-                hrl_warn(PROG, "no ACTOR_OUTPUT for tick %lld of trial %d within %g s (is hrl-learner running?)",
-                         (long long)a->servo.st.tick, (int)a->servo.st.trial, a->servo.p.lockstep_timeout_s);
+                if (a->servo.pending)
+                    hrl_warn(PROG, "the stack stopped stepping: no ACTOR_OUTPUT for tick %lld of trial %d within %g s (is hrl-learner running?)",
+                             (long long)a->servo.st.tick, (int)a->servo.st.trial, a->servo.p.lockstep_timeout_s);
+                else
+                    hrl_warn(PROG, "the stack stopped stepping: no ROBOT_STATE tick %lld of trial %d within %g s after its command (%lld states rejected; is hrl-sim running and taking the commands?)",
+                             (long long)a->servo.st.tick + 1, (int)a->servo.st.trial, a->servo.p.lockstep_timeout_s,
+                             (long long)a->servo.rejected);
                 return 1;
             }
         } else {
             wait_since = 0;
+            last_periods = a->servo.periods;
         }
         if (now >= next_status) {
             publish_status(a, NULL);

@@ -57,8 +57,17 @@ void hrl_sim_node_start(hrl_sim_node_t *n, const double theta[3], int32_t trial,
 int hrl_sim_node_on_trial(hrl_sim_node_t *n, const hrl_trial_t *t, hrl_robot_state_t *out)
 {
     if (t->phase != HRL_TRIAL_T_PHASE_START) return 0;
-    /* a resent START of the running trial, or an older trial's: trial numbers only grow */
-    if (n->active && t->trial <= n->trial) return 0;
+    /* Once a trial runs, only the planner's next one starts: it numbers its trials 1, 2, 3, ...
+     * (an aborted trial keeps its number). A resent START of the running trial, an older one's,
+     * and any other number (a forged START, another stack's) change nothing; the latter counted.
+     * Before the first trial any number is taken (a resumed run starts at its checkpoint's). */
+    if (n->active && t->trial != n->trial + 1) {
+        if (t->trial > n->trial + 1 || t->trial < 0) {
+            n->rejected++;
+            n->last_reject = HRL_SIM_REJECT_TRIAL;
+        }
+        return 0;
+    }
     for (int i = 0; i < 3; i++)
         if (!isfinite(t->start_theta[i]) || !isfinite(t->start_theta_dot[i])) {
             n->rejected++;

@@ -294,6 +294,7 @@ START_TEST(lockstep_new_trial_drops_pending)
     ck_assert_int_eq(on_state(3, 10, 0, 0), 0);
     trial_msg(3, HRL_TRIAL_T_PHASE_END); /* the learner never answers an ended trial's last tick */
     ck_assert(!hrl_servo_waiting(&S));
+    trial_msg(4, HRL_TRIAL_T_PHASE_START);
     ck_assert_int_eq(on_state(4, 0, 0, 0), 0); /* the new trial's first tick waits for its output */
     ck_assert_int_eq(S.dropped, 1);
     ck_assert(hrl_servo_waiting(&S));
@@ -347,6 +348,7 @@ START_TEST(hold_posture_without_output)
     ck_assert_double_eq_tol(C.tau[0], 0.0, 1e-15);
     ck_assert_int_eq(on_state(0, 2, 35, 0), 1); /* holds the posture it started holding at */
     ck_assert_double_eq_tol(C.tau[0], -1.296876472878, TOL);
+    for (int k = 3; k < 10; k++) ck_assert_int_eq(on_state(0, k, 35, 0), 1);
     ck_assert_int_eq(on_state(0, 10, 35, 0), 0);
     hrl_actor_output_t a = output(0, 10, 80, 0.7);
     a.active = 0; /* learner says: no learned output, hold */
@@ -377,9 +379,107 @@ START_TEST(torque_clamped_always)
     ck_assert_int_eq(on_state(0, 1, 150, 100), 1); /* the held output, far off: still clamped */
     ck_assert_double_eq(C.tau[0], 1.0);
     ck_assert_double_eq(C.tau[1], -1.0);
+    for (int k = 2; k < 10; k++) on_state(0, k, 150, 100);
     on_state(0, 10, 0, 0);
     ck_assert_int_eq(on_actor(0, 10, -100, -3.0), 1);
     ck_assert_double_eq(C.tau[0], -1.0);
+}
+END_TEST
+
+
+/* ---- lockstep against forged and stray messages (issue 17) ----------------------------------- */
+/* A lockstep exchange: the plant's real states of `trial`, each tick once, the learner's output on
+ * every 10th; before every real state, one message an attacker or a second stack could send. The
+ * oracle: every real state gets its command (trial, tick as the plant's, finite torque), so the
+ * stack keeps stepping, whatever came in between; and nothing forged ever makes the servo answer
+ * a tick the plant is not at. */
+static void forged_before(int kind, int32_t trial, int64_t k)
+{
+    hrl_joint_command_t junk;
+    hrl_robot_state_t f;
+    switch (kind % 7) {
+    case 0: f = state(trial, k + 100, 10, 10); hrl_servo_on_state(&S, &f, &junk); break;
+    case 1: f = state(trial + 1, 0, 10, 10); hrl_servo_on_state(&S, &f, &junk); break;
+    case 2: f = state(INT32_MAX - 1, 0, 10, 10); hrl_servo_on_state(&S, &f, &junk); break;
+    case 3: f = state(trial, k + 1, 10, 10); hrl_servo_on_state(&S, &f, &junk); break;
+    case 4: trial_msg(INT32_MAX, HRL_TRIAL_T_PHASE_START); break; /* the sim refuses it (its tick 0
+                                                                      with it would be two datagrams) */
+    case 5: f = state(trial - 1, k + 3, 10, 10); hrl_servo_on_state(&S, &f, &junk); break;
+    case 6: f = state(trial, k + 1, 10, 10); f.theta_dot[1] = 1e200; hrl_servo_on_state(&S, &f, &junk); break;
+    }
+}
+
+static void real_trial_survives(int32_t trial, int first_kind, int64_t ticks)
+{
+    trial_msg(trial, HRL_TRIAL_T_PHASE_START);
+    for (int64_t k = 0; k < ticks; k++) {
+        forged_before(first_kind + (int)k, trial, k);
+        memset(&C, 0x5a, sizeof C);
+        hrl_robot_state_t st = state(trial, k, 5, 5);
+        int r = hrl_servo_on_state(&S, &st, &C);
+        if (k % 10 == 0) {
+            ck_assert_msg(r == 0, "trial %d tick %lld: the real state was refused (%d)", trial, (long long)k, r);
+            forged_before(first_kind + 3, trial, k); /* the next tick, while it waits: refused */
+            r = on_actor(trial, k, 10, 0.1);
+        }
+        ck_assert_msg(r == 1, "trial %d tick %lld: no command for the real state", trial, (long long)k);
+        ck_assert_int_eq(C.trial, trial);
+        ck_assert_int_eq(C.tick, k);
+        ck_assert(isfinite(C.tau[0]) && isfinite(C.tau[1]));
+        ck_assert(!hrl_servo_waiting(&S));
+        ck_assert(hrl_servo_in_trial(&S));
+    }
+}
+
+START_TEST(lockstep_only_the_next_state)
+{
+    init_node(0);
+    for (int kind = 0; kind < 7; kind++) real_trial_survives(1 + kind, kind, 35);
+    ck_assert_int_gt(S.rejected, 100);
+    /* the plain cases: a tick ahead, a trial without its START, a resent state, an old trial */
+    init_node(0);
+    trial_msg(3, HRL_TRIAL_T_PHASE_START);
+    ck_assert_int_eq(on_state(3, 0, 0, 0), 0);
+    ck_assert_int_eq(on_state(3, 1, 0, 0), -1); /* the plant cannot be there before tick 0's command */
+    ck_assert_int_eq(on_actor(3, 0, 0, 0), 1);
+    ck_assert_int_eq(on_state(3, 2, 0, 0), -1);
+    ck_assert_int_eq(on_state(4, 0, 0, 0), -1); /* no START of 4 heard */
+    ck_assert_int_eq(on_state(3, 0, 0, 0), -1);
+    ck_assert_int_eq(on_state(3, 1, 0, 0), 1);
+    trial_msg(4, HRL_TRIAL_T_PHASE_START);
+    ck_assert_int_eq(on_state(3, 2, 0, 0), 1); /* the START alone does not end the trial */
+    ck_assert_int_eq(on_state(4, 0, 0, 0), 0);
+    ck_assert_int_eq(S.st.trial, 4);
+}
+END_TEST
+
+/* The operator's e-stop or stop: the planner ends the trial (END), the plant may still step a few
+ * ticks until the END arrives everywhere. A learner tick after the END is never answered by the
+ * learner, so the servo must not wait on it, however long the operator takes; the next START's
+ * trial then runs. Oracle over every tick of the END's arrival: no wait, no trial running. */
+START_TEST(lockstep_end_any_time_no_wait)
+{
+    for (int end_at = 0; end_at < 12; end_at++) {
+        init_node(0);
+        trial_msg(1, HRL_TRIAL_T_PHASE_START);
+        ck_assert_int_eq(on_state(1, 0, 0, 0), 0);
+        ck_assert_int_eq(on_actor(1, 0, 0, 0), 1);
+        int64_t k = 1;
+        for (; k <= end_at; k++) {
+            if (on_state(1, k, 0, 0) == 0) ck_assert_int_eq(on_actor(1, k, 0, 0), 1);
+        }
+        trial_msg(1, HRL_TRIAL_T_PHASE_END);
+        ck_assert(!hrl_servo_in_trial(&S));
+        /* the plant steps on to the next learner tick at most */
+        for (; k <= 10 && on_state(1, k, 0, 0) == 1; k++) {}
+        ck_assert_msg(!hrl_servo_waiting(&S), "END before tick %d: waits for an output that never comes", end_at + 1);
+        ck_assert(!hrl_servo_in_trial(&S));
+        trial_msg(2, HRL_TRIAL_T_PHASE_START);
+        ck_assert_int_eq(on_state(2, 0, 0, 0), 0);
+        ck_assert(hrl_servo_waiting(&S) && hrl_servo_in_trial(&S));
+        ck_assert_int_eq(on_actor(2, 0, 0, 0), 1);
+        ck_assert_int_eq(on_state(2, 1, 0, 0), 1);
+    }
 }
 END_TEST
 
@@ -396,6 +496,7 @@ START_TEST(safety_estop_latches)
     op(HRL_OPERATOR_T_CMD_RESUME);
     ck_assert_int_eq(on_state(0, 2, 0, 0), 1);
     assert_zero(HRL_SERVO_STATUS_T_SAFE_ESTOP);
+    for (int k = 3; k < 10; k++) ck_assert_int_eq(on_state(0, k, 0, 0), 1);
     /* lockstep: the plant waits, so a 10th tick waits for the learner's output, zero or not */
     ck_assert_int_eq(on_state(0, 10, 0, 0), 0);
     ck_assert(hrl_servo_waiting(&S));
@@ -453,10 +554,12 @@ START_TEST(safety_nonfinite_output)
     assert_zero(HRL_SERVO_STATUS_T_SAFE_NONFINITE);
     ck_assert_int_eq(on_state(0, 1, 0, 0), 1); /* the bad output is still the one held */
     assert_zero(HRL_SERVO_STATUS_T_SAFE_NONFINITE);
+    for (int k = 2; k < 10; k++) on_state(0, k, 0, 0);
     on_state(0, 10, 0, 0);
     a = output(0, 10, 0, INFINITY);
     ck_assert_int_eq(hrl_servo_on_actor(&S, &a, &C), 1);
     assert_zero(HRL_SERVO_STATUS_T_SAFE_NONFINITE);
+    for (int k = 11; k < 20; k++) on_state(0, k, 0, 0);
     on_state(0, 20, 0, 0);
     ck_assert_int_eq(on_actor(0, 20, 10, 0), 1); /* a good output drives again */
     ck_assert_int_eq(S.safety, HRL_SERVO_STATUS_T_SAFE_OK);
@@ -715,6 +818,7 @@ START_TEST(session_in_every_command)
      * shutdown zero, and clocked commands: every one carries the session */
     ck_assert_int_eq(on_state(1, 1, 10, 0), 1);
     ck_assert(C.session == P.session);
+    for (int k = 2; k < 10; k++) on_state(1, k, 10, 0);
     memset(&C, 0x5a, sizeof C);
     ck_assert_int_eq(on_state(1, 10, 10, 0), 0);
     ck_assert_int_eq(on_actor(1, 10, 20, 0.1), 1);
@@ -770,6 +874,8 @@ int main(void)
     tcase_add_test(ls, hold_posture_without_output);
     tcase_add_test(ls, hold_joint_in_node);
     tcase_add_test(ls, torque_clamped_always);
+    tcase_add_test(ls, lockstep_only_the_next_state);
+    tcase_add_test(ls, lockstep_end_any_time_no_wait);
     suite_add_tcase(s, ls);
     TCase *sf = tcase_create("safety");
     tcase_add_checked_fixture(sf, setup, NULL);

@@ -3,6 +3,7 @@
  * (a command of another session never steps the sim; the e-stop is taken from anyone), and two
  * nodes fed the same messages publishing the same states bit for bit. */
 #include <check.h>
+#include <limits.h>
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
@@ -92,6 +93,35 @@ START_TEST(start_then_lockstep)
 }
 END_TEST
 
+/* One forged TRIAL START must not take the sim away from the planner's trial (issue 17: trial =
+ * INT32_MAX reset the sim and the stack stopped). The planner numbers its trials 1, 2, 3, ... (an
+ * aborted one keeps its number), so only the next number starts a trial once one runs. Oracle:
+ * through a START of every other number between each step, the sim keeps stepping the same trial,
+ * tick after tick; then the planner's next START starts the next trial. */
+START_TEST(start_only_the_planners_next_trial)
+{
+    hrl_trial_t t = start_msg(7);
+    ck_assert_int_eq(hrl_sim_node_on_trial(&N, &t, &S), 1);
+    const int32_t forged[] = {INT32_MAX, 9, 100, 8 + 1000, -1, 0, 6, 7, INT32_MIN};
+    int64_t k = 0;
+    for (int i = 0; i < (int)(sizeof forged / sizeof forged[0]); i++) {
+        hrl_trial_t f = start_msg(forged[i]);
+        f.start_theta[1] = 1.0;
+        hrl_robot_state_t junk;
+        ck_assert_int_le(hrl_sim_node_on_trial(&N, &f, &junk), 0);
+        ck_assert_int_eq(N.trial, 7);
+        hrl_joint_command_t c = cmd(k, 7, 0.1, 0.1);
+        ck_assert_msg(hrl_sim_node_on_command(&N, &c, &S) == 1, "after a START of %d the trial stopped", forged[i]);
+        ck_assert_int_eq(S.trial, 7);
+        ck_assert_int_eq(S.tick, ++k);
+    }
+    t = start_msg(8);
+    ck_assert_int_eq(hrl_sim_node_on_trial(&N, &t, &S), 1);
+    ck_assert_int_eq(S.trial, 8);
+    ck_assert_int_eq(S.tick, 0);
+}
+END_TEST
+
 START_TEST(bad_commands_rejected_not_applied)
 {
     hrl_trial_t t = start_msg(1);
@@ -132,7 +162,7 @@ START_TEST(bad_commands_rejected_not_applied)
     hrl_joint_command_t edge = cmd(1, 1, 24.0, -24.0);
     ck_assert_int_eq(hrl_sim_node_on_command(&N, &edge, &S), 1);
     /* a start with a NaN state is refused too */
-    hrl_trial_t bt = start_msg(9);
+    hrl_trial_t bt = start_msg(2);
     bt.start_theta_dot[2] = NAN;
     ck_assert_int_lt(hrl_sim_node_on_trial(&N, &bt, &S), 0);
     ck_assert_int_eq(N.trial, 1);
@@ -333,6 +363,7 @@ int main(void)
     tcase_set_timeout(c, 60);
     tcase_add_test(c, nothing_before_a_trial);
     tcase_add_test(c, start_then_lockstep);
+    tcase_add_test(c, start_only_the_planners_next_trial);
     tcase_add_test(c, bad_commands_rejected_not_applied);
     tcase_add_test(c, modes_zero_and_damp);
     tcase_add_test(c, estop_zeroes_torque);
