@@ -95,9 +95,18 @@ static int finite_n(const double *v, int n)
     return 1;
 }
 
+/* Finite, and within what this robot can do: the learner refuses a state beyond these (a finite
+ * but huge value poisons its INGnets), so the servo treats it as it treats a NaN (zero torque, and
+ * in lockstep no wait for an output that will not come). Same bounds as learn/node/learner_node.c. */
+#define SERVO_MAX_ANGLE (4.0 * PI) /* rad */
+#define SERVO_MAX_RATE 1000.0      /* rad/s */
+
 static int state_finite(const hrl_robot_state_t *st)
 {
-    return finite_n(st->theta, 3) && finite_n(st->theta_dot, 3) && finite_n(st->tau, 2);
+    if (!finite_n(st->theta, 3) || !finite_n(st->theta_dot, 3) || !finite_n(st->tau, 2)) return 0;
+    for (int i = 0; i < 3; i++)
+        if (fabs(st->theta[i]) > SERVO_MAX_ANGLE || fabs(st->theta_dot[i]) > SERVO_MAX_RATE) return 0;
+    return 1;
 }
 
 /* An inactive output carries nothing the law reads, so only an active one can be bad. */

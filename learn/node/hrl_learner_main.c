@@ -233,6 +233,9 @@ int main(int argc, char **argv)
     }
     status(&a);
     if (a.resends) fprintf(stderr, "%s: %lld answers resent\n", prog, (long long)a.resends);
+    /* what was refused: stale or repeated ticks, non-finite or implausible states and sub-goals,
+     * outputs that came out non-finite (published as no learned output) */
+    if (a.ln.rejected) fprintf(stderr, "%s: rejected %lld\n", prog, (long long)a.ln.rejected);
     hrl_robot_state_t_unsubscribe(a.lcm, s1);
     hrl_subgoal_t_unsubscribe(a.lcm, s2);
     lcm_unsubscribe(a.lcm, s3);

@@ -157,6 +157,39 @@ void hrl_learner_on_trial(hrl_learner_t *ln, const hrl_trial_t *t, hrl_learner_o
     ln->phase = HRL_LN_IDLE;
 }
 
+/* The physical inputs' plausible range: a finite but huge value (theta_dot = 1e200) makes the
+ * INGnet compute inf - inf, and the NaN spreads through the weights for good. Angles of this robot
+ * stay within +-pi (pitch) and its stops (+-160 deg); rates seen in training stay below 130 rad/s
+ * (falls included): anything beyond these is a broken sensor or a forged message. */
+#define LN_MAX_ANGLE (4.0 * 3.14159265358979323846) /* rad */
+#define LN_MAX_RATE 1000.0                          /* rad/s */
+
+static int plausible_state(const hrl_robot_state_t *st)
+{
+    for (int i = 0; i < 3; i++)
+        if (!(fabs(st->theta[i]) <= LN_MAX_ANGLE) || !(fabs(st->theta_dot[i]) <= LN_MAX_RATE)) return 0;
+    return 1;
+}
+
+/* A sub-goal the planner can send: finite, theta_m within +-pi, the joints within the robot's stops. */
+static int plausible_subgoal(const hrl_learner_t *ln, const hrl_subgoal_t *sg)
+{
+    if (sg->cell < 0 || !(fabs(sg->posture[0]) <= 3.14159265358979323846 + 1e-9)) return 0;
+    for (int j = 0; j < ln->ndim - 1; j++) {
+        double q = sg->posture[1 + j];
+        if (!(q >= ln->robot.joint_min[j] - 1e-9 && q <= ln->robot.joint_max[j] + 1e-9)) return 0;
+    }
+    return 1;
+}
+
+/* What the learner publishes must be finite: else no learned output (the servo holds with PD). */
+static int finite_output(const hrl_actor_output_t *a)
+{
+    return isfinite(a->theta_hat[0]) && isfinite(a->theta_hat[1]) && isfinite(a->u[0]) &&
+           isfinite(a->u[1]) && isfinite(a->f[0]) && isfinite(a->f[1]) && isfinite(a->sigma) &&
+           isfinite(a->value);
+}
+
 /* The module acts on state st: one actor-critic step and the output for the next 10 ms. */
 static void act(hrl_learner_t *ln, const hrl_robot_state_t *st, double r, hrl_learner_out_t *out)
 {
@@ -190,6 +223,14 @@ static void act(hrl_learner_t *ln, const hrl_robot_state_t *st, double r, hrl_le
     }
     a->sigma = o.sigma;
     a->value = o.V;
+    if (!finite_output(a)) {
+        ln->rejected++;
+        memset(a->theta_hat, 0, sizeof a->theta_hat);
+        memset(a->u, 0, sizeof a->u);
+        memset(a->f, 0, sizeof a->f);
+        a->sigma = a->value = 0.0;
+        a->active = 0;
+    }
     out->has_output = 1;
 }
 
@@ -198,12 +239,6 @@ static double hold_time(const hrl_learner_t *ln)
     return ln->tp.stand_hold >= 0 ? ln->tp.stand_hold : ln->tp.time_base * (ln->step + 1);
 }
 
-static int finite_state(const hrl_robot_state_t *st)
-{
-    for (int i = 0; i < 3; i++)
-        if (!isfinite(st->theta[i]) || !isfinite(st->theta_dot[i])) return 0;
-    return 1;
-}
 
 /* The trial's first state: lying still at the start posture? In simulation the plant is reset
  * there, so it always is; on the robot the operator places it. */
@@ -335,7 +370,8 @@ static void observe(hrl_learner_t *ln, const hrl_robot_state_t *st, hrl_learner_
 void hrl_learner_on_subgoal(hrl_learner_t *ln, const hrl_subgoal_t *sg, hrl_learner_out_t *out)
 {
     memset(out, 0, sizeof *out);
-    if (sg->trial != ln->trial || ln->phase != HRL_LN_WAIT_SUBGOAL || sg->step != ln->step) {
+    if (sg->trial != ln->trial || ln->phase != HRL_LN_WAIT_SUBGOAL || sg->step != ln->step ||
+        !plausible_subgoal(ln, sg)) {
         ln->rejected++;
         return;
     }
@@ -384,7 +420,7 @@ void hrl_learner_on_state(hrl_learner_t *ln, const hrl_robot_state_t *st, hrl_le
 {
     memset(out, 0, sizeof *out);
     if (st->tick < 0 || !step_tick(ln, st)) return;
-    if (!finite_state(st)) {
+    if (!plausible_state(st)) {
         ln->rejected++;
         return;
     }

@@ -3,6 +3,7 @@
  * sub-goal, the next one, the deferred goal update, the run's end, no revisits), and both
  * checkpoints round-tripping. */
 #include <check.h>
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -369,6 +370,58 @@ static void learn_half_a_second(void)
         hrl_learner_on_state(&ln, &s, &lo);
     }
 }
+
+/* A finite but huge value poisoned learning (issue 17: theta_dot = 1e200 made the INGnet compute
+ * inf - inf, and NaN spread through the weights). Oracle: through every kind of implausible input
+ * (each angle and rate of a state, a sub-goal's posture), every output the learner publishes stays
+ * finite, the learner keeps answering the real states tick after tick, and each bad message is
+ * refused and counted. */
+START_TEST(learner_implausible_inputs_rejected)
+{
+    start(1);
+    hrl_robot_state_t s = state(1, 0, 90, 0, 0);
+    hrl_learner_on_state(&ln, &s, &lo);
+    /* sub-goals the planner never sends: not finite, off every range; refused, nothing changes */
+    const double bad_goals[][3] = {{NAN, 0, 0}, {90, INFINITY, 0}, {90, 0, 1e200}, {1e9, 0, 0},
+                                   {90, -400, 0}, {90, 0, 400}};
+    int64_t rej = ln.rejected;
+    for (int i = 0; i < 6; i++) {
+        hrl_subgoal_t sg;
+        memset(&sg, 0, sizeof sg);
+        sg.trial = 1;
+        sg.cell = 11;
+        for (int j = 0; j < 3; j++) sg.posture[j] = bad_goals[i][j] * D;
+        hrl_learner_on_subgoal(&ln, &sg, &lo);
+        ck_assert_msg(lo.has_output == 0, "sub-goal %d taken", i);
+        ck_assert_int_eq(ln.phase, HRL_LN_WAIT_SUBGOAL);
+        ck_assert_int_eq(ln.rejected, ++rej);
+    }
+    const double goal[3] = {90, -50, 0};
+    subgoal(1, 0, 11, goal, 0);
+    ck_assert_int_eq(lo.has_output, 1);
+    const double huge[] = {1e200, -1e200, 1e30, DBL_MAX, 5e3};
+    for (int64_t k = 10, n = 0; k <= 300; k += 10, n++) {
+        hrl_robot_state_t b = state(1, k, 90, -1, 0);
+        int i = (int)(n % 6);
+        if (i < 3) b.theta[i] = huge[n % 5];
+        else b.theta_dot[i - 3] = huge[n % 5];
+        if (i < 3 && n % 5 == 4) b.theta[i] = 100.0; /* rad: no angle of this robot */
+        rej = ln.rejected;
+        hrl_learner_on_state(&ln, &b, &lo);
+        ck_assert_msg(lo.has_output == 0 && lo.has_event == 0, "tick %lld: an implausible state was taken", (long long)k);
+        ck_assert_int_eq(ln.rejected, rej + 1);
+        s = state(1, k, 90, -1, 0);
+        hrl_learner_on_state(&ln, &s, &lo);
+        ck_assert_msg(lo.has_output == 1, "tick %lld: the real state got no answer", (long long)k);
+        ck_assert_int_eq(lo.output.tick, k);
+        const hrl_actor_output_t *a = &lo.output;
+        ck_assert_msg(isfinite(a->u[0]) && isfinite(a->u[1]) && isfinite(a->f[0]) && isfinite(a->f[1]) &&
+                          isfinite(a->sigma) && isfinite(a->value) && isfinite(a->theta_hat[0]) &&
+                          isfinite(a->theta_hat[1]),
+                      "tick %lld: a non-finite output", (long long)k);
+    }
+}
+END_TEST
 
 START_TEST(learner_checkpoint_round_trip)
 {
@@ -783,7 +836,8 @@ int main(void)
     tcase_add_test(l, learner_stood_after_holding_the_goal);
     tcase_add_test(l, learner_state_of_next_trial_before_its_start);
     tcase_add_test(l, learner_ignores_an_older_start_while_a_trial_runs);
-    tcase_add_test(l, learner_checkpoint_round_trip);
+        tcase_add_test(l, learner_implausible_inputs_rejected);
+tcase_add_test(l, learner_checkpoint_round_trip);
     tcase_add_test(l, learner_transfer_keeps_what_was_learned_takes_new_rates);
     suite_add_tcase(s, l);
     TCase *p = tcase_create("planner");

@@ -619,6 +619,18 @@ START_TEST(lockstep_nonfinite_state_on_a_learner_tick)
     ck_assert_int_eq(hrl_servo_on_state(&S, &st, &C), 1);
     assert_zero(HRL_SERVO_STATUS_T_SAFE_NONFINITE);
     ck_assert(!hrl_servo_waiting(&S));
+    /* finite but beyond any physical value: the learner refuses it too (issue 17), so the servo
+     * answers at once with zero torque rather than wait for an output that will not come */
+    const double huge[] = {1e200, -1e200, 1e4};
+    for (int i = 0; i < 6; i++) {
+        lockstep_to_tick_9();
+        st = state(0, 10, 0, 0);
+        if (i < 3) st.theta[i] = huge[i] * 10;
+        else st.theta_dot[i - 3] = huge[i - 3];
+        ck_assert_msg(hrl_servo_on_state(&S, &st, &C) == 1, "component %d: waits for the learner", i);
+        assert_zero(HRL_SERVO_STATUS_T_SAFE_NONFINITE);
+        ck_assert(!hrl_servo_waiting(&S));
+    }
 }
 END_TEST
 
