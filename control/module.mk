@@ -26,6 +26,8 @@ $(SERVO_PEER_OBJ): | $(GEN)/.stamp
 unit-tests: $(SERVO_PEER)
 
 INTEGRATION_TESTS += tests/integration/servo_clocked.sh tests/integration/servo_lockstep.sh
+# issue 17: the lockstep protocol against an operator's long e-stop, a second stack, crossed limits
+INTEGRATION_TESTS += tests/integration/operator_hold.sh tests/integration/two_stacks.sh tests/integration/stack_limits.sh
 
 BENCHES += bench_servo
 bench_servo_SRCS := bench/bench_servo.c

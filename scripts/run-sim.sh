@@ -16,9 +16,12 @@
 #   Scheduling from the config: [rt] <proc>_priority (SCHED_FIFO 1..89, 0: none) and <proc>_cpu
 #   (-1: any) for proc = sim servo learner planner logger; the processes get the config without
 #   these keys. Defaults: none, the logger SCHED_FIFO 20 where allowed.
-#   env BIN=dir where the programs are (default build/bin); LCM_URL overrides the LCM URL;
-#   HRL_SESSION=N the session token (default: a new random one each start), given to hrl-servo
-#   and hrl-sim: the sim obeys no JOINT_COMMAND of another session (docs/security.md);
+#   env BIN=dir where the programs are (default build/bin); LCM_URL overrides the LCM URL (default:
+#   the stack's own, udpm://239.255.A.B:PORT?ttl=0 derived from the session, so that two stacks in
+#   one network never share a channel; printed, and recorded in the run folder's lcm_url: give it
+#   to hrl-ctl and lcm-spy as LCM_DEFAULT_URL); HRL_SESSION=N the session token (default: a new
+#   random one each start), given to hrl-servo and hrl-sim: the sim obeys no JOINT_COMMAND of
+#   another session (docs/security.md);
 #   HRL_VIEW=1 also opens hrl-view's window (make run VIEW=1): it only listens, its end is not the run's
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -39,7 +42,7 @@ while [ $# -gt 0 ]; do
     --resume) resume=$2; shift 2 ;;
     --no-log) log=0; shift ;;
     --no-report) report=0; shift ;;
-    -h|--help) sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "run-sim: unknown argument '$1' (see -h)" >&2; exit 1 ;;
   esac
 done
@@ -54,13 +57,15 @@ fi
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
 : >"$out/commands.txt"
-url=${LCM_URL:-udpm://239.255.76.67:7667?ttl=0}
 
 die() { echo "run-sim: $*" >&2; exit 1; }
 # shellcheck source=scripts/lib/stack-config.sh
 . "$here/scripts/lib/stack-config.sh"
 check_sets
 draw_session
+if [ -n "${LCM_URL:-}" ]; then url=$LCM_URL; else stack_url "$session" 0; fi
+printf '%s\n' "$url" >"$out/lcm_url"
+echo "run-sim: LCM URL $url (this stack's own; for hrl-ctl or lcm-spy: LCM_DEFAULT_URL=\$(cat $out/lcm_url))" >&2
 cfg_lines=""
 script_lines=""
 if [ -n "$cfg" ]; then
@@ -69,6 +74,12 @@ if [ -n "$cfg" ]; then
   cfg_lines=$(flatten "$cfg" 0)
   script_lines=$(own_file_keys "$cfg")
 fi
+# The servo's torque limit must not exceed the sim's: the sim refuses a command beyond its own and
+# the lockstep would stop for good (issue 17). Both default to 24 N m (control/servo.c, sim/sim.c).
+tau_servo=$(cfg_get servo tau_limit 24)
+tau_sim=$(cfg_get sim tau_limit 24)
+awk -v a="$tau_servo" -v b="$tau_sim" 'BEGIN { exit !(a + 0 <= b + 0) }' \
+  || die "[servo] tau_limit = $tau_servo N m is above [sim] tau_limit = $tau_sim N m: the sim would refuse the servo's strongest commands; make the servo's at most the sim's"
 declare -A prio cpu
 nproc=$(nproc 2>/dev/null || echo 1)
 for p in sim servo learner planner logger; do

@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <getopt.h>
 #include <lcm/lcm.h>
+#include <math.h>
 #include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -49,6 +50,8 @@ typedef struct {
     lcm_t *lcm;
     hrl_sim_node_t node;
     bool done;
+    bool fatal; /* a configuration error found on the way: exit 1, fatal_msg the last line */
+    char fatal_msg[256];
     int64_t next_status_us; /* simulated time of the next SIM_STATUS */
     int64_t last_wall_us, last_sim_us; /* for the real-time factor */
     int64_t last_status_wall_us;
@@ -93,6 +96,21 @@ static void on_command(const lcm_recv_buf_t *rb, const char *ch, const hrl_joint
     hrl_robot_state_t s;
     int r = hrl_sim_node_on_command(&a->node, msg, &s);
     if (r == 1) publish_state(a, &s);
+    if (r < 0 && a->node.last_reject == HRL_SIM_REJECT_VALUE && msg->mode == HRL_JOINT_COMMAND_T_MODE_TORQUE) {
+        /* The command of our session for this very tick, finite but beyond our limit: the servo's
+         * own limit is above ours. It would send the same again for every resent state, and the
+         * lockstep would stop for good (issue 17): say so and end, naming both values. */
+        for (int j = 0; j < 2; j++)
+            if (isfinite(msg->tau[j]) && fabs(msg->tau[j]) > a->node.p.tau_limit) {
+                snprintf(a->fatal_msg, sizeof a->fatal_msg,
+                         "the servo commands %s torque %g N m at tick %lld of trial %d, beyond [sim] tau_limit = %g N m: "
+                         "its [servo] tau_limit must not exceed the sim's; stopping",
+                         j ? "knee" : "hip", msg->tau[j], (long long)msg->tick, (int)msg->trial, a->node.p.tau_limit);
+                a->done = true;
+                a->fatal = true;
+                return;
+            }
+    }
     if (a->node.sim_us >= a->next_status_us) {
         publish_status(a);
         a->next_status_us = a->node.sim_us + (int64_t)a->node.p.status_every_ms * 1000;
@@ -200,6 +218,7 @@ int main(int argc, char **argv)
         /* idle (no commands): still say we are alive, once a second of wall time */
         if (hrl_now_us() - a.last_status_wall_us >= 1000000) publish_status(&a);
     }
+    if (a.fatal) rc = 1;
     publish_status(&a);
     /* one line for the logs and the tests: what was refused, and how much of it was foreign */
     fprintf(stderr, "%s: commands rejected %lld, of another session %lld (session %s)\n", PROG,
@@ -207,6 +226,7 @@ int main(int argc, char **argv)
     if (a.resends) fprintf(stderr, "%s: %lld states resent (no command within %d ms)\n", PROG,
                            (long long)a.resends, HRL_RESEND_US / 1000);
     if (a.publish_fail) hrl_warn(PROG, "%d messages could not be published", a.publish_fail);
+    if (a.fatal) hrl_warn(PROG, "%s", a.fatal_msg);
     lcm_destroy(a.lcm);
     hrl_sim_node_free(&a.node);
     hrl_cfg_free(cfg);

@@ -27,6 +27,16 @@ draw_session() {
   fi
   [[ $session =~ ^[0-9]+$ ]] || die "HRL_SESSION='$session': expected a number 0..9223372036854775807"
 }
+# The stack's own LCM URL, derived from its session (issue 17): LCM has no channel isolation, so two
+# stacks on one group and port read each other's ROBOT_STATE, ACTOR_OUTPUT, TRIAL, SUBGOAL (only
+# JOINT_COMMAND carries the session). A group 239.255.A.B and a port 20000..59999 from the token's
+# bits keep them apart (on one host the port is what separates: Linux delivers a group's datagrams
+# to every socket bound to the port). Two stacks share a channel only when their ports collide
+# (1 in 40000); the port of a known stack is no secret (see docs/security.md). Sets url.
+stack_url() { # stack_url SESSION TTL
+  local s=$1
+  url="udpm://239.255.$(((s >> 16) & 255)).$(((s >> 24) & 255)):$((20000 + s % 40000))?ttl=$2"
+}
 flatten() { # flatten FILE DEPTH: "sec<TAB>key<TAB>value" lines in reading order
   local f=$1 depth=$2 dir sec key val
   [ "$depth" -le 8 ] || die "$f: includes nested too deep"

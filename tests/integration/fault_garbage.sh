@@ -9,6 +9,9 @@ trials=${TRIALS:-8}
 gs=${GARBAGE_S:-8}
 rate=${RATE:-2000}
 work=$(mktemp -d)
+# the stack on the shared default URL, where the garbage tool talks (run-sim.sh would
+# otherwise give it its own, derived from its session)
+export LCM_URL=udpm://239.255.76.67:7667?ttl=0
 trap 'rm -rf "$work"' EXIT
 tool=$here/build/tests/fault_garbage
 [ -x "$tool" ] || { echo "FAIL: $tool missing (make unit-tests)"; exit 1; }

@@ -10,6 +10,9 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")/../.." && pwd)
 BIN=${BIN:-$here/build/bin}
 trials=12
+# the stack on the shared default URL, where hrl-ctl talks (run-sim.sh would
+# otherwise give it its own, derived from its session)
+export LCM_URL=udpm://239.255.76.67:7667?ttl=0
 work=$(mktemp -d)
 rs=
 cleanup() { [ -n "$rs" ] && kill "$rs" 2>/dev/null; rm -rf "$work"; }

@@ -57,8 +57,10 @@ u=$(sed -n 's/^URL=\${LCM_URL:-\${LCM_DEFAULT_URL:-\(.*\)}}$/\1/p' "$here/tools/
 [ "${u##*\?}" = "ttl=0" ] || bad_url="$bad_url spy.sh($u)"
 # run-sim.sh without a config: the URL every process got
 "$here/scripts/run-sim.sh" -c /dev/null -s 1 -o "$work/url" --set run.max_trials=1 --no-report --no-log >/dev/null 2>&1 || true
-n=$(grep -c -- '--lcm udpm://239.255.76.67:7667?ttl=0 ' "$work/url/commands.txt" || true)
-[ "$n" -eq 4 ] || bad_url="$bad_url run-sim.sh($n of 4 ttl=0)"
+# (the stack's own URL, derived from its session: docs/security.md section 6)
+su=$(cat "$work/url/lcm_url" 2>/dev/null || echo none)
+n=$(grep -c -F -- "--lcm $su " "$work/url/commands.txt" || true)
+[ "$n" -eq 4 ] && [ "${su##*\?}" = "ttl=0" ] || bad_url="$bad_url run-sim.sh($n of 4 on $su)"
 # run-robot.sh with a config that has no [lcm] url
 mkdir -p "$work/ck/checkpoints" && : >"$work/ck/checkpoints/learner.ckpt" && : >"$work/ck/checkpoints/planner.ckpt"
 printf '[servo]\nmode = clocked\n[rt]\ncan_priority = 85\nservo_priority = 80\n' >"$work/hw.ini"
@@ -89,7 +91,8 @@ trials=40 # the stack must outlast the replay (the recorded run's wall time)
 rs=$!
 pids+=($rs)
 wait_lines "$work/new/trials.csv" 2 120 || bad "the running stack made no progress"
-lcm-logplayer -e '^JOINT_COMMAND$' "$work/old/log.lcm" >"$work/play.out" 2>&1 || bad "lcm-logplayer failed"
+# into the running stack's own URL (a replay on another one reaches nothing at all)
+lcm-logplayer -l "$(cat "$work/new/lcm_url")" -e '^JOINT_COMMAND$' "$work/old/log.lcm" >"$work/play.out" 2>&1 || bad "lcm-logplayer failed"
 during=$(($(lines "$work/new/trials.csv") - 1))
 kill -0 $rs 2>/dev/null || bad "the stack ended before the replay did: not every replayed command could be heard"
 set +e; wait $rs; rc=$?; set -e
@@ -172,9 +175,11 @@ echo "4. OPERATOR ESTOP from a process that is not part of the stack"
 rs=$!
 pids+=($rs)
 if wait_lines "$work/es/trials.csv" 2 120; then
+  export LCM_DEFAULT_URL; LCM_DEFAULT_URL=$(cat "$work/es/lcm_url") # the stack's own URL
   "$BIN/hrl-ctl" estop >"$work/ctl.out" 2>&1 || true
   sleep 1
   "$BIN/hrl-ctl" quit >/dev/null 2>&1 || true
+  unset LCM_DEFAULT_URL
   set +e; timeout 30 tail --pid=$rs -f /dev/null; wait $rs 2>/dev/null; set -e
   # after the e-stop every state the sim publishes has its fault bit set and zero torque
   st=$("$BIN/hrl-report" -i "$work/es/log.lcm" -o "$work/es/rep" --every 1 --no-plots >/dev/null 2>&1 && echo yes || echo no)
