@@ -25,9 +25,21 @@ $(SERVO_PEER_OBJ): | $(GEN)/.stamp
 -include $(SERVO_PEER_OBJ:.o=.d)
 unit-tests: $(SERVO_PEER)
 
+# One forged datagram of each kind into a running lockstep stack (tests/integration/stack_forged.sh)
+FORGE_ONCE := $(B)/tests/forge_once
+FORGE_ONCE_OBJ := $(call obj,tests/integration/forge_once.c)
+$(FORGE_ONCE): $(FORGE_ONCE_OBJ) $(call libfiles,common lcmtypes)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
+$(FORGE_ONCE_OBJ): | $(GEN)/.stamp
+-include $(FORGE_ONCE_OBJ:.o=.d)
+unit-tests: $(FORGE_ONCE)
+
 INTEGRATION_TESTS += tests/integration/servo_clocked.sh tests/integration/servo_lockstep.sh
-# issue 17: the lockstep protocol against an operator's long e-stop, a second stack, crossed limits
-INTEGRATION_TESTS += tests/integration/operator_hold.sh tests/integration/two_stacks.sh tests/integration/stack_limits.sh
+# issue 17: the lockstep protocol against an operator's long e-stop, a second stack, crossed limits,
+# one forged datagram
+INTEGRATION_TESTS += tests/integration/operator_hold.sh tests/integration/two_stacks.sh tests/integration/stack_limits.sh \
+  tests/integration/stack_forged.sh
 
 BENCHES += bench_servo
 bench_servo_SRCS := bench/bench_servo.c

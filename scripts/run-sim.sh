@@ -169,7 +169,7 @@ if [ "${HRL_VIEW:-0}" = 1 ]; then
 fi
 start sim "${pre_sim[@]}" "$BIN/hrl-sim" "${common[@]}" --set sim.session="$session"
 start servo "${pre_servo[@]}" "$BIN/hrl-servo" "${common[@]}" --mode lockstep --set servo.session="$session"
-start learner "${pre_learner[@]}" "$BIN/hrl-learner" "${common[@]}" -s "$seed" -o "$out" "${learner_resume[@]}"
+start learner "${pre_learner[@]}" "$BIN/hrl-learner" "${common[@]}" --lockstep -s "$seed" -o "$out" "${learner_resume[@]}"
 # the planner waits until it hears the other three, then starts the first trial
 printf 'planner: %s\n' "${pre_planner[*]} $BIN/hrl-planner ${common[*]} -s $seed -o $out --progress ${planner_resume[*]}" >>"$out/commands.txt"
 "${pre_planner[@]}" "$BIN/hrl-planner" "${common[@]}" -s "$seed" -o "$out" --progress "${planner_resume[@]}" \

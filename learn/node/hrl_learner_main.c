@@ -32,6 +32,11 @@ static void usage(FILE *f)
             "      --transfer FILE    its learned state with this run's learning parameters (the config's):\n"
             "                         learning on the robot from a simulated run (paper Section 4)\n"
             "      --lcm URL          LCM URL (default [lcm] url, $LCM_DEFAULT_URL, or " HRL_LCM_DEFAULT_URL ")\n"
+            "      --lockstep         the plant steps in lockstep (hrl-sim; run-sim.sh gives it): within a\n"
+            "                         trial only the next learner tick is taken (tick 0 first), and a\n"
+            "                         state of a later trial only at tick 0, so that one forged or stray\n"
+            "                         state ahead cannot make the real ones look old (default: off, the\n"
+            "                         robot, where a lost state is skipped)\n"
             "  -h, --help             this text\n"
             "\nConfig sections read: [run] [trial] [robot] [lower] (or [plain]) [lcm].\n");
 }
@@ -50,7 +55,27 @@ typedef struct {
     int64_t resends;
     int32_t prev_trial; /* the last state received: the same one again is the plant resending */
     int64_t prev_tick;
+    int lockstep;       /* --lockstep */
 } app_t;
+
+/* Lockstep (--lockstep): the plant sends every tick once, in order, so the learner's next state is
+ * known: in its trial, learner tick 0 first, then the one after the last taken; of a later trial,
+ * only tick 0 (and of the planner's next trial only). Anything else is not the plant's (issue 17:
+ * one state of tick + 100 made the learner refuse the real ones as older, for good). */
+static int not_next(const app_t *a, const hrl_robot_state_t *m)
+{
+    const hrl_learner_t *ln = &a->ln;
+    int64_t every = ln->tp.learner_every;
+    if (!a->lockstep || m->tick < 0) return 0;
+    int running = ln->phase == HRL_LN_RUNNING || ln->phase == HRL_LN_WAIT_SUBGOAL;
+    if (m->trial == ln->trial && running) {
+        /* the ticks between two learner ticks pass (the node does not act on them in lockstep) */
+        int64_t next = ln->last_tick < 0 ? 0 : ln->last_tick + every;
+        return m->tick > next;
+    }
+    if (m->trial > ln->trial) return m->tick != 0 || (ln->trial > 0 && m->trial != ln->trial + 1);
+    return 0;
+}
 
 static void send_event(app_t *a, const hrl_lower_event_t *e)
 {
@@ -117,6 +142,10 @@ static void on_state(const lcm_recv_buf_t *rb, const char *ch, const hrl_robot_s
 {
     (void)rb, (void)ch;
     app_t *a = u;
+    if (not_next(a, m)) {
+        a->ln.rejected++;
+        return;
+    }
     int repeat = m->trial == a->prev_trial && m->tick == a->prev_tick;
     a->prev_trial = m->trial;
     a->prev_tick = m->tick;
@@ -163,8 +192,10 @@ int main(int argc, char **argv)
                                          {"resume", required_argument, NULL, 'R'},
                                          {"transfer", required_argument, NULL, 'T'},
                                          {"lcm", required_argument, NULL, 'L'},
+                                         {"lockstep", no_argument, NULL, 'K'},
                                          {"help", no_argument, NULL, 'h'},
                                          {NULL, 0, NULL, 0}};
+    static app_t a;
     hrl_cfg_t *cfg = hrl_cfg_new();
     if (!cfg) hrl_die(prog, "out of memory");
     unsigned long long seed = 1;
@@ -186,13 +217,13 @@ int main(int argc, char **argv)
         case 'R': resume = optarg; break;
         case 'T': resume = optarg, transfer = 1; break;
         case 'L': url = optarg; break;
+        case 'K': a.lockstep = 1; break;
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 1;
         }
     }
     if (optind < argc) hrl_die(prog, "unexpected argument '%s' (see -h)", argv[optind]);
 
-    static app_t a;
     a.prev_trial = -1;
     if (hrl_learner_init(&a.ln, cfg, seed) < 0)
         hrl_die(prog, "%s", hrl_cfg_error(cfg) ? hrl_cfg_error(cfg) : "cannot create the learner");

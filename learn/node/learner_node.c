@@ -127,9 +127,14 @@ void hrl_learner_on_trial(hrl_learner_t *ln, const hrl_trial_t *t, hrl_learner_o
 {
     memset(out, 0, sizeof *out);
     if (t->phase == HRL_TRIAL_T_PHASE_START) {
-        /* resent, or an older trial's while this one goes on. Idle, an older number is taken: a
-         * planner started with --new-run counts from 1 again while this learner resumed at N. */
-        if (t->trial <= ln->trial && ln->phase != HRL_LN_IDLE) return;
+        /* The planner numbers its trials 1, 2, 3, ...: while a trial goes on only the next is taken
+         * (a resent or older START changes nothing, and so does any other number: one forged START
+         * of INT32_MAX moved the learner off the planner's trial for good). Idle, up to the next:
+         * an older number too (a planner started with --new-run counts from 1 again while this
+         * learner resumed at N), any before the first trial (trial 0: a fresh or transferred one). */
+        if (ln->phase != HRL_LN_IDLE ? t->trial != ln->trial + 1
+                                     : ln->trial > 0 && t->trial > ln->trial + 1)
+            return;
         int keep = ln->has_pending && ln->pending.trial == t->trial;
         ln->phase = HRL_LN_WAIT_SUBGOAL;
         ln->trial = t->trial;

@@ -4,6 +4,7 @@
  * checkpoints round-tripping. */
 #include <check.h>
 #include <float.h>
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -423,6 +424,43 @@ START_TEST(learner_implausible_inputs_rejected)
 }
 END_TEST
 
+/* One forged TRIAL START must not move the learner off the planner's trial (issue 17: trial =
+ * INT32_MAX). The planner's numbers grow by one, so while a trial runs only the next is taken; idle,
+ * any number up to the next (a --new-run planner counts from 1 again). Oracle: through a START of
+ * every other number, the running trial goes on answering its states. */
+START_TEST(learner_takes_only_the_planners_next_start)
+{
+    start(3);
+    const double goal[3] = {90, -50, 0};
+    hrl_robot_state_t s = state(3, 0, 90, 0, 0);
+    hrl_learner_on_state(&ln, &s, &lo);
+    subgoal(3, 0, 11, goal, 0);
+    const int32_t forged[] = {INT32_MAX, 5, 1000, 3, 2, -7};
+    for (int i = 0; i < 6; i++) {
+        start(forged[i]);
+        ck_assert_msg(ln.trial == 3 && ln.phase == HRL_LN_RUNNING, "a START of %d moved the learner", forged[i]);
+        s = state(3, 10 * (i + 1), 90, -1, 0);
+        hrl_learner_on_state(&ln, &s, &lo);
+        ck_assert_int_eq(lo.has_output, 1);
+        ck_assert_int_eq(lo.output.trial, 3);
+    }
+    start(4); /* the planner's next (its END was lost) */
+    ck_assert_int_eq(ln.trial, 4);
+    hrl_trial_t t;
+    memset(&t, 0, sizeof t);
+    t.trial = 4;
+    t.phase = HRL_TRIAL_T_PHASE_END;
+    hrl_learner_on_trial(&ln, &t, &lo);
+    ck_assert_int_eq(ln.phase, HRL_LN_IDLE);
+    start(INT32_MAX); /* idle, waiting for the operator: still not taken */
+    ck_assert_int_eq(ln.phase, HRL_LN_IDLE);
+    ck_assert_int_eq(ln.trial, 4);
+    start(5);
+    ck_assert_int_eq(ln.trial, 5);
+    ck_assert_int_eq(ln.phase, HRL_LN_WAIT_SUBGOAL);
+}
+END_TEST
+
 START_TEST(learner_checkpoint_round_trip)
 {
     learn_half_a_second();
@@ -837,6 +875,7 @@ int main(void)
     tcase_add_test(l, learner_state_of_next_trial_before_its_start);
     tcase_add_test(l, learner_ignores_an_older_start_while_a_trial_runs);
         tcase_add_test(l, learner_implausible_inputs_rejected);
+    tcase_add_test(l, learner_takes_only_the_planners_next_start);
 tcase_add_test(l, learner_checkpoint_round_trip);
     tcase_add_test(l, learner_transfer_keeps_what_was_learned_takes_new_rates);
     suite_add_tcase(s, l);
