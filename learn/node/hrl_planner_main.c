@@ -62,6 +62,8 @@ typedef struct {
     int have_out;
     int64_t last_heard_us; /* last LOWER_EVENT: a long silence may mean our last answer was lost */
     int64_t resends;
+    int silent_resends;   /* resends since the last LOWER_EVENT (the operator's word resets it) */
+    int32_t warned_trial; /* the trial of the last silence warning */
     int64_t first_start_us; /* when the run's first trial started (progress rate) */
     int ready;              /* every process --wait-for names has been heard */
 } app_t;
@@ -172,6 +174,7 @@ static void on_event(const lcm_recv_buf_t *rb, const char *ch, const hrl_lower_e
     (void)rb, (void)ch;
     app_t *a = u;
     a->last_heard_us = hrl_now_us();
+    a->silent_resends = 0;
     if (a->have_ev && same_event(&a->last_ev, m)) {
         if (a->have_out) publish_again(a, &a->last_out);
         return;
@@ -209,7 +212,7 @@ static void on_operator(const lcm_recv_buf_t *rb, const char *ch, const hrl_oper
     /* the operator's trial start or abort is the last word now: a resend after a silence must
      * repeat it, not the answer to the event before it (an older trial's START would reset the sim) */
     remember(a, &o);
-    if (o.has_start || o.has_end) a->last_heard_us = hrl_now_us();
+    if (o.has_start || o.has_end) a->last_heard_us = hrl_now_us(), a->silent_resends = 0;
     publish(a, &o);
 }
 
@@ -362,6 +365,14 @@ int main(int argc, char **argv)
         if (a.have_out && a.pl.phase == HRL_PN_RUNNING && hrl_now_us() - a.last_heard_us > 2000000) {
             publish_again(&a, &a.last_out);
             a.last_heard_us = hrl_now_us();
+            /* a long silence during a trial: say it once (not an error: a slow machine's long
+             * trial is silent too; but a stack that stopped, e.g. after a forged TRIAL END, is
+             * otherwise silent for ever) */
+            if (++a.silent_resends == 5 && a.warned_trial != a.pl.trial) {
+                a.warned_trial = a.pl.trial;
+                fprintf(stderr, "%s: warning: no LOWER_EVENT of trial %d for 10 s (the last answer resent 5 times): is the stack still stepping?\n",
+                        prog, (int)a.pl.trial);
+            }
         }
     }
     progress(&a, 1);

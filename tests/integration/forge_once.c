@@ -6,7 +6,9 @@
  *   start     TRIAL START with trial = INT32_MAX (the sim used to reset to it)
  *   huge      the state with tick + 100 and theta_dot = 1e200 (poisoned the learner's INGnets)
  *   hugesub   a SUBGOAL of this trial and its current step with posture 1e200
- * then exits 0 once all kinds are sent (exit 1 if the stack ended first). Counts to stdout. */
+ * then exits 0 once all kinds are sent (exit 1 if the stack ended first). Counts to stdout.
+ * --end instead sends one TRIAL END of the running trial (a residue: the stack stops, and only the
+ * planner's silence warning says so). */
 #include <getopt.h>
 #include <lcm/lcm.h>
 #include <limits.h>
@@ -29,6 +31,7 @@ typedef struct {
     int32_t first;
     int32_t last_trial; /* one kind per trial */
     int sent;
+    int end_only;
 } app_t;
 
 static void on_state(const lcm_recv_buf_t *rb, const char *ch, const hrl_robot_state_t *m, void *u)
@@ -40,6 +43,17 @@ static void on_state(const lcm_recv_buf_t *rb, const char *ch, const hrl_robot_s
     hrl_robot_state_t f = *m;
     hrl_trial_t t;
     hrl_subgoal_t sg;
+    if (a->end_only) {
+        memset(&t, 0, sizeof t);
+        t.trial = m->trial;
+        t.phase = HRL_TRIAL_T_PHASE_END;
+        t.result = HRL_TRIAL_T_RESULT_ABORT;
+        hrl_trial_t_publish(a->lcm, "TRIAL", &t);
+        printf("forge_once: end sent in trial %d at tick %lld\n", (int)m->trial, (long long)m->tick);
+        fflush(stdout);
+        a->sent = NKINDS;
+        return;
+    }
     switch (a->sent) {
     case 0: f.tick += 100; hrl_robot_state_t_publish(a->lcm, "ROBOT_STATE", &f); break;
     case 1: f.trial += 1; f.tick = 500; hrl_robot_state_t_publish(a->lcm, "ROBOT_STATE", &f); break;
@@ -74,12 +88,14 @@ int main(int argc, char **argv)
     int o;
     static const struct option opts[] = {{"lcm", required_argument, NULL, 'L'},
                                          {"first", required_argument, NULL, 'f'},
+                                         {"end", no_argument, NULL, 'e'},
                                          {NULL, 0, NULL, 0}};
     while ((o = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         if (o == 'L') url = optarg;
         else if (o == 'f') a.first = atoi(optarg);
+        else if (o == 'e') a.end_only = 1;
         else {
-            fprintf(stderr, "usage: forge_once [--lcm URL] [--first TRIAL]\n");
+            fprintf(stderr, "usage: forge_once [--lcm URL] [--first TRIAL] [--end]\n");
             return 2;
         }
     }

@@ -4,7 +4,8 @@
 # a TRIAL START of INT32_MAX, a state with theta_dot = 1e200, SUBGOALs with a posture of 1e200,
 # one per trial from trial 3 on (build/tests/forge_once). Oracle: the stack keeps stepping to its
 # trial limit and its trials and checkpoints equal hrl-train's, bit for bit: nothing forged was
-# taken. (Before: the first state stopped the stack for good, silently.)
+# taken. (Before: the first state stopped the stack for good, silently.) Then a forged TRIAL END,
+# which still stops a run: the planner must say so.
 # Runs inside the private network (scripts/netns-run.sh).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/../.." && pwd)
@@ -50,5 +51,20 @@ for c in learner planner; do
 done
 [ $same = 1 ] && ok "stack == hrl-train (seed $seed): trials.csv and both checkpoints identical"
 echo "  rejected: $(grep -h "rejected" "$work/run/"{servo,sim,learner}.log 2>/dev/null | tr '\n' ' ')"
+# A forged TRIAL END of the running trial is a residue (docs/security.md section 7): the learner and
+# the servo end the trial, the planner waits for its event. The stack stops; it must not be silent:
+# the planner says so within its 10 s of resends.
+timeout 60 env BIN="$BIN" "$here/scripts/run-sim.sh" -s $seed -o "$work/end" --set run.max_trials=200 \
+  --no-report --no-log >"$work/end.out" 2>&1 &
+rs=$!
+for _ in $(seq 100); do [ -s "$work/end/lcm_url" ] && break; sleep 0.05; done
+"$FORGE" --lcm "$(cat "$work/end/lcm_url" 2>/dev/null)" --first 3 --end >"$work/forge-end.out" 2>&1 || true
+sed 's/^/  /' "$work/forge-end.out"
+for _ in $(seq 300); do grep -q "is the stack still stepping" "$work/end/planner.log" 2>/dev/null && break; sleep 0.1; done
+w=$(grep -h "is the stack still stepping" "$work/end/planner.log" 2>/dev/null | head -n 1 || true)
+[ -n "$w" ] && ok "after a forged END the planner says so: $w" || bad "a forged END stopped the stack silently"
+kill -TERM $rs 2>/dev/null || true
+wait $rs 2>/dev/null || true
+rs=
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
