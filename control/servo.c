@@ -26,6 +26,7 @@ void hrl_servo_params_default(hrl_servo_params_t *p)
     p->max_state_age_us = 5000;
     p->learner_every = 10;
     p->lockstep_timeout_s = 10.0;
+    p->stall_timeout_s = 30.0;
     p->clocked = 0;
     p->period_us = 1000;
     p->status_hz = 10.0;
@@ -57,6 +58,7 @@ int hrl_servo_params_from_config(hrl_servo_params_t *p, hrl_cfg_t *cfg)
     p->max_state_age_us = hrl_cfg_int(cfg, S, "max_state_age_us", 5000, 1, 10000000);
     p->learner_every = (int)hrl_cfg_int(cfg, S, "learner_every", 10, 1, 100000);
     p->lockstep_timeout_s = hrl_cfg_double(cfg, S, "lockstep_timeout_s", 10.0, 0.001, 86400.0);
+    p->stall_timeout_s = hrl_cfg_double(cfg, S, "stall_timeout_s", 30.0, 0.001, 86400.0);
     p->period_us = hrl_cfg_int(cfg, S, "period_us", 1000, 50, 1000000);
     p->status_hz = hrl_cfg_double(cfg, S, "status_hz", 10.0, 0.1, 1000.0);
     p->session = hrl_cfg_int(cfg, S, "session", 0, 0, LONG_MAX);

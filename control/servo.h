@@ -32,6 +32,9 @@ typedef struct {
     int64_t max_state_age_us;  /* clocked: a state older than this gives zero torque */
     int learner_every;         /* ticks between ACTOR_OUTPUTs (10: 10 ms learner, 1 ms servo) */
     double lockstep_timeout_s; /* process: longest wall wait for an ACTOR_OUTPUT */
+    double stall_timeout_s;    /* process, lockstep: longest wall wait for the next ROBOT_STATE while a
+                                  trial runs (the stack stopped stepping); longer than the LCM
+                                  outages the resend rules recover from */
     int clocked;               /* 0 lockstep, 1 clocked */
     int64_t period_us;         /* clocked period */
     double status_hz;          /* SERVO_STATUS rate */

@@ -30,8 +30,9 @@ static void usage(FILE *f)
             "  lockstep  answer each ROBOT_STATE with the command of its tick; on every learner_every-th\n"
             "            tick wait for the ACTOR_OUTPUT of that tick first. Takes only the state the\n"
             "            plant sends next (tick k + 1, or tick 0 of a trial whose TRIAL START it heard).\n"
-            "            While a trial runs (until its TRIAL END), no new tick answered for [servo]\n"
-            "            lockstep_timeout_s (10) is an error: zero torque, one line, exit 1. Between\n"
+            "            While a trial runs (until its TRIAL END), no ACTOR_OUTPUT for [servo]\n"
+            "            lockstep_timeout_s (10) or no next ROBOT_STATE for stall_timeout_s (30) is an\n"
+            "            error: zero torque, one line, exit 1. Between\n"
             "            trials (an operator's e-stop or stop) it waits as long as it takes. Exits on\n"
             "            TRIAL PHASE_DONE.\n"
             "  clocked   own the clock: one command every [servo] period_us from the latest state and\n"
@@ -176,14 +177,15 @@ static int run_lockstep(app_t *a, int fd)
          * waits for the operator as long as it takes) nor before the first. */
         if (hrl_servo_in_trial(&a->servo) && a->servo.periods == last_periods) {
             if (!wait_since) wait_since = now;
-            if (now - wait_since > (int64_t)(a->servo.p.lockstep_timeout_s * 1e6)) {
+            double limit = a->servo.pending ? a->servo.p.lockstep_timeout_s : a->servo.p.stall_timeout_s;
+            if (now - wait_since > (int64_t)(limit * 1e6)) {
                 shutdown_zero(a);
                 if (a->servo.pending)
                     hrl_warn(PROG, "the stack stopped stepping: no ACTOR_OUTPUT for tick %lld of trial %d within %g s (is hrl-learner running?)",
                              (long long)a->servo.st.tick, (int)a->servo.st.trial, a->servo.p.lockstep_timeout_s);
                 else
                     hrl_warn(PROG, "the stack stopped stepping: no ROBOT_STATE tick %lld of trial %d within %g s after its command (%lld states rejected; is hrl-sim running and taking the commands?)",
-                             (long long)a->servo.st.tick + 1, (int)a->servo.st.trial, a->servo.p.lockstep_timeout_s,
+                             (long long)a->servo.st.tick + 1, (int)a->servo.st.trial, a->servo.p.stall_timeout_s,
                              (long long)a->servo.rejected);
                 return 1;
             }

@@ -64,8 +64,6 @@ die() { echo "run-sim: $*" >&2; exit 1; }
 check_sets
 draw_session
 if [ -n "${LCM_URL:-}" ]; then url=$LCM_URL; else stack_url "$session" 0; fi
-printf '%s\n' "$url" >"$out/lcm_url"
-echo "run-sim: LCM URL $url (this stack's own; for hrl-ctl or lcm-spy: LCM_DEFAULT_URL=\$(cat $out/lcm_url))" >&2
 cfg_lines=""
 script_lines=""
 if [ -n "$cfg" ]; then
@@ -155,6 +153,8 @@ start() { # start NAME CMD... : output to $out/NAME.log, the command line to com
   name[${pid[$n]}]=$n
 }
 
+printf '%s\n' "$url" >"$out/lcm_url"
+echo "run-sim: LCM URL $url (this stack's own; for hrl-ctl or lcm-spy: LCM_DEFAULT_URL=\$(cat $out/lcm_url))" >&2
 t0=$(date +%s.%N)
 if [ $log = 1 ]; then
   # lcm-logger drops what does not fit its short queue: it must not wait for the CPU behind the

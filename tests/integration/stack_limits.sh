@@ -35,7 +35,7 @@ echo "2. the processes by hand: hrl-sim's limit 10 N m, the servo's 24"
 d=$work/bare
 mkdir -p "$d"
 "$BIN/hrl-sim" --set sim.tau_limit=10 >"$d/sim.log" 2>&1 & sim=$!
-"$BIN/hrl-servo" --mode lockstep --set servo.lockstep_timeout_s=3 >"$d/servo.log" 2>&1 & servo=$!
+"$BIN/hrl-servo" --mode lockstep --set servo.stall_timeout_s=3 >"$d/servo.log" 2>&1 & servo=$!
 "$BIN/hrl-learner" -s 1 -o "$d" >"$d/learner.log" 2>&1 & learner=$!
 "$BIN/hrl-planner" -s 1 -o "$d" --set run.max_trials=20 >"$d/planner.log" 2>&1 & planner=$!
 pids+=($sim $servo $learner $planner)
