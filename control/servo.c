@@ -26,6 +26,7 @@ void hrl_servo_params_default(hrl_servo_params_t *p)
     p->max_state_age_us = 5000;
     p->learner_every = 10;
     p->lockstep_timeout_s = 10.0;
+    p->stall_timeout_s = 30.0;
     p->clocked = 0;
     p->period_us = 1000;
     p->status_hz = 10.0;
@@ -58,6 +59,7 @@ int hrl_servo_params_from_config(hrl_servo_params_t *p, hrl_cfg_t *cfg)
     p->max_state_age_us = hrl_cfg_int(cfg, S, "max_state_age_us", 5000, 1, 10000000);
     p->learner_every = (int)hrl_cfg_int(cfg, S, "learner_every", 10, 1, 100000);
     p->lockstep_timeout_s = hrl_cfg_double(cfg, S, "lockstep_timeout_s", 10.0, 0.001, 86400.0);
+    p->stall_timeout_s = hrl_cfg_double(cfg, S, "stall_timeout_s", 30.0, 0.001, 86400.0);
     p->period_us = hrl_cfg_int(cfg, S, "period_us", 1000, 50, 1000000);
     p->status_hz = hrl_cfg_double(cfg, S, "status_hz", 10.0, 0.1, 1000.0);
     p->session = hrl_cfg_int(cfg, S, "session", 0, 0, LONG_MAX);
@@ -97,9 +99,18 @@ static int finite_n(const double *v, int n)
     return 1;
 }
 
+/* Finite, and within what this robot can do: the learner refuses a state beyond these (a finite
+ * but huge value poisons its INGnets), so the servo treats it as it treats a NaN (zero torque, and
+ * in lockstep no wait for an output that will not come). Same bounds as learn/node/learner_node.c. */
+#define SERVO_MAX_ANGLE (4.0 * PI) /* rad */
+#define SERVO_MAX_RATE 1000.0      /* rad/s */
+
 static int state_finite(const hrl_robot_state_t *st)
 {
-    return finite_n(st->theta, 3) && finite_n(st->theta_dot, 3) && finite_n(st->tau, 2);
+    if (!finite_n(st->theta, 3) || !finite_n(st->theta_dot, 3) || !finite_n(st->tau, 2)) return 0;
+    for (int i = 0; i < 3; i++)
+        if (fabs(st->theta[i]) > SERVO_MAX_ANGLE || fabs(st->theta_dot[i]) > SERVO_MAX_RATE) return 0;
+    return 1;
 }
 
 /* An inactive output carries nothing the law reads, so only an active one can be bad. */
@@ -230,25 +241,26 @@ int hrl_servo_on_state_at(hrl_servo_t *s, const hrl_robot_state_t *st, int64_t a
                           hrl_joint_command_t *cmd)
 {
     if (s->p.clocked) return clocked_state(s, st, arrival_us);
-    int new_trial = !s->have_state || st->trial > s->st.trial || (st->tick == 0 && s->restart);
-    if (!new_trial) {
-        int o = order(st->trial, st->tick, s->st.trial, s->st.tick);
-        /* lockstep answers each tick once; clocked takes the latest of the current trial, so a plant
-         * that restarts its tick count is not locked out */
-        if (o < 0 && (!s->p.clocked || st->trial < s->st.trial)) {
-            s->rejected++;
-            return -1;
-        }
-        if (o == 0 && !s->p.clocked) {
-            s->rejected++;
-            return -1;
-        }
+    /* Lockstep: the plant sends exactly one state next, so only that one is taken: tick 0 of the
+     * trial whose START was heard last, or tick k + 1 of the current trial once the command of tick
+     * k is out (while it waits for the learner, the plant cannot have stepped); before any state and
+     * any START, the first state (hrl-sim --start). Adopting any newer
+     * (trial, tick) instead let one forged or stray state lock the servo out of the real ones. */
+    int started = 0;
+    for (int i = 0; i < s->n_restart && st->tick == 0; i++) started |= st->trial == s->restart_trial[i];
+    int new_trial = (!s->have_state && !s->restart) || started;
+    int next_tick = s->have_state && st->trial == s->st.trial && st->tick == s->st.tick + 1 && !s->pending;
+    if (!new_trial && !next_tick) {
+        s->rejected++;
+        return -1;
     }
     if (s->pending) s->dropped++; /* a newer state supersedes the one still waiting */
     s->pending = 0;
     if (new_trial) {
         s->pending_ended = 0;
         s->restart = 0;
+        s->n_restart = 0;
+        s->ended = 0;
         s->have_out = 0;
         s->out_bad = 0;
         s->holding = 0;
@@ -379,12 +391,24 @@ void hrl_servo_on_trial(hrl_servo_t *s, const hrl_trial_t *t)
     }
     switch (t->phase) {
     case HRL_TRIAL_T_PHASE_START:
-        if (s->have_state && t->trial <= s->st.trial) break; /* resent, or old */
+        /* a resent START of the running trial changes nothing; another number makes its tick 0 the
+         * one state besides the next tick that is taken (the last 4 numbers heard are kept: one
+         * forged START cannot lock the planner's trial out) */
+        if (s->have_state && t->trial == s->st.trial) break;
+        for (int i = 0; i < s->n_restart; i++)
+            if (s->restart_trial[i] == t->trial) return;
+        if (s->n_restart == 4) {
+            memmove(s->restart_trial, s->restart_trial + 1, 3 * sizeof s->restart_trial[0]);
+            s->n_restart = 3;
+        }
+        s->restart_trial[s->n_restart++] = t->trial;
         s->restart = 1;
         if (s->pending) s->pending_ended = 1;
         break;
     case HRL_TRIAL_T_PHASE_END:
-        if (s->pending && t->trial == s->st.trial) s->pending_ended = 1;
+        /* the trial is over, whenever the END comes: a learner tick after it (the plant steps on
+         * while the END travels) is not answered by the learner either, so it is not waited on */
+        if (s->have_state && t->trial == s->st.trial) s->ended = 1;
         break;
     case HRL_TRIAL_T_PHASE_DONE:
         s->done = 1;
@@ -416,7 +440,12 @@ void hrl_servo_clocked(hrl_servo_t *s, int64_t now_us, hrl_joint_command_t *cmd)
     make_cmd(s, now_us, age, cmd);
 }
 
-int hrl_servo_waiting(const hrl_servo_t *s) { return s->pending && !s->pending_ended; }
+int hrl_servo_waiting(const hrl_servo_t *s) { return s->pending && !s->pending_ended && !s->ended; }
+
+int hrl_servo_in_trial(const hrl_servo_t *s)
+{
+    return !s->p.clocked && s->have_state && !s->ended && !s->done;
+}
 
 void hrl_servo_zero(const hrl_servo_t *s, int64_t utime, hrl_joint_command_t *cmd)
 {

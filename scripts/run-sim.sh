@@ -22,9 +22,12 @@
 #   Scheduling from the config: [rt] <proc>_priority (SCHED_FIFO 1..89, 0: none) and <proc>_cpu
 #   (-1: any) for proc = sim servo learner planner logger; the processes get the config without
 #   these keys. Defaults: none, the logger SCHED_FIFO 20 where allowed.
-#   env BIN=dir where the programs are (default build/bin); LCM_URL overrides the LCM URL;
-#   HRL_SESSION=N the session token (default: a new random one each start), given to hrl-servo
-#   and hrl-sim: the sim obeys no JOINT_COMMAND of another session (docs/security.md);
+#   env BIN=dir where the programs are (default build/bin); LCM_URL overrides the LCM URL (default:
+#   the stack's own, udpm://239.255.A.B:PORT?ttl=0 derived from the session, so that two stacks in
+#   one network never share a channel; printed, and recorded in the run folder's lcm_url: give it
+#   to hrl-ctl and lcm-spy as LCM_DEFAULT_URL); HRL_SESSION=N the session token (default: a new
+#   random one each start), given to hrl-servo and hrl-sim: the sim obeys no JOINT_COMMAND of
+#   another session (docs/security.md);
 #   HRL_VIEW=1 also opens hrl-view's window (make run VIEW=1): it only listens, its end is not the run's
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -47,7 +50,7 @@ while [ $# -gt 0 ]; do
     --no-log) log=0; shift ;;
     --no-report) report=0; shift ;;
     --force) force=1; shift ;;
-    -h|--help) sed -n '2,28p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "run-sim: unknown argument '$1' (see -h)" >&2; exit 1 ;;
   esac
 done
@@ -74,13 +77,13 @@ fi
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
 : >"$out/commands.txt"
-url=${LCM_URL:-udpm://239.255.76.67:7667?ttl=0}
 
 die() { echo "run-sim: $*" >&2; exit 1; }
 # shellcheck source=scripts/lib/stack-config.sh
 . "$here/scripts/lib/stack-config.sh"
 check_sets
 draw_session
+if [ -n "${LCM_URL:-}" ]; then url=$LCM_URL; else stack_url "$session" 0; fi
 cfg_lines=""
 script_lines=""
 if [ -n "$cfg" ]; then
@@ -89,6 +92,12 @@ if [ -n "$cfg" ]; then
   cfg_lines=$(flatten "$cfg" 0)
   script_lines=$(own_file_keys "$cfg")
 fi
+# The servo's torque limit must not exceed the sim's: the sim refuses a command beyond its own and
+# the lockstep would stop for good (issue 17). Both default to 24 N m (control/servo.c, sim/sim.c).
+tau_servo=$(cfg_get servo tau_limit 24)
+tau_sim=$(cfg_get sim tau_limit 24)
+awk -v a="$tau_servo" -v b="$tau_sim" 'BEGIN { exit !(a + 0 <= b + 0) }' \
+  || die "[servo] tau_limit = $tau_servo N m is above [sim] tau_limit = $tau_sim N m: the sim would refuse the servo's strongest commands; make the servo's at most the sim's"
 declare -A prio cpu
 nproc=$(nproc 2>/dev/null || echo 1)
 for p in sim servo learner planner logger; do
@@ -167,6 +176,8 @@ start() { # start NAME CMD... : output to $out/NAME.log, the command line to com
   echo "$n ${pid[$n]}" >>"$out/pids"
 }
 
+printf '%s\n' "$url" >"$out/lcm_url"
+echo "run-sim: LCM URL $url (this stack's own; for hrl-ctl or lcm-spy: LCM_DEFAULT_URL=\$(cat $out/lcm_url))" >&2
 : >"$out/pids"
 t0=$(date +%s.%N)
 if [ $log = 1 ]; then
@@ -183,7 +194,7 @@ if [ "${HRL_VIEW:-0}" = 1 ]; then
 fi
 start sim "${pre_sim[@]}" "$BIN/hrl-sim" "${common[@]}" --set sim.session="$session"
 start servo "${pre_servo[@]}" "$BIN/hrl-servo" "${common[@]}" --mode lockstep --set servo.session="$session"
-start learner "${pre_learner[@]}" "$BIN/hrl-learner" "${common[@]}" -s "$seed" -o "$out" "${learner_resume[@]}"
+start learner "${pre_learner[@]}" "$BIN/hrl-learner" "${common[@]}" --lockstep -s "$seed" -o "$out" "${learner_resume[@]}"
 # the planner waits until it hears the other three, then starts the first trial
 printf 'planner: %s\n' "${pre_planner[*]} $BIN/hrl-planner ${common[*]} -s $seed -o $out --progress ${planner_resume[*]}" >>"$out/commands.txt"
 "${pre_planner[@]}" "$BIN/hrl-planner" "${common[@]}" -s "$seed" -o "$out" --progress "${planner_resume[@]}" \
