@@ -55,6 +55,8 @@ if [ -n "$join" ] && [ "${HRL_SPY_INNER:-0}" != 1 ]; then
     # a pid left from a stack that ended may since belong to another process
     tr '\0' ' ' <"/proc/$pid/cmdline" 2>/dev/null | grep -q "run-sim.sh" ||
       die "--join $join: process $pid of its stack.pid is not that run's run-sim.sh (the stack has ended)"
+    # each simulated stack has its own LCM URL (run-sim.sh writes it): listen on that one
+    [ -n "${LCM_URL:-}" ] || [ ! -r "$join/lcm_url" ] || export LCM_URL="$(cat "$join/lcm_url")"
   fi
   [ -d "/proc/$pid" ] || die "--join: no process $pid"
 fi

@@ -118,11 +118,13 @@ part2() { # part2 learner|planner mid|boundary
   "$here/scripts/run-sim.sh" -s "$seed" -o "$d/b" --set run.max_trials="$trials" --no-report --no-log \
     --resume "$d/a/checkpoints" >"$d.resume.out" 2>&1 || { bad "$victim $when: the resumed run failed: $(tail -n 3 "$d.resume.out")"; return; }
   local resumed
-  resumed=$(lines "$d/b/trials.csv")
+  # a resumed run in a new folder writes trials.csv with its header, then its own trials
+  resumed=$(($(lines "$d/b/trials.csv") - 1))
   local same=1
   for c in learner planner; do cmp -s "$d/b/checkpoints/$c.ckpt" "$work/ref/checkpoints/$c.ckpt" || same=0; done
   # the resumed run's trials are the tail of the reference's
-  tail -n "$resumed" "$work/ref/trials.csv" | cmp -s - "$d/b/trials.csv" || same=0
+  tail -n "$resumed" "$work/ref/trials.csv" | cmp -s - <(tail -n +2 "$d/b/trials.csv") || same=0
+  head -n 1 "$d/b/trials.csv" | cmp -s - <(head -n 1 "$work/ref/trials.csv") || same=0
   ok "$victim killed $when: the run resumed from its checkpoints and finished ($resumed more trials)"
   if [ $same = 1 ]; then
     ok "$victim killed $when: final checkpoints and trials identical to the uninterrupted run"

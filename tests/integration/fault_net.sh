@@ -158,7 +158,9 @@ echo "reference: hrl-train -s $seed, $trials trials"
 same_as_ref() { # same_as_ref RUNDIR [resumed]: trials (the tail, for a resumed run) and checkpoints
   local d=$1 r=0 c
   if [ "${2:-}" = resumed ]; then
-    tail -n "$(lines "$d/trials.csv")" "$work/ref/trials.csv" | cmp -s - "$d/trials.csv" || r=1
+    # a resumed run's trials.csv starts with its header, then its own trials
+    tail -n "$(($(lines "$d/trials.csv") - 1))" "$work/ref/trials.csv" | cmp -s - <(tail -n +2 "$d/trials.csv") || r=1
+    head -n 1 "$d/trials.csv" | cmp -s - <(head -n 1 "$work/ref/trials.csv") || r=1
   else
     cmp -s "$d/trials.csv" "$work/ref/trials.csv" || r=1
   fi
