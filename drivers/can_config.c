@@ -41,6 +41,7 @@ void hrl_can_cfg_default(hrl_can_cfg_t *c)
     c->wd_disable_periods = 1000;
     c->reply_timeout_periods = 20;
     c->max_lost_replies = 5; /* the open-loop time the watchdog allows already (wd_zero_periods) */
+    c->lost_after_periods = 1;
     c->reset_jump_rad = 0.1;
     c->reset_torque_nm = 2.0;
     c->probe_periods = 10;
@@ -83,6 +84,7 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
         (int)hrl_cfg_int(cfg, "can", "reply_timeout_periods", c->reply_timeout_periods, 1, 100000);
     c->probe_periods = (int)hrl_cfg_int(cfg, "can", "probe_periods", c->probe_periods, 1, 100000);
     c->max_lost_replies = (int)hrl_cfg_int(cfg, "can", "max_lost_replies", c->max_lost_replies, 0, 100000);
+    c->lost_after_periods = (int)hrl_cfg_int(cfg, "can", "lost_after_periods", c->lost_after_periods, 1, 100000);
     c->reset_jump_rad = hrl_cfg_double(cfg, "can", "reset_jump_rad", c->reset_jump_rad, 1e-3, 1e3);
     c->reset_torque_nm = hrl_cfg_double(cfg, "can", "reset_torque_nm", c->reset_torque_nm, 0.01, 1e3);
     static const char *const rs[] = {"diff", "motor", NULL};

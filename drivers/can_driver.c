@@ -350,14 +350,15 @@ static void on_reply(hrl_can_t *d, const struct can_frame *f, int on, int64_t no
      * robot moved while nothing was asked is not a reset), or, in motor mode, the torque it
      * reports is not the one commanded (kp = 0: t - kd v), several replies in a row. */
     bool active = d->state != ST(WAIT_DEVICES) && d->wd != WD(DISABLED);
-    if (active && m->have_raw && dt_us > 0 && dt_us <= (int64_t)(d->c.max_lost_replies + 2) * d->c.period_us) {
+    if (active && m->have_raw && dt_us > 0 &&
+        dt_us <= (int64_t)(d->c.lost_after_periods * (d->c.max_lost_replies + 1) + 1) * d->c.period_us) {
         double vmax = fmax(fabs(m->raw_v), fabs(r.v));
         if (fabs(motor_p - m->raw_p) > vmax * dt + d->c.reset_jump_rad)
             fault(d, HRL_CAN_FAULT_MOTOR_RESET,
                   "motor%d (%s, id %d) position stepped %.3f rad in %.1f ms at %.2f rad/s (motor side)",
                   j, JOINT[j], mc->id, motor_p - m->raw_p, dt * 1e3, vmax);
     }
-    int64_t since = d->now - (int64_t)(d->c.max_lost_replies + 2) * d->c.period_us;
+    int64_t since = d->now - (int64_t)(d->c.lost_after_periods * (d->c.max_lost_replies + 1) + 1) * d->c.period_us;
     int oldest = (m->hist_head - m->nhist + 1 + HRL_CAN_CMD_HIST) % HRL_CAN_CMD_HIST;
     bool covered = m->nhist > 0 && (m->nhist < HRL_CAN_CMD_HIST || m->hist_us[oldest] < since);
     if (active && m->driven && covered) {
@@ -677,7 +678,9 @@ static void tick(hrl_can_t *d, bool sent)
     bool lost = false;
     for (int j = 0; j < HRL_CAN_MOTORS; j++) {
         hrl_can_motor_t *m = &d->m[j];
-        if (!m->pending || m->lost_counted || d->now - m->req_us < d->c.period_us) continue;
+        if (!m->pending || m->lost_counted ||
+            d->now - m->req_us < (int64_t)d->c.lost_after_periods * d->c.period_us)
+            continue;
         m->lost_counted = true;
         m->lost++;
         m->lost_run++;

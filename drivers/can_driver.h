@@ -66,6 +66,7 @@ typedef struct {
     int wd_disable_periods; /* then this long damping -> motors disabled */
     int reply_timeout_periods; /* a motor silent this long while asked -> fault */
     int max_lost_replies;   /* replies of a motor lost in a row that are tolerated; one more: fault */
+    int lost_after_periods; /* a reply not come this long after its request is lost */
     double reset_jump_rad;  /* motor rad: a position step beyond what the velocity allows -> reset */
     double reset_torque_nm; /* N m at the joint: reported torque this far from the commanded -> reset */
     int probe_periods;      /* start-up: probe unanswered devices this often */

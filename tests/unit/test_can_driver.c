@@ -1644,6 +1644,31 @@ START_TEST(damping_a_fast_joint_is_not_a_reset)
 }
 END_TEST
 
+/* A slow robot (the VM test: TCG, replies up to tens of ms late) is not a lossy bus: with
+ * [can] lost_after_periods a late reply is waited for, not counted lost and re-sent (each re-send
+ * is one more bus cycle, one more step of the virtual robot). */
+START_TEST(late_replies_within_lost_after_are_not_lost)
+{
+    R->c.lost_after_periods = 4;
+    R->vp.bus = R->c;
+    start_running(R);
+    R->hold_us = 2500; /* two and a half periods */
+    int64_t steps = R->v.steps;
+    int seen = R->states - 1, sent = 0;
+    for (int i = 0; i < 300; i++) {
+        if (R->states != seen) {
+            seen = R->states;
+            command(R, 1.0, 1.0);
+            sent++;
+        }
+        periods(R, 1);
+    }
+    ck_assert_int_eq(status(R).lost_replies[0], 0);
+    ck_assert_int_eq(status(R).lost_replies[1], 0);
+    ck_assert_int_eq(R->v.steps - steps, sent); /* one bus cycle per command, none re-sent */
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_driver");
@@ -1675,6 +1700,7 @@ int main(void)
         T(config_refuses_missing_ranges), T(tx_drops_in_status),
         T(six_byte_replies_leave_temperature_unmonitored), T(soft_limits_never_push_further_out),
         T(probe_reads_either_convention), T(damping_a_fast_joint_is_not_a_reset),
+        T(late_replies_within_lost_after_are_not_lost),
 #undef T
     };
     for (size_t i = 0; i < sizeof tests / sizeof tests[0]; i++) {

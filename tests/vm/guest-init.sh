@@ -31,6 +31,9 @@ period=$(arg hrl_period_us); period=${period:-4000}
 # other core ran the paper's experiments): the silence that makes a fault is 1 s here, not what the
 # test measures (the watchdog's zero/damp/disable steps are)
 canset="--set can.period_us=$period --set can.wd_disable_periods=250 --set can.reply_timeout_periods=250 --set can.max_lost_replies=250"
+# a reply later than a period is usual here, not lost: each re-send would be one more step of the
+# virtual robot (lost_after_periods 25: 100 ms)
+canset="$canset --set can.lost_after_periods=25"
 canset="$canset --set pitch.timeout_periods=250"
 servoset="--set servo.period_us=$period --set servo.max_state_age_us=$((5 * period))"
 candump -L any >/out/candump.log 2>/out/candump.err &
