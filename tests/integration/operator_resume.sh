@@ -5,14 +5,14 @@
 # trial numbers only growing. (Until the fifth session the planner's resend after 2 s of silence
 # repeated the answer before the e-stop, an older trial's START: the sim and the learner went back
 # to that trial and hrl-servo timed out waiting for the new one's first output.)
+# HOLD_S (2.5) is how long each is held, TRIALS (12) the run's limit: operator_hold.sh holds them
+# past the servo's 10 s watchdog.
 # Runs inside the private network (make test wraps it in scripts/netns-run.sh).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/../.." && pwd)
 BIN=${BIN:-$here/build/bin}
-trials=12
-# the stack on the shared default URL, where hrl-ctl talks (run-sim.sh would
-# otherwise give it its own, derived from its session)
-export LCM_URL=udpm://239.255.76.67:7667?ttl=0
+trials=${TRIALS:-12}
+hold=${HOLD_S:-2.5}
 work=$(mktemp -d)
 rs=
 cleanup() { [ -n "$rs" ] && kill "$rs" 2>/dev/null; rm -rf "$work"; }
@@ -26,18 +26,27 @@ wait_rows() { # N: until trials.csv has N trials, the run has ended, or 60 s hav
   while [ "$(rows)" -lt "$1" ] && kill -0 "$rs" 2>/dev/null && [ $t -lt 600 ]; do sleep 0.1; t=$((t + 1)); done
   [ "$(rows)" -ge "$1" ]
 }
+# hrl-ctl talks on the stack's own LCM URL (run-sim.sh records it in the run folder)
+ctl() {
+  local u
+  u=$(cat "$work/run/lcm_url" 2>/dev/null || true)
+  LCM_DEFAULT_URL=${u:-${LCM_DEFAULT_URL:-}} "$BIN/hrl-ctl" "$@" >/dev/null
+}
 
 BIN="$BIN" "$here/scripts/run-sim.sh" -s 3 -o "$work/run" --set run.max_trials=$trials --no-report \
   >"$work/run.out" 2>&1 &
 rs=$!
 if wait_rows 3; then
-  "$BIN/hrl-ctl" estop >/dev/null; sleep 2.5; "$BIN/hrl-ctl" clear >/dev/null; sleep 0.3
-  "$BIN/hrl-ctl" start >/dev/null
+  ctl estop; sleep "$hold"
+  kill -0 "$rs" 2>/dev/null && ok "the stack waited ${hold} s under the e-stop" || bad "the stack ended during the e-stop: $(tail -n 2 "$work/run.out" | tr '\n' ' ')"
+  ctl clear; sleep 0.3; ctl start
 else
   bad "the run did not finish 3 trials"
 fi
 if wait_rows 7; then
-  "$BIN/hrl-ctl" stop >/dev/null; sleep 2.5; "$BIN/hrl-ctl" resume >/dev/null
+  ctl stop; sleep "$hold"
+  kill -0 "$rs" 2>/dev/null && ok "the stack waited ${hold} s stopped" || bad "the stack ended during the stop: $(tail -n 2 "$work/run.out" | tr '\n' ' ')"
+  ctl resume
 else
   bad "no trial after the e-stop's clear and start (run: $(tail -n 3 "$work/run.out" | tr '\n' ' '))"
 fi
