@@ -18,8 +18,13 @@ hrl-can_DEPS := drivers common lcmtypes
 
 # the bring-up tool: who answers on which id, in which reply convention
 BINS += hrl-can-probe
-hrl-can-probe_SRCS := drivers/hrl_can_probe_main.c
+hrl-can-probe_SRCS := drivers/hrl_can_probe_main.c drivers/probe_motion.c
 hrl-can-probe_DEPS := drivers common lcmtypes
+
+# its pure parts: the dead-man, hold and jog, measure
+UNIT_TESTS += test_can_probe
+test_can_probe_SRCS := tests/unit/test_can_probe.c drivers/probe_motion.c
+test_can_probe_DEPS := common
 
 # The helper of the CAN integration and VM tests (posture player, log checker): built with the unit
 # tests into build/tests, never installed.
