@@ -38,7 +38,7 @@ struct hrl_cfg {
 /* Every section any part of the stack reads; a section outside this list is a typo. */
 static const char *const known_sections[] = {
     "config", "robot", "sim", "sensors", "servo", "learner", "lower", "upper", "plain", "trial",
-    "run", "can", "motor0", "motor1", "pitch", "vrobot", "planner", "lcm", "report", "rt", NULL};
+    "run", "can", "motor0", "motor1", "pitch", "vrobot", "planner", "lcm", "report", "rt", "probe", NULL};
 
 static char *xstrdup(const char *s)
 {

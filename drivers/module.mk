@@ -26,6 +26,17 @@ UNIT_TESTS += test_can_probe
 test_can_probe_SRCS := tests/unit/test_can_probe.c drivers/probe_motion.c
 test_can_probe_DEPS := common
 
+# the bus between hrl-can-probe and hrl-vrobot for its tests (a decoded log of every frame): built
+# with the unit tests into build/tests, never installed
+PROBE_TAP := $(B)/tests/probe_tap
+PROBE_TAP_OBJ := $(call obj,tests/integration/probe_tap.c)
+$(PROBE_TAP): $(PROBE_TAP_OBJ) $(call libfiles,drivers common lcmtypes)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
+$(PROBE_TAP_OBJ): | $(GEN)/.stamp
+-include $(PROBE_TAP_OBJ:.o=.d)
+unit-tests: $(PROBE_TAP)
+
 # The helper of the CAN integration and VM tests (posture player, log checker): built with the unit
 # tests into build/tests, never installed.
 CAN_VMTOOL := $(B)/tests/can_vmtool
@@ -37,7 +48,7 @@ $(CAN_VMTOOL_OBJ): | $(GEN)/.stamp
 -include $(CAN_VMTOOL_OBJ:.o=.d)
 unit-tests: $(CAN_VMTOOL)
 
-INTEGRATION_TESTS += tests/integration/can_stack.sh tests/integration/can_probe.sh
+INTEGRATION_TESTS += tests/integration/can_stack.sh tests/integration/can_probe.sh tests/integration/can_probe_hold.sh
 
 # The bus between hrl-can and hrl-vrobot for the CAN fault tests (flood, faults, bus-off, e-stop):
 # built with the unit tests into build/tests, never installed.

@@ -74,6 +74,12 @@ int hrl_probe_motion_step(hrl_probe_motion_t *m, int64_t now_us, bool allowed, c
     return done;
 }
 
+void hrl_probe_motion_pause(hrl_probe_motion_t *m, int64_t now_us, double tau[2])
+{
+    tau[0] = tau[1] = 0.0;
+    m->last_us = now_us;
+}
+
 double hrl_probe_joint_from_motor(double motor, double sign, double gear, double offset)
 {
     return sign * (motor / gear - offset);

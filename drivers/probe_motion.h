@@ -52,6 +52,11 @@ int hrl_probe_motion_init(hrl_probe_motion_t *m, const hrl_probe_motion_cfg_t *c
 int hrl_probe_motion_step(hrl_probe_motion_t *m, int64_t now_us, bool allowed, const double pos[2],
                           const double vel[2], double tau[2]);
 
+/* A step while the dead-man is held but the motors' answers are late (no PD on an old position):
+ * zero torque, the targets kept (no re-capture, as after a lapse of the dead-man: the joints go
+ * back to them once the answers come again) and the jog's ramp stopped where it is. */
+void hrl_probe_motion_pause(hrl_probe_motion_t *m, int64_t now_us, double tau[2]);
+
 /* joint = sign * (motor / gear - offset), as hrl-can converts (drivers/can_driver.c). */
 double hrl_probe_joint_from_motor(double motor, double sign, double gear, double offset);
 /* The motor's torque for a joint torque: sign * tau / gear (tau_joint = sign * gear * t_motor). */

@@ -49,7 +49,9 @@ static void usage(FILE *f)
             "                         CODE' (the 8-byte reply's error code, 0 clears), 'motor J short\n"
             "                         0|1' (5-byte replies), 'motor J drop N' (the next N\n"
             "                         replies lost), 'motor J reset 1' (a brown-out), 'pitch silent 0|1', 'temp DEG_C'; J = 0 hip,\n"
-            "                         1 knee. Each applied line is echoed on stderr with its wall time.\n"
+            "                         1 knee; 'turn J DEG' (the operator's hand turns joint J by DEG\n"
+            "                         over place_s and holds it there: hrl-can-probe measure's test).\n"
+            "                         Each applied line is echoed on stderr with its wall time.\n"
             "      --auto-place       the bench operator of an unattended run: after each trial's\n"
             "                         TRIAL END, wait [vrobot] place_delay_s, place the robot, let it\n"
             "                         settle_s, then publish OPERATOR START (origin hrl-vrobot:auto-\n"
@@ -88,7 +90,9 @@ typedef struct {
     size_t len;
 } control_t;
 
-static void control_read(control_t *c, hrl_vcan_t *v)
+static int turn_start(void *plant, const char *line, char *err, size_t errlen);
+
+static void control_read(control_t *c, hrl_vcan_t *v, void *plant)
 {
     char buf[256];
     ssize_t n = read(c->fd, buf, sizeof buf);
@@ -101,7 +105,8 @@ static void control_read(control_t *c, hrl_vcan_t *v)
         c->len = 0;
         char err[256];
         int64_t t = hrl_wall_us();
-        if (hrl_vcan_control(v, c->line, err, sizeof err) < 0)
+        int tr = turn_start(plant, c->line, err, sizeof err);
+        if (tr < 0 || (tr == 0 && hrl_vcan_control(v, c->line, err, sizeof err) < 0))
             hrl_warn(PROG, "%s", err);
         else
             fprintf(stderr, "%s: control at %lld.%06lld: %s\n", PROG, (long long)(t / 1000000),
@@ -120,6 +125,11 @@ typedef struct {
     double start[3];           /* rad: lying, start_deg */
     double from[3];            /* rad: where a placing began */
     int place_steps, place_left;
+    /* the operator's hand turning one joint (control 'turn J DEG'), in wall time: it moves the
+     * joint whether or not the motors step the plant (disabled motors do not) */
+    int turn_joint;            /* -1: none */
+    double turn_from[3], turn_by;
+    int64_t turn_t0;
 } plant_t;
 
 static void plant_cache(plant_t *p)
@@ -166,6 +176,44 @@ static int plant_place(void *c)
     memcpy(p->from, t.theta, sizeof p->from);
     p->place_left = p->place_steps;
     return 0;
+}
+
+/* 'turn J DEG': 1 started, 0 not a turn line, -1 a bad one (err). */
+static int turn_start(void *c, const char *line, char *err, size_t errlen)
+{
+    plant_t *p = c;
+    int j, n = 0;
+    double deg;
+    if (strncmp(line, "turn", 4)) return 0;
+    if (sscanf(line, "turn %d %lf %n", &j, &deg, &n) != 2 || line[n] || j < 0 || j > 1 || !isfinite(deg) ||
+        fabs(deg) > 360) {
+        snprintf(err, errlen, "control '%s': want 'turn J DEG' (J = 0 hip, 1 knee; |DEG| <= 360)", line);
+        return -1;
+    }
+    hrl_sim_truth_t t;
+    hrl_sim_truth(p->sim, &t);
+    memcpy(p->turn_from, t.theta, sizeof p->turn_from);
+    p->turn_joint = j;
+    p->turn_by = deg * HRL_DEG;
+    p->turn_t0 = hrl_now_us();
+    return 1;
+}
+
+/* Called every loop: the hand's smooth path (rest to rest over place_s), then held there. */
+static void turn_poll(plant_t *p, int64_t now)
+{
+    if (p->turn_joint < 0) return;
+    double f = (now - p->turn_t0) / (p->place_steps * 1000.0);
+    if (f > 1.0) f = 1.0;
+    double th[3], thd[3] = {0, 0, 0};
+    memcpy(th, p->turn_from, sizeof th);
+    th[1 + p->turn_joint] += p->turn_by * 0.5 * (1.0 - cos(M_PI * f));
+    hrl_sim_reset(p->sim, th, thd);
+    plant_cache(p);
+    if (f >= 1.0) { /* there; the plant goes on from rest */
+        fprintf(stderr, "%s: turn of joint %d by %.2f deg done\n", PROG, p->turn_joint, p->turn_by / HRL_DEG);
+        p->turn_joint = -1;
+    }
 }
 
 /* --auto-place: the bench operator of an unattended run. After each trial's END it waits
@@ -333,7 +381,7 @@ int main(int argc, char **argv)
     static const char *const owned[] = {"vrobot", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
 
-    plant_t plant = {.sim = hrl_sim_new(&sp), .place_steps = (int)lround(place_s * 1000)};
+    plant_t plant = {.sim = hrl_sim_new(&sp), .place_steps = (int)lround(place_s * 1000), .turn_joint = -1};
     if (!plant.sim) hrl_die(PROG, "cannot set up the ODE simulation");
     double zero[3] = {0, 0, 0};
     for (int i = 0; i < 3; i++) plant.start[i] = start_deg[i] * HRL_DEG;
@@ -400,13 +448,14 @@ int main(int argc, char **argv)
             break;
         }
         int64_t now = hrl_now_us();
-        if (ctl.fd >= 0 && r > 0 && (p[0].revents & POLLIN)) control_read(&ctl, &V);
+        if (ctl.fd >= 0 && r > 0 && (p[0].revents & POLLIN)) control_read(&ctl, &V, &plant);
         if (lcm_i >= 0 && r > 0 && (p[lcm_i].revents & POLLIN) && lcm_handle_timeout(lcm, 0) < 0) {
             hrl_warn(PROG, "LCM receive failed");
             rc = 1;
             break;
         }
         ap_poll(&V, &plant, now);
+        turn_poll(&plant, now);
         if (listen_fd >= 0 && tp.fd < 0) {
             if (hrl_can_tp_accept_unix(&tp, listen_fd) > 0 && verbose)
                 fprintf(stderr, "%s: a driver connected\n", PROG);

@@ -217,6 +217,31 @@ START_TEST(jog_reaches_its_end_and_stops_there)
 }
 END_TEST
 
+START_TEST(pause_keeps_the_targets)
+{
+    hrl_probe_motion_t m;
+    hrl_probe_motion_cfg_t c = cfg(1, 0.5);
+    double pos[2] = {0.2, 0.1}, vel[2] = {0, 0}, tau[2];
+    ck_assert_int_eq(hrl_probe_motion_init(&m, &c, pos), 0);
+    for (int64_t t = 0; t <= 100000; t += 10000) hrl_probe_motion_step(&m, t, true, pos, vel, tau);
+    /* 0.1 s at 0.2 rad/s: 0.02 */
+    ck_assert_double_eq_tol(m.target[1], 0.12, 1e-12);
+    /* answers late for 1 s: no torque, the ramp stopped */
+    for (int64_t t = 110000; t <= 1100000; t += 10000) {
+        hrl_probe_motion_pause(&m, t, tau);
+        ck_assert(tau[0] == 0 && tau[1] == 0);
+    }
+    ck_assert_double_eq_tol(m.target[1], 0.12, 1e-12);
+    /* the joints sagged meanwhile: the targets are where they were (no re-capture), the ramp goes on */
+    pos[0] = 0.15, pos[1] = 0.05;
+    hrl_probe_motion_step(&m, 1110000, true, pos, vel, tau);
+    ck_assert_double_eq_tol(m.target[0], 0.2, 1e-12);
+    ck_assert_double_eq_tol(m.target[1], 0.12 + 0.2 * 0.01, 1e-12);
+    ck_assert(tau[0] > 0 && tau[1] > 0);
+    ck_assert_int_eq((int)m.takes, 1);
+}
+END_TEST
+
 START_TEST(conversions_match_the_driver)
 {
     /* joint = sign * (motor / gear - offset); a motor torque t gives sign * gear * t at the joint */
@@ -268,6 +293,7 @@ int main(void)
     tcase_add_test(tc, soft_limit_never_pushes_out);
     tcase_add_test(tc, jog_properties);
     tcase_add_test(tc, jog_reaches_its_end_and_stops_there);
+    tcase_add_test(tc, pause_keeps_the_targets);
     tcase_add_test(tc, conversions_match_the_driver);
     tcase_add_test(tc, measure_recovers_sign_gear_offset);
     suite_add_tcase(s, tc);
