@@ -48,7 +48,8 @@ $(CAN_VMTOOL_OBJ): | $(GEN)/.stamp
 -include $(CAN_VMTOOL_OBJ:.o=.d)
 unit-tests: $(CAN_VMTOOL)
 
-INTEGRATION_TESTS += tests/integration/can_stack.sh tests/integration/can_probe.sh tests/integration/can_probe_hold.sh
+INTEGRATION_TESTS += tests/integration/can_stack.sh tests/integration/can_probe.sh tests/integration/can_probe_hold.sh \
+                     tests/integration/can_probe_measure.sh
 
 # The bus between hrl-can and hrl-vrobot for the CAN fault tests (flood, faults, bus-off, e-stop):
 # built with the unit tests into build/tests, never installed.
