@@ -42,3 +42,16 @@ const char *hrl_name_watchdog(int w)
     static const char *const n[] = {"OK", "ZERO", "DAMP", "DISABLED"};
     return NAME(n, w);
 }
+
+const char *hrl_name_can_fault(int c)
+{
+    static const char *const n[] = {"none", "silent", "motor-error", "over-temp", "pitch",
+                                    "bus-off", "motor-reset", "start-pose", "link-down"};
+    return NAME(n, c);
+}
+
+const char *hrl_name_reply_id(int r)
+{
+    static const char *const n[] = {"unknown", "master", "motor"};
+    return NAME(n, r);
+}

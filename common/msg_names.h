@@ -9,5 +9,7 @@ const char *hrl_name_event(int kind);       /* lower_event_t KIND_*: reached ...
 const char *hrl_name_safety(int safety);    /* servo_status_t SAFE_* */
 const char *hrl_name_can_state(int state);  /* can_status_t STATE_* */
 const char *hrl_name_watchdog(int wd);      /* can_status_t WD_* */
+const char *hrl_name_can_fault(int cause);  /* can_status_t FAULT_*: none, silent ... link-down */
+const char *hrl_name_reply_id(int r);       /* can_status_t REPLY_*: unknown, master, motor */
 
 #endif

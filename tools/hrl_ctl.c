@@ -412,12 +412,15 @@ static void print_view(FILE *o, const status_t *s, const char *url, double stale
     if (age(&s->cn, stale, a, sizeof a)) {
         const hrl_can_status_t *c = &s->can;
         fprintf(o, "can       %s  watchdog %s  motors %s/%s  errors %d/%d  temp %.1f/%.1f C  "
-                   "bus-off %d  tx %lld rx %lld bad %lld err-frames %lld  cmd age %d us%s%s",
+                   "bus-off %d  tx %lld rx %lld bad %lld err-frames %lld  cmd age %d us  fault %s  "
+                   "reply-id %s/%s  lost %lld/%lld  tx-dropped %lld%s%s",
                 hrl_name_can_state(c->state), hrl_name_watchdog(c->watchdog), c->motor_ok[0] ? "ok" : "SILENT",
                 c->motor_ok[1] ? "ok" : "SILENT", c->motor_error[0], c->motor_error[1],
                 c->motor_temp[0], c->motor_temp[1], c->bus_off_count, (long long)c->frames_tx,
                 (long long)c->frames_rx, (long long)c->frames_bad, (long long)c->error_frames,
-                c->cmd_age_us, a, eol);
+                c->cmd_age_us, hrl_name_can_fault(c->fault_cause), hrl_name_reply_id(c->reply_id[0]),
+                hrl_name_reply_id(c->reply_id[1]), (long long)c->lost_replies[0],
+                (long long)c->lost_replies[1], (long long)c->tx_dropped, a, eol);
     } else
         fprintf(o, "can       -- (no CAN_STATUS: simulation, or hrl-can not running)%s", eol);
     if (age(&s->sm, stale, a, sizeof a)) {

@@ -180,7 +180,10 @@ long hrl_synth_write(const char *path, const hrl_synth_opts_t *o, const hrl_robo
                                        .watchdog = HRL_CAN_STATUS_T_WD_OK,
                                        .frames_tx = (total_ticks + tick) * 2,
                                        .frames_rx = (total_ticks + tick) * 2, .motor_ok = {1, 1},
-                                       .motor_temp = {31.5, 32.0}, .cmd_age_us = 250};
+                                       .motor_temp = {31.5, 32.0}, .cmd_age_us = 250,
+                                       /* distinct values, so a view that mixes them up shows it */
+                                       .lost_replies = {4, 7}, .tx_dropped = 9,
+                                       .reply_id = {HRL_CAN_STATUS_T_REPLY_MASTER, HRL_CAN_STATUS_T_REPLY_MOTOR}};
                 PUT(w, can_status_t, "CAN_STATUS", &cs);
             }
 

@@ -56,6 +56,8 @@ check "status shows the running trial" grep -Eq '^trial +[1-3] running' "$T/stat
 check "status shows the sub-goal" grep -Eq '^sub-goal +trial [1-3] step [0-2] cell' "$T/status.out"
 check "status shows servo health" grep -Eq '^servo +lockstep +OK +periods' "$T/status.out"
 check "status shows CAN health" grep -Eq '^can +RUNNING +watchdog OK +motors ok/ok' "$T/status.out"
+check "status shows CAN_STATUS's fault cause, reply ids, lost replies and dropped frames" \
+  grep -Eq '^can +RUNNING .* fault none +reply-id master/motor +lost 4/7 +tx-dropped 9' "$T/status.out"
 check "status shows the learner and the sim" \
   bash -c "grep -Eq '^learner +modules' '$T/status.out' && grep -Eq '^sim +steps' '$T/status.out'"
 # refreshing, not a terminal: one plain line per period until SIGINT, then exit 0; the status

@@ -123,6 +123,39 @@ START_TEST(alarms_name_estop_and_faults)
 }
 END_TEST
 
+START_TEST(can_status_fields_shown)
+{
+    /* issue 18's CAN_STATUS fields: the fault's cause, the id each motor replies on, the replies
+     * lost and the frames dropped; distinct values so a mix-up shows */
+    char s[300];
+    hrl_view_can_text(&v, s, sizeof s);
+    ck_assert_str_eq(s, "can --");
+    hrl_can_status_t cn;
+    memset(&cn, 0, sizeof cn);
+    cn.state = HRL_CAN_STATUS_T_STATE_FAULT;
+    cn.fault_cause = HRL_CAN_STATUS_T_FAULT_SILENT;
+    cn.reply_id[0] = HRL_CAN_STATUS_T_REPLY_MASTER;
+    cn.reply_id[1] = HRL_CAN_STATUS_T_REPLY_MOTOR;
+    cn.lost_replies[0] = 4;
+    cn.lost_replies[1] = 7;
+    cn.tx_dropped = 9;
+    int len = hrl_can_status_t_encode(buf, 0, sizeof buf, &cn);
+    ck_assert_int_eq(hrl_view_on_message(&v, "CAN_STATUS", buf, len, 1000), 1);
+    hrl_view_can_text(&v, s, sizeof s);
+    ck_assert_str_eq(s, "can FAULT (silent)  reply-id master/motor  lost 4/7  tx-dropped 9");
+    hrl_view_alarm(&v, 1000, s, sizeof s);
+    ck_assert_ptr_nonnull(strstr(s, "CAN FAULT (silent)"));
+    /* running: no cause shown */
+    cn.state = HRL_CAN_STATUS_T_STATE_RUNNING;
+    cn.fault_cause = HRL_CAN_STATUS_T_FAULT_NONE;
+    cn.reply_id[1] = HRL_CAN_STATUS_T_REPLY_UNKNOWN;
+    len = hrl_can_status_t_encode(buf, 0, sizeof buf, &cn);
+    ck_assert_int_eq(hrl_view_on_message(&v, "CAN_STATUS", buf, len, 2000), 1);
+    hrl_view_can_text(&v, s, sizeof s);
+    ck_assert_str_eq(s, "can RUNNING  reply-id master/unknown  lost 4/7  tx-dropped 9");
+}
+END_TEST
+
 START_TEST(bad_and_foreign_messages)
 {
     ck_assert_int_eq(hrl_view_on_message(&v, "ROBOT_STATE", "xx", 2, 0), -1);
@@ -179,6 +212,7 @@ int main(void)
     tcase_add_test(tc, results_counted_once_and_kept_in_order);
     tcase_add_test(tc, visited_cells_belong_to_this_trial);
     tcase_add_test(tc, alarms_name_estop_and_faults);
+    tcase_add_test(tc, can_status_fields_shown);
     tcase_add_test(tc, bad_and_foreign_messages);
     tcase_add_test(tc, draws_the_head_where_the_kinematics_put_it);
     suite_add_tcase(s, tc);

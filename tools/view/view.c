@@ -134,6 +134,10 @@ int hrl_view_on_message(hrl_view_t *v, const char *ch, const void *data, int len
         v->can_state = m.state;
         v->can_watchdog = m.watchdog;
         memcpy(v->motor_ok, m.motor_ok, sizeof v->motor_ok);
+        v->can_fault_cause = m.fault_cause;
+        memcpy(v->can_reply_id, m.reply_id, sizeof v->can_reply_id);
+        memcpy(v->can_lost, m.lost_replies, sizeof v->can_lost);
+        v->can_tx_dropped = m.tx_dropped;
     } else {
         return 0;
     }
@@ -158,6 +162,21 @@ static void cat(char *buf, size_t cap, const char *fmt, const char *a, double x)
     if (n < cap) snprintf(buf + n, cap - n, fmt, a, x);
 }
 
+void hrl_view_can_text(const hrl_view_t *v, char *buf, size_t cap)
+{
+    if (!v->have_can) {
+        snprintf(buf, cap, "can --");
+        return;
+    }
+    char cause[40] = "";
+    if (v->can_fault_cause != HRL_CAN_STATUS_T_FAULT_NONE)
+        snprintf(cause, sizeof cause, " (%s)", hrl_name_can_fault(v->can_fault_cause));
+    snprintf(buf, cap, "can %s%s  reply-id %s/%s  lost %lld/%lld  tx-dropped %lld",
+             hrl_name_can_state(v->can_state), cause, hrl_name_reply_id(v->can_reply_id[0]),
+             hrl_name_reply_id(v->can_reply_id[1]), (long long)v->can_lost[0], (long long)v->can_lost[1],
+             (long long)v->can_tx_dropped);
+}
+
 void hrl_view_alarm(const hrl_view_t *v, int64_t now, char *buf, size_t cap)
 {
     buf[0] = 0;
@@ -176,7 +195,13 @@ void hrl_view_alarm(const hrl_view_t *v, int64_t now, char *buf, size_t cap)
         if (v->can_state == HRL_CAN_STATUS_T_STATE_SAFE ||
             v->can_state == HRL_CAN_STATUS_T_STATE_FAULT ||
             v->can_state == HRL_CAN_STATUS_T_STATE_BUS_OFF)
-            cat(buf, cap, "CAN %s", hrl_name_can_state(v->can_state), 0);
+        {
+            char st[64];
+            snprintf(st, sizeof st, "%s%s%s%s", hrl_name_can_state(v->can_state),
+                     v->can_fault_cause ? " (" : "", v->can_fault_cause ? hrl_name_can_fault(v->can_fault_cause) : "",
+                     v->can_fault_cause ? ")" : "");
+            cat(buf, cap, "CAN %s", st, 0);
+        }
         if (v->can_watchdog != HRL_CAN_STATUS_T_WD_OK)
             cat(buf, cap, "CAN watchdog %s", hrl_name_watchdog(v->can_watchdog), 0);
         if (v->can_state == HRL_CAN_STATUS_T_STATE_RUNNING)
@@ -551,9 +576,9 @@ static void draw_text(cairo_t *cr, const hrl_view_t *v, const hrl_view_layout_t 
         text_at(cr, x, y2, s, 13, 0);
         x += text_w(cr, s) + 14;
     }
-    snprintf(s, sizeof s, "servo %s   can %s",
-             v->have_servo ? hrl_name_safety(v->servo_safety) : "--",
-             v->have_can ? hrl_name_can_state(v->can_state) : "--");
+    char can[200];
+    hrl_view_can_text(v, can, sizeof can);
+    snprintf(s, sizeof s, "servo %s   %s", v->have_servo ? hrl_name_safety(v->servo_safety) : "--", can);
     text_at(cr, x, y2, s, 13, 0);
     x += text_w(cr, s) + 14;
     hrl_view_alarm(v, now, s, sizeof s);

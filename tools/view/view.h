@@ -92,6 +92,8 @@ typedef struct {
     hrl_view_seen_t can_seen;
     int8_t can_state, can_watchdog;
     int8_t motor_ok[2];
+    int8_t can_fault_cause, can_reply_id[2]; /* CAN_STATUS FAULT_*, REPLY_* */
+    int64_t can_lost[2], can_tx_dropped;
 } hrl_view_t;
 
 void hrl_view_init(hrl_view_t *v, const hrl_robot_t *robot, const hrl_ql_t *ql);
@@ -116,6 +118,9 @@ void hrl_view_layout(const hrl_view_t *v, int w, int h, hrl_view_layout_t *lay);
 /* Draws everything into cr over the rectangle (0, 0, w, h). */
 void hrl_view_draw(const hrl_view_t *v, cairo_t *cr, int w, int h, int64_t now_us);
 
+/* hrl-view's CAN line: "can STATE[ (fault cause)]  reply-id A/B  lost N/M  tx-dropped K", or
+ * "can --" before any CAN_STATUS. */
+void hrl_view_can_text(const hrl_view_t *v, char *buf, size_t cap);
 /* The alarm text (e-stop, faults) hrl_view_draw shows in red, "" when none. */
 void hrl_view_alarm(const hrl_view_t *v, int64_t now_us, char *buf, size_t cap);
 
