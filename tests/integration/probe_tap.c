@@ -99,10 +99,16 @@ int main(int argc, char **argv)
         if (poll(p, 2, 100) < 0 && errno != EINTR) break;
         struct can_frame f;
         int g, h;
-        while ((g = hrl_can_tp_recv(&a, &f)) == 1) {
-            log_frame(o, &c, &f, true);
-            hrl_can_tp_send(&b, &f);
-        }
+        /* a peer that closes with frames unread makes the next read ECONNRESET (once) ahead of
+         * the frames it sent last: read on till the end, so its last frames are logged too */
+        int resets = 0;
+        do {
+            errno = 0;
+            while ((g = hrl_can_tp_recv(&a, &f)) == 1) {
+                log_frame(o, &c, &f, true);
+                hrl_can_tp_send(&b, &f);
+            }
+        } while (g < 0 && errno == ECONNRESET && ++resets < 2);
         while ((h = hrl_can_tp_recv(&b, &f)) == 1) {
             log_frame(o, &c, &f, false);
             hrl_can_tp_send(&a, &f);
