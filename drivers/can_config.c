@@ -1,5 +1,6 @@
-/* hrl-can's configuration: [can] (bus, watchdog, limits), [motor0] and [motor1] (id, MIT ranges,
- * gear, sign, offset) and [pitch] (the sensor's frame as DBC-style signals). */
+/* hrl-can's configuration: [can] (bus, watchdog, limits, the motor count), [motor0] .. (type, id,
+ * ranges, gear, sign, offset) and [pitch] (the sensor's frame, or two frames, as DBC-style
+ * signals). */
 #include <limits.h>
 #include <math.h>
 #include <stdio.h>
@@ -13,7 +14,9 @@ void hrl_can_cfg_default(hrl_can_cfg_t *c)
     snprintf(c->ifname, sizeof c->ifname, "can0");
     c->master_id = 0;
     c->period_us = 1000;
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+    c->motors = HRL_CAN_MOTORS;
+    for (int j = 0; j < HRL_CAN_MAX_MOTORS; j++) {
+        c->motor[j].type = HRL_ACT_MIT;
         c->motor[j].id = j + 1;
         hrl_mit_range_default(&c->motor[j].range);
         c->motor[j].gear = 1.0;
@@ -31,6 +34,8 @@ void hrl_can_cfg_default(hrl_can_cfg_t *c)
                                         .is_signed = true, .scale = 0.01, .offset = 0.0};
     c->pitch.rate = (hrl_can_signal_t){.start = 2, .length = 2, .big_endian = false,
                                        .is_signed = true, .scale = 0.1, .offset = 0.0};
+    c->pitch.rate_id = 0; /* the rate in the pitch's frame */
+    c->pitch.rate_dlc = 0;
     c->pitch.timeout_periods = 50;
     c->tau_max = 24.0; /* u_max of the paper's servo */
     c->damp_kd = 1.0;  /* about the servo's b = 0.017 N m s/deg */
@@ -70,6 +75,8 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
     snprintf(c->ifname, sizeof c->ifname, "%.127s", ifn);
     c->master_id = (int)hrl_cfg_int(cfg, "can", "master_id", c->master_id, 0, 0x7FF);
     c->period_us = (int)hrl_cfg_int(cfg, "can", "period_us", c->period_us, 100, 100000);
+    c->motors = (int)hrl_cfg_int(cfg, "can", "motors", c->motors, 1, HRL_CAN_MAX_MOTORS);
+    if (c->motors < 1 || c->motors > HRL_CAN_MAX_MOTORS) c->motors = HRL_CAN_MOTORS; /* the error is kept */
     static const char *const rid[] = {"auto", "master", "motor", NULL}; /* HRL_CAN_REPLY_* order */
     c->reply_id = hrl_cfg_choice(cfg, "can", "reply_id", rid, c->reply_id);
     c->tau_max = hrl_cfg_double(cfg, "can", "tau_max", c->tau_max, 0.0, 1000.0);
@@ -93,10 +100,13 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
     c->session = hrl_cfg_int(cfg, "can", "session", c->session, 0, LONG_MAX);
     c->armed = hrl_cfg_bool(cfg, "can", "armed", c->armed);
 
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+    for (int j = 0; j < c->motors; j++) {
         char sec[24];
         snprintf(sec, sizeof sec, "motor%d", j);
         hrl_can_motor_cfg_t *m = &c->motor[j];
+        m->type = hrl_cfg_choice(cfg, sec, "type", hrl_actuator_names(), m->type);
+        const hrl_actuator_ops_t *ops = hrl_actuator_ops(m->type);
+        if (!ops) ops = hrl_actuator_ops(HRL_ACT_MIT); /* a bad type: the config error says so */
         hrl_mit_range_t *r = &m->range;
         /* the motor model's ranges scale every frame: no silent AK70-10 default for any of them */
         static const char *const need[] = {"p_min", "p_max", "v_min", "v_max", "kp_min",
@@ -107,7 +117,8 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
                          "firmware's P_MIN .. T_MAX; config/can.ini has an AK70-10's)", sec, need[k]);
                 return -1;
             }
-        m->id = (int)hrl_cfg_int(cfg, sec, "id", m->id, 1, 0x7FF);
+        /* the ids the protocol can address and its replies can name (MIT: byte 0, 1 .. 255) */
+        m->id = (int)hrl_cfg_int(cfg, sec, "id", m->id, ops->id_min, ops->id_max);
         r->p_min = hrl_cfg_double(cfg, sec, "p_min", r->p_min, -1e4, 0.0);
         r->p_max = hrl_cfg_double(cfg, sec, "p_max", r->p_max, 1e-3, 1e4);
         r->v_min = hrl_cfg_double(cfg, sec, "v_min", r->v_min, -1e4, 0.0);
@@ -141,6 +152,9 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
     p->deg = hrl_cfg_choice(cfg, "pitch", "unit", units, p->deg ? 0 : 1) == 0;
     read_signal(cfg, "pitch", &p->pitch, 1);
     read_signal(cfg, "rate", &p->rate, 0);
+    /* a sensor that sends its rate in a frame of its own: that frame's id and length */
+    p->rate_id = (int)hrl_cfg_int(cfg, "pitch", "rate_id", p->rate_id, 0, 0x7FF);
+    p->rate_dlc = (int)hrl_cfg_int(cfg, "pitch", "rate_dlc", p->dlc, 1, 8);
     p->timeout_periods = (int)hrl_cfg_int(cfg, "pitch", "timeout_periods", p->timeout_periods, 1, 100000);
     if (hrl_cfg_error(cfg)) {
         snprintf(err, errlen, "%s", hrl_cfg_error(cfg));
@@ -153,25 +167,40 @@ int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen)
         snprintf(why, sizeof why, "can.interface = '%s': longer than 15 characters", c->ifname);
     if (hrl_can_signal_check(&p->pitch, p->dlc) < 0)
         snprintf(why, sizeof why, "pitch.pitch_*: signal does not fit in dlc %d bytes", p->dlc);
-    else if (p->rate.length > 0 && hrl_can_signal_check(&p->rate, p->dlc) < 0)
+    else if (p->rate_id && p->rate.length == 0)
+        snprintf(why, sizeof why, "pitch.rate_id = %d: a rate frame needs its signal (rate_length 1..4)", p->rate_id);
+    else if (p->rate_id && hrl_can_signal_check(&p->rate, p->rate_dlc) < 0)
+        snprintf(why, sizeof why, "pitch.rate_*: signal does not fit in rate_dlc %d bytes", p->rate_dlc);
+    else if (!p->rate_id && p->rate.length > 0 && hrl_can_signal_check(&p->rate, p->dlc) < 0)
         snprintf(why, sizeof why, "pitch.rate_*: signal does not fit in dlc %d bytes", p->dlc);
-    for (int j = 0; j < HRL_CAN_MOTORS && !why[0]; j++)
+    for (int j = 0; j < c->motors && !why[0]; j++)
         if (!(c->motor[j].start_min < c->motor[j].start_max))
             snprintf(why, sizeof why, "motor%d.start_min_deg must be below start_max_deg", j);
         else if (!(c->motor[j].joint_min < c->motor[j].joint_max))
             snprintf(why, sizeof why, "motor%d.joint_min_deg must be below joint_max_deg", j);
-    for (int j = 0; j < HRL_CAN_MOTORS && !why[0]; j++) {
+    for (int j = 0; j < c->motors && !why[0]; j++) {
         int id = c->motor[j].id;
-        if (id == c->master_id || id == p->id)
-            snprintf(why, sizeof why, "motor%d.id = %d: clashes with can.master_id or pitch.id", j, id);
+        if (id == c->master_id || id == p->id || id == p->rate_id)
+            snprintf(why, sizeof why, "motor%d.id = %d: clashes with can.master_id, pitch.id or pitch.rate_id", j, id);
         for (int k = 0; k < j; k++)
             if (c->motor[k].id == id) snprintf(why, sizeof why, "motor%d.id = %d: used twice", j, id);
     }
     if (!why[0] && p->id == c->master_id)
         snprintf(why, sizeof why, "pitch.id = %d: clashes with can.master_id", p->id);
+    if (!why[0] && p->rate_id && (p->rate_id == c->master_id || p->rate_id == p->id))
+        snprintf(why, sizeof why, "pitch.rate_id = %d: clashes with can.master_id or pitch.id", p->rate_id);
     if (why[0]) {
         snprintf(err, errlen, "%s", why);
         return -1;
     }
     return 0;
+}
+
+int hrl_can_cfg_check_robot(const hrl_can_cfg_t *c, char *err, size_t errlen)
+{
+    if (c->motors == HRL_CAN_ROBOT_JOINTS) return 0;
+    snprintf(err, errlen, "can.motors = %d: the robot has %d joints (hip, knee; ROBOT_STATE and "
+             "JOINT_COMMAND carry %d), one motor each: set can.motors = %d", c->motors,
+             HRL_CAN_ROBOT_JOINTS, HRL_CAN_ROBOT_JOINTS, HRL_CAN_ROBOT_JOINTS);
+    return -1;
 }

@@ -52,20 +52,20 @@ static void clock_to(hrl_can_t *d, int64_t now_us)
 
 /* ---- transmit queue ---------------------------------------------------------------------------- */
 
-static void push(hrl_can_t *d, int id, const uint8_t data[8])
+static void push(hrl_can_t *d, const struct can_frame *f)
 {
     if (d->tx_n >= HRL_CAN_TXQ) {
         d->tx_dropped++;
         return;
     }
-    struct can_frame *f = &d->txq[(d->tx_head + d->tx_n) % HRL_CAN_TXQ];
-    memset(f, 0, sizeof *f);
-    f->can_id = (canid_t)id;
-    f->can_dlc = 8;
-    memcpy(f->data, data, 8);
+    d->txq[(d->tx_head + d->tx_n) % HRL_CAN_TXQ] = *f;
     d->tx_n++;
     d->sent_this_period = true;
 }
+
+/* The number of motors on the bus, and each one's operations (drivers/actuator.h). */
+#define NM(d) ((d)->c.motors)
+static const hrl_actuator_ops_t *OPS(const hrl_can_t *d, int j) { return d->ops[j]; }
 
 int hrl_can_take_frame(hrl_can_t *d, struct can_frame *f)
 {
@@ -103,81 +103,90 @@ static void remember(hrl_can_motor_t *m, const hrl_mit_cmd_t *c, int64_t now_us)
     if (m->nhist < HRL_CAN_CMD_HIST) m->nhist++;
 }
 
-static void send_special(hrl_can_t *d, int j, hrl_mit_special_t s)
+static void push_all(hrl_can_t *d, const struct can_frame *f, int n)
 {
-    uint8_t b[8];
-    hrl_mit_encode_special(s, b);
-    push(d, d->c.motor[j].id, b);
+    for (int i = 0; i < n; i++) push(d, &f[i]);
+}
+
+/* The motor-mode frames of the actuator's table: the probe, enable, disable. */
+enum { MODE_PROBE, MODE_ENABLE, MODE_DISABLE };
+
+static void send_mode(hrl_can_t *d, int j, int mode)
+{
+    const hrl_actuator_ops_t *o = OPS(d, j);
+    const hrl_can_motor_cfg_t *mc = &d->c.motor[j];
+    struct can_frame f[HRL_ACT_MAX_TX];
+    int n = mode == MODE_PROBE ? o->probe(mc, f) : mode == MODE_ENABLE ? o->enable(mc, f) : o->disable(mc, f);
+    push_all(d, f, n);
     ask(d, j);
     hrl_can_motor_t *m = &d->m[j];
-    if (s == HRL_MIT_ENTER) { /* the firmware starts from a zero command */
+    if (mode == MODE_ENABLE) { /* the motor starts from a zero command */
         hrl_mit_cmd_t zero = {0};
         m->nhist = 0;
         remember(m, &zero, d->now);
         m->driven = true;
         m->torque_off_run = 0;
-    } else if (s == HRL_MIT_EXIT) {
+    } else { /* the probe is harmless in any state: a motor probed is not driven */
         m->driven = false;
     }
 }
 
 /* Joint-side command for motor j: torque tau_j (N m) and damping kd_j (N m s/rad) about zero
- * velocity; kp is never used by this driver. */
+ * velocity, through the actuator's zero_torque (both 0), damp (tau 0) or command. */
 static void send_cmd(hrl_can_t *d, int j, double tau_j, double kd_j)
 {
+    const hrl_actuator_ops_t *o = OPS(d, j);
     const hrl_can_motor_cfg_t *mc = &d->c.motor[j];
-    hrl_mit_cmd_t c = {.p = 0.0, .v = 0.0, .kp = 0.0,
-                       /* tau_joint = gear * tau_motor, v_motor = gear * v_joint */
-                       .kd = kd_j / (mc->gear * mc->gear),
-                       .t = mc->sign * tau_j / mc->gear};
-    uint8_t b[8];
-    hrl_mit_encode_cmd(&mc->range, &c, b);
-    /* an all-ones command would read as a special frame: nudge the lowest torque bit */
-    if (hrl_mit_decode_special(b, 8) != HRL_MIT_NONE) b[7] ^= 1;
-    push(d, mc->id, b);
+    hrl_can_motor_t *m = &d->m[j];
+    /* tau_joint = gear * tau_motor, v_motor = gear * v_joint */
+    double kd = kd_j / (mc->gear * mc->gear), t = mc->sign * tau_j / mc->gear;
+    hrl_mit_cmd_t c = {0};
+    int n = tau_j == 0.0 && kd_j == 0.0 ? o->zero_torque(mc, m->cmd_tx, &c)
+            : tau_j == 0.0             ? o->damp(mc, kd, m->cmd_tx, &c)
+                                       : o->command(mc, t, kd, m->cmd_tx, &c);
+    push_all(d, m->cmd_tx, n);
     ask(d, j);
-    memcpy(d->m[j].last_cmd, b, 8);
-    d->m[j].have_cmd = true;
-    hrl_mit_decode_cmd(&mc->range, b, 8, &c); /* as the motor reads it */
-    remember(&d->m[j], &c, d->now);
+    m->cmd_ntx = n;
+    if (n > 0) memcpy(m->last_cmd, m->cmd_tx[0].data, 8);
+    m->have_cmd = true;
+    remember(m, &c, d->now); /* as the motor reads it */
 }
-
 
 static void send_all_zero(hrl_can_t *d)
 {
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) send_cmd(d, j, 0.0, 0.0);
+    for (int j = 0; j < NM(d); j++) send_cmd(d, j, 0.0, 0.0);
 }
 
 static void send_all_damp(hrl_can_t *d)
 {
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) send_cmd(d, j, 0.0, d->c.damp_kd);
+    for (int j = 0; j < NM(d); j++) send_cmd(d, j, 0.0, d->c.damp_kd);
 }
 
 /* The current command again, to every motor (one bus cycle): a reply was lost. */
 static void resend_all(hrl_can_t *d)
 {
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+    for (int j = 0; j < NM(d); j++) {
         if (!d->m[j].have_cmd) {
             send_all_zero(d);
             return;
         }
     }
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
-        push(d, d->c.motor[j].id, d->m[j].last_cmd);
+    for (int j = 0; j < NM(d); j++) {
+        push_all(d, d->m[j].cmd_tx, d->m[j].cmd_ntx);
         ask(d, j);
     }
 }
 
-static void send_all_special(hrl_can_t *d, hrl_mit_special_t s)
+static void send_all_mode(hrl_can_t *d, int mode)
 {
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) send_special(d, j, s);
+    for (int j = 0; j < NM(d); j++) send_mode(d, j, mode);
 }
 
 /* ---- state changes ------------------------------------------------------------------------------ */
 
 static void clear_pending(hrl_can_t *d)
 {
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+    for (int j = 0; j < NM(d); j++) {
         d->m[j].pending = false;
         d->m[j].lost_run = 0;
     }
@@ -189,7 +198,7 @@ static void begin_startup(hrl_can_t *d)
     d->wd = WD(DISABLED);
     d->pitch_seen = false;
     d->fault_cause = HRL_CAN_FAULT_NONE;
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+    for (int j = 0; j < NM(d); j++) {
         d->m[j].answered = false;
         /* auto: each probe learns again which id the motor answers on (it may have been swapped) */
         d->m[j].reply_id = (int8_t)d->c.reply_id;
@@ -199,21 +208,22 @@ static void begin_startup(hrl_can_t *d)
         d->m[j].driven = false;
     }
     clear_pending(d);
-    /* the first probe goes out now; FD is harmless in any motor state and every motor answers it */
-    send_all_special(d, HRL_MIT_EXIT);
+    /* the first probe goes out now (MIT: FD, harmless in any motor state, and every motor answers it) */
+    d->rate_seen = false;
+    send_all_mode(d, MODE_PROBE);
 }
 
 static void enter_motor_mode(hrl_can_t *d)
 {
     clear_pending(d);
     /* the robot may have moved while the motors were off: rates start again from these replies */
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+    for (int j = 0; j < NM(d); j++) {
         d->m[j].have_pos = false;
         d->m[j].have_raw = false;
         d->m[j].rate = 0.0;
         d->m[j].have_cmd = false;
     }
-    send_all_special(d, HRL_MIT_ENTER);
+    send_all_mode(d, MODE_ENABLE);
     d->state = ST(RUNNING);
     d->wd = WD(ZERO);
     d->first_cmd_seen = false;
@@ -266,18 +276,30 @@ static void fault(hrl_can_t *d, int cause, const char *fmt, ...)
     go_safe(d, ST(FAULT));
 }
 
-static const char *const JOINT[HRL_CAN_MOTORS] = {"hip", "knee"};
+/* motor j's joint, for the accounts */
+static const char *joint_name(int j)
+{
+    static const char *const n[] = {"hip", "knee"};
+    return j >= 0 && j < 2 ? n[j] : "no joint";
+}
+#define JOINT(j) joint_name(j)
 
 void hrl_can_init(hrl_can_t *d, const hrl_can_cfg_t *c, int64_t now_us)
 {
     memset(d, 0, sizeof *d);
     d->c = *c;
+    if (d->c.motors < 1 || d->c.motors > HRL_CAN_MAX_MOTORS) d->c.motors = HRL_CAN_MOTORS;
+    for (int j = 0; j < NM(d); j++) {
+        d->ops[j] = hrl_actuator_ops(d->c.motor[j].type);
+        if (!d->ops[j]) d->ops[j] = hrl_actuator_ops(HRL_ACT_MIT);
+    }
     d->now = now_us;
     d->pitch_us = now_us;
+    d->rate_us = now_us;
     d->last_cmd_tick = -1;
     d->last_cmd_us = now_us;
     d->out.theta[0] = NAN;
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) d->m[j].temp_c = NAN;
+    for (int j = 0; j < NM(d); j++) d->m[j].temp_c = NAN;
     /* Not armed (the default): a driver that starts, or starts again after a crash or kill -9,
      * cannot know whether an e-stop was latched before it, so it holds as under one: the devices
      * are probed, motor mode waits for the operator's CLEAR (docs/can.md, "Start-up"). */
@@ -305,12 +327,15 @@ static void publish_state(hrl_can_t *d, int64_t now_us)
     d->states++;
     s->theta[0] = d->pitch;
     s->theta_dot[0] = d->pitch_rate;
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
-        s->theta[1 + j] = d->m[j].pos;
-        s->theta_dot[1 + j] = d->m[j].rate;
-        s->tau[j] = d->m[j].torque;
+    for (int j = 0; j < NM(d); j++) {
+        if (j < HRL_CAN_ROBOT_JOINTS) {
+            s->theta[1 + j] = d->m[j].pos;
+            s->theta_dot[1 + j] = d->m[j].rate;
+            s->tau[j] = d->m[j].torque;
+        }
         d->m[j].fresh = false;
     }
+    for (int j = NM(d); j < HRL_CAN_ROBOT_JOINTS; j++) s->theta[1 + j] = s->theta_dot[1 + j] = s->tau[j] = NAN;
     s->contacts = 0;
     s->source = HRL_ROBOT_STATE_T_SOURCE_CAN;
     s->fault = d->state == ST(RUNNING) ? 0 : d->state;
@@ -322,16 +347,11 @@ static void publish_state(hrl_can_t *d, int64_t now_us)
  * auto, on the one its first answer used (learnt at the probe, shown in CAN_STATUS reply_id). On the
  * motor's own id byte 0 must name that same motor: anything else there (another master's command
  * to it) is not a reply. */
-static void on_reply(hrl_can_t *d, const struct can_frame *f, int on, int64_t now_us)
+static void on_reply(hrl_can_t *d, const struct can_frame *f, int j, int on, int64_t now_us)
 {
-    int j = -1;
-    int id = (int)(f->can_id & CAN_SFF_MASK);
-    for (int k = 0; k < HRL_CAN_MOTORS && f->can_dlc >= 1; k++)
-        if (f->data[0] == d->c.motor[k].id && (on == HRL_CAN_REPLY_MASTER || id == d->c.motor[k].id))
-            j = k;
     hrl_mit_reply_t r;
-    if (j < 0 || (d->m[j].reply_id != HRL_CAN_REPLY_AUTO && d->m[j].reply_id != on) ||
-        hrl_mit_decode_reply(&d->c.motor[j].range, f->data, f->can_dlc, &r) < 0) {
+    if ((d->m[j].reply_id != HRL_CAN_REPLY_AUTO && d->m[j].reply_id != on) ||
+        OPS(d, j)->decode(&d->c.motor[j], f, &d->m[j].uw, &r) < 0) {
         d->frames_bad++;
         return;
     }
@@ -344,7 +364,7 @@ static void on_reply(hrl_can_t *d, const struct can_frame *f, int on, int64_t no
     int64_t dt_us = m->ans_req_us > 0 ? m->req_us - m->ans_req_us : 0;
     double dt = (dt_us > 0 ? (double)dt_us : (double)d->c.period_us) * 1e-6;
     m->ans_req_us = m->req_us;
-    double motor_p = hrl_mit_unwrap(&m->uw, &mc->range, r.p);
+    double motor_p = r.p; /* unwrapped by decode */
     /* A brown-out: the motor boots again in idle mode with its turn count lost. Its position steps
      * further than its velocity allows over the interval (checked only over a few periods: a
      * robot moved while nothing was asked is not a reset), or, in motor mode, the torque it
@@ -356,7 +376,7 @@ static void on_reply(hrl_can_t *d, const struct can_frame *f, int on, int64_t no
         if (fabs(motor_p - m->raw_p) > vmax * dt + d->c.reset_jump_rad)
             fault(d, HRL_CAN_FAULT_MOTOR_RESET,
                   "motor%d (%s, id %d) position stepped %.3f rad in %.1f ms at %.2f rad/s (motor side)",
-                  j, JOINT[j], mc->id, motor_p - m->raw_p, dt * 1e3, vmax);
+                  j, JOINT(j), mc->id, motor_p - m->raw_p, dt * 1e3, vmax);
     }
     int64_t since = d->now - (int64_t)(d->c.lost_after_periods * (d->c.max_lost_replies + 1) + 1) * d->c.period_us;
     int oldest = (m->hist_head - m->nhist + 1 + HRL_CAN_CMD_HIST) % HRL_CAN_CMD_HIST;
@@ -383,7 +403,7 @@ static void on_reply(hrl_can_t *d, const struct can_frame *f, int on, int64_t no
         if (m->torque_off_run >= 3)
             fault(d, HRL_CAN_FAULT_MOTOR_RESET,
                   "motor%d (%s, id %d) reports %.2f N m, commanded %.2f N m (motor side), %d replies in a row",
-                  j, JOINT[j], mc->id, r.t, want, m->torque_off_run);
+                  j, JOINT(j), mc->id, r.t, want, m->torque_off_run);
     }
     m->raw_p = motor_p;
     m->raw_v = r.v;
@@ -407,15 +427,15 @@ static void on_reply(hrl_can_t *d, const struct can_frame *f, int on, int64_t no
         m->temp_c = r.temp_c;
         m->error = r.error;
         if (r.error != HRL_MIT_ERR_NONE)
-            fault(d, HRL_CAN_FAULT_MOTOR_ERROR, "motor%d (%s, id %d) error code %d (%s)", j, JOINT[j],
-                  mc->id, r.error, hrl_mit_error_name(r.error));
+            fault(d, HRL_CAN_FAULT_MOTOR_ERROR, "motor%d (%s, id %d) error code %d (%s)", j, JOINT(j),
+                  mc->id, r.error, OPS(d, j)->error_name(r.error));
         else if (r.temp_c > d->c.temp_max_c)
             fault(d, HRL_CAN_FAULT_OVER_TEMP, "motor%d (%s, id %d) at %.0f deg C (temp_max_c %.0f)", j,
-                  JOINT[j], mc->id, r.temp_c, d->c.temp_max_c);
+                  JOINT(j), mc->id, r.temp_c, d->c.temp_max_c);
     }
     if (d->state == ST(WAIT_DEVICES)) return;
     bool all = d->pitch_seen;
-    for (int k = 0; k < HRL_CAN_MOTORS; k++) all = all && d->m[k].fresh;
+    for (int k = 0; k < NM(d); k++) all = all && d->m[k].fresh;
     if (all) publish_state(d, now_us);
 }
 
@@ -429,7 +449,9 @@ static void on_pitch(hrl_can_t *d, const struct can_frame *f)
     double k = p->deg ? M_PI / 180.0 : 1.0;
     double pitch = hrl_can_signal_decode(&p->pitch, f->data) * k;
     double dt = (double)(d->now - d->pitch_us) * 1e-6;
-    if (p->rate.length > 0)
+    if (p->rate_id) {
+        /* the rate comes in its own frame (on_rate) */
+    } else if (p->rate.length > 0)
         d->pitch_rate = hrl_can_signal_decode(&p->rate, f->data) * k;
     else if (d->have_pitch_prev && dt > 0)
         d->pitch_rate = lowpass(d, d->pitch_rate, (pitch - d->pitch_prev) / dt, dt);
@@ -440,6 +462,19 @@ static void on_pitch(hrl_can_t *d, const struct can_frame *f)
     d->pitch = pitch;
     d->pitch_seen = true;
     d->pitch_us = d->now;
+}
+
+/* [pitch] rate_id: a sensor that sends its rate in a frame of its own */
+static void on_rate(hrl_can_t *d, const struct can_frame *f)
+{
+    const hrl_can_pitch_cfg_t *p = &d->c.pitch;
+    if (f->can_dlc != p->rate_dlc) {
+        d->frames_bad++;
+        return;
+    }
+    d->pitch_rate = hrl_can_signal_decode(&p->rate, f->data) * (p->deg ? M_PI / 180.0 : 1.0);
+    d->rate_seen = true;
+    d->rate_us = d->now;
 }
 
 static void bus_back(hrl_can_t *d);
@@ -477,7 +512,7 @@ static void bus_back(hrl_can_t *d)
     } else {
         d->state = ST(FAULT);
         d->wd = WD(DISABLED);
-        send_all_special(d, HRL_MIT_EXIT);
+        send_all_mode(d, MODE_DISABLE);
         clear_pending(d);
     }
 }
@@ -503,16 +538,16 @@ void hrl_can_on_link(hrl_can_t *d, bool up, int64_t now_us)
  * on_reply do not act during start-up). */
 static int startup_fault(hrl_can_t *d)
 {
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+    for (int j = 0; j < NM(d); j++) {
         const hrl_can_motor_t *m = &d->m[j];
         const hrl_can_motor_cfg_t *mc = &d->c.motor[j];
         if (m->error != HRL_MIT_ERR_NONE) {
             fault_why(d, HRL_CAN_FAULT_MOTOR_ERROR, "at start-up motor%d (%s, id %d) reports error code %d (%s)",
-                      j, JOINT[j], mc->id, m->error, hrl_mit_error_name(m->error));
+                      j, JOINT(j), mc->id, m->error, OPS(d, j)->error_name(m->error));
             return HRL_CAN_FAULT_MOTOR_ERROR;
         }
         if (m->temp_c > d->c.temp_max_c) {
-            fault_why(d, HRL_CAN_FAULT_OVER_TEMP, "at start-up motor%d (%s, id %d) at %.0f deg C", j, JOINT[j],
+            fault_why(d, HRL_CAN_FAULT_OVER_TEMP, "at start-up motor%d (%s, id %d) at %.0f deg C", j, JOINT(j),
                       mc->id, m->temp_c);
             return HRL_CAN_FAULT_OVER_TEMP;
         }
@@ -521,7 +556,7 @@ static int startup_fault(hrl_can_t *d)
         if (!(m->pos >= mc->start_min && m->pos <= mc->start_max)) {
             fault_why(d, HRL_CAN_FAULT_START_POSE,
                       "motor%d (%s, id %d) reads %.1f deg, outside start_min_deg %.1f .. start_max_deg %.1f",
-                      j, JOINT[j], mc->id, m->pos * 180 / M_PI, mc->start_min * 180 / M_PI,
+                      j, JOINT(j), mc->id, m->pos * 180 / M_PI, mc->start_min * 180 / M_PI,
                       mc->start_max * 180 / M_PI);
             return HRL_CAN_FAULT_START_POSE;
         }
@@ -542,15 +577,19 @@ void hrl_can_on_frame(hrl_can_t *d, const struct can_frame *f, int64_t now_us)
         return;
     }
     int id = (int)(f->can_id & CAN_SFF_MASK);
-    bool motor_id = false;
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) motor_id = motor_id || id == d->c.motor[j].id;
-    if (id == d->c.master_id) on_reply(d, f, HRL_CAN_REPLY_MASTER, now_us);
-    else if (motor_id) on_reply(d, f, HRL_CAN_REPLY_MOTOR, now_us);
+    /* whose reply: each motor's table says (MIT: byte 0 names it, on the master id or its own) */
+    int j = -1, on = 0;
+    for (int k = 0; k < NM(d); k++) {
+        int c = OPS(d, k)->match(&d->c.motor[k], d->c.master_id, f);
+        if (c) j = k, on = c;
+    }
+    if (j >= 0) on_reply(d, f, j, on, now_us);
     else if (id == d->c.pitch.id) on_pitch(d, f);
+    else if (d->c.pitch.rate_id && id == d->c.pitch.rate_id) on_rate(d, f);
     else d->frames_bad++;
     if (d->state == ST(WAIT_DEVICES)) {
-        bool all = d->pitch_seen;
-        for (int j = 0; j < HRL_CAN_MOTORS; j++) all = all && d->m[j].answered;
+        bool all = d->pitch_seen && (d->rate_seen || !d->c.pitch.rate_id);
+        for (int k = 0; k < NM(d); k++) all = all && d->m[k].answered;
         int cause = all ? startup_fault(d) : HRL_CAN_FAULT_NONE;
         if (all && d->estop) {
             d->state = ST(ESTOP); /* answered, but motor mode waits for CLEAR */
@@ -601,8 +640,10 @@ int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *c, int64_t now_u
     d->first_cmd_seen = true;
     d->wd = WD(OK);
     d->step_due = false;
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
-        if (c->mode == HRL_JOINT_COMMAND_T_MODE_TORQUE) {
+    for (int j = 0; j < NM(d); j++) {
+        if (j >= HRL_CAN_ROBOT_JOINTS) /* no joint in JOINT_COMMAND: zero torque */
+            send_cmd(d, j, 0.0, 0.0);
+        else if (c->mode == HRL_JOINT_COMMAND_T_MODE_TORQUE) {
             double tau = clamp(c->tau[j], -d->c.tau_max, d->c.tau_max);
             /* soft limits: past one, no torque that pushes the joint further out */
             const hrl_can_motor_t *m = &d->m[j];
@@ -651,7 +692,7 @@ void hrl_can_shutdown(hrl_can_t *d)
     d->shutting_down = true;
     if (d->state == ST(BUS_OFF)) return;
     send_all_zero(d);
-    send_all_special(d, HRL_MIT_EXIT);
+    send_all_mode(d, MODE_DISABLE);
     d->state = ST(SAFE);
     d->wd = WD(DISABLED);
 }
@@ -664,8 +705,8 @@ static void tick(hrl_can_t *d, bool sent)
 
     if (d->state == ST(WAIT_DEVICES)) {
         if (d->period % d->c.probe_periods == 0)
-            for (int j = 0; j < HRL_CAN_MOTORS; j++)
-                if (!d->m[j].answered) send_special(d, j, HRL_MIT_EXIT);
+            for (int j = 0; j < NM(d); j++)
+                if (!d->m[j].answered) send_mode(d, j, MODE_PROBE);
         return;
     }
 
@@ -676,7 +717,7 @@ static void tick(hrl_can_t *d, bool sent)
      * silence). It used to send nothing while a reply was pending, so the servo starved, the
      * watchdog zeroed the torque and the differentiated rate assumed a too short interval. */
     bool lost = false;
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+    for (int j = 0; j < NM(d); j++) {
         hrl_can_motor_t *m = &d->m[j];
         if (!m->pending || m->lost_counted ||
             d->now - m->req_us < (int64_t)d->c.lost_after_periods * d->c.period_us)
@@ -686,20 +727,23 @@ static void tick(hrl_can_t *d, bool sent)
         m->lost_run++;
         if (m->lost_run > d->c.max_lost_replies)
             fault(d, HRL_CAN_FAULT_SILENT, "motor%d (%s, id %d): %d replies lost in a row (max_lost_replies %d)",
-                  j, JOINT[j], d->c.motor[j].id, m->lost_run, d->c.max_lost_replies);
+                  j, JOINT(j), d->c.motor[j].id, m->lost_run, d->c.max_lost_replies);
         else if (d->state == ST(RUNNING)) lost = true;
     }
     /* faults first: they start the safe sequence whatever else holds */
-    for (int j = 0; j < HRL_CAN_MOTORS; j++)
+    for (int j = 0; j < NM(d); j++)
         if (d->m[j].pending && elapsed(d, d->m[j].pending_since, d->c.reply_timeout_periods))
             fault(d, HRL_CAN_FAULT_SILENT, "motor%d (%s, id %d) silent for %.0f ms (reply_timeout_periods %d)",
-                  j, JOINT[j], d->c.motor[j].id, (double)(d->now - d->m[j].pending_since) * 1e-3,
+                  j, JOINT(j), d->c.motor[j].id, (double)(d->now - d->m[j].pending_since) * 1e-3,
                   d->c.reply_timeout_periods);
     /* only a robot being driven is kept driven; the safe steps go out once each, as before */
     lost = lost && d->state == ST(RUNNING) && d->wd == WD(OK);
     if (d->wd != WD(DISABLED) && elapsed(d, d->pitch_us, d->c.pitch.timeout_periods))
         fault(d, HRL_CAN_FAULT_PITCH, "no frame of id 0x%x for %.0f ms (pitch.timeout_periods %d)",
               d->c.pitch.id, (double)(d->now - d->pitch_us) * 1e-3, d->c.pitch.timeout_periods);
+    if (d->c.pitch.rate_id && d->wd != WD(DISABLED) && elapsed(d, d->rate_us, d->c.pitch.timeout_periods))
+        fault(d, HRL_CAN_FAULT_PITCH, "no rate frame of id 0x%x for %.0f ms (pitch.timeout_periods %d)",
+              d->c.pitch.rate_id, (double)(d->now - d->rate_us) * 1e-3, d->c.pitch.timeout_periods);
 
     int64_t zero = d->c.wd_zero_periods, damp = d->c.wd_damp_periods, off = d->c.wd_disable_periods;
     if (d->state == ST(RUNNING) && d->wd == WD(OK) && elapsed(d, d->last_cmd_us, zero)) {
@@ -716,7 +760,7 @@ static void tick(hrl_can_t *d, bool sent)
     }
     if (d->wd == WD(DAMP) && elapsed(d, d->safe_since, off)) {
         d->wd = WD(DISABLED);
-        send_all_special(d, HRL_MIT_EXIT);
+        send_all_mode(d, MODE_DISABLE);
         clear_pending(d); /* nothing is asked of a disabled motor; its answers to FD still count */
         if (d->state == ST(RUNNING)) d->state = ST(SAFE);
         return;
@@ -730,7 +774,7 @@ static void tick(hrl_can_t *d, bool sent)
      * tests/integration/fault_can.sh: a silent motor stopped the states, the watchdog went to
      * zero and sent nothing for 20 periods, then went straight on to damping). */
     bool due = d->step_due || lost;
-    for (int j = 0; j < HRL_CAN_MOTORS && !due; j++)
+    for (int j = 0; j < NM(d) && !due; j++)
         if (d->m[j].pending && !elapsed(d, d->m[j].pending_since, d->c.reply_timeout_periods)) return;
     d->step_due = false;
     if (d->wd == WD(ZERO)) send_all_zero(d);
@@ -767,7 +811,7 @@ void hrl_can_status(const hrl_can_t *d, hrl_can_status_t *s, int64_t now_us)
     s->frames_bad = d->frames_bad;
     s->error_frames = d->error_frames;
     s->bus_off_count = d->bus_off_count;
-    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+    for (int j = 0; j < NM(d) && j < HRL_CAN_ROBOT_JOINTS; j++) {
         const hrl_can_motor_t *m = &d->m[j];
         bool late = m->pending && now_us - m->pending_since >= (int64_t)d->c.reply_timeout_periods * d->c.period_us;
         s->motor_ok[j] = m->answered && !late && m->lost_run <= d->c.max_lost_replies && m->error == 0;

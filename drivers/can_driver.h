@@ -16,6 +16,7 @@
 #include <stdint.h>
 
 #include "common/config.h"
+#include "drivers/actuator.h"
 #include "drivers/can_mit.h"
 #include "drivers/can_signal.h"
 #include "hrl_can_status_t.h"
@@ -23,10 +24,20 @@
 #include "hrl_operator_t.h"
 #include "hrl_robot_state_t.h"
 
-#define HRL_CAN_MOTORS 2 /* motor0 = hip (theta1), motor1 = knee (theta2) */
+/* The robot's joint motors: motor0 = hip (theta1), motor1 = knee (theta2). The default of [can]
+ * motors, and the only count hrl-can and hrl-vrobot run with (hrl_can_cfg_check_robot): ROBOT_STATE,
+ * JOINT_COMMAND and CAN_STATUS carry two joints. */
+#define HRL_CAN_MOTORS 2
+/* The most motors one driver handles ([can] motors, 1 ..). The arrays are this long; the bus is the
+ * real limit: at 1 Mbit/s and a 1 kHz period a command and its 8-byte reply take some 270 bits of
+ * the 1000 a period has, so three motors and the pitch sensor fill it (docs/can.md). */
+#define HRL_CAN_MAX_MOTORS 8
+/* The joints the robot model has (ROBOT_STATE's tau, common/robot.h's hip and knee). */
+#define HRL_CAN_ROBOT_JOINTS ((int)(sizeof((hrl_robot_state_t *)0)->tau / sizeof(double)))
 
-typedef struct {
-    int id;                /* 11-bit CAN id the motor listens on */
+typedef struct hrl_can_motor_cfg {
+    int type;              /* HRL_ACT_* ([motorN] type): the protocol (0, the default: MIT) */
+    int id;                /* its CAN id (MIT: 1..255, the reply names it in byte 0) */
     hrl_mit_range_t range; /* the motor model's encoding ranges */
     double gear;           /* motor radians per joint radian */
     double sign;           /* +1 or -1 */
@@ -40,6 +51,8 @@ typedef struct {
     int dlc;                /* its expected length */
     hrl_can_signal_t pitch; /* link3's pitch from vertical */
     hrl_can_signal_t rate;  /* its rate; length 0: differentiated from the pitch */
+    int rate_id;            /* 0: the rate is in the pitch's frame; else its own frame's 11-bit id */
+    int rate_dlc;           /* that frame's expected length (rate_id only) */
     bool deg;               /* signals in deg and deg/s (else rad, rad/s) */
     int timeout_periods;    /* no frame for this long -> fault */
 } hrl_can_pitch_cfg_t;
@@ -55,7 +68,9 @@ typedef struct {
     int master_id;          /* the master id (the bgkatz firmware replies on it) */
     int reply_id;           /* HRL_CAN_REPLY_*: the id the replies come on */
     int period_us;          /* the driver's period */
-    hrl_can_motor_cfg_t motor[HRL_CAN_MOTORS];
+    int motors;             /* [can] motors: motor[0 .. motors-1] are on the bus (0 in a config
+                               made without hrl_can_cfg_default: HRL_CAN_MOTORS) */
+    hrl_can_motor_cfg_t motor[HRL_CAN_MAX_MOTORS];
     hrl_can_pitch_cfg_t pitch;
     double tau_max;         /* N m at the joint, clamp */
     double damp_kd;         /* N m s/rad at the joint, watchdog and e-stop damping */
@@ -81,6 +96,9 @@ void hrl_can_cfg_default(hrl_can_cfg_t *c);
 /* Reads [can], [motor0], [motor1], [pitch] over the defaults. 0, or -1 with a one-line reason in
  * err (a config error names its origin, file:line or --set). */
 int hrl_can_cfg_read(hrl_can_cfg_t *c, hrl_cfg_t *cfg, char *err, size_t errlen);
+/* The processes' check at start: the motor count is the robot model's joints (two). 0, or -1 with
+ * a one-line reason naming can.motors. */
+int hrl_can_cfg_check_robot(const hrl_can_cfg_t *c, char *err, size_t errlen);
 
 #define HRL_CAN_TXQ 64
 
@@ -95,8 +113,11 @@ typedef struct {
     bool lost_counted; /* the latest request's reply has been counted lost */
     int lost_run;    /* replies lost in a row */
     int64_t lost;    /* replies lost, in all (CAN_STATUS lost_replies) */
-    uint8_t last_cmd[8]; /* the last command frame sent (re-sent when its reply was lost) */
+    uint8_t last_cmd[8]; /* the data of the last command frame sent (its first frame) */
     bool have_cmd;
+    struct can_frame cmd_tx[HRL_ACT_MAX_TX]; /* the last command's frames (re-sent when its reply
+                                                was lost) */
+    int cmd_ntx;
     /* brown-out detection: the motor's own position and velocity at its last reply, and the last
      * commands sent (kp is never used, so torque = t - kd v). A reply reports the torque of the
      * command before the one it answers, and with replies late (a slow robot: the VM test saw
@@ -136,9 +157,12 @@ typedef struct {
     char fault_text[200]; /* its account: the cause, which motor, which value */
     int64_t fault_seq;    /* faults noted so far (hrl-can logs each new one) */
 
-    hrl_can_motor_t m[HRL_CAN_MOTORS];
+    const hrl_actuator_ops_t *ops[HRL_CAN_MAX_MOTORS]; /* each motor's type */
+    hrl_can_motor_t m[HRL_CAN_MAX_MOTORS];
     bool pitch_seen;
     int64_t pitch_us;     /* time of the last pitch frame */
+    bool rate_seen;       /* [pitch] rate_id: its frame came (since the last start-up) */
+    int64_t rate_us;      /* time of the last rate frame */
     double pitch, pitch_rate, pitch_prev;
     bool have_pitch_prev;
     int pitch_since_state;
@@ -167,7 +191,9 @@ enum { HRL_CAN_FAULT_NONE = 0, HRL_CAN_FAULT_SILENT = 1, HRL_CAN_FAULT_MOTOR_ERR
        HRL_CAN_FAULT_OVER_TEMP = 3, HRL_CAN_FAULT_PITCH = 4, HRL_CAN_FAULT_BUS_OFF = 5,
        HRL_CAN_FAULT_MOTOR_RESET = 6, HRL_CAN_FAULT_START_POSE = 7, HRL_CAN_FAULT_LINK_DOWN = 8 };
 
-/* Starts in WAIT_DEVICES and queues the first probes. */
+/* Starts in WAIT_DEVICES and queues the first probes. c->motors outside 1 .. HRL_CAN_MAX_MOTORS
+ * (a config not made by hrl_can_cfg_default / _read) is taken as HRL_CAN_MOTORS, an unknown motor
+ * type as MIT. Motors past the two JOINT_COMMAND carries get zero torque (a bench's spare motor). */
 void hrl_can_init(hrl_can_t *d, const hrl_can_cfg_t *c, int64_t now_us);
 /* One received frame (data, error or remote). */
 void hrl_can_on_frame(hrl_can_t *d, const struct can_frame *f, int64_t now_us);

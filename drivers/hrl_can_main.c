@@ -66,7 +66,9 @@ static void usage(FILE *f)
             "Channels: reads JOINT_COMMAND, OPERATOR; writes ROBOT_STATE, CAN_STATUS (at [can]\n"
             "status_hz and at every state or watchdog change).\n"
             "Config sections: [can], [motor0] (hip), [motor1] (knee), [pitch]; see config/can.ini and\n"
-            "docs/can.md. SIGINT/SIGTERM: zero torque, then exit motor mode, then exit.\n"
+            "docs/can.md. [can] motors must be 2 (the robot's joints); [motorN] type = mit (the\n"
+            "actuator protocol, drivers/actuator.h), id 1..255. [pitch] rate_id: the rate in a frame\n"
+            "of its own. SIGINT/SIGTERM: zero torque, then exit motor mode, then exit.\n"
             "Exit status: 0 after a signal, 1 on bad input or a bus or LCM failure.\n",
             HRL_LCM_DEFAULT_URL, HRL_RT_PRIO_MAX);
 }
@@ -196,20 +198,37 @@ int main(int argc, char **argv)
 
     hrl_can_cfg_t c;
     char err[512];
-    if (hrl_can_cfg_read(&c, cfg, err, sizeof err) < 0) hrl_die(PROG, "%s", err);
+    if (hrl_can_cfg_read(&c, cfg, err, sizeof err) < 0 || hrl_can_cfg_check_robot(&c, err, sizeof err) < 0)
+        hrl_die(PROG, "%s", err);
     double status_hz = hrl_cfg_double(cfg, "can", "status_hz", 10.0, 0.1, 1000.0);
     hrl_rt_opts_t rt;
     if (hrl_rt_opts_from_config(&rt, cfg) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     const char *url = hrl_lcm_url(lcm_cli, hrl_cfg_string(cfg, "lcm", "url", NULL));
-    static const char *const owned[] = {"can", "motor0", "motor1", "pitch", NULL};
+    char msec[HRL_CAN_MAX_MOTORS][16];
+    const char *owned[HRL_CAN_MAX_MOTORS + 4] = {"can", "pitch"};
+    for (int j = 0; j < c.motors; j++) {
+        snprintf(msec[j], sizeof msec[j], "motor%d", j);
+        owned[2 + j] = msec[j];
+    }
+    owned[2 + c.motors] = NULL;
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
 
     app_t *a = &A;
-    /* the replies' ids ([can] reply_id): the master id, the motors' own, or both for auto */
-    int ids[2 + HRL_CAN_MOTORS], nids = 0;
-    if (c.reply_id != HRL_CAN_REPLY_MOTOR) ids[nids++] = c.master_id;
+    /* the ids to hear: each motor's replies (its actuator type says which: MIT, by [can] reply_id,
+     * the master id, the motor's own or both for auto) and the pitch sensor's frame(s) */
+    int ids[2 + HRL_CAN_MAX_MOTORS * 4], nids = 0;
+    for (int j = 0; j < c.motors; j++) {
+        int mine[4];
+        const hrl_actuator_ops_t *ops = hrl_actuator_ops(c.motor[j].type);
+        int n = ops->rx_ids(&c.motor[j], c.master_id, c.reply_id, mine, 4);
+        for (int i = 0; i < n; i++) {
+            bool have = false;
+            for (int k = 0; k < nids; k++) have = have || ids[k] == mine[i];
+            if (!have) ids[nids++] = mine[i];
+        }
+    }
     ids[nids++] = c.pitch.id;
-    for (int j = 0; j < HRL_CAN_MOTORS && c.reply_id != HRL_CAN_REPLY_MASTER; j++) ids[nids++] = c.motor[j].id;
+    if (c.pitch.rate_id) ids[nids++] = c.pitch.rate_id;
     unsigned errmask = CAN_ERR_TX_TIMEOUT | CAN_ERR_CRTL | CAN_ERR_PROT | CAN_ERR_TRX | CAN_ERR_ACK |
                        CAN_ERR_BUSOFF | CAN_ERR_BUSERROR | CAN_ERR_RESTARTED;
     if (hrl_can_tp_open_spec(&a->tp, c.ifname, ids, nids, errmask, err, sizeof err) < 0)
@@ -243,13 +262,13 @@ int main(int argc, char **argv)
         hrl_warn(PROG, "[can] session is 0: any publisher of session-0 commands drives the motors "
                        "(scripts/run-robot.sh sets a random one; docs/security.md)");
 
-    int8_t said_reply[HRL_CAN_MOTORS] = {0};
+    int8_t said_reply[HRL_CAN_MAX_MOTORS] = {0};
     int64_t said_fault = 0, next_link = 0;
-    bool said_temp[HRL_CAN_MOTORS] = {false};
+    bool said_temp[HRL_CAN_MAX_MOTORS] = {false};
     while (hrl_running) {
         flush(a);
         now = hrl_now_us();
-        for (int j = 0; j < HRL_CAN_MOTORS; j++) /* which reply id each motor was found on */
+        for (int j = 0; j < c.motors; j++) /* which reply id each motor was found on */
             if (a->d.m[j].reply_id != said_reply[j] && a->d.m[j].answered) {
                 said_reply[j] = a->d.m[j].reply_id;
                 fprintf(stderr, "%s: motor%d (id %d) replies on %s (reply_id %s)\n", PROG, j,
@@ -258,7 +277,7 @@ int main(int argc, char **argv)
                                                              : "the master id (bgkatz firmware)",
                         c.reply_id == HRL_CAN_REPLY_AUTO ? "auto: learnt at the probe" : "as configured");
             }
-        for (int j = 0; j < HRL_CAN_MOTORS; j++)
+        for (int j = 0; j < c.motors; j++)
             if (a->d.m[j].temp_unmonitored && !said_temp[j]) {
                 said_temp[j] = true;
                 hrl_warn(PROG, "motor%d (id %d) replies in 6 bytes: its temperature and error code are "

@@ -1,7 +1,8 @@
 # drivers/: the MIT actuator and pitch-sensor codecs, the CAN transport, the driver state machine;
 # hrl-can. The VM test of the real SocketCAN path: make test-can-vm.
 LIBS += drivers
-drivers_SRCS := drivers/can_mit.c drivers/can_signal.c drivers/can_transport.c \
+drivers_SRCS := drivers/can_mit.c drivers/can_signal.c drivers/can_transport.c drivers/actuator.c \
+                drivers/actuator_mit.c \
                 drivers/can_config.c drivers/can_driver.c drivers/can_probe.c
 
 UNIT_TESTS += test_can_codec
@@ -32,7 +33,7 @@ $(CAN_VMTOOL_OBJ): | $(GEN)/.stamp
 -include $(CAN_VMTOOL_OBJ:.o=.d)
 unit-tests: $(CAN_VMTOOL)
 
-INTEGRATION_TESTS += tests/integration/can_stack.sh tests/integration/can_probe.sh
+INTEGRATION_TESTS += tests/integration/can_stack.sh tests/integration/can_probe.sh tests/integration/can_config.sh
 
 # The bus between hrl-can and hrl-vrobot for the CAN fault tests (flood, faults, bus-off, e-stop):
 # built with the unit tests into build/tests, never installed.

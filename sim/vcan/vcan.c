@@ -21,7 +21,9 @@ void hrl_vcan_params_default(hrl_vcan_params_t *p)
 int hrl_vcan_params_read(hrl_vcan_params_t *p, hrl_cfg_t *cfg, char *err, size_t errlen)
 {
     hrl_vcan_params_default(p);
-    if (hrl_can_cfg_read(&p->bus, cfg, err, errlen) < 0) return -1;
+    /* the virtual robot is the robot model: its two joints, one motor each */
+    if (hrl_can_cfg_read(&p->bus, cfg, err, errlen) < 0 || hrl_can_cfg_check_robot(&p->bus, err, errlen) < 0)
+        return -1;
     p->can_timeout_us = (int)hrl_cfg_int(cfg, "vrobot", "can_timeout_us", p->can_timeout_us, 100, 10000000);
     p->extended_reply = hrl_cfg_bool(cfg, "vrobot", "extended_reply", p->extended_reply);
     p->temp_c = hrl_cfg_double(cfg, "vrobot", "temp_c", p->temp_c, -40.0, 200.0);
@@ -106,8 +108,13 @@ static void send_pitch(hrl_vcan_t *v, int64_t now_us)
     double k = pc->deg ? 180.0 / M_PI : 1.0;
     uint8_t b[8] = {0};
     hrl_can_signal_encode(&pc->pitch, th[0] * k, b);
-    if (pc->rate.length > 0) hrl_can_signal_encode(&pc->rate, thd[0] * k, b);
+    if (pc->rate.length > 0 && !pc->rate_id) hrl_can_signal_encode(&pc->rate, thd[0] * k, b);
     push(v, pc->id, b, pc->dlc);
+    if (pc->rate_id && !v->rate_silent) { /* a sensor with the rate in a frame of its own */
+        uint8_t r[8] = {0};
+        hrl_can_signal_encode(&pc->rate, thd[0] * k, r);
+        push(v, pc->rate_id, r, pc->rate_dlc);
+    }
 }
 
 /* One bus cycle: each motor's law on its latest command (zero if it timed out or is off), the pitch
@@ -272,11 +279,16 @@ int hrl_vcan_control(hrl_vcan_t *v, const char *line, char *err, size_t errlen)
         v->pitch_silent = x != 0;
         return 0;
     }
+    n = 0;
+    if (sscanf(line, " rate %15s %lf %n", key, &x, &n) == 2 && line[n] == 0 && !strcmp(key, "silent")) {
+        v->rate_silent = x != 0; /* [pitch] rate_id: the rate's own frame only */
+        return 0;
+    }
     if (sscanf(line, " temp %lf %n", &x, &n) == 1 && line[n] == 0 && x >= -40 && x <= 200) {
         v->p.temp_c = x;
         return 0;
     }
     snprintf(err, errlen, "control '%s': want 'place', 'motor J silent|short 0|1', 'motor J error "
-             "CODE', 'motor J drop N', 'motor J reset 1', 'pitch silent 0|1' or 'temp DEG_C'", line);
+             "CODE', 'motor J drop N', 'motor J reset 1', 'pitch silent 0|1', 'rate silent 0|1' or 'temp DEG_C'", line);
     return -1;
 }

@@ -63,7 +63,8 @@ typedef struct {
     bool cycle_open;     /* some motor has a command the plant has not stepped on yet */
     int64_t first_fresh_us;
     int64_t last_pitch_us;
-    bool pitch_silent;   /* fault injection */
+    bool pitch_silent;   /* fault injection: no pitch frame (nor rate frame) */
+    bool rate_silent;    /* fault injection: no rate frame ([pitch] rate_id) */
     double tau[2];       /* joint torques of the last step */
     struct can_frame txq[HRL_VCAN_TXQ];
     int tx_head, tx_n;
@@ -82,7 +83,7 @@ void hrl_vcan_motor_state(const hrl_vcan_t *v, int j, double *p, double *vel);
  *   place   (the operator's act: the robot back lying at rest, the motors as they were)
  *   motor J silent 0|1    motor J error CODE    motor J short 0|1    motor J drop N (the next N
  *   replies lost)    motor J reset 1 (a brown-out: idle mode, command and turn count lost)
- *   pitch silent 0|1    temp DEG_C
+ *   pitch silent 0|1    rate silent 0|1 (the rate's own frame, [pitch] rate_id)    temp DEG_C
  * (J = 0 hip, 1 knee; CODE = HRL_MIT_ERR_*). 0 when applied, -1 with a one-line reason in err. */
 int hrl_vcan_control(hrl_vcan_t *v, const char *line, char *err, size_t errlen);
 

@@ -1669,6 +1669,202 @@ START_TEST(late_replies_within_lost_after_are_not_lost)
 }
 END_TEST
 
+/* ---- issue 18 item 9 and item 7's leftovers ------------------------------------------------------ */
+
+/* Every id in the protocol's range and none outside: an MIT reply names its motor in byte 0, so a
+ * motor id above 255 could never be matched (it used to be accepted up to 0x7FF, and the driver then
+ * waited for ever in WAIT_DEVICES); the bus ids are 11 bits. Each error is one line naming its key. */
+START_TEST(config_ids_within_the_protocol)
+{
+    static const struct { const char *set, *key; } bad[] = {
+        {"motor0.id=256", "motor0.id"},    {"motor1.id=0x7FF", "motor1.id"},
+        {"motor0.id=0", "motor0.id"},      {"motor1.id=-1", "motor1.id"},
+        {"can.master_id=0x800", "can.master_id"}, {"pitch.id=0x800", "pitch.id"},
+        {"pitch.id=0", "pitch.id"},        {"can.master_id=-1", "can.master_id"},
+    };
+    char err[256];
+    hrl_can_cfg_t c;
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        hrl_cfg_t *cfg = cfg_with_ranges();
+        ck_assert_int_eq(hrl_cfg_set(cfg, bad[i].set), 0);
+        err[0] = 0;
+        ck_assert_msg(hrl_can_cfg_read(&c, cfg, err, sizeof err) == -1, "%s accepted", bad[i].set);
+        ck_assert_msg(strstr(err, bad[i].key) != NULL, "%s: error '%s' does not name %s", bad[i].set, err,
+                      bad[i].key);
+        ck_assert_ptr_null(strchr(err, '\n'));
+        hrl_cfg_free(cfg);
+    }
+    hrl_cfg_t *cfg = cfg_with_ranges();
+    ck_assert_int_eq(hrl_cfg_set(cfg, "motor0.id=255"), 0);
+    ck_assert_int_eq(hrl_cfg_set(cfg, "pitch.id=0x7FF"), 0);
+    ck_assert_int_eq(hrl_cfg_set(cfg, "can.master_id=0x7FE"), 0);
+    ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), 0);
+    ck_assert_int_eq(c.motor[0].id, 255);
+    ck_assert_int_eq(c.pitch.id, 0x7FF);
+    hrl_cfg_free(cfg);
+}
+END_TEST
+
+/* A hand-made bus for a driver of any motor count: MIT replies on the master id. */
+static void feed_reply(hrl_can_t *d, const hrl_can_cfg_t *c, int j, int64_t now)
+{
+    hrl_mit_reply_t m = {.id = c->motor[j].id, .extended = true, .temp_c = 30};
+    struct can_frame f;
+    memset(&f, 0, sizeof f);
+    f.can_id = (canid_t)c->master_id;
+    f.can_dlc = (uint8_t)hrl_mit_encode_reply(&c->motor[j].range, &m, f.data);
+    hrl_can_on_frame(d, &f, now);
+}
+
+static void feed_pitch(hrl_can_t *d, const hrl_can_cfg_t *c, int64_t now)
+{
+    struct can_frame f;
+    memset(&f, 0, sizeof f);
+    f.can_id = (canid_t)c->pitch.id;
+    f.can_dlc = (uint8_t)c->pitch.dlc;
+    hrl_can_on_frame(d, &f, now);
+}
+
+/* the frames queued, by kind: FD, FC, commands without torque; -1 for anything else */
+static int take_frames(hrl_can_t *d, const hrl_can_cfg_t *c, int ids[], int kinds[], int max)
+{
+    int n = 0;
+    struct can_frame f;
+    while (hrl_can_take_frame(d, &f)) {
+        hrl_can_sent(d, true);
+        ck_assert_int_lt(n, max);
+        ids[n] = (int)f.can_id;
+        hrl_mit_special_t s = hrl_mit_decode_special(f.data, f.can_dlc);
+        hrl_mit_cmd_t m;
+        kinds[n] = s != HRL_MIT_NONE ? (int)s
+                   : hrl_mit_decode_cmd(&c->motor[0].range, f.data, f.can_dlc, &m) == 0 ? 0 : -1;
+        n++;
+    }
+    return n;
+}
+
+/* [can] motors sets the motor count (up to HRL_CAN_MAX_MOTORS): every one is probed, start-up waits
+ * for each, each enters motor mode and each gets its frame for every command. */
+START_TEST(motor_count_from_config)
+{
+    hrl_cfg_t *cfg = cfg_with_ranges();
+    static const char *const keys[] = {"p_min=-12.5", "p_max=12.5", "v_min=-50", "v_max=50", "kp_min=0",
+                                       "kp_max=500", "kd_min=0", "kd_max=5", "t_min=-25", "t_max=25",
+                                       "id=3"};
+    for (unsigned k = 0; k < sizeof keys / sizeof keys[0]; k++) {
+        char a[64];
+        snprintf(a, sizeof a, "motor2.%s", keys[k]);
+        ck_assert_int_eq(hrl_cfg_set(cfg, a), 0);
+    }
+    ck_assert_int_eq(hrl_cfg_set(cfg, "can.motors=3"), 0);
+    ck_assert_int_eq(hrl_cfg_set(cfg, "can.armed=true"), 0);
+    hrl_can_cfg_t c;
+    char err[256];
+    ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), 0);
+    hrl_cfg_free(cfg);
+    hrl_can_t *d = calloc(1, sizeof *d);
+    int64_t now = 1000000;
+    hrl_can_init(d, &c, now);
+    int ids[64], kinds[64];
+    int n = take_frames(d, &c, ids, kinds, 64);
+    ck_assert_int_eq(n, 3); /* one probe (FD) to each of the three */
+    for (int i = 0; i < n; i++) {
+        ck_assert_int_eq(ids[i], i + 1);
+        ck_assert_int_eq(kinds[i], HRL_MIT_EXIT);
+    }
+    feed_reply(d, &c, 0, now);
+    feed_reply(d, &c, 1, now);
+    feed_pitch(d, &c, now);
+    ck_assert_int_eq(d->state, HRL_CAN_STATUS_T_STATE_WAIT_DEVICES); /* the third has not answered */
+    for (int i = 0; i < c.probe_periods; i++) hrl_can_tick(d, now += c.period_us);
+    n = take_frames(d, &c, ids, kinds, 64);
+    ck_assert_int_eq(n, 1); /* the probe again, to the silent one only */
+    ck_assert_int_eq(ids[0], 3);
+    feed_reply(d, &c, 2, now);
+    ck_assert_int_eq(d->state, HRL_CAN_STATUS_T_STATE_RUNNING);
+    n = take_frames(d, &c, ids, kinds, 64);
+    ck_assert_int_eq(n, 3);
+    for (int i = 0; i < n; i++) ck_assert_int_eq(kinds[i], HRL_MIT_ENTER);
+    for (int j = 0; j < 3; j++) feed_reply(d, &c, j, now);
+    hrl_joint_command_t cmd = {.tick = 1, .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE, .tau = {1.0, 1.0}};
+    hrl_can_tick(d, now += c.period_us);
+    take_frames(d, &c, ids, kinds, 64);
+    ck_assert_int_eq(hrl_can_on_command(d, &cmd, now), 1);
+    n = take_frames(d, &c, ids, kinds, 64);
+    ck_assert_int_eq(n, 3); /* one frame per motor; the third (no joint in JOINT_COMMAND) at zero */
+    for (int i = 0; i < n; i++) ck_assert_int_eq(ids[i], i + 1);
+    hrl_robot_state_t s;
+    while (hrl_can_take_state(d, &s)) {}
+    feed_reply(d, &c, 0, now);
+    feed_reply(d, &c, 1, now);
+    ck_assert_int_eq(hrl_can_take_state(d, &s), 0); /* a set is complete with the third's reply */
+    feed_reply(d, &c, 2, now);
+    ck_assert_int_eq(hrl_can_take_state(d, &s), 1);
+    free(d);
+
+    /* outside 1 .. HRL_CAN_MAX_MOTORS: refused, naming the key */
+    static const char *const badn[] = {"can.motors=0", "can.motors=9"};
+    for (int i = 0; i < 2; i++) {
+        cfg = cfg_with_ranges();
+        ck_assert_int_eq(hrl_cfg_set(cfg, badn[i]), 0);
+        ck_assert_int_eq(hrl_can_cfg_read(&c, cfg, err, sizeof err), -1);
+        ck_assert_ptr_nonnull(strstr(err, "can.motors"));
+        hrl_cfg_free(cfg);
+    }
+}
+END_TEST
+
+/* A pitch sensor whose angle and rate come in two frames ([pitch] rate_id): hrl-vrobot sends both,
+ * the driver takes the rate from its own frame, waits for both at start-up and calls either one's
+ * silence a fault. Built from config text, as hrl-can and hrl-vrobot read it. */
+static void two_id_rig(rig_t *r)
+{
+    hrl_cfg_t *cfg = cfg_with_ranges();
+    static const char *const keys[] = {"pitch.dlc=2", "pitch.rate_id=0x11", "pitch.rate_dlc=2",
+                                       "pitch.rate_start=0", "pitch.rate_order=big", "can.armed=true",
+                                       "can.rate_cutoff_hz=0"};
+    for (unsigned k = 0; k < sizeof keys / sizeof keys[0]; k++) ck_assert_int_eq(hrl_cfg_set(cfg, keys[k]), 0);
+    char err[256];
+    ck_assert_int_eq(hrl_can_cfg_read(&r->c, cfg, err, sizeof err), 0);
+    ck_assert_int_eq(hrl_vcan_params_read(&r->vp, cfg, err, sizeof err), 0);
+    hrl_cfg_free(cfg);
+}
+
+START_TEST(pitch_rate_on_its_own_id)
+{
+    two_id_rig(R);
+    start_running(R);
+    run_commanded(R, 200, 0.0, 0.0);
+    /* the replies describe the robot before the last step */
+    ck_assert_double_eq_tol(R->st.theta[0], R->toy.pre_th[0], 0.011 * M_PI / 180);
+    ck_assert_double_eq_tol(R->st.theta_dot[0], -0.5, 0.051 * M_PI / 180); /* the sensor's own rate */
+    /* both frames seen on the bus, each with its own id and length */
+    hrl_can_status_t s = status(R);
+    ck_assert_int_eq(s.frames_bad, 0);
+
+    /* start-up waits for the rate frame too */
+    teardown();
+    setup();
+    two_id_rig(R);
+    rig_start(R);
+    char err[128];
+    ck_assert_int_eq(hrl_vcan_control(&R->v, "rate silent 1", err, sizeof err), 0);
+    periods(R, 100);
+    ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_WAIT_DEVICES);
+    ck_assert_int_eq(hrl_vcan_control(&R->v, "rate silent 0", err, sizeof err), 0);
+    for (int i = 0; i < 50 && R->d.state != HRL_CAN_STATUS_T_STATE_RUNNING; i++) periods(R, 1);
+    ck_assert_int_eq(R->d.state, HRL_CAN_STATUS_T_STATE_RUNNING);
+
+    /* the rate frame silent while running: the pitch fault, its account naming the rate's id */
+    run_commanded(R, 5, 0.0, 0.0);
+    ck_assert_int_eq(hrl_vcan_control(&R->v, "rate silent 1", err, sizeof err), 0);
+    for (int i = 0; i < 200 && status(R).state == HRL_CAN_STATUS_T_STATE_RUNNING; i++) run_commanded(R, 1, 0.0, 0.0);
+    ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
+    ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_PITCH);
+    ck_assert_ptr_nonnull(strstr(R->d.fault_text, "0x11"));
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_driver");
@@ -1701,6 +1897,8 @@ int main(void)
         T(six_byte_replies_leave_temperature_unmonitored), T(soft_limits_never_push_further_out),
         T(probe_reads_either_convention), T(damping_a_fast_joint_is_not_a_reset),
         T(late_replies_within_lost_after_are_not_lost),
+        T(config_ids_within_the_protocol), T(motor_count_from_config),
+        T(pitch_rate_on_its_own_id),
 #undef T
     };
     for (size_t i = 0; i < sizeof tests / sizeof tests[0]; i++) {
