@@ -505,6 +505,9 @@ static void on_error_frame(hrl_can_t *d, const struct can_frame *f)
  * holds motor mode back (ESTOP once every device answered). */
 static void bus_back(hrl_can_t *d)
 {
+    /* zero torque first, then out of motor mode, as at shutdown: a motor whose own CAN timeout has
+     * not run out (or has none) still holds the torque of before the bus-off (issue 18 item 7) */
+    send_all_zero(d);
     if (d->estop) {
         int8_t cause = d->fault_cause;
         begin_startup(d);

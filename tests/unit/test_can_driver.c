@@ -717,8 +717,10 @@ START_TEST(error_frames_bus_off_and_restart)
     ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
     ck_assert_int_eq(status(R).watchdog, HRL_CAN_STATUS_T_WD_DISABLED);
     ck_assert_int_eq(R->d.fault_cause, HRL_CAN_FAULT_BUS_OFF);
-    ck_assert_int_eq(R->nlog - nlog, HRL_CAN_MOTORS);
-    for (int i = nlog; i < R->nlog; i++) ck_assert(hrl_mit_decode_special(R->log[i].data, 8) == HRL_MIT_EXIT);
+    /* zero torque to each motor, then FD to each (issue 18 item 7: before, FD alone) */
+    ck_assert_int_eq(R->nlog - nlog, 2 * HRL_CAN_MOTORS);
+    for (int i = nlog; i < R->nlog; i++)
+        ck_assert((hrl_mit_decode_special(R->log[i].data, 8) == HRL_MIT_EXIT) == (i >= nlog + HRL_CAN_MOTORS));
     ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
     ck_assert_int_eq(command(R, 1.0, 1.0), 0);
     hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_CLEAR, .origin = (char *)"test"};
@@ -1420,8 +1422,10 @@ START_TEST(link_down_and_up_waits_for_clear)
     hrl_can_on_link(&R->d, true, R->now);
     pump(R);
     ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_FAULT);
-    ck_assert_int_eq(R->nlog, HRL_CAN_MOTORS);
-    for (int i = 0; i < R->nlog; i++) ck_assert(hrl_mit_decode_special(R->log[i].data, 8) == HRL_MIT_EXIT);
+    /* zero torque to each motor, then FD to each (issue 18 item 7: before, FD alone) */
+    ck_assert_int_eq(R->nlog, 2 * HRL_CAN_MOTORS);
+    for (int i = 0; i < R->nlog; i++)
+        ck_assert((hrl_mit_decode_special(R->log[i].data, 8) == HRL_MIT_EXIT) == (i >= HRL_CAN_MOTORS));
     R->nlog = 0;
     int n = 0;
     for (int i = 0; i < 200; i++) {
@@ -1814,6 +1818,59 @@ START_TEST(motor_count_from_config)
 }
 END_TEST
 
+/* The zero command before exit-motor-mode, on every way the bus comes back (the controller's
+ * restart, with and without an e-stop latched, and the interface up again): a motor still in motor
+ * mode (its own CAN timeout not yet run out, or none configured) gets zero torque first, then FD,
+ * as at shutdown. The oracle: for every motor, its first frame after the event is a zero command and
+ * an FD follows it, and no torque goes out. */
+static void check_zero_then_exit(rig_t *r, const char *what)
+{
+    for (int j = 0; j < 2; j++) {
+        int first = -1, fd = -1;
+        for (int k = 0; k < r->nlog; k++) {
+            if ((int)r->log[k].can_id != r->c.motor[j].id) continue;
+            hrl_mit_cmd_t c;
+            if (hrl_mit_decode_special(r->log[k].data, 8) == HRL_MIT_EXIT) {
+                if (fd < 0) fd = k;
+            } else {
+                ck_assert_msg(hrl_mit_decode_cmd(&r->c.motor[j].range, r->log[k].data, 8, &c) == 0 &&
+                                  fabs(c.t) <= LSB_T(r->c.motor[j].range) && c.kp == 0 && c.kd == 0,
+                              "%s: motor%d got a frame that is neither zero nor FD", what, j);
+            }
+            if (first < 0) first = k;
+        }
+        ck_assert_msg(first >= 0 && fd > first, "%s: motor%d: no zero command before its FD (first %d, FD %d)",
+                      what, j, first, fd);
+    }
+}
+
+START_TEST(bus_back_zeroes_before_exit)
+{
+    for (int path = 0; path < 3; path++) {
+        if (path) {
+            teardown();
+            setup();
+        }
+        start_running(R);
+        run_commanded(R, 10, 4.0, -4.0);
+        if (path == 1) {
+            hrl_operator_t op = {.command = HRL_OPERATOR_T_CMD_ESTOP, .origin = (char *)"test"};
+            hrl_can_on_operator(&R->d, &op, R->now);
+            pump(R);
+        }
+        if (path == 2) hrl_can_on_link(&R->d, false, R->now);
+        else inject(R, CAN_ERR_FLAG | CAN_ERR_BUSOFF, 8, NULL);
+        ck_assert_int_eq(status(R).state, HRL_CAN_STATUS_T_STATE_BUS_OFF);
+        R->nlog = 0;
+        if (path == 2) hrl_can_on_link(&R->d, true, R->now);
+        else inject(R, CAN_ERR_FLAG | CAN_ERR_RESTARTED, 8, NULL);
+        pump(R);
+        check_zero_then_exit(R, path == 0 ? "restart" : path == 1 ? "restart under e-stop" : "link up");
+        ck_assert(!R->v.m[0].motor_mode && !R->v.m[1].motor_mode);
+    }
+}
+END_TEST
+
 /* A pitch sensor whose angle and rate come in two frames ([pitch] rate_id): hrl-vrobot sends both,
  * the driver takes the rate from its own frame, waits for both at start-up and calls either one's
  * silence a fault. Built from config text, as hrl-can and hrl-vrobot read it. */
@@ -1897,7 +1954,7 @@ int main(void)
         T(six_byte_replies_leave_temperature_unmonitored), T(soft_limits_never_push_further_out),
         T(probe_reads_either_convention), T(damping_a_fast_joint_is_not_a_reset),
         T(late_replies_within_lost_after_are_not_lost),
-        T(config_ids_within_the_protocol), T(motor_count_from_config),
+        T(config_ids_within_the_protocol), T(motor_count_from_config), T(bus_back_zeroes_before_exit),
         T(pitch_rate_on_its_own_id),
 #undef T
     };
