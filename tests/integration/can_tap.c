@@ -64,6 +64,8 @@ static void usage(FILE *f)
             "                               (kp = 0, |t| <= 1 LSB: zero, or damping if the watchdog was\n"
             "                               there already); prints the time, periods and which it was\n"
             "  expect-torque S              until a torque frame (|t| > 1 LSB or kp > 0) since the mark\n"
+            "  expect-forged S              until every command of the last 'forge N' is published (one\n"
+            "                               a state heard, so how long it takes depends on the state rate)\n"
             "  window-begin NAME / window-end NAME   count what happens in between; a NAME used again\n"
             "                               adds to its counts (alternate stretches compare fairly)\n"
             "  check NAME FIELD OP VALUE    OP is <=, >= or ==; fields: see the window-end line\n"
@@ -563,6 +565,12 @@ static int step_line(tap_t *t, script_t *sc, int64_t now)
     if (!strcmp(cmd, "forge") && a[0]) {
         t->forge_left = atoi(a[0]);
         return 1;
+    }
+    if (!strcmp(cmd, "expect-forged") && a[0]) {
+        if (t->forge_left == 0) return 1;
+        if (waited > atof(a[0])) FAIL("%d forged commands not sent within %s s (too few states heard)",
+                                      t->forge_left, a[0]);
+        return 0;
     }
     if (!strcmp(cmd, "expect-status") && a[0] && a[1] && a[2]) {
         long have, want;

@@ -131,6 +131,9 @@ expect-status state estop 1
 window-begin estop
 forge 100
 sleep 0.5
+# one forged command per state heard: under an e-stop the states come at the damping rate (170 Hz
+# seen at load 13), so wait until all 100 are out rather than counting on 0.5 s
+expect-forged 5
 window-end estop
 check estop torque == 0
 check estop forged == 100
