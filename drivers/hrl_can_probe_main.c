@@ -491,9 +491,9 @@ static int run_scan(int lo, int hi, int wait_ms)
     for (int id = lo; id <= hi && hrl_running; id++) {
         if (id == C.master_id) continue;
         const hrl_mit_range_t *r = &C.motor[0].range;
-        const char *sec = "motor0";
-        for (int j = 0; j < HRL_CAN_MOTORS; j++)
-            if (C.motor[j].id == id) r = &C.motor[j].range, sec = j ? "motor1" : "motor0";
+        char sec[16] = "motor0";
+        for (int j = 0; j < C.motors; j++)
+            if (C.motor[j].id == id) r = &C.motor[j].range, snprintf(sec, sizeof sec, "motor%d", j);
         struct can_frame f = {.can_id = (canid_t)id, .can_dlc = 8};
         hrl_mit_encode_special(HRL_MIT_EXIT, f.data);
         if (hrl_can_tp_send(&TP, &f) != 1) hrl_die(PROG, "send to id %d on %s: %s", id, C.ifname, strerror(errno));
@@ -622,6 +622,9 @@ int main(int argc, char **argv)
     mo.rate = rate_deg / R2D;
     mo.travel = travel_deg / R2D;
 
+    /* hold, jog and measure drive the two-joint robot's hip and knee: [motor0] and [motor1] */
+    if (strcmp(cmd, "scan") && C.motors < HRL_CAN_MOTORS)
+        hrl_die(PROG, "%s: needs [motor0] (hip) and [motor1] (knee): [can] motors is %d", cmd, C.motors);
     for (int j = 0; j < HRL_CAN_MOTORS; j++) M[j].mc = &C.motor[j];
     /* no filter: every standard data frame (ids == NULL) */
     if (hrl_can_tp_open_spec(&TP, C.ifname, NULL, 0, 0, err, sizeof err) < 0) hrl_die(PROG, "%s", err);
