@@ -287,17 +287,17 @@ int main(int argc, char **argv)
     hrl_servo_init(&app.servo, &params);
     app.lcm = lcm_create(url);
     if (!app.lcm) hrl_die(PROG, "cannot open LCM at '%s'", url);
-    hrl_robot_state_t_subscription_t *s_state =
-        hrl_robot_state_t_subscribe(app.lcm, "ROBOT_STATE", on_state, &app);
-    hrl_actor_output_t_subscription_t *s_actor =
-        hrl_actor_output_t_subscribe(app.lcm, "ACTOR_OUTPUT", on_actor, &app);
+    lcm_subscription_t *s_state =
+        hrl_subscribe_robot_state(app.lcm, "ROBOT_STATE", on_state, &app);
+    lcm_subscription_t *s_actor =
+        hrl_subscribe_actor_output(app.lcm, "ACTOR_OUTPUT", on_actor, &app);
     lcm_subscription_t *s_op = hrl_subscribe_operator(app.lcm, "OPERATOR", on_operator, &app);
     lcm_subscription_t *s_trial = hrl_subscribe_trial(app.lcm, "TRIAL", on_trial, &app);
     if (!s_state || !s_actor || !s_op || !s_trial) hrl_die(PROG, "LCM subscribe failed");
     if (params.clocked) {
         /* latest value only: a queued old state is a stale state */
-        hrl_robot_state_t_subscription_set_queue_capacity(s_state, 1);
-        hrl_actor_output_t_subscription_set_queue_capacity(s_actor, 1);
+        lcm_subscription_set_queue_capacity(s_state, 1);
+        lcm_subscription_set_queue_capacity(s_actor, 1);
     }
     int fd = lcm_get_fileno(app.lcm);
     hrl_proc_signals();
@@ -333,8 +333,8 @@ int main(int argc, char **argv)
     fflush(stdout);
     if (app.publish_fail) hrl_warn(PROG, "%d publishes failed", app.publish_fail);
 
-    hrl_robot_state_t_unsubscribe(app.lcm, s_state);
-    hrl_actor_output_t_unsubscribe(app.lcm, s_actor);
+    lcm_unsubscribe(app.lcm, s_state);
+    lcm_unsubscribe(app.lcm, s_actor);
     lcm_unsubscribe(app.lcm, s_op);
     lcm_unsubscribe(app.lcm, s_trial);
     lcm_destroy(app.lcm);

@@ -216,12 +216,12 @@ int main(int argc, char **argv)
         hrl_die(PROG, "%s", err);
     a->lcm = lcm_create(url);
     if (!a->lcm) hrl_die(PROG, "cannot open LCM at %s", url);
-    hrl_joint_command_t_subscription_t *s_cmd =
-        hrl_joint_command_t_subscribe(a->lcm, "JOINT_COMMAND", on_command, a);
+    lcm_subscription_t *s_cmd =
+        hrl_subscribe_joint_command(a->lcm, "JOINT_COMMAND", on_command, a);
     lcm_subscription_t *s_op = hrl_subscribe_operator(a->lcm, "OPERATOR", on_operator, a);
     if (!s_cmd || !s_op) hrl_die(PROG, "LCM subscribe failed");
     /* only the latest command matters; an older one queued behind it is stale by definition */
-    hrl_joint_command_t_subscription_set_queue_capacity(s_cmd, 1);
+    lcm_subscription_set_queue_capacity(s_cmd, 1);
 
     char warn[256] = "";
     if (hrl_rt_setup(&rt, warn, sizeof warn) < 0) hrl_die(PROG, "%s", warn);
@@ -341,7 +341,7 @@ int main(int argc, char **argv)
            (long long)a->d.tx_dropped, (long long)a->send_errors, (long long)s.lost_replies[0],
            (long long)s.lost_replies[1], a->send_errors ? ", last: " : "",
            a->send_errors ? strerror(a->last_errno) : "");
-    hrl_joint_command_t_unsubscribe(a->lcm, s_cmd);
+    lcm_unsubscribe(a->lcm, s_cmd);
     lcm_unsubscribe(a->lcm, s_op);
     lcm_destroy(a->lcm);
     hrl_can_tp_close(&a->tp);

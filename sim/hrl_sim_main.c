@@ -176,12 +176,12 @@ int main(int argc, char **argv)
     a.node.session = session;
     a.lcm = lcm_create(url);
     if (!a.lcm) hrl_die(PROG, "cannot open LCM at '%s'", url);
-    hrl_joint_command_t_subscription_t *sc =
-        hrl_joint_command_t_subscribe(a.lcm, "JOINT_COMMAND", on_command, &a);
+    lcm_subscription_t *sc =
+        hrl_subscribe_joint_command(a.lcm, "JOINT_COMMAND", on_command, &a);
     /* Not capacity 1: LCM drops the arriving message when the queue is full, so one foreign or
      * undecodable message on JOINT_COMMAND would make the servo's real command be lost and the
      * lockstep stall. Commands for another tick are rejected by the node, so queueing loses nothing. */
-    hrl_joint_command_t_subscription_set_queue_capacity(sc, 256);
+    lcm_subscription_set_queue_capacity(sc, 256);
     hrl_subscribe_trial(a.lcm, "TRIAL", on_trial, &a);
     hrl_subscribe_operator(a.lcm, "OPERATOR", on_operator, &a);
     hrl_proc_signals();

@@ -285,12 +285,12 @@ static int confirm_send(confirm_t *c, sender_t *snd, const hrl_operator_t *m)
 static void subscribe_status(lcm_t *lcm, status_t *st)
 {
     hrl_subscribe_trial(lcm, "TRIAL", on_trial, st);
-    hrl_subgoal_t_subscribe(lcm, "SUBGOAL", on_subgoal, st);
-    hrl_lower_event_t_subscribe(lcm, "LOWER_EVENT", on_event, st);
-    hrl_servo_status_t_subscribe(lcm, "SERVO_STATUS", on_servo, st);
-    hrl_learner_status_t_subscribe(lcm, "LEARNER_STATUS", on_learner, st);
-    hrl_can_status_t_subscribe(lcm, "CAN_STATUS", on_can, st);
-    hrl_sim_status_t_subscribe(lcm, "SIM_STATUS", on_sim, st);
+    hrl_subscribe_subgoal(lcm, "SUBGOAL", on_subgoal, st);
+    hrl_subscribe_lower_event(lcm, "LOWER_EVENT", on_event, st);
+    hrl_subscribe_servo_status(lcm, "SERVO_STATUS", on_servo, st);
+    hrl_subscribe_learner_status(lcm, "LEARNER_STATUS", on_learner, st);
+    hrl_subscribe_can_status(lcm, "CAN_STATUS", on_can, st);
+    hrl_subscribe_sim_status(lcm, "SIM_STATUS", on_sim, st);
 }
 
 /* hrl-ctl estop / clear: resend until confirmed or the deadline. 0 confirmed, 3 not, 1 LCM. */

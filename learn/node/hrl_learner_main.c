@@ -263,12 +263,12 @@ int main(int argc, char **argv)
         hrl_die(prog, "%s", err);
     a.lcm = lcm_create(hrl_lcm_url(url, cfg_url));
     if (!a.lcm) hrl_die(prog, "cannot open LCM at %s", hrl_lcm_url(url, cfg_url));
-    hrl_robot_state_t_subscription_t *s1 = hrl_robot_state_t_subscribe(a.lcm, "ROBOT_STATE", on_state, &a);
-    hrl_subgoal_t_subscription_t *s2 = hrl_subgoal_t_subscribe(a.lcm, "SUBGOAL", on_subgoal, &a);
+    lcm_subscription_t *s1 = hrl_subscribe_robot_state(a.lcm, "ROBOT_STATE", on_state, &a);
+    lcm_subscription_t *s2 = hrl_subscribe_subgoal(a.lcm, "SUBGOAL", on_subgoal, &a);
     lcm_subscription_t *s3 = hrl_subscribe_trial(a.lcm, "TRIAL", on_trial, &a);
     /* lockstep: every message counts, none may be dropped by a short queue */
-    hrl_robot_state_t_subscription_set_queue_capacity(s1, 10000);
-    hrl_subgoal_t_subscription_set_queue_capacity(s2, 1000);
+    lcm_subscription_set_queue_capacity(s1, 10000);
+    lcm_subscription_set_queue_capacity(s2, 1000);
     lcm_subscription_set_queue_capacity(s3, 1000);
 
     hrl_proc_signals();
@@ -287,8 +287,8 @@ int main(int argc, char **argv)
     /* what was refused: stale or repeated ticks, non-finite or implausible states and sub-goals,
      * outputs that came out non-finite (published as no learned output) */
     if (a.ln.rejected) fprintf(stderr, "%s: rejected %lld\n", prog, (long long)a.ln.rejected);
-    hrl_robot_state_t_unsubscribe(a.lcm, s1);
-    hrl_subgoal_t_unsubscribe(a.lcm, s2);
+    lcm_unsubscribe(a.lcm, s1);
+    lcm_unsubscribe(a.lcm, s2);
     lcm_unsubscribe(a.lcm, s3);
     lcm_destroy(a.lcm);
     hrl_learner_free(&a.ln);

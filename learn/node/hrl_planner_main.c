@@ -324,13 +324,13 @@ int main(int argc, char **argv)
     a.tty = isatty(2);
     a.lcm = lcm_create(hrl_lcm_url(url, cfg_url));
     if (!a.lcm) hrl_die(prog, "cannot open LCM at %s", hrl_lcm_url(url, cfg_url));
-    hrl_lower_event_t_subscription_t *s1 = hrl_lower_event_t_subscribe(a.lcm, "LOWER_EVENT", on_event, &a);
+    lcm_subscription_t *s1 = hrl_subscribe_lower_event(a.lcm, "LOWER_EVENT", on_event, &a);
     lcm_subscription_t *s2 = hrl_subscribe_operator(a.lcm, "OPERATOR", on_operator, &a);
-    hrl_lower_event_t_subscription_set_queue_capacity(s1, 1000);
-    hrl_sim_status_t_subscription_t *w1 = hrl_sim_status_t_subscribe(a.lcm, "SIM_STATUS", on_sim, &a);
-    hrl_servo_status_t_subscription_t *w2 = hrl_servo_status_t_subscribe(a.lcm, "SERVO_STATUS", on_servo, &a);
-    hrl_learner_status_t_subscription_t *w3 =
-        hrl_learner_status_t_subscribe(a.lcm, "LEARNER_STATUS", on_learner, &a);
+    lcm_subscription_set_queue_capacity(s1, 1000);
+    lcm_subscription_t *w1 = hrl_subscribe_sim_status(a.lcm, "SIM_STATUS", on_sim, &a);
+    lcm_subscription_t *w2 = hrl_subscribe_servo_status(a.lcm, "SERVO_STATUS", on_servo, &a);
+    lcm_subscription_t *w3 =
+        hrl_subscribe_learner_status(a.lcm, "LEARNER_STATUS", on_learner, &a);
 
     hrl_proc_signals();
     int64_t deadline = hrl_now_us() + (int64_t)(wait_s * 1e6);
@@ -346,9 +346,9 @@ int main(int argc, char **argv)
         hrl_lcm_wait(a.lcm, 50);
     }
     /* the status channels are not needed once the run is going */
-    hrl_sim_status_t_unsubscribe(a.lcm, w1);
-    hrl_servo_status_t_unsubscribe(a.lcm, w2);
-    hrl_learner_status_t_unsubscribe(a.lcm, w3);
+    lcm_unsubscribe(a.lcm, w1);
+    lcm_unsubscribe(a.lcm, w2);
+    lcm_unsubscribe(a.lcm, w3);
 
     a.t0_us = hrl_now_us();
     a.ready = 1;
@@ -398,7 +398,7 @@ int main(int argc, char **argv)
             fprintf(stderr, "%s: summary: %s\n", prog, err);
     }
     if (a.trials) fclose(a.trials);
-    hrl_lower_event_t_unsubscribe(a.lcm, s1);
+    lcm_unsubscribe(a.lcm, s1);
     lcm_unsubscribe(a.lcm, s2);
     lcm_destroy(a.lcm);
     hrl_planner_free(&a.pl);

@@ -347,7 +347,7 @@ int main(int argc, char **argv)
         AP.lcm = lcm;
         if (!hrl_subscribe_trial(lcm, "TRIAL", ap_on_trial, NULL) ||
             !hrl_subscribe_operator(lcm, "OPERATOR", ap_on_operator, NULL) ||
-            !hrl_can_status_t_subscribe(lcm, "CAN_STATUS", ap_on_can, NULL))
+            !hrl_subscribe_can_status(lcm, "CAN_STATUS", ap_on_can, NULL))
             hrl_die(PROG, "LCM subscribe failed");
         AP.start_at = 1; /* the first trial: as soon as hrl-can is running */
     }

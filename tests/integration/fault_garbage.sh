@@ -2,7 +2,10 @@
 # Garbage on every LCM channel against the running lockstep stack (wrong types, truncated payloads,
 # random bytes, NaN/Inf and huge fields, stale ticks, a second JOINT_COMMAND/ACTOR_OUTPUT publisher):
 # the stack must finish its run or stop safely, count what it rejected, and no JOINT_COMMAND of the
-# servo may ever carry a non-finite torque or |tau| > 24 N m. Inside scripts/netns-run.sh.
+# servo may ever carry a non-finite torque or |tau| > 24 N m, and the processes' logs must stay
+# bounded: at most 6 lines about bad messages per started minute of the run in each (common/lcm_safe.h:
+# 5 per 60 s and one "not shown" line; LCM's generated handlers print one per message).
+# Inside scripts/netns-run.sh.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/../.." && pwd)
 trials=${TRIALS:-8}
@@ -17,11 +20,13 @@ tool=$here/build/tests/fault_garbage
 [ -x "$tool" ] || { echo "FAIL: $tool missing (make unit-tests)"; exit 1; }
 "$tool" --watch 600 --garbage "$gs" --rate "$rate" >"$work/watch.out" 2>"$work/watch.err" &
 wpid=$!
+t0=$(date +%s)
 set +e
 timeout 300 "$here/scripts/run-sim.sh" -s 3 -o "$work/run" --set run.max_trials="$trials" --no-report \
   >"$work/stack.out" 2>&1
 rc=$?
 set -e
+elapsed=$(($(date +%s) - t0 + 1))
 sleep 0.5
 kill -TERM $wpid 2>/dev/null || true
 set +e; wait $wpid; wrc=$?; set -e
@@ -39,6 +44,13 @@ fail=0
 [ "$(get sim_rejected)" -gt 0 ] || { echo "FAIL: the sim rejected nothing"; fail=1; }
 for p in sim servo learner planner; do
   grep -qi "sanitizer\|segmentation\|core dumped" "$work/run/$p.log" 2>/dev/null && { echo "FAIL: hrl-$p crashed"; fail=1; }
+done
+# the logs: lines about undecodable messages (lcm_safe's, or lcm-gen's "error -1 decoding hrl_X_t!!!")
+bound=$((6 * (elapsed / 60 + 1)))
+for p in sim servo learner planner; do
+  k=$(grep -ciE "decoding hrl_|LCM: refused|undecodable" "$work/run/$p.log" 2>/dev/null || true)
+  echo "hrl-$p.log: ${k:-0} lines about bad messages (bound $bound for ${elapsed} s), $(wc -l <"$work/run/$p.log" 2>/dev/null || echo 0) lines in all"
+  [ "${k:-0}" -le "$bound" ] || { echo "FAIL: hrl-$p's log grows with the garbage: $k lines about bad messages"; grep -m 2 -iE "decoding hrl_|LCM: refused" "$work/run/$p.log"; fail=1; }
 done
 n=$(($(wc -l <"$work/run/trials.csv") - 1))
 echo "trials completed: $n of $trials"
