@@ -65,6 +65,17 @@ typedef struct {
     size_t snap_len;
     unsigned char visited[256]; /* cells visited in this trial (no_revisit) */
     int estop;                  /* OPERATOR ESTOP seen, until CLEAR: no trial starts meanwhile */
+    /* the last OPERATOR acted upon from each of the last HRL_PN_ORIGINS origins: a command whose
+     * seq and utime are both not newer than its origin's last is a repeat, dropped (not learned
+     * state: not in the checkpoint) */
+    struct {
+        char origin[128];      /* hrl-ctl's host:pid (a longer one is not remembered) */
+        int32_t seq;
+        int64_t utime;
+        uint64_t used; /* when last acted upon (a counter), for replacing the oldest */
+    } op_seen[8];
+    uint64_t op_clock;
+    int64_t operator_repeats;   /* repeated OPERATOR commands dropped */
 } hrl_planner_t;
 
 typedef struct {
@@ -84,6 +95,12 @@ void hrl_planner_free(hrl_planner_t *pl);
 /* Start of the run: the first trial, unless trials wait for the operator. */
 void hrl_planner_begin(hrl_planner_t *pl, hrl_planner_out_t *out);
 void hrl_planner_on_event(hrl_planner_t *pl, const hrl_lower_event_t *ev, hrl_planner_out_t *out);
+/* An OPERATOR command. One with a non-empty origin acts once: a repeat of it, or an older one of
+ * the same origin (seq and utime both not newer than the last acted upon from it: a resend, a
+ * duplicate datagram, a replayed log), is dropped and counted in operator_repeats, with no answer
+ * and no refusal. A later hrl-ctl with the same origin (a reused pid) counts seq from 1 again but
+ * with a later utime, so it is obeyed. The last 8 origins are remembered. Commands without an
+ * origin carry no identity: each acts. */
 void hrl_planner_on_operator(hrl_planner_t *pl, const hrl_operator_t *op, hrl_planner_out_t *out);
 
 /* A new run on top of a loaded learned state (the paper's Section 4: hardware learning from a

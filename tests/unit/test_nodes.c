@@ -856,6 +856,135 @@ START_TEST(planner_refuses_start_during_estop)
 }
 END_TEST
 
+/* A repeated or replayed OPERATOR (the same origin, a seq and utime not newer than the last one
+ * acted upon from it) acts once: hrl-ctl resends with the same seq, the network may duplicate, a
+ * log may be played back. Oracle: a planner that gets every command of three hrl-ctls once, and
+ * one that also gets, after each, random repeats of that origin's earlier commands, answer the
+ * same (every start, end, refusal), trial for trial; a new hrl-ctl with the origin of an old one
+ * (its pid reused: seq from 1 again, later utime) is obeyed; commands without an origin each act. */
+static void op_send(hrl_planner_t *p, const char *origin, int32_t seq, int64_t utime, int8_t cmd,
+                    hrl_planner_out_t *o)
+{
+    hrl_operator_t op;
+    memset(&op, 0, sizeof op);
+    op.origin = (char *)origin;
+    op.seq = seq;
+    op.utime = utime;
+    op.command = cmd;
+    hrl_planner_on_operator(p, &op, o);
+}
+static void p_event(hrl_planner_t *p, int kind, hrl_planner_out_t *o)
+{
+    hrl_lower_event_t e;
+    memset(&e, 0, sizeof e);
+    e.trial = p->trial;
+    e.kind = (int8_t)kind;
+    e.t_trial = 1.0;
+    hrl_planner_on_event(p, &e, o);
+}
+static void same_out(const hrl_planner_out_t *a, const hrl_planner_out_t *b)
+{
+    ck_assert_int_eq(a->has_start, b->has_start);
+    ck_assert_int_eq(a->has_end, b->has_end);
+    ck_assert_int_eq(a->has_done, b->has_done);
+    if (a->has_start) ck_assert_int_eq(a->start.trial, b->start.trial);
+    if (a->has_end) {
+        ck_assert_int_eq(a->end.trial, b->end.trial);
+        ck_assert_int_eq(a->end.result, b->end.result);
+    }
+    ck_assert_int_eq(!a->refused, !b->refused);
+}
+
+START_TEST(planner_operator_repeats_act_once)
+{
+    hrl_cfg_set(cfg, "planner.wait_operator=true");
+    hrl_cfg_set(cfg, "run.max_trials=1000");
+    hrl_planner_free(&pl);
+    ck_assert_int_eq(hrl_planner_init(&pl, cfg, 5), 0);
+    /* the plain cases first */
+    hrl_planner_begin(&pl, &po);
+    op_send(&pl, "ctl:7", 1, 100, HRL_OPERATOR_T_CMD_START, &po);
+    ck_assert_int_eq(po.has_start, 1);
+    p_event(&pl, HRL_LOWER_EVENT_T_KIND_FALL, &po); /* trial 1 ends; the next waits */
+    ck_assert_int_eq(po.has_end, 1);
+    ck_assert_int_eq(po.has_start, 0);
+    op_send(&pl, "ctl:7", 1, 100, HRL_OPERATOR_T_CMD_START, &po); /* the same START again */
+    ck_assert_int_eq(po.has_start, 0);
+    ck_assert_ptr_null(po.refused); /* dropped, not refused: nothing to tell the operator */
+    ck_assert_int_eq(pl.trial, 1);
+    op_send(&pl, "ctl:8", 1, 150, HRL_OPERATOR_T_CMD_START, &po); /* another hrl-ctl */
+    ck_assert_int_eq(po.has_start, 1);
+    ck_assert_int_eq(po.start.trial, 2);
+    op_send(&pl, "ctl:8", 2, 160, HRL_OPERATOR_T_CMD_STOP, &po);
+    ck_assert_int_eq(po.has_end, 1);
+    op_send(&pl, "ctl:8", 3, 170, HRL_OPERATOR_T_CMD_START, &po);
+    ck_assert_int_eq(po.start.trial, 3);
+    op_send(&pl, "ctl:8", 2, 160, HRL_OPERATOR_T_CMD_STOP, &po); /* a replayed STOP: trial 3 runs on */
+    ck_assert_int_eq(po.has_end, 0);
+    ck_assert_int_eq(pl.phase, HRL_PN_RUNNING);
+    op_send(&pl, "ctl:7", 1, 200, HRL_OPERATOR_T_CMD_STOP, &po); /* ctl:7's pid reused: a new hrl-ctl */
+    ck_assert_int_eq(po.has_end, 1);
+    op_send(&pl, NULL, 0, 0, HRL_OPERATOR_T_CMD_START, &po); /* no origin: no identity, each acts */
+    ck_assert_int_eq(po.has_start, 1);
+    op_send(&pl, NULL, 0, 0, HRL_OPERATOR_T_CMD_STOP, &po);
+    ck_assert_int_eq(po.has_end, 1);
+    op_send(&pl, NULL, 0, 0, HRL_OPERATOR_T_CMD_START, &po);
+    ck_assert_int_eq(po.has_start, 1);
+    ck_assert_int_gt(pl.operator_repeats, 0);
+
+    /* the oracle over random sequences */
+    for (int run = 0; run < 20; run++) {
+        hrl_planner_t a, b;
+        ck_assert_int_eq(hrl_planner_init(&a, cfg, 9), 0);
+        ck_assert_int_eq(hrl_planner_init(&b, cfg, 9), 0);
+        hrl_planner_out_t oa, ob;
+        hrl_planner_begin(&a, &oa);
+        hrl_planner_begin(&b, &ob);
+        static const char *const origins[] = {"hostA:11", "hostB:12", "hostA:13"};
+        static const int8_t cmds[] = {HRL_OPERATOR_T_CMD_START, HRL_OPERATOR_T_CMD_STOP,
+                                      HRL_OPERATOR_T_CMD_RESUME, HRL_OPERATOR_T_CMD_ESTOP,
+                                      HRL_OPERATOR_T_CMD_CLEAR};
+        struct { int o; int32_t seq; int64_t ut; int8_t cmd; } sent[300];
+        int32_t seq[3] = {0, 0, 0};
+        uint64_t r = 0x9e3779b97f4a7c15ULL * (uint64_t)(run + 1);
+#define NEXT() (r ^= r << 13, r ^= r >> 7, r ^= r << 17, r)
+        for (int i = 0; i < 300; i++) {
+            int o = (int)(NEXT() % 3);
+            sent[i].o = o;
+            sent[i].seq = ++seq[o];
+            sent[i].ut = 1000 + i;
+            sent[i].cmd = cmds[NEXT() % 5];
+            op_send(&a, origins[o], sent[i].seq, sent[i].ut, sent[i].cmd, &oa);
+            op_send(&b, origins[o], sent[i].seq, sent[i].ut, sent[i].cmd, &ob);
+            same_out(&oa, &ob);
+            /* b only: repeats of this origin's commands so far (this one, or an older one) */
+            int k = (int)(NEXT() % 4);
+            for (int j = 0; j < k; j++) {
+                int back = (int)(NEXT() % (uint64_t)(i + 1));
+                if (sent[back].o != o) continue;
+                op_send(&b, origins[o], sent[back].seq, sent[back].ut, sent[back].cmd, &ob);
+                ck_assert_int_eq(ob.has_start + ob.has_end + ob.has_done, 0);
+                ck_assert_ptr_null(ob.refused);
+            }
+            /* now and then the running trial ends by itself, in both */
+            if (NEXT() % 3 == 0 && a.phase == HRL_PN_RUNNING) {
+                p_event(&a, HRL_LOWER_EVENT_T_KIND_FALL, &oa);
+                p_event(&b, HRL_LOWER_EVENT_T_KIND_FALL, &ob);
+                same_out(&oa, &ob);
+            }
+            ck_assert_int_eq(a.trial, b.trial);
+            ck_assert_int_eq(a.aborted, b.aborted);
+            ck_assert_int_eq(a.estop, b.estop);
+            ck_assert_int_eq(a.phase, b.phase);
+        }
+#undef NEXT
+        ck_assert_int_gt(a.trial, 5); /* the sequence did start trials */
+        hrl_planner_free(&a);
+        hrl_planner_free(&b);
+    }
+}
+END_TEST
+
 START_TEST(planner_checkpoint_round_trip)
 {
     hrl_planner_begin(&pl, &po);
@@ -921,6 +1050,7 @@ tcase_add_test(l, learner_checkpoint_round_trip);
     tcase_add_test(p, planner_abort_keeps_numbers_unique_and_does_not_count);
     tcase_add_test(p, planner_refuses_start_during_estop);
     tcase_add_test(p, planner_checkpoint_round_trip);
+    tcase_add_test(p, planner_operator_repeats_act_once);
     suite_add_tcase(s, p);
     SRunner *r = srunner_create(s);
     srunner_run_all(r, CK_NORMAL);
