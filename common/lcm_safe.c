@@ -30,7 +30,8 @@ int hrl_operator_lengths_ok(const uint8_t *d, int len)
     if (len < OPERATOR_STRLEN_AT + 4) return 0;
     int32_t n = be32(d + OPERATOR_STRLEN_AT); /* includes the NUL */
     if (n < 1 || (int64_t)OPERATOR_STRLEN_AT + 4 + n > len) return 0;
-    return d[OPERATOR_STRLEN_AT + 4 + n - 1] == 0;
+    /* its one NUL is the last byte: a NUL inside would decode to a shorter origin than was sent */
+    return memchr(d + OPERATOR_STRLEN_AT + 4, 0, (size_t)n) == d + OPERATOR_STRLEN_AT + 4 + n - 1;
 }
 
 static int no_check(const uint8_t *d, int len) { return (void)d, (void)len, 1; }

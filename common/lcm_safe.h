@@ -10,7 +10,7 @@
  * tests/fuzz, docs/reliability.md).
  *
  * What these do. Decode with the generated decoder into a zeroed message (trial_t and operator_t
- * after checking their claimed lengths against the payload, and that origin ends in its NUL),
+ * after checking their claimed lengths against the payload, and that origin's one NUL ends it),
  * always clean it up, hand a message that decoded to the handler, and count one that did not
  * (process-wide and per type) and log it through a rate limiter (common/ratelimit.h): at most
  * HRL_LCM_SAFE_BURST lines per HRL_LCM_SAFE_INTERVAL_S, then one line saying how many were not

@@ -68,6 +68,11 @@ START_TEST(operator_lengths)
     memcpy(c, b, len);
     c[len - 8 - 4] = 0x7f; /* the string claims 2 GB */
     ck_assert_int_eq(hrl_operator_lengths_ok(c, len), 0);
+    /* a NUL inside the string (found by fuzz_lcm): it would decode to a shorter origin than was
+     * sent, so the message is not what its bytes say */
+    memcpy(c, b, len);
+    c[len - 1 - 3] = 0; /* "host:42" -> "host\042" */
+    ck_assert_int_eq(hrl_operator_lengths_ok(c, len), 0);
 }
 END_TEST
 
