@@ -1,8 +1,18 @@
 /* libFuzzer target: every LCM message handler of the nodes. The input is a sequence of records
  * (channel byte, length byte, payload); each payload goes behind its type's fingerprint through the
  * generated hrl_*_t_decode and into the nodes that subscribe to that channel, and what the nodes
- * answer is fed back as the stack would, for a bounded number of rounds. Every JOINT_COMMAND the
- * servo makes must be finite and within tau_limit: that is asserted (abort), as is any sanitizer report. */
+ * answer is fed back as the stack would, for a bounded number of rounds.
+ * Oracles (abort), beyond any sanitizer report:
+ *  - every JOINT_COMMAND the servo makes is finite and within tau_limit;
+ *  - every output of every node is finite (the sim's states, the learner's outputs and events,
+ *    the planner's sub-goals and trials);
+ *  - no torque while e-stopped: from an OPERATOR ESTOP until a CLEAR, every servo command carries
+ *    zero torque and every state of the sim says it applied none;
+ *  - the stack keeps stepping (liveness): after the input, the operator's CLEAR and START (a fresh
+ *    origin) must get the sim stepping again within the round limit, unless the run is over. Not
+ *    checked when the input held a TRIAL message (a forged START of exactly the next trial, or END
+ *    of the running one, stops a run: the documented residue, docs/security.md section 7) or when
+ *    the harness's queue dropped a message (the processes' resend is not modelled here). */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -19,8 +29,24 @@ static hrl_sim_node_t sim;
 static int sim_ready;
 static hrl_servo_params_t sp;
 
+static int estopped;      /* an ESTOP delivered, no CLEAR since */
+static int dropped;       /* the queue was full once */
+static int64_t sim_steps; /* states the sim made */
+
+static void bad(const char *what, double a, double b)
+{
+    fprintf(stderr, "fuzz_nodes: %s (%g, %g)\n", what, a, b);
+    abort();
+}
+static void finite_n(const char *what, const double *x, int n)
+{
+    for (int i = 0; i < n; i++)
+        if (!isfinite(x[i])) bad(what, x[i], i);
+}
+
 static void check_cmd(const hrl_joint_command_t *c)
 {
+    if (estopped && (c->tau[0] != 0.0 || c->tau[1] != 0.0)) bad("torque while e-stopped", c->tau[0], c->tau[1]);
     for (int j = 0; j < 2; j++) {
         if (!isfinite(c->tau[j]) || fabs(c->tau[j]) > sp.tau_limit || !isfinite(c->kd[j])) {
             fprintf(stderr, "fuzz_nodes: bad JOINT_COMMAND tick %lld mode %d tau %g %g kd %g %g\n",
@@ -51,9 +77,52 @@ typedef struct {
     int32_t cells[QN][HRL_PN_MAX_CELLS]; /* trial_t cells copied out of the planner */
 } queue_t;
 
+static void check_out(const msg_t *m)
+{
+    switch (m->type) {
+    case M_STATE:
+        finite_n("non-finite sim state", m->u.st.theta, 3);
+        finite_n("non-finite sim state rate", m->u.st.theta_dot, 3);
+        finite_n("non-finite sim state torque", m->u.st.tau, 2);
+        if (estopped && (m->u.st.tau[0] != 0.0 || m->u.st.tau[1] != 0.0))
+            bad("the sim applied torque while e-stopped", m->u.st.tau[0], m->u.st.tau[1]);
+        break;
+    case M_ACTOR:
+        finite_n("non-finite actor output", m->u.ao.theta_hat, 2);
+        finite_n("non-finite actor output u", m->u.ao.u, 2);
+        finite_n("non-finite actor output f", m->u.ao.f, 2);
+        finite_n("non-finite actor sigma/value", &m->u.ao.sigma, 1);
+        finite_n("non-finite actor value", &m->u.ao.value, 1);
+        break;
+    case M_EVENT:
+        finite_n("non-finite event posture", m->u.ev.posture, 3);
+        finite_n("non-finite event theta", m->u.ev.theta, 3);
+        finite_n("non-finite event theta_dot", m->u.ev.theta_dot, 3);
+        finite_n("non-finite event head/perf", &m->u.ev.head_height, 1);
+        finite_n("non-finite event perf", &m->u.ev.perf_index, 1);
+        finite_n("non-finite event time", &m->u.ev.t_trial, 1);
+        break;
+    case M_SUBGOAL:
+        finite_n("non-finite sub-goal", m->u.sg.posture, 3);
+        break;
+    case M_TRIAL:
+        finite_n("non-finite trial start", m->u.tr.start_theta, 3);
+        finite_n("non-finite trial start rate", m->u.tr.start_theta_dot, 3);
+        finite_n("non-finite trial duration", &m->u.tr.duration, 1);
+        finite_n("non-finite trial perf", &m->u.tr.perf_index, 1);
+        break;
+    default:
+        break;
+    }
+}
+
 static void push(queue_t *q, const msg_t *m)
 {
-    if (q->n == QN) return; /* dropped, as a full LCM queue would */
+    check_out(m);
+    if (q->n == QN) { /* dropped, as a full LCM queue would */
+        dropped = 1;
+        return;
+    }
     int i = (q->head + q->n) % QN;
     q->m[i] = *m;
     if (m->type == M_TRIAL) {
@@ -105,6 +174,7 @@ static void deliver(queue_t *q, const msg_t *m, hrl_servo_t *sv, hrl_learner_t *
         break;
     case M_CMD:
         if (hrl_sim_node_on_command(&sim, &m->u.jc, &st) == 1) {
+            sim_steps++;
             o.type = M_STATE; o.u.st = st; push(q, &o);
         }
         break;
@@ -125,6 +195,8 @@ static void deliver(queue_t *q, const msg_t *m, hrl_servo_t *sv, hrl_learner_t *
         push_planner(q, &po);
         break;
     case M_OPERATOR:
+        if (m->u.op.command == HRL_OPERATOR_T_CMD_ESTOP) estopped = 1;
+        if (m->u.op.command == HRL_OPERATOR_T_CMD_CLEAR) estopped = 0;
         hrl_servo_on_operator(sv, &m->u.op);
         hrl_sim_node_on_operator(&sim, &m->u.op);
         hrl_planner_on_operator(pl, &m->u.op, &po);
@@ -213,12 +285,14 @@ static int decode(int type, const uint8_t *p, size_t n, msg_t *m, char *strbuf)
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     hrl_cfg_t *cfg = hrl_cfg_new();
-    if (!sim_ready) {
-        hrl_sim_params_t p;
-        hrl_sim_params_default(&p);
-        if (hrl_sim_node_init(&sim, &p) < 0) abort();
-        sim_ready = 1;
-    }
+    /* a fresh sim for every input, like the other nodes: one that kept the last input's trial
+     * refuses this input's first START (found by the liveness oracle: every input after the first
+     * ran a stalled stack, and no input could be replayed alone) */
+    if (sim_ready) hrl_sim_node_free(&sim);
+    hrl_sim_params_t p;
+    hrl_sim_params_default(&p);
+    if (hrl_sim_node_init(&sim, &p) < 0) abort();
+    sim_ready = 1;
     hrl_servo_params_default(&sp);
     static hrl_servo_t sv;
     hrl_servo_init(&sv, &sp);
@@ -233,7 +307,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     push_planner(&q, &po);
     static char strbuf[64];
     size_t i = 0;
-    int rounds = 0;
+    int rounds = 0, had_trial = 0;
+    estopped = dropped = 0;
+    sim_steps = 0;
     while (i + 2 <= size || q.n) {
         /* interleave: a few of the stack's own messages, then one from the input */
         for (int k = 0; k < 8 && q.n && rounds < 4000; k++, rounds++) {
@@ -248,11 +324,38 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             i += 2;
             if (n > size - i) n = size - i;
             msg_t m;
-            if (decode(type, data + i, n, &m, strbuf)) deliver(&q, &m, &sv, &ln, &pl);
+            if (decode(type, data + i, n, &m, strbuf)) {
+                had_trial |= type == M_TRIAL;
+                deliver(&q, &m, &sv, &ln, &pl);
+            }
             i += n;
         } else if (rounds >= 4000) {
             break;
         }
+    }
+    /* liveness: the operator clears and starts; the sim must step again */
+    if (!had_trial && !dropped && pl.phase != HRL_PN_DONE) {
+        static const int8_t cmds[] = {HRL_OPERATOR_T_CMD_CLEAR, HRL_OPERATOR_T_CMD_START};
+        for (int k = 0; k < 2; k++) {
+            msg_t m;
+            memset(&m, 0, sizeof m);
+            m.type = M_OPERATOR;
+            m.u.op.utime = INT64_MAX - 2 + k;
+            m.u.op.seq = INT32_MAX - 2 + k;
+            m.u.op.command = cmds[k];
+            m.u.op.origin = (char *)"fuzz-operator:1";
+            deliver(&q, &m, &sv, &ln, &pl);
+        }
+        int64_t s0 = sim_steps;
+        for (int r = 0; r < 4000 && q.n && sim_steps - s0 < 50; r++) {
+            msg_t m = q.m[q.head];
+            q.head = (q.head + 1) % QN;
+            q.n--;
+            deliver(&q, &m, &sv, &ln, &pl);
+        }
+        if (!dropped && pl.phase != HRL_PN_DONE && sim_steps - s0 < 50)
+            bad("the stack stopped stepping after the operator's clear and start: sim steps",
+                (double)(sim_steps - s0), pl.phase);
     }
     hrl_learner_free(&ln);
     hrl_planner_free(&pl);

@@ -22,8 +22,9 @@ HAVE_FUZZ := $(shell command -v $(FUZZ_CC) >/dev/null 2>&1 && command -v $(FUZZ_
 FZ := build/fuzz
 FUZZ_SAN := -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
 FUZZ_FLAGS := -O1 -g $(FUZZ_SAN) -fsanitize=fuzzer-no-link -Wall -Wno-unused-parameter
-FUZZ_LIB_SRCS := $(common_SRCS) $(learn_SRCS) $(learnnode_SRCS) $(control_SRCS) $(sim_SRCS)
-FUZZ_TARGETS := fuzz_config fuzz_ckpt fuzz_nodes
+FUZZ_LIB_SRCS := $(common_SRCS) $(learn_SRCS) $(learnnode_SRCS) $(control_SRCS) $(sim_SRCS) \
+                 $(drivers_SRCS) $(vcan_SRCS) $(wildcard tools/report_*.c)
+FUZZ_TARGETS := fuzz_config fuzz_ckpt fuzz_nodes fuzz_can fuzz_lcm fuzz_report
 fz_obj = $(patsubst %.cpp,$(FZ)/obj/%.o,$(patsubst %.c,$(FZ)/obj/%.o,$(1)))
 FUZZ_LIB_OBJS := $(call fz_obj,$(FUZZ_LIB_SRCS) $(LCMTYPES_C))
 $(FZ)/obj/%.o: %.c | $(GEN)/.stamp
@@ -32,11 +33,15 @@ $(FZ)/obj/%.o: %.c | $(GEN)/.stamp
 $(FZ)/obj/%.o: %.cpp | $(GEN)/.stamp
 	@mkdir -p $(@D)
 	$(FUZZ_CXX) $(CPPFLAGS) -std=c++17 $(FUZZ_FLAGS) $(shell pkg-config --cflags eigen3 2>/dev/null) -c -o $@ $<
+# kept between builds (as prerequisites of a pattern rule they would be intermediate, deleted
+# after every link and all rebuilt the next time)
+.SECONDARY: $(FUZZ_LIB_OBJS) $(patsubst %,$(FZ)/obj/tests/fuzz/%.o,$(FUZZ_TARGETS))
 $(FZ)/%: $(FZ)/obj/tests/fuzz/%.o $(FUZZ_LIB_OBJS)
 	$(FUZZ_CXX) $(FUZZ_SAN) -fsanitize=fuzzer -o $@ $^ $(LDLIBS)
 -include $(wildcard $(FZ)/obj/*/*.d $(FZ)/obj/*/*/*.d)
 
-.PHONY: fuzz-build fuzz-short fuzz-long soak
+.PHONY: fuzz fuzz-build fuzz-short fuzz-long soak
+fuzz: fuzz-long
 ifeq ($(HAVE_FUZZ),yes)
 fuzz-build: $(addprefix $(FZ)/,$(FUZZ_TARGETS))
 fuzz-short: fuzz-build
