@@ -48,6 +48,14 @@ static char *xstrdup(const char *s)
     return d;
 }
 
+/* An error is one line: control characters of the text it quotes (a --set with a newline) are
+ * shown as '?' (found by fuzz_config). */
+static void one_line(char *s)
+{
+    for (; *s; s++)
+        if ((unsigned char)*s < 0x20 || *s == 0x7f) *s = '?';
+}
+
 static void set_error(hrl_cfg_t *cfg, const char *fmt, ...)
 {
     if (cfg->err[0]) return; /* the first error is the one to fix */
@@ -55,6 +63,7 @@ static void set_error(hrl_cfg_t *cfg, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(cfg->err, sizeof cfg->err, fmt, ap);
     va_end(ap);
+    one_line(cfg->err);
 }
 
 void hrl_cfg_fail(hrl_cfg_t *cfg, const char *fmt, ...)
@@ -64,6 +73,7 @@ void hrl_cfg_fail(hrl_cfg_t *cfg, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(cfg->err, sizeof cfg->err, fmt, ap);
     va_end(ap);
+    one_line(cfg->err);
 }
 
 hrl_cfg_t *hrl_cfg_new(void) { return calloc(1, sizeof(hrl_cfg_t)); }

@@ -248,6 +248,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     hrl_can_init(&R.d, &R.c, R.now);
     pump();
 
+    static int trace = -1; /* FUZZ_CAN_TRACE=1: the state after each operation, on stderr */
+    if (trace < 0) trace = getenv("FUZZ_CAN_TRACE") != NULL;
     in_t in = {data, size, 0};
     int ops = 0;
     while (in.i < in.n && ops++ < 3000) {
@@ -346,7 +348,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             break;
         }
         check_status();
-        if (getenv("FUZZ_CAN_TRACE"))
+        if (trace)
             fprintf(stderr, "op %u: state %s wd %s fault_seq %lld states %lld\n", op % 12, hrl_can_state_name(R.d.state),
                     hrl_can_wd_name(R.d.wd), (long long)R.d.fault_seq, (long long)R.states);
     }
@@ -359,7 +361,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         hrl_vcan_init(&R.v, &R.vp, (hrl_vcan_plant_t){&R.toy, toy_step, toy_read, NULL}, R.now);
         pump();
         operator(HRL_OPERATOR_T_CMD_CLEAR);
-        if (getenv("FUZZ_CAN_TRACE"))
+        if (trace)
             fprintf(stderr, "after CLEAR: state %s wd %s fault_seq %lld\n", hrl_can_state_name(R.d.state),
                     hrl_can_wd_name(R.d.wd), (long long)R.d.fault_seq);
         R.trial++;

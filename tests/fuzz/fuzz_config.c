@@ -3,7 +3,12 @@
  * sections every process reads are parsed from it, and the result is dumped.
  * Oracle: every value a typed getter returns is finite and within the range it was asked for,
  * whatever the text (an error returns the default, which is in range); [fuzz] keys d0-d3, i0-i3, a0,
- * l0 are read with ranges for that (tests/fuzz/corpus/fuzz_config has seeds that set them). */
+ * l0 are read with ranges for that (tests/fuzz/corpus/fuzz_config has seeds that set them).
+ * The CAN driver's, the virtual robot's and the real-time sections too ([can], [motor0], [motor1],
+ * [pitch], [vrobot], [rt]): a config is either refused with a one-line reason or every value is
+ * in the range its reader documents, the ids are distinct 11-bit ids, the motors' ranges and
+ * limits are ordered; and a driver started with an accepted config runs 200 periods with every
+ * command frame within tau_max. */
 #include <limits.h>
 #include <math.h>
 #include <stdint.h>
@@ -13,6 +18,9 @@
 #include <unistd.h>
 
 #include "common/config.h"
+#include "common/rt.h"
+#include "drivers/can_driver.h"
+#include "sim/vcan/vcan.h"
 #include "control/servo.h"
 #include "learn/node/learner_node.h"
 #include "sim/sim.h"
@@ -43,6 +51,104 @@ static int ref_long(const char *s, long *v)
     if (x > LONG_MAX || x < LONG_MIN) return 0;
     *v = (long)x;
     return 1;
+}
+
+static void cfail(const char *what, double a)
+{
+    fprintf(stderr, "fuzz_config: %s (%g)\n", what, a);
+    abort();
+}
+
+static int toy_step(void *c, const double tau[2]) { return (void)c, (void)tau, 0; }
+static void toy_read(void *c, double th[3], double thd[3])
+{
+    (void)c;
+    th[0] = 1.2, th[1] = th[2] = 0.0;
+    thd[0] = thd[1] = thd[2] = 0.0;
+}
+
+static void check_can(hrl_cfg_t *cfg)
+{
+    static hrl_can_cfg_t c;
+    hrl_can_cfg_default(&c);
+    char err[512] = "";
+    if (hrl_can_cfg_read(&c, cfg, err, sizeof err) < 0) {
+        if (!err[0] || strchr(err, '\n')) {
+            fprintf(stderr, "fuzz_config: [can] refused with '%s'\n", err);
+            cfail("CAN config refused without a one-line reason", 0);
+        }
+        return;
+    }
+    if (c.master_id < 0 || c.master_id > 0x7FF || c.pitch.id < 1 || c.pitch.id > 0x7FF) cfail("id out of 11 bits", c.master_id);
+    if (c.period_us < 100 || c.period_us > 100000) cfail("period_us", c.period_us);
+    if (!(c.tau_max >= 0 && c.tau_max <= 1000) || !(c.kd_max >= 0) || !(c.damp_kd >= 0)) cfail("tau_max/kd", c.tau_max);
+    if (c.pitch.dlc < 1 || c.pitch.dlc > 8 || c.pitch.timeout_periods < 1) cfail("pitch dlc", c.pitch.dlc);
+    for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+        const hrl_can_motor_cfg_t *m = &c.motor[j];
+        const hrl_mit_range_t *r = &m->range;
+        if (m->id < 1 || m->id > 0x7FF || m->id == c.master_id || m->id == c.pitch.id) cfail("motor id", m->id);
+        if (j && m->id == c.motor[0].id) cfail("motor ids equal", m->id);
+        if (!(r->p_min < r->p_max && r->v_min < r->v_max && r->kp_min < r->kp_max && r->kd_min < r->kd_max &&
+              r->t_min < r->t_max))
+            cfail("a motor range is empty", j);
+        if (!(isfinite(m->gear) && m->gear > 0) || !(m->sign == 1 || m->sign == -1) || !isfinite(m->offset))
+            cfail("gear/sign/offset", m->gear);
+        if (!(m->start_min < m->start_max) || !(m->joint_min < m->joint_max)) cfail("start/joint limits", j);
+    }
+    if (c.pitch.id == c.master_id) cfail("pitch id clashes", c.pitch.id);
+    /* the driver runs with it, against the virtual robot of the same bus config (lying still) */
+    static hrl_can_t d;
+    static hrl_vcan_t v;
+    static hrl_vcan_params_t vp;
+    hrl_vcan_params_default(&vp);
+    vp.bus = c;
+    int64_t now = 1000000;
+    hrl_vcan_init(&v, &vp, (hrl_vcan_plant_t){NULL, toy_step, toy_read, NULL}, now);
+    hrl_can_init(&d, &c, now);
+    for (int k = 0; k < 200; k++) {
+        now += c.period_us;
+        if (k == 100) { /* unarmed ([can] armed = false): motor mode waits for the operator's CLEAR */
+            hrl_operator_t op = {.utime = now, .seq = 1, .command = HRL_OPERATOR_T_CMD_CLEAR, .origin = (char *)"f"};
+            hrl_can_on_operator(&d, &op, now);
+        }
+        hrl_joint_command_t cmd = {.utime = now, .tick = k + 1, .mode = HRL_JOINT_COMMAND_T_MODE_TORQUE,
+                                   .tau = {1e9, -1e9}, .session = c.session};
+        hrl_can_on_command(&d, &cmd, now);
+        hrl_can_tick(&d, now);
+        hrl_vcan_poll(&v, now);
+        struct can_frame f;
+        while (hrl_vcan_take_frame(&v, &f)) hrl_can_on_frame(&d, &f, now);
+        while (hrl_can_take_frame(&d, &f)) {
+            hrl_can_sent(&d, true);
+            hrl_vcan_on_frame(&v, &f, now);
+            for (int j = 0; j < HRL_CAN_MOTORS; j++) {
+                hrl_mit_cmd_t mc;
+                if ((int)f.can_id != c.motor[j].id || hrl_mit_decode_cmd(&c.motor[j].range, f.data, f.can_dlc, &mc) < 0)
+                    continue;
+                const hrl_mit_range_t *r = &c.motor[j].range;
+                double step = (r->t_max - r->t_min) / 4095.0;
+                if (!isfinite(mc.t) || fabs(mc.t) * c.motor[j].gear > c.tau_max + step * c.motor[j].gear)
+                    cfail("a command frame beyond tau_max", mc.t);
+            }
+        }
+        hrl_robot_state_t st;
+        hrl_can_take_state(&d, &st);
+    }
+    hrl_can_status_t cs;
+    hrl_can_status(&d, &cs, now);
+    hrl_vcan_params_default(&vp);
+    err[0] = 0;
+    if (hrl_vcan_params_read(&vp, cfg, err, sizeof err) < 0 && (!err[0] || strchr(err, '\n')))
+        cfail("vrobot config refused without a one-line reason", 0);
+}
+
+static void check_rt(hrl_cfg_t *cfg)
+{
+    hrl_rt_opts_t o;
+    hrl_rt_opts_default(&o);
+    if (hrl_rt_opts_from_config(&o, cfg) < 0) return;
+    if (o.priority < 1 || o.priority > HRL_RT_PRIO_MAX || o.cpu < -1 || o.prefault_kb < 0)
+        cfail("rt options out of range", o.priority);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -122,6 +228,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     hrl_cfg_choice(cfg, "fuzz", "choice", choices, 0);
     hrl_cfg_error(cfg);
     hrl_cfg_dump(cfg, dump);
+    check_rt(cfg);
+    check_can(cfg);
     static const char *const owned[] = {"run", "trial", "robot", "sim", "sensors", "servo", "fuzz", NULL};
     hrl_cfg_finish(cfg, owned);
     hrl_cfg_free(cfg);

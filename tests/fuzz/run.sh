@@ -96,7 +96,7 @@ for t in "$@"; do
   out=$fz/$t.log
   set +e
   # fuzz_ckpt's seeds are whole checkpoints (16-40 kB): its inputs must be able to hold them
-  case $t in fuzz_ckpt | fuzz_report) maxlen=65536 ;; *) maxlen=4096 ;; esac
+  case $t in fuzz_ckpt | fuzz_report) maxlen=65536 ;; fuzz_config) maxlen=16384 ;; *) maxlen=4096 ;; esac
   (cd "$fz/crash-$t" && "$fz/$t" -max_total_time="$secs" -timeout=20 -rss_limit_mb=2048 -max_len=$maxlen \
     -print_final_stats=1 "$fz/corpus/$t" >"$out" 2>&1)
   rc=$?

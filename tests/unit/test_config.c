@@ -314,6 +314,23 @@ START_TEST(only_regular_files)
 END_TEST
 
 /* non-finite and overflowing values are errors, never a value compared with the range */
+/* Every config error is one line, whatever the text it quotes (found by fuzz_config: a --set
+ * with a newline in it gave a two-line error). */
+START_TEST(errors_are_one_line)
+{
+    static const char *const sets[] = {"a\nb", "servo.k_deg=1\n2", "servo.k\tdeg", "\x1b[2J"};
+    for (int i = 0; i < 4; i++) {
+        hrl_cfg_t *c = hrl_cfg_new();
+        hrl_cfg_set(c, sets[i]);
+        hrl_cfg_double(c, "servo", "k_deg", 1.0, 0.0, 10.0);
+        const char *e = hrl_cfg_error(c);
+        ck_assert_ptr_nonnull(e);
+        for (const char *p = e; *p; p++) ck_assert_msg((unsigned char)*p >= 0x20 && *p != 0x7f, "control character in '%s'", e);
+        hrl_cfg_free(c);
+    }
+}
+END_TEST
+
 START_TEST(non_finite_and_overflow_refused)
 {
     static const char *const bad[] = {"nan", "NaN", "-nan", "inf", "-inf", "infinity", "1e999",
@@ -362,6 +379,7 @@ int main(void)
     tcase_add_test(t, integers_are_decimal_or_explicit_hex);
     tcase_add_test(t, only_regular_files);
     tcase_add_test(t, non_finite_and_overflow_refused);
+    tcase_add_test(t, errors_are_one_line);
     suite_add_tcase(s, t);
     SRunner *r = srunner_create(s);
     srunner_run_all(r, CK_NORMAL);
