@@ -11,6 +11,7 @@
 #include "hrl_servo_status_t.h"
 #include "hrl_subgoal_t.h"
 #include "hrl_trial_t.h"
+#include "common/lcm_safe.h"
 #include "common/msg_names.h"
 #include "tools/report_run.h"
 
@@ -107,7 +108,14 @@ int hrl_view_on_message(hrl_view_t *v, const char *ch, const void *data, int len
         push_visited(v, m.cell);
     } else if (!strcmp(ch, "TRIAL")) {
         hrl_trial_t m;
-        if (hrl_trial_t_decode(data, 0, len, &m) < 0) goto bad;
+        memset(&m, 0, sizeof m);
+        /* lcm-gen's decoder allocates what n_cells claims before reading the cells, and leaves it
+         * on failure: the claim is checked first (common/lcm_safe.h) */
+        if (!hrl_trial_lengths_ok(data, len)) goto bad;
+        if (hrl_trial_t_decode(data, 0, len, &m) < 0) {
+            hrl_trial_t_decode_cleanup(&m);
+            goto bad;
+        }
         rc = on_trial(v, &m, now);
         hrl_trial_t_decode_cleanup(&m);
     } else if (!strcmp(ch, "LOWER_EVENT")) {
