@@ -13,8 +13,8 @@
  *    after shutdown, every command frame's torque is zero (within one step);
  *  - every ROBOT_STATE it publishes and every CAN_STATUS double is finite;
  *  - the driver keeps stepping (liveness): unless shut down, once the bus is healthy again (link
- *    up, the robot answering, placed at rest, the operator's CLEAR, and another for each fault it
- *    then shows, at most 4), the driver runs and publishes 50 states to a servo's commands within
+ *    up, the controller's restart after a bus-off, the robot answering, placed at rest, the
+ *    operator's CLEAR, and another for each fault it then shows, at most 4), the driver runs and publishes 50 states to a servo's commands within
  *    3000 periods.
  * Also the codec alone: every 8-byte command decodes, and encoding what was decoded gives the
  * same bytes; every 6- or 8-byte reply decodes to finite values. */
@@ -371,6 +371,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         for (int i = 0; i < 3000 && R.states - s0 < 50; i++) {
             /* the operator answers a fault with a CLEAR (a stray reply during start-up may have
              * been a fault: start-up then waits for one), a few times at most */
+            if (R.d.state == HRL_CAN_STATUS_T_STATE_BUS_OFF && clears < 4) {
+                /* the controller restarts after a bus-off (the kernel's restart-ms): it says so */
+                struct can_frame f;
+                memset(&f, 0, sizeof f);
+                f.can_id = CAN_ERR_FLAG | CAN_ERR_RESTARTED;
+                f.can_dlc = CAN_ERR_DLC;
+                hrl_can_on_frame(&R.d, &f, R.now);
+                pump();
+            }
             if (R.d.state == HRL_CAN_STATUS_T_STATE_FAULT && clears < 4) {
                 operator(HRL_OPERATOR_T_CMD_CLEAR);
                 clears++;
