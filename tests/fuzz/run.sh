@@ -91,7 +91,7 @@ for t in "$@"; do
   esac
   mkdir -p "$fz/corpus/$t"
   # the checked-in seeds (tests/fuzz/corpus/TARGET): cases found by hand, kept in every corpus
-  if [ -d "$here/tests/fuzz/corpus/$t" ]; then cp -n "$here/tests/fuzz/corpus/$t"/* "$fz/corpus/$t"/; fi
+  for f in "$here/tests/fuzz/corpus/$t"/*; do if [ -f "$f" ]; then cp -n "$f" "$fz/corpus/$t"/; fi; done
   mkdir -p "$fz/crash-$t"
   out=$fz/$t.log
   set +e
