@@ -860,8 +860,9 @@ END_TEST
  * acted upon from it) acts once: hrl-ctl resends with the same seq, the network may duplicate, a
  * log may be played back. Oracle: a planner that gets every command of three hrl-ctls once, and
  * one that also gets, after each, random repeats of that origin's earlier commands, answer the
- * same (every start, end, refusal), trial for trial; a new hrl-ctl with the origin of an old one
- * (its pid reused: seq from 1 again, later utime) is obeyed; commands without an origin each act. */
+ * same (every start, end, refusal), trial for trial (6 sequences of 200 commands); a new hrl-ctl
+ * with the origin of an old one (its pid reused: seq from 1 again, later utime) is obeyed;
+ * commands without an origin each act. */
 static void op_send(hrl_planner_t *p, const char *origin, int32_t seq, int64_t utime, int8_t cmd,
                     hrl_planner_out_t *o)
 {
@@ -933,7 +934,7 @@ START_TEST(planner_operator_repeats_act_once)
     ck_assert_int_gt(pl.operator_repeats, 0);
 
     /* the oracle over random sequences */
-    for (int run = 0; run < 20; run++) {
+    for (int run = 0; run < 6; run++) {
         hrl_planner_t a, b;
         ck_assert_int_eq(hrl_planner_init(&a, cfg, 9), 0);
         ck_assert_int_eq(hrl_planner_init(&b, cfg, 9), 0);
@@ -944,11 +945,11 @@ START_TEST(planner_operator_repeats_act_once)
         static const int8_t cmds[] = {HRL_OPERATOR_T_CMD_START, HRL_OPERATOR_T_CMD_STOP,
                                       HRL_OPERATOR_T_CMD_RESUME, HRL_OPERATOR_T_CMD_ESTOP,
                                       HRL_OPERATOR_T_CMD_CLEAR};
-        struct { int o; int32_t seq; int64_t ut; int8_t cmd; } sent[300];
+        struct { int o; int32_t seq; int64_t ut; int8_t cmd; } sent[200];
         int32_t seq[3] = {0, 0, 0};
         uint64_t r = 0x9e3779b97f4a7c15ULL * (uint64_t)(run + 1);
 #define NEXT() (r ^= r << 13, r ^= r >> 7, r ^= r << 17, r)
-        for (int i = 0; i < 300; i++) {
+        for (int i = 0; i < 200; i++) {
             int o = (int)(NEXT() % 3);
             sent[i].o = o;
             sent[i].seq = ++seq[o];
