@@ -56,9 +56,9 @@ static void usage(FILE *out)
             "            o stop, e or space e-stop, r resume, C clear, Q quit the stack, q leave\n"
             "            the view; e-stop and clear resent as above, the outcome shown); one line\n"
             "            per refresh when the output is not a terminal\n"
-            "start, stop, resume and quit are published once (or --repeat times): the receivers\n"
-            "do not drop repeats by (origin, seq), so a repeated start or resume could start a\n"
-            "second trial. estop and clear are safe to repeat: both only set or lift a latch.\n"
+            "start, stop, resume and quit are published once (or --repeat times): hrl-planner\n"
+            "acts once on repeats of a command (the same origin, seq and utime), so a repeated\n"
+            "start cannot start a second trial. estop and clear only set or lift a latch.\n"
             "The status view reads TRIAL, SUBGOAL, LOWER_EVENT, SERVO_STATUS, LEARNER_STATUS,\n"
             "CAN_STATUS and SIM_STATUS; a line older than --stale seconds is marked stale. TRIAL\n"
             "messages whose lengths do not fit them are dropped, not decoded.\n"
@@ -285,12 +285,12 @@ static int confirm_send(confirm_t *c, sender_t *snd, const hrl_operator_t *m)
 static void subscribe_status(lcm_t *lcm, status_t *st)
 {
     hrl_subscribe_trial(lcm, "TRIAL", on_trial, st);
-    hrl_subgoal_t_subscribe(lcm, "SUBGOAL", on_subgoal, st);
-    hrl_lower_event_t_subscribe(lcm, "LOWER_EVENT", on_event, st);
-    hrl_servo_status_t_subscribe(lcm, "SERVO_STATUS", on_servo, st);
-    hrl_learner_status_t_subscribe(lcm, "LEARNER_STATUS", on_learner, st);
-    hrl_can_status_t_subscribe(lcm, "CAN_STATUS", on_can, st);
-    hrl_sim_status_t_subscribe(lcm, "SIM_STATUS", on_sim, st);
+    hrl_subscribe_subgoal(lcm, "SUBGOAL", on_subgoal, st);
+    hrl_subscribe_lower_event(lcm, "LOWER_EVENT", on_event, st);
+    hrl_subscribe_servo_status(lcm, "SERVO_STATUS", on_servo, st);
+    hrl_subscribe_learner_status(lcm, "LEARNER_STATUS", on_learner, st);
+    hrl_subscribe_can_status(lcm, "CAN_STATUS", on_can, st);
+    hrl_subscribe_sim_status(lcm, "SIM_STATUS", on_sim, st);
 }
 
 /* hrl-ctl estop / clear: resend until confirmed or the deadline. 0 confirmed, 3 not, 1 LCM. */
