@@ -343,6 +343,7 @@ int hrl_servo_on_actor(hrl_servo_t *s, const hrl_actor_output_t *a, hrl_joint_co
 
 void hrl_servo_on_operator(hrl_servo_t *s, const hrl_operator_t *op)
 {
+    if (hrl_op_gate_check(&s->op_gate, op) != HRL_OP_ACT) return;
     switch (op->command) {
     case HRL_OPERATOR_T_CMD_ESTOP: s->estop = 1; break;
     case HRL_OPERATOR_T_CMD_CLEAR: s->estop = 0; break;

@@ -8,6 +8,7 @@
 #include <stdint.h>
 
 #include "common/config.h"
+#include "common/op_gate.h"
 #include "hrl_actor_output_t.h"
 #include "hrl_joint_command_t.h"
 #include "hrl_operator_t.h"
@@ -88,6 +89,7 @@ typedef struct {
     double hold_pos[2];
 
     int estop;                 /* latched until CLEAR */
+    hrl_op_gate_t op_gate;     /* which OPERATOR commands act (common/op_gate.h) */
     int stopped;               /* STOP until START or RESUME */
     int quit;                  /* operator QUIT */
     int done;                  /* TRIAL PHASE_DONE: the run is over */

@@ -667,6 +667,7 @@ int hrl_can_on_command(hrl_can_t *d, const hrl_joint_command_t *c, int64_t now_u
 void hrl_can_on_operator(hrl_can_t *d, const hrl_operator_t *op, int64_t now_us)
 {
     clock_to(d, now_us);
+    if (hrl_op_gate_check(&d->op_gate, op) != HRL_OP_ACT) return;
     if (op->command == HRL_OPERATOR_T_CMD_ESTOP) {
         d->estop = true;
         /* a fault keeps its name (CLEAR must re-probe); start-up and bus-off check the flag later */

@@ -16,6 +16,7 @@
 #include <stdint.h>
 
 #include "common/config.h"
+#include "common/op_gate.h"
 #include "drivers/actuator.h"
 #include "drivers/can_mit.h"
 #include "drivers/can_signal.h"
@@ -150,6 +151,7 @@ typedef struct {
     int64_t safe_since;   /* us, when the current safe sequence (zero/damp/disable) began */
     bool first_cmd_seen;  /* since motor mode was entered */
     bool estop;
+    hrl_op_gate_t op_gate; /* which OPERATOR commands act (common/op_gate.h) */
     bool shutting_down;
     bool sent_this_period;
     bool step_due;        /* a new watchdog step (zero, damp) whose frames have not gone out yet */

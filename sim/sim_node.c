@@ -135,6 +135,7 @@ int hrl_sim_node_on_command(hrl_sim_node_t *n, const hrl_joint_command_t *c, hrl
 
 int hrl_sim_node_on_operator(hrl_sim_node_t *n, const hrl_operator_t *o)
 {
+    if (hrl_op_gate_check(&n->op_gate, o) != HRL_OP_ACT) return 0;
     if (o->command == HRL_OPERATOR_T_CMD_ESTOP) n->estop = true;
     if (o->command == HRL_OPERATOR_T_CMD_CLEAR) n->estop = false;
     return o->command == HRL_OPERATOR_T_CMD_QUIT ? 1 : 0;

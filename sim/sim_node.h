@@ -6,6 +6,7 @@
 #define HRL_SIM_SIM_NODE_H
 
 #include "common/config.h"
+#include "common/op_gate.h"
 #include "hrl_joint_command_t.h"
 #include "hrl_operator_t.h"
 #include "hrl_robot_state_t.h"
@@ -18,6 +19,7 @@ typedef struct {
     hrl_sim_params_t p;
     bool active;       /* a trial (or --start) has reset the sim; commands are accepted */
     bool estop;        /* latched by CMD_ESTOP until CMD_CLEAR: every step applies zero torque */
+    hrl_op_gate_t op_gate; /* which OPERATOR commands act (common/op_gate.h) */
     int64_t tick;      /* tick of the last state published */
     int32_t trial;
     int64_t sim_us;    /* simulated time since the node began, us (the utime of every message) */

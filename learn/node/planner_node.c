@@ -284,40 +284,16 @@ void hrl_planner_on_event(hrl_planner_t *pl, const hrl_lower_event_t *ev, hrl_pl
     }
 }
 
-/* 1 when op repeats (or is older than) the last command acted upon from its origin; otherwise it
- * becomes that origin's last (replacing the least recently used origin when all 8 are taken). */
-static int operator_repeat(hrl_planner_t *pl, const hrl_operator_t *op)
-{
-    const size_t cap = sizeof pl->op_seen[0].origin;
-    const int n = (int)(sizeof pl->op_seen / sizeof pl->op_seen[0]);
-    if (!op->origin || !op->origin[0]) return 0;
-    size_t len = strnlen(op->origin, cap);
-    int slot = -1, oldest = 0;
-    for (int i = 0; i < n; i++) {
-        if (pl->op_seen[i].used && len < cap && !strncmp(pl->op_seen[i].origin, op->origin, cap)) {
-            slot = i;
-            break;
-        }
-        if (pl->op_seen[i].used < pl->op_seen[oldest].used) oldest = i;
-    }
-    if (slot >= 0 && op->seq <= pl->op_seen[slot].seq && op->utime <= pl->op_seen[slot].utime)
-        return 1;
-    if (len >= cap) return 0; /* longer than hrl-ctl's host:pid could be: not remembered */
-    if (slot < 0) {
-        slot = oldest;
-        memcpy(pl->op_seen[slot].origin, op->origin, len + 1);
-    }
-    pl->op_seen[slot].seq = op->seq;
-    pl->op_seen[slot].utime = op->utime;
-    pl->op_seen[slot].used = ++pl->op_clock;
-    return 0;
-}
-
 void hrl_planner_on_operator(hrl_planner_t *pl, const hrl_operator_t *op, hrl_planner_out_t *out)
 {
     memset(out, 0, sizeof *out);
-    if (operator_repeat(pl, op)) {
+    int gate = hrl_op_gate_check(&pl->op_gate, op);
+    if (gate == HRL_OP_REPEAT) {
         pl->operator_repeats++;
+        return;
+    }
+    if (gate == HRL_OP_STALE_CLEAR) {
+        out->refused = "a CLEAR older than the latest ESTOP: the e-stop stays latched (send clear again)";
         return;
     }
     switch (op->command) {

@@ -7,6 +7,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "common/op_gate.h"
 #include "hrl_lower_event_t.h"
 #include "hrl_operator_t.h"
 #include "hrl_subgoal_t.h"
@@ -65,16 +66,9 @@ typedef struct {
     size_t snap_len;
     unsigned char visited[256]; /* cells visited in this trial (no_revisit) */
     int estop;                  /* OPERATOR ESTOP seen, until CLEAR: no trial starts meanwhile */
-    /* the last OPERATOR acted upon from each of the last HRL_PN_ORIGINS origins: a command whose
-     * seq and utime are both not newer than its origin's last is a repeat, dropped (not learned
-     * state: not in the checkpoint) */
-    struct {
-        char origin[128];      /* hrl-ctl's host:pid (a longer one is not remembered) */
-        int32_t seq;
-        int64_t utime;
-        uint64_t used; /* when last acted upon (a counter), for replacing the oldest */
-    } op_seen[8];
-    uint64_t op_clock;
+    /* which OPERATOR commands act (common/op_gate.h: repeats dropped, a CLEAR older than the
+     * newest ESTOP refused); not learned state: not in the checkpoint */
+    hrl_op_gate_t op_gate;
     int64_t operator_repeats;   /* repeated OPERATOR commands dropped */
 } hrl_planner_t;
 
@@ -100,7 +94,8 @@ void hrl_planner_on_event(hrl_planner_t *pl, const hrl_lower_event_t *ev, hrl_pl
  * duplicate datagram, a replayed log), is dropped and counted in operator_repeats, with no answer
  * and no refusal. A later hrl-ctl with the same origin (a reused pid) counts seq from 1 again but
  * with a later utime, so it is obeyed. The last 8 origins are remembered. Commands without an
- * origin carry no identity: each acts. */
+ * origin carry no identity: each acts. A CLEAR older than the newest ESTOP is refused (out->refused
+ * says so). The rules are common/op_gate.h's, which hrl-servo, hrl-sim and hrl-can follow too. */
 void hrl_planner_on_operator(hrl_planner_t *pl, const hrl_operator_t *op, hrl_planner_out_t *out);
 
 /* A new run on top of a loaded learned state (the paper's Section 4: hardware learning from a

@@ -3,6 +3,8 @@
  * the rejection of foreign commands (another session, a second publisher, stale), the e-stop taken
  * from anyone in every state, shutdown, and config checks. */
 #include <check.h>
+
+#include "op_scenario.h"
 #include <linux/can/error.h>
 #include <math.h>
 #include <stdlib.h>
@@ -1922,6 +1924,31 @@ START_TEST(pitch_rate_on_its_own_id)
 }
 END_TEST
 
+/* ---- the e-stop latch against OPERATOR copies in any order (tests/unit/op_scenario.h) ---------- */
+static void can_send(void *n, const hrl_operator_t *op)
+{
+    rig_t *r = n;
+    hrl_can_on_operator(&r->d, op, r->now);
+    pump(r);
+}
+static int can_latched(void *n) { return ((rig_t *)n)->d.estop; }
+static void can_reset(void *n)
+{
+    rig_t *r = n;
+    hrl_can_tp_close(&r->a);
+    hrl_can_tp_close(&r->b);
+    rig_start(r);
+    start_running(r);
+}
+START_TEST(estop_latch_against_stale_clears)
+{
+    rig_start(R);
+    start_running(R);
+    op_scenario_fixed(R, can_send, can_latched);
+    op_scenario_random(R, can_send, can_latched, can_reset);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_driver");
@@ -1955,7 +1982,7 @@ int main(void)
         T(probe_reads_either_convention), T(damping_a_fast_joint_is_not_a_reset),
         T(late_replies_within_lost_after_are_not_lost),
         T(config_ids_within_the_protocol), T(motor_count_from_config), T(bus_back_zeroes_before_exit),
-        T(pitch_rate_on_its_own_id),
+        T(pitch_rate_on_its_own_id), T(estop_latch_against_stale_clears),
 #undef T
     };
     for (size_t i = 0; i < sizeof tests / sizeof tests[0]; i++) {

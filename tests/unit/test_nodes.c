@@ -3,6 +3,8 @@
  * sub-goal, the next one, the deferred goal update, the run's end, no revisits), and both
  * checkpoints round-tripping. */
 #include <check.h>
+
+#include "op_scenario.h"
 #include <float.h>
 #include <limits.h>
 #include <math.h>
@@ -1016,6 +1018,25 @@ START_TEST(planner_checkpoint_round_trip)
 }
 END_TEST
 
+/* ---- the e-stop latch against OPERATOR copies in any order (tests/unit/op_scenario.h) ---------- */
+static void pl_send(void *n, const hrl_operator_t *op)
+{
+    hrl_planner_out_t o;
+    hrl_planner_on_operator(n, op, &o);
+}
+static int pl_latched(void *n) { return ((hrl_planner_t *)n)->estop != 0; }
+static void pl_reset(void *n)
+{
+    hrl_planner_free(n);
+    ck_assert_int_eq(hrl_planner_init(n, cfg, 5), 0);
+}
+START_TEST(planner_estop_latch_against_stale_clears)
+{
+    op_scenario_fixed(&pl, pl_send, pl_latched);
+    op_scenario_random(&pl, pl_send, pl_latched, pl_reset);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("nodes");
@@ -1052,6 +1073,7 @@ tcase_add_test(l, learner_checkpoint_round_trip);
     tcase_add_test(p, planner_refuses_start_during_estop);
     tcase_add_test(p, planner_checkpoint_round_trip);
     tcase_add_test(p, planner_operator_repeats_act_once);
+    tcase_add_test(p, planner_estop_latch_against_stale_clears);
     suite_add_tcase(s, p);
     SRunner *r = srunner_create(s);
     srunner_run_all(r, CK_NORMAL);

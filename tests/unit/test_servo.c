@@ -3,6 +3,8 @@
  * tick, waits on 10th ticks, new trials drop what was pending, stale outputs ignored); every safety
  * rule gives MODE_ZERO with its SAFE_ reason; ESTOP latches until CLEAR. */
 #include <check.h>
+
+#include "op_scenario.h"
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
@@ -868,6 +870,18 @@ START_TEST(session_in_every_command)
 }
 END_TEST
 
+/* ---- the e-stop latch against OPERATOR copies in any order (tests/unit/op_scenario.h) ---------- */
+static void servo_send(void *n, const hrl_operator_t *op) { hrl_servo_on_operator(n, op); }
+static int servo_latched(void *n) { return ((hrl_servo_t *)n)->estop != 0; }
+static void servo_reset(void *n) { (void)n; init_node(1); }
+START_TEST(estop_latch_against_stale_clears)
+{
+    init_node(1);
+    op_scenario_fixed(&S, servo_send, servo_latched);
+    op_scenario_random(&S, servo_send, servo_latched, servo_reset);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("servo");
@@ -909,6 +923,7 @@ int main(void)
     tcase_add_test(sf, clocked_latest_output);
     tcase_add_test(sf, clocked_between_trials);
     tcase_add_test(sf, clocked_estop);
+    tcase_add_test(sf, estop_latch_against_stale_clears);
     tcase_add_test(sf, zero_command_and_done);
     tcase_add_test(sf, session_in_every_command);
     suite_add_tcase(s, sf);

@@ -3,6 +3,8 @@
  * (a command of another session never steps the sim; the e-stop is taken from anyone), and two
  * nodes fed the same messages publishing the same states bit for bit. */
 #include <check.h>
+
+#include "op_scenario.h"
 #include <limits.h>
 #include <math.h>
 #include <stdint.h>
@@ -355,6 +357,17 @@ START_TEST(two_nodes_bit_for_bit)
 }
 END_TEST
 
+/* ---- the e-stop latch against OPERATOR copies in any order (tests/unit/op_scenario.h) ---------- */
+static void sim_send(void *n, const hrl_operator_t *op) { hrl_sim_node_on_operator(n, op); }
+static int sim_latched(void *n) { return ((hrl_sim_node_t *)n)->estop; }
+static void sim_reset(void *n) { (void)n; teardown(); setup(); }
+START_TEST(estop_latch_against_stale_clears)
+{
+    op_scenario_fixed(&N, sim_send, sim_latched);
+    op_scenario_random(&N, sim_send, sim_latched, sim_reset);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("sim_node");
@@ -371,6 +384,7 @@ int main(void)
     tcase_add_test(c, session_default_zero);
     tcase_add_test(c, session_from_config);
     tcase_add_test(c, estop_from_anyone_wins);
+    tcase_add_test(c, estop_latch_against_stale_clears);
     tcase_add_test(c, two_nodes_bit_for_bit);
     suite_add_tcase(s, c);
     SRunner *r = srunner_create(s);
