@@ -145,11 +145,25 @@ run:
 	$(if $(VIEW),HRL_VIEW=$(VIEW) )scripts/netns-run.sh scripts/run-sim.sh -c config/experiments/3.1-two-joint.ini -s $(RUN_SEED) \
 	  --set run.max_trials=$(RUN_TRIALS)
 
+# make install PREFIX=/usr/local DESTDIR=: the programs and the launchers (hrl-run-sim, hrl-run-robot,
+# hrl-spy, hrl-netns-run: scripts/hrl-launcher) in PREFIX/bin; the start scripts, spy.sh and config/
+# in PREFIX/share/hrl; the types jar in PREFIX/share/java; the robot's systemd units and networkd file
+# (deploy/) in PREFIX/lib/systemd/{system,network}, with PREFIX written into their paths.
+LAUNCHERS := hrl-run-sim hrl-run-robot hrl-spy hrl-netns-run
+I := $(DESTDIR)$(PREFIX)
 install: bins $(JAR)
-	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/hrl/config $(DESTDIR)$(PREFIX)/share/java
-	install -m 755 $(BIN_FILES) $(DESTDIR)$(PREFIX)/bin
-	cp -r config/. $(DESTDIR)$(PREFIX)/share/hrl/config/
-	install -m 644 $(JAR) $(DESTDIR)$(PREFIX)/share/java/
+	install -d $(I)/bin $(I)/share/hrl/config $(I)/share/hrl/scripts/lib $(I)/share/hrl/tools \
+	  $(I)/share/hrl/deploy $(I)/share/java $(I)/lib/systemd/system $(I)/lib/systemd/network
+	install -m 755 $(BIN_FILES) $(I)/bin
+	for l in $(LAUNCHERS); do install -m 755 scripts/hrl-launcher $(I)/bin/$$l; done
+	install -m 755 scripts/run-sim.sh scripts/run-robot.sh scripts/netns-run.sh $(I)/share/hrl/scripts
+	install -m 644 scripts/lib/stack-config.sh $(I)/share/hrl/scripts/lib
+	install -m 755 tools/spy.sh $(I)/share/hrl/tools
+	cp -r config/. $(I)/share/hrl/config/
+	install -m 644 $(JAR) $(I)/share/java/
+	for u in $(DEPLOY_UNITS); do sed 's|@PREFIX@|$(PREFIX)|g' $$u >$(I)/lib/systemd/system/$${u##*/}; done
+	install -m 644 $(DEPLOY_NETWORK) $(I)/lib/systemd/network
+	install -m 644 deploy/robot.env $(I)/share/hrl/deploy/robot.env.example
 
 clean:
 	rm -rf build

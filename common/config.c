@@ -123,13 +123,34 @@ static int on_ini(void *user, const char *sec, const char *key, const char *val)
         return 0;
     }
     if (!strcmp(sec, "config") && !strcmp(key, "include")) {
-        /* relative to the including file */
+        /* relative to the including file; not there, in HRL_CONFIG_PATH's folders in order */
         char path[4096];
         const char *slash = strrchr(cfg->cur_file, '/');
         if (val[0] != '/' && slash)
             snprintf(path, sizeof path, "%.*s/%s", (int)(slash - cfg->cur_file), cfg->cur_file, val);
         else
             snprintf(path, sizeof path, "%s", val);
+        const char *search = getenv("HRL_CONFIG_PATH");
+        if (val[0] != '/' && access(path, F_OK) != 0) {
+            bool found = false;
+            for (const char *d = search; d && *d && !found;) {
+                size_t n = strcspn(d, ":");
+                char cand[4096];
+                if (n > 0) {
+                    snprintf(cand, sizeof cand, "%.*s/%s", (int)n, d, val);
+                    if (access(cand, F_OK) == 0) {
+                        snprintf(path, sizeof path, "%s", cand);
+                        found = true;
+                    }
+                }
+                d += n + (d[n] == ':');
+            }
+            if (!found) {
+                set_error(cfg, "%s: include %s: not beside the file nor in HRL_CONFIG_PATH (%s)", origin,
+                          val, search && *search ? search : "unset");
+                return 0;
+            }
+        }
         if (cfg->depth > 8) {
             set_error(cfg, "%s: includes nested too deep", origin);
             return 0;

@@ -17,15 +17,27 @@
 #   --set S.K=V   override a config value (the script's [rt] keys here, the rest for every process)
 #   -o DIR        run folder (default runs/robot-YYYYmmdd-HHMMSS)
 #   --dry-run     run the checks, print the commands it would run, exit 0
+#   --env-file F  for the systemd units (deploy/, docs/operating.md section 8): run the checks,
+#                 make the run folder and its stack.ini, write F (the session, URL, interface,
+#                 run folder and checkpoint each node's unit starts with) and exit 0; start nothing
 #   env BIN=dir where the programs are (default build/bin); LCM_URL overrides [lcm] url;
 #   HRL_SESSION=N the session token (default: a new random one each start), given to hrl-servo
 #   and hrl-can: the driver obeys no JOINT_COMMAND of another session (docs/security.md)
 #   Then place the robot lying flat and start each trial with `hrl-ctl start` (docs/operating.md).
+#   Installed (make install): `hrl-run-robot ARGS` is this script with the installed programs and
+#   PREFIX/share/hrl/config/robot-hw.ini; its run folders then go to ./runs/ of the current folder.
 set -euo pipefail
 prog=run-robot
 here=$(cd "$(dirname "$0")/.." && pwd)
-BIN=${BIN:-$here/build/bin}
+usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "$0"; }
+# the source tree (its Makefile) or an installed tree (PREFIX/share/hrl, the programs in PREFIX/bin)
+if [ -f "$here/Makefile" ]; then
+  BIN=${BIN:-$here/build/bin}; runs=$here/runs
+else
+  BIN=${BIN:-$(cd "$here/../../bin" 2>/dev/null && pwd)}; runs=$PWD/runs
+fi
 cfg=$here/config/robot-hw.ini
+env_file=""
 iface=""
 continue_run=0
 sets=()
@@ -43,7 +55,8 @@ while [ $# -gt 0 ]; do
     --continue) continue_run=1; shift ;;
     -o) need_arg "$@"; out=$2; shift 2 ;;
     --dry-run) dry=1; shift ;;
-    -h|--help) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --env-file) need_arg "$@"; env_file=$2; shift 2 ;;
+    -h|--help) usage; exit 0 ;;
     *) die "unknown argument '$1' (see -h)" ;;
   esac
 done
@@ -167,7 +180,7 @@ fi
 
 # ---- the commands
 url=${LCM_URL:-$(cfg_get lcm url "udpm://239.255.76.67:7667?ttl=0")}
-[ -z "$out" ] && out=$here/runs/robot-$(date +%Y%m%d-%H%M%S)
+[ -z "$out" ] && out=$runs/robot-$(date +%Y%m%d-%H%M%S)
 case "$out" in /*) ;; *) out=$PWD/$out ;; esac
 stack_cfg=$out/stack.ini # the config without this script's keys, which the processes would refuse
 fwd=()
@@ -216,6 +229,26 @@ fi
 mkdir -p "$out"
 write_stack_cfg "$cfg" "$stack_cfg"
 for p in "${order[@]}"; do show "$p"; done >"$out/commands.txt"
+if [ -n "$env_file" ]; then
+  # what the units of deploy/ start each node with (systemd's EnvironmentFile=: one KEY=VALUE a
+  # line, none with a space: the paths come from the checks above)
+  for v in "$out" "$url" "$iface" "$ckpt"; do [[ $v != *[[:space:]]* ]] || die "'$v' has a space: systemd units cannot take it"; done
+  planner_args=""; [ $continue_run = 1 ] || planner_args=--new-run
+  { echo "# written by $prog --env-file at $(date -u +%FT%TZ); read by the hrl-*.service units"
+    echo "HRL_RUN_DIR=$out"
+    echo "HRL_STACK_CFG=$stack_cfg"
+    echo "HRL_LCM_URL=$url"
+    echo "HRL_LOGGER_URL=${url}${sep}recv_buf_size=4194304"
+    echo "HRL_CAN_IFACE=$iface"
+    echo "HRL_SESSION=$session"
+    echo "HRL_CKPT=$ckpt"
+    echo "HRL_LEARNER_LOAD=$learner_load"
+    echo "HRL_PLANNER_ARGS=$planner_args"
+  } >"$env_file.tmp"
+  mv "$env_file.tmp" "$env_file"
+  echo "$prog: checks passed; $env_file written for the units; run folder $out" >&2
+  exit 0
+fi
 
 declare -A pid
 alive() { [ -n "${pid[$1]:-}" ] && kill -0 "${pid[$1]}" 2>/dev/null; }

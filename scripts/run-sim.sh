@@ -28,10 +28,21 @@
 #   to hrl-ctl and lcm-spy as LCM_DEFAULT_URL); HRL_SESSION=N the session token (default: a new
 #   random one each start), given to hrl-servo and hrl-sim: the sim obeys no JOINT_COMMAND of
 #   another session (docs/security.md);
-#   HRL_VIEW=1 also opens hrl-view's window (make run VIEW=1): it only listens, its end is not the run's
+#   HRL_VIEW=1 also opens hrl-view's window (make run VIEW=1): it only listens, its end is not the run's.
+#   Ctrl-C (SIGINT, SIGTERM) stops the stack (the servo first) and still writes the report of what
+#   ran: summary.ini, the plots, the run folder's summary; exit 130.
+#   Installed (make install): `hrl-run-sim ARGS` is this script in its private network, with the
+#   installed programs; its run folders then go to ./runs/ of the current folder.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
-BIN=${BIN:-$here/build/bin}
+usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "$0"; }
+need_arg() { [ $# -ge 2 ] && [ -n "$2" ] || { echo "run-sim: $1 needs a value (see -h)" >&2; exit 1; }; }
+# the source tree (its Makefile) or an installed tree (PREFIX/share/hrl, the programs in PREFIX/bin)
+if [ -f "$here/Makefile" ]; then
+  installed=0; BIN=${BIN:-$here/build/bin}; runs=$here/runs
+else
+  installed=1; BIN=${BIN:-$(cd "$here/../../bin" 2>/dev/null && pwd)}; runs=$PWD/runs
+fi
 cfg=""
 seed=1
 out=""
@@ -42,24 +53,24 @@ report=1
 force=0
 while [ $# -gt 0 ]; do
   case "$1" in
-    -c) cfg=$2; shift 2 ;;
-    -s) seed=$2; shift 2 ;;
-    -o) out=$2; shift 2 ;;
-    --set) sets+=("$2"); shift 2 ;;
-    --resume) resume=$2; shift 2 ;;
+    -c) need_arg "$@"; cfg=$2; shift 2 ;;
+    -s) need_arg "$@"; seed=$2; shift 2 ;;
+    -o) need_arg "$@"; out=$2; shift 2 ;;
+    --set) need_arg "$@"; sets+=("$2"); shift 2 ;;
+    --resume) need_arg "$@"; resume=$2; shift 2 ;;
     --no-log) log=0; shift ;;
     --no-report) report=0; shift ;;
     --force) force=1; shift ;;
-    -h|--help) sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) usage; exit 0 ;;
     *) echo "run-sim: unknown argument '$1' (see -h)" >&2; exit 1 ;;
   esac
 done
-[ -z "$out" ] && out=$here/runs/sim-$(date +%Y%m%d-%H%M%S)
+[ -z "$out" ] && out=$runs/sim-$(date +%Y%m%d-%H%M%S)
 for p in hrl-sim hrl-servo hrl-learner hrl-planner; do
-  [ -x "$BIN/$p" ] || { echo "run-sim: $BIN/$p is missing: run make first" >&2; exit 1; }
+  [ -x "$BIN/$p" ] || { echo "run-sim: $BIN/$p is missing: run make first (or set BIN=dir)" >&2; exit 1; }
 done
 if [ "${HRL_IN_NETNS:-0}" != 1 ] && [ "${HRL_NETNS:-private}" != host ]; then
-  echo "run-sim: not inside the private network; use scripts/netns-run.sh $0 (or HRL_NETNS=host)" >&2
+  echo "run-sim: not inside the private network; use scripts/netns-run.sh $0 (installed: hrl-run-sim; or HRL_NETNS=host)" >&2
   exit 1
 fi
 [ $force = 1 ] && [ -n "$resume" ] && { echo "run-sim: --force and --resume exclude each other" >&2; exit 1; }
@@ -163,7 +174,35 @@ stop_all() {
   done
   wait 2>/dev/null || true
 }
-trap 'echo; echo "run-sim: interrupted, stopping the stack" >&2; stop_all; rm -f "$out/stack.pid"; exit 130' INT TERM
+# Ctrl-C: the stack stopped as at the end, and the report of what ran written all the same
+trap 'trap "" INT TERM; echo; echo "run-sim: interrupted, stopping the stack; the report of what ran follows" >&2
+      stop_all; finish_run 130' INT TERM
+# finish_run STATUS: the wall time into summary.ini, the plots, what the run folder holds; exit
+finish_run() {
+  rm -f "$out/stack.pid"
+  local t1 wall=""
+  t1=$(date +%s.%N)
+  [ -n "${t0:-}" ] && wall=$(awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.1f", b-a}')
+  [ -n "$wall" ] && { echo "stack_wall_s = $wall" >>"$out/summary.ini"; } 2>/dev/null || true
+  if [ $report = 1 ] && [ $log = 1 ] && [ -x "$BIN/hrl-report" ] && [ -s "$out/log.lcm" ]; then
+    "$BIN/hrl-report" -i "$out/log.lcm" -o "$out/report" --every 10 >"$out/report.log" 2>&1 \
+      || echo "run-sim: hrl-report failed (see $out/report.log)" >&2
+  fi
+  echo
+  echo "Run folder: $out   (wall time ${wall:-?} s)"
+  [ -f "$out/summary.ini" ] && sed -n 's/^\(trials\|successes\|trials_to_10th_success\|simulated_s\|subgoals_per_success\) = /  \1: /p' "$out/summary.ini"
+  [ -d "$out/report" ] && echo "  plots: $out/report/*.png"
+  if [ $log = 1 ]; then
+    if [ $installed = 1 ]; then
+      printf '%s\n  %s\n%s\n' "Replay the log into lcm-spy (in a private network of its own, never into a running stack):" \
+        "hrl-spy --replay $out/log.lcm --loop" "or read it offline:  hrl-report -i $out/log.lcm -o $out/report"
+    else
+      printf '%s\n  %s\n%s\n' "Replay the log into lcm-spy (in a private network of its own, never into a running stack):" \
+        "make spy LOG=$out/log.lcm" "or read it offline:  build/bin/hrl-report -i $out/log.lcm -o $out/report"
+    fi
+  fi
+  exit "$1"
+}
 # who runs this stack, for `make spy JOIN=DIR` (tools/spy.sh): this script's pid, in its network
 echo $$ >"$out/stack.pid"
 
@@ -248,23 +287,4 @@ if [ $log = 1 ] && [ "$first" != logger ] && ! kill -0 "${pid[logger]}" 2>/dev/n
   status=1
 fi
 stop_all
-rm -f "$out/stack.pid"
-t1=$(date +%s.%N)
-wall=$(awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.1f", b-a}')
-echo "stack_wall_s = $wall" >>"$out/summary.ini" 2>/dev/null || true
-
-if [ $report = 1 ] && [ $log = 1 ] && [ -x "$BIN/hrl-report" ] && [ -s "$out/log.lcm" ]; then
-  "$BIN/hrl-report" -i "$out/log.lcm" -o "$out/report" --every 10 >"$out/report.log" 2>&1 \
-    || echo "run-sim: hrl-report failed (see $out/report.log)" >&2
-fi
-
-echo
-echo "Run folder: $out   (wall time ${wall} s)"
-[ -f "$out/summary.ini" ] && sed -n 's/^\(trials\|successes\|trials_to_10th_success\|simulated_s\|subgoals_per_success\) = /  \1: /p' "$out/summary.ini"
-[ -d "$out/report" ] && echo "  plots: $out/report/*.png"
-cat <<MSG
-Replay the log into lcm-spy (in a private network of its own, never into a running stack):
-  make spy LOG=$out/log.lcm
-or read it offline:  build/bin/hrl-report -i $out/log.lcm -o $out/report
-MSG
-exit $status
+finish_run $status

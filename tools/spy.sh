@@ -13,8 +13,8 @@
 #   already (scripts/netns-run.sh) that one; otherwise a new, empty private network
 #   LCM_URL=URL      LCM URL (default: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)
 set -euo pipefail
-cd "$(dirname "$0")/.."
-JAR=${HRL_TYPES_JAR:-$PWD/build/hrl_types.jar}
+root=$(cd "$(dirname "$0")/.." && pwd) # not cd: relative --replay and --join paths are the caller's
+JAR=${HRL_TYPES_JAR:-$root/build/hrl_types.jar}
 LCMJAR=/usr/share/java/lcm.jar
 CHARTJAR=/usr/share/java/jchart2d.jar
 
@@ -90,7 +90,7 @@ if [ "${HRL_SPY_INNER:-0}" != 1 ]; then
   if [ -n "$replay" ]; then
     echo "spy.sh: lcm-spy in a new private network, replaying $replay"
     # a new namespace even when this one is already private (HRL_IN_NETNS): it may be a stack's
-    exec env -u HRL_IN_NETNS HRL_NETNS=private scripts/netns-run.sh env HRL_SPY_INNER=1 "$0" --replay "$replay" --speed "$speed" "${args[@]}"
+    exec env -u HRL_IN_NETNS HRL_NETNS=private "$root/scripts/netns-run.sh" env HRL_SPY_INNER=1 "$0" --replay "$replay" --speed "$speed" "${args[@]}"
   fi
   if [ -n "$pid" ]; then
     ns=(--net)
@@ -101,7 +101,7 @@ if [ "${HRL_SPY_INNER:-0}" != 1 ]; then
   fi
   if [ "${HRL_NETNS:-private}" != host ] && [ "${HRL_IN_NETNS:-0}" != 1 ]; then
     echo "spy.sh: lcm-spy in a new, empty private network (--join RUN_DIR for a running stack, --replay LOG for a log)"
-    exec scripts/netns-run.sh env HRL_SPY_INNER=1 "$0"
+    exec "$root/scripts/netns-run.sh" env HRL_SPY_INNER=1 "$0"
   fi
 fi
 

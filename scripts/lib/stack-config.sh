@@ -1,5 +1,6 @@
 # Shared by the start scripts: read an INI config as inih does (last value wins; [config] include =
-# file, relative to its file), with the scripts' own keys [rt] <proc>_priority and <proc>_cpu
+# file, relative to its file, or else found in HRL_CONFIG_PATH's folders, as common/config.c does;
+# the scripts put their own config/ folder last in it), with the scripts' own keys [rt] <proc>_priority and <proc>_cpu
 # (proc: sim can servo learner planner logger), which no process reads: they are taken from the -c
 # file itself (or --set) and left out of the copy the processes get (write_stack_cfg).
 # Expects: die(), the array sets (SEC.KEY=VALUE), and sets cfg_lines/script_lines itself.
@@ -37,14 +38,28 @@ stack_url() { # stack_url SESSION TTL
   local s=$1
   url="udpm://239.255.$(((s >> 16) & 255)).$(((s >> 24) & 255)):$((20000 + s % 40000))?ttl=$2"
 }
+# the search path of includes not beside their file: HRL_CONFIG_PATH, then the scripts' config/
+# (the source tree's, or PREFIX/share/hrl/config installed); exported for the processes too
+HRL_CONFIG_PATH=${HRL_CONFIG_PATH:+$HRL_CONFIG_PATH:}$here/config
+export HRL_CONFIG_PATH
+find_include() { # find_include DIR VALUE: the file an include names (DIR/VALUE if none is found)
+  local d
+  case "$2" in /*) printf '%s' "$2"; return ;; esac
+  [ -e "$1/$2" ] && { printf '%s' "$1/$2"; return; }
+  local IFS=:
+  for d in $HRL_CONFIG_PATH; do
+    [ -n "$d" ] && [ -e "$d/$2" ] && { printf '%s' "$d/$2"; return; }
+  done
+  printf '%s' "$1/$2"
+}
 flatten() { # flatten FILE DEPTH: "sec<TAB>key<TAB>value" lines in reading order
   local f=$1 depth=$2 dir sec key val
   [ "$depth" -le 8 ] || die "$f: includes nested too deep"
   dir=$(dirname "$f")
   while IFS=$'\t' read -r sec key val; do
     if [ "$sec" = config ] && [ "$key" = include ]; then
-      case "$val" in /*) ;; *) val=$dir/$val ;; esac
-      [ -r "$val" ] || die "$f: included file $val is missing"
+      val=$(find_include "$dir" "$val")
+      [ -r "$val" ] || die "$f: included file $val is missing (nor in HRL_CONFIG_PATH=$HRL_CONFIG_PATH)"
       flatten "$val" $((depth + 1))
     else
       printf '%s\t%s\t%s\n' "$sec" "$key" "$val"
@@ -85,15 +100,23 @@ cfg_get() { # cfg_get SEC KEY DEFAULT: --set first, then the config, then DEFAUL
 
 
 # write_stack_cfg IN OUT: the copy the processes read, the scripts' keys dropped, relative
-# includes made absolute
+# includes made absolute (resolved as flatten does)
 write_stack_cfg() {
-awk -v dir="$(dirname "$1")" '
+local inc=() v
+while IFS= read -r v; do inc+=("$(find_include "$(dirname "$1")" "$v")"); done < <(awk '
+  { raw = $0; sub(/\r$/, "", raw) }
+  raw ~ /^[ \t]*\[/ { s = raw; sub(/^[ \t]*\[/, "", s); sub(/\].*$/, "", s); sec = s; next }
+  { line = raw; sub(/[ \t];.*$/, "", line); i = index(line, "="); if (!i) next
+    k = substr(line, 1, i - 1); v = substr(line, i + 1); gsub(/^[ \t]+|[ \t]+$/, "", k); gsub(/^[ \t]+|[ \t]+$/, "", v) }
+  sec == "config" && k == "include" { print v }' "$1")
+awk -v incs="$(printf '%s\n' "${inc[@]}")" '
+  BEGIN { n = split(incs, inc, "\n"); j = 0 }
   { raw = $0; sub(/\r$/, "", raw) }
   raw ~ /^[ \t]*\[/ { s = raw; sub(/^[ \t]*\[/, "", s); sub(/\].*$/, "", s); sec = s; print raw; next }
   { line = raw; sub(/[ \t];.*$/, "", line); i = index(line, "=")
     k = i ? substr(line, 1, i - 1) : ""; v = i ? substr(line, i + 1) : ""
     gsub(/^[ \t]+|[ \t]+$/, "", k); gsub(/^[ \t]+|[ \t]+$/, "", v) }
   sec == "rt" && k ~ /^(sim|can|servo|learner|planner|logger)_(priority|cpu)$/ { next }
-  sec == "config" && k == "include" && v !~ /^\// { print "include = " dir "/" v; next }
+  sec == "config" && k == "include" { print "include = " inc[++j]; next }
   { print raw }' "$1" >"$2"
 }

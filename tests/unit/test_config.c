@@ -347,6 +347,43 @@ START_TEST(non_finite_and_overflow_refused)
 }
 END_TEST
 
+/* A relative include not beside its file is looked for in HRL_CONFIG_PATH's folders in order (a
+ * copy of config/robot-hw.ini elsewhere still finds can.ini); one beside its file wins; none found
+ * is an error that names the file and says where it looked. */
+START_TEST(include_search_path)
+{
+    char sub1[128], sub2[128], path[300];
+    snprintf(sub1, sizeof sub1, "%s/one", dir);
+    snprintf(sub2, sizeof sub2, "%s/two", dir);
+    ck_assert_int_eq(mkdir(sub1, 0700), 0);
+    ck_assert_int_eq(mkdir(sub2, 0700), 0);
+    write_file("one/inc.ini", "[sim]\ndt = 0.004\n");
+    write_file("two/inc.ini", "[sim]\ndt = 0.002\n");
+    const char *top = write_file("top.ini", "[config]\ninclude = inc.ini\n[sim]\ntau_limit = 20\n");
+    snprintf(path, sizeof path, "/nonexistent:%s:%s", sub1, sub2);
+    setenv("HRL_CONFIG_PATH", path, 1);
+    hrl_cfg_t *c = hrl_cfg_new();
+    ck_assert_msg(hrl_cfg_load_file(c, top) == 0, "%s", hrl_cfg_error(c));
+    ck_assert_double_eq_tol(hrl_cfg_double(c, "sim", "dt", 0, 0, 1), 0.004, 1e-15); /* first folder */
+    ck_assert_double_eq_tol(hrl_cfg_double(c, "sim", "tau_limit", 0, 0, 100), 20, 1e-15);
+    hrl_cfg_free(c);
+    /* beside the including file first */
+    write_file("inc.ini", "[sim]\ndt = 0.008\n");
+    c = hrl_cfg_new();
+    ck_assert_int_eq(hrl_cfg_load_file(c, top), 0);
+    ck_assert_double_eq_tol(hrl_cfg_double(c, "sim", "dt", 0, 0, 1), 0.008, 1e-15);
+    hrl_cfg_free(c);
+    /* found nowhere: an error naming the include and the search path */
+    const char *lone = write_file("lone.ini", "[config]\ninclude = nowhere.ini\n");
+    c = hrl_cfg_new();
+    ck_assert_int_eq(hrl_cfg_load_file(c, lone), -1);
+    ck_assert_ptr_nonnull(strstr(hrl_cfg_error(c), "nowhere.ini"));
+    ck_assert_ptr_nonnull(strstr(hrl_cfg_error(c), "HRL_CONFIG_PATH"));
+    hrl_cfg_free(c);
+    unsetenv("HRL_CONFIG_PATH");
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("config");
@@ -362,6 +399,7 @@ int main(void)
     tcase_add_test(t, integers_are_decimal_or_explicit_hex);
     tcase_add_test(t, only_regular_files);
     tcase_add_test(t, non_finite_and_overflow_refused);
+    tcase_add_test(t, include_search_path);
     suite_add_tcase(s, t);
     SRunner *r = srunner_create(s);
     srunner_run_all(r, CK_NORMAL);
