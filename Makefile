@@ -1,9 +1,6 @@
 # Top-level build. Every library through pkg-config; out of tree into build/ (build/san/ for the
 # sanitizer build of the tests). Each folder adds its libraries, programs and tests in its module.mk.
-#   make            build everything       make test    unit tests (plain + ASan/UBSan) and integration
-#   make run        the simulated stack learns to stand up (over LCM, in a private network)
-#   make robot-demo Section 4 over the hardware path: hrl-can and the clocked servo drive hrl-vrobot
-#   make bench      benchmarks that print figures         make install PREFIX=/usr/local DESTDIR=
+# `make help` lists the targets.
 .DEFAULT_GOAL := all
 SHELL := /bin/bash
 
@@ -168,5 +165,34 @@ install: bins $(JAR)
 clean:
 	rm -rf build
 
+# make help: one line per target (tests/integration/script_cli.sh checks that every .PHONY target
+# of the Makefile and the module.mk files has its line)
 help:
-	@sed -n '1,6p' Makefile
+	@printf '%s\n' \
+	  'make, make all        build everything into build/: programs, unit tests, diagnostics, types jar' \
+	  'make bins             the programs only (build/bin)' \
+	  'make run              the simulated stack learns to stand up (RUN_SEED=2 RUN_TRIALS=1000, VIEW=1)' \
+	  'make test             unit tests plain and under ASan/UBSan, integration tests, make fuzz-short' \
+	  'make test-unit        the unit tests only (make test-san: under ASan/UBSan, build/san)' \
+	  'make test-san         the unit tests under ASan/UBSan' \
+	  'make test-integration the integration tests (private network; with make fuzz-short)' \
+	  'make unit-tests       build the unit tests without running them' \
+	  'make run-unit-tests   run the built unit tests (make run-integration-tests: the scripts)' \
+	  'make run-integration-tests   run the integration scripts, each in scripts/netns-run.sh' \
+	  'make bench            benchmarks that print figures (ratios measured in the same run)' \
+	  'make diag             build the stand-up investigation diagnostics (build/diag; never run)' \
+	  'make paper            every experiment of the paper, then docs/results.md (PAPER_JOBS, PAPER_ARGS)' \
+	  'make paper-quick      smoke run of make paper, both phases, into runs/paper-quick/' \
+	  'make robot-demo       Section 4 over the hardware path against hrl-vrobot (ROBOT_DEMO_SEED)' \
+	  'make spy              lcm-spy with the types (JOIN=runs/<name> a running stack, LOG=run.lcm a replay)' \
+	  'make soak             the long reliability runs (bench/soak.sh; never in CI)' \
+	  'make fuzz-build       build the libFuzzer targets (needs clang)' \
+	  'make fuzz-short       each fuzz target for FUZZ_SECONDS (default 7; in make test)' \
+	  'make fuzz-long        each fuzz target for FUZZ_SECONDS (default 600)' \
+	  'make test-can-vm      the real SocketCAN path in a qemu VM' \
+	  'make can-vm-kernel    fetch the VM test kernel (before the tests, which have no network)' \
+	  'make install          PREFIX=/usr/local DESTDIR=: programs, launchers (hrl-run-sim, hrl-run-robot,' \
+	  '                      hrl-spy, hrl-netns-run), config, jar, systemd units (docs/operating.md 8)' \
+	  'make deps             scripts/install-deps.sh: the Debian packages (root or sudo)' \
+	  'make clean            remove build/' \
+	  'make help             this list'

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Installs every Debian package the project needs, idempotently, and says what it installed.
-# Usage: scripts/install-deps.sh [--check] [--with-vm]
-#   --check    only report what is missing (exit 1 if anything is)
-#   --with-vm  also the packages for the SocketCAN VM test (qemu, busybox, cpio); default on
+# Usage: scripts/install-deps.sh [--check] [--no-vm] [-h]
+#   --check    only report what is missing (exit 1 if anything is), install nothing
+#   --no-vm    leave out the packages of the SocketCAN VM test (qemu, busybox, cpio), which are
+#              otherwise installed too
+#   Installing needs root or sudo; an unknown option is refused (exit 2).
 set -euo pipefail
 
 BUILD_PKGS=(
@@ -16,8 +18,9 @@ VM_PKGS=(qemu-system-x86 busybox-static cpio)
 BENCH_PKGS=(rt-tests stress-ng valgrind)
 # lcm-spy needs a full (not headless) Java runtime and jchart2d; its screenshot test Xvfb, xwd,
 # xwininfo, xdotool and ImageMagick's convert (tools/, tests/integration/tools_spy_screenshot.sh);
-# hrl-view GTK 3 and cairo (tools/view/, tests/integration/view_screenshot.sh)
-TOOLS_PKGS=(default-jre libjchart2d-java xvfb x11-apps x11-utils xdotool imagemagick libgtk-3-dev)
+# hrl-view GTK 3 and cairo (tools/view/, tests/integration/view_screenshot.sh); systemd-analyze the
+# robot's units (deploy/, tests/integration/install_tree.sh)
+TOOLS_PKGS=(default-jre libjchart2d-java xvfb x11-apps x11-utils xdotool imagemagick libgtk-3-dev systemd)
 
 check_only=0
 want=("${BUILD_PKGS[@]}" "${VM_PKGS[@]}" "${BENCH_PKGS[@]}" "${TOOLS_PKGS[@]}")
@@ -25,8 +28,8 @@ for a in "$@"; do
   case "$a" in
     --check) check_only=1 ;;
     --no-vm) want=("${BUILD_PKGS[@]}" "${BENCH_PKGS[@]}" "${TOOLS_PKGS[@]}") ;;
-    -h|--help) sed -n '2,6p' "$0"; exit 0 ;;
-    *) echo "install-deps: unknown option '$a'" >&2; exit 2 ;;
+    -h|--help) awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "$0"; exit 0 ;;
+    *) echo "install-deps: unknown option '$a' (see -h)" >&2; exit 2 ;;
   esac
 done
 

@@ -12,3 +12,5 @@ robot-demo:
 	@scripts/install-deps.sh
 	@$(MAKE) --no-print-directory bins
 	scripts/netns-run.sh scripts/robot-demo.sh -s $(ROBOT_DEMO_SEED)
+# the scripts' -h texts, value options without a value, install-deps' options, make help, Ctrl-C's report
+INTEGRATION_TESTS += tests/integration/script_cli.sh

@@ -7,7 +7,7 @@
 set -euo pipefail
 
 if [ $# -eq 0 ] || [ "$1" = "-h" ] || [ "$1" = "--help" ]; then
-  sed -n '2,6p' "$0"; exit $(( $# == 0 ? 2 : 0 ))
+  awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "$0"; exit $(( $# == 0 ? 2 : 0 ))
 fi
 
 if [ "${HRL_NETNS:-private}" = "host" ]; then
