@@ -96,7 +96,7 @@ DIAG_FILES  := $(addprefix $(B)/diag/,$(DIAGS))
 all: bins $(JAR) unit-tests diag
 bins: $(BIN_FILES)
 unit-tests: $(TEST_FILES)
-# the investigation's diagnostics (docs/standup.md, docs/investigation-standup.md): built, never run by CI
+# the investigation's diagnostics (docs/notebook/standup.md, docs/notebook/investigation-standup.md): built, never run by CI
 diag: $(DIAG_FILES)
 
 deps:
@@ -132,7 +132,7 @@ bench: all $(BENCH_FILES)
 
 # make run: the paper's Section 3.1 (config/experiments/3.1-two-joint.ini) over the whole LCM stack,
 # stopped at 10 stand-ups or RUN_TRIALS trials. Seed 2 stands up for the 10th time at trial 540
-# (seeds 1-10: 9 of 10 do within 1000 trials, at trials 511-837; docs/standup.md section 7); the
+# (seeds 1-10: 9 of 10 do within 1000 trials, at trials 511-837; docs/notebook/standup.md section 7); the
 # stack runs ~2-4x real time here. VIEW=1: hrl-view's window beside the run (HRL_VIEW for run-sim.sh).
 RUN_TRIALS ?= 1000
 RUN_SEED ?= 2

@@ -1,4 +1,4 @@
-/* Feasibility study for docs/feasibility-standup.md: is there a chain of the paper's grid sub-goals
+/* Feasibility study for docs/notebook/feasibility-standup.md: is there a chain of the paper's grid sub-goals
  * (neighbour moves from (90,0,0) to (0,0,0)) that the eq. 18 servo, with one constant learned term u
  * per sub-goal, follows from lying and then holds upright for 4 s? Beam search over (cell, u) with the
  * simulator's state restored between branches; the best chains are re-run from the start to confirm. */

@@ -1,4 +1,4 @@
-/* Diagnostic for docs/investigation-standup.md: from lying, what the servo's PD law (eq. 18) plus a
+/* Diagnostic for docs/notebook/investigation-standup.md: from lying, what the servo's PD law (eq. 18) plus a
  * given learned term u (or low-pass noise like the actor's) reaches in the simulator, and when the
  * learner's kinematic fall rule would end the trial. Not a test; prints a table. */
 #include <math.h>

@@ -1,5 +1,5 @@
-# bench/diag_*.c: diagnostics of the stand-up investigation (docs/investigation-standup.md,
-# docs/feasibility-standup.md, docs/standup.md): the simulator and the servo law alone, no LCM.
+# bench/diag_*.c: diagnostics of the stand-up investigation (docs/notebook/investigation-standup.md,
+# docs/notebook/feasibility-standup.md, docs/notebook/standup.md): the simulator and the servo law alone, no LCM.
 DIAGS += diag_reach diag_feasible
 diag_reach_SRCS := bench/diag_reach.c
 diag_reach_DEPS := control sim common lcmtypes

@@ -9,7 +9,7 @@ void hrl_robot_default(hrl_robot_t *r)
 {
     /* Table 3. Centres of mass at mid-link; inertias read as about the centre of mass. One capsule
      * radius for all links. The robot lies face down and stands up through a pike (hip_sign -1), on
-     * a foot 0.20 m long centred at the ankle (docs/model.md, docs/standup.md). */
+     * a foot 0.20 m long centred at the ankle (docs/model.md, docs/notebook/standup.md). */
     r->link[HRL_TRUNK] = (hrl_link_t){0.40, 0.85, 0.064, 0.20, 0.03};
     r->link[HRL_THIGH] = (hrl_link_t){0.15, 3.5, 0.11, 0.075, 0.03};
     r->link[HRL_SHANK] = (hrl_link_t){0.15, 0.46, 0.011, 0.075, 0.03};
@@ -74,7 +74,7 @@ int hrl_robot_from_config(hrl_robot_t *r, hrl_cfg_t *cfg)
     r->joint_min[1] = hrl_cfg_deg(cfg, "robot", "knee_min_deg", r->joint_min[1] / HRL_DEG, -180, 0);
     r->joint_max[1] = hrl_cfg_deg(cfg, "robot", "knee_max_deg", r->joint_max[1] / HRL_DEG, 0, 180);
     r->gravity = hrl_cfg_double(cfg, "robot", "gravity", r->gravity, 0.0, 100.0);
-    /* a reading of the paper's joint signs (docs/feasibility-standup.md), not a hardware choice */
+    /* a reading of the paper's joint signs (docs/notebook/feasibility-standup.md), not a hardware choice */
     static const char *const sk[2] = {"hip_sign", "knee_sign"};
     for (int j = 0; j < 2; j++) {
         long v = hrl_cfg_int(cfg, "robot", sk[j], (long)r->joint_sign[j], -1, 1);

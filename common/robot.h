@@ -43,7 +43,7 @@ typedef struct {
 
 /* Table 3 defaults and the geometry chosen here (docs/model.md). */
 void hrl_robot_default(hrl_robot_t *r);
-/* The first reading (docs/standup.md): lying on the back (hip_sign 1), heel 0.03 m, lying at
+/* The first reading (docs/notebook/standup.md): lying on the back (hip_sign 1), heel 0.03 m, lying at
  * (90, 0, 0) deg. Kept for comparison; the geometry tests' hand-computed values use it. */
 void hrl_robot_supine(hrl_robot_t *r);
 /* Reads section [robot] over the defaults. Returns 0, or -1 with the error recorded in cfg. */

@@ -359,7 +359,7 @@ if [ "$alls" = 0 ]; then
     echo "No run of any experiment made a single successful stand-up, so every experiment misses the"
     echo "paper's success rate (3.4 aside, where the paper has none either) and none of its findings"
     echo "can be tested yet (UNDECIDED above): the learning"
-    echo "does not work (why: docs/standup.md, docs/investigation-standup.md). The tables still show what"
+    echo "does not work (why: docs/notebook/standup.md, docs/notebook/investigation-standup.md). The tables still show what"
     echo "the runs reached (the sub-goals by theta_m), which is where the learning stops."
 else
     echo "Where ours meets or misses the paper, experiment by experiment: the bar table above;"
@@ -375,7 +375,7 @@ else
         echo
         echo "More sub-goals per stand-up means a longer chain of smaller steps: on this model the one-joint"
         echo "robot folds into a deep pike on the lying row and unfolds one grid step at a time"
-        echo "(docs/standup.md sections 7 and 8); more simulated minutes follow from the longer chains and"
+        echo "(docs/notebook/standup.md sections 7 and 8); more simulated minutes follow from the longer chains and"
         echo "from the runs' failed trials before the 10th success. The plain learner (3.3) needs fewer"
         echo "trials than the paper's but more minutes: the paper's 56 min over 1685 trials are 2.0 s a"
         echo "trial, and most of our plain trials run to the 6 s time limit instead of falling early."
@@ -384,7 +384,7 @@ fi
 echo
 echo "The robot model is ours where the paper is silent, and it decides whether the stand-up can be"
 echo "learnt at all: the robot lies face down (\`hip_sign = -1\`) on a foot 0.20 m long centred at the"
-echo "ankle and starts from its rest state there (docs/standup.md: with a 0.03 m heel the pike it stands"
+echo "ankle and starts from its rest state there (docs/notebook/standup.md: with a 0.03 m heel the pike it stands"
 echo "up through cannot unfold). Learning parameters: 3.1-two-joint uses alpha_a = alpha_c = 0.1,"
 echo "sigma1 = 1.0 and sigma2 = 0.2 (paper 0.02, 0.5 and 0.1), a sub-goal reached within 15 deg (paper 10)"
 echo "and \`[upper] moves = forward\` (theta_m falls a step at every choice, level moves only on the"
@@ -396,7 +396,7 @@ echo "stand-up folds along the lying row first) and \`beta_max = 15\` (beta = mi
 echo "never becomes fully greedy, so a chain that ends in a dead end is still left now and then) from"
 echo "config/experiments/ours.ini; 3.2-d25-free, -d30-free and -d50-free keep the alpha and the reach"
 echo "and undo the other two (the paper's choice of sub-goals, config/experiments/free-choice.ini). Why"
-echo "each: docs/standup.md."
+echo "each: docs/notebook/standup.md."
 echo
 echo "Deviations from the paper as printed, always in force (docs/learning.md): \`[upper] no_revisit = true\`"
 echo "(the upper level never chooses a cell it has visited in the trial: with the paper's free choice it"

@@ -28,9 +28,9 @@ typedef struct {
     int moves;               /* HRL_MOVES_*: [upper] moves = free (the paper) | no_backward (never a
                                 sub-goal with a larger theta_m than the current cell's, i.e. back
                                 toward lying) | forward (theta_m must fall by a step, except on
-                                the lowest theta_m row); deviations, docs/standup.md */
+                                the lowest theta_m row); deviations, docs/notebook/standup.md */
     double beta_max;         /* [upper] beta_max: beta = min(beta_scale M(T), beta_max); 0 = no cap
-                                (the paper); a deviation, docs/standup.md */
+                                (the paper); a deviation, docs/notebook/standup.md */
     int n_oracle;            /* [planner] oracle: a diagnostic, not a learner. The first n_oracle */
     int oracle[16];          /* choices of every trial are forced to these cells (when they are
                                 neighbours); Q(lambda) still learns from what happens */

@@ -190,7 +190,7 @@ START_TEST(energy_without_contact_or_damping)
 }
 END_TEST
 
-/* The default model (docs/standup.md): lying face down on the 0.10 m heel, standing up through a
+/* The default model (docs/notebook/standup.md): lying face down on the 0.10 m heel, standing up through a
  * pike. These use hrl_sim_params_default as it is, not the supine reading of the tests above. */
 static void pd_run(hrl_sim_t *s, const double target[2], int steps, hrl_sim_truth_t *max_dev_from,
                    double *max_dev)
@@ -273,7 +273,7 @@ START_TEST(default_pike_unfolds_with_pd)
 {
     /* Standing in the pike (shank vertical, hip folded -150 deg, head on the ground) the servo's PD
      * alone towards (-50, 0) lifts the head and stands balanced with the foot flat; with the supine
-     * reading's short heel the same falls back to lying (docs/standup.md). */
+     * reading's short heel the same falls back to lying (docs/notebook/standup.md). */
     for (int model = 0; model < 2; model++) {
         hrl_sim_params_t p;
         hrl_sim_params_default(&p);
