@@ -204,6 +204,9 @@ while IFS='|' read -r name title p_ok p_n p_t10 p_min p_sg; do
         awk -F, 'NR > 1 { n++; if ($2 == "success" && ++s == 10) print n, $4 }' "$d/trials.csv" >>"$TMP/$name.t10"
     done
     [ -s "$TMP/$name.t10" ] || echo "NaN NaN" >"$TMP/$name.t10"
+    # (b)'s ranges given, never autoscaled: a smoke run's few trials (one block, the same mean)
+    # would make gnuplot warn of an empty range
+    b_range=$(awk 'NF == 2 { if ($1 > x) x = $1; if ($2 > y) y = $2 } END { printf "[0:%g] [0:%g]", x + 25, (y > 1 ? y : 1) * 1.1 }' "$TMP/$name.blocks")
     cat >"$TMP/$name.gp" <<EOF
 set terminal pngcairo size 900,640 font ",10"
 set output "$PNG/$name.png"
@@ -212,7 +215,7 @@ set xlabel "trial"; set ylabel "performance index (m s)"; set key off; set grid
 set title "(a) integral of the head height per trial; circles: 10th success"
 plot for [i=0:$((nruns - 1))] "$TMP/$name.perf" index i with lines lw 0.6, \
      "$TMP/$name.t10" with points pt 6 ps 2 lc rgb "black"
-set xrange [0:*]; set ylabel "sub-goals reached"; set title "(b) mean sub-goals reached per block of 50 trials"
+set xrange ${b_range% *}; set yrange ${b_range#* }; set ylabel "sub-goals reached"; set title "(b) mean sub-goals reached per block of 50 trials"
 plot for [i=0:$((nruns - 1))] "$TMP/$name.blocks" index i with linespoints pt 7 ps 0.5
 unset multiplot
 EOF

@@ -25,7 +25,7 @@ Options:
   -o, --out DIR        output folder (default: runs/paper)
   -j, --jobs N         runs at a time (default: the number of cores)
       --quick          smoke version: 2 seeds, 30 trials per run (into runs/paper-quick
-                       unless -o is given)
+                       unless -o is given); phase 2 transfers from every finished 3.1 run
       --seeds N        seeds 1..N (default 10, the paper's 10 runs)
       --trials N       at most N trials per run (default: each config's max_trials)
       --only LIST      comma-separated experiments (default: all)
@@ -104,8 +104,12 @@ fi
 ini_get() { # ini_get FILE KEY: the value of KEY (any section), empty if absent
     awk -F' *= *' -v k="$2" '$1 == k { print $2; exit }' "$1" 2>/dev/null || true
 }
-# a source run reached the paper's success criterion (10 stand-ups)
-source_ok() { [ -n "$(ini_get "$1/summary.ini" trials_to_10th_success)" ]; }
+# a source run reached the paper's success criterion (10 stand-ups); --quick takes any finished
+# run, so that the smoke run goes through phase 2 too (the transfer's plumbing, not a result)
+source_ok() {
+    if [ "$QUICK" = 1 ]; then [ -f "$1/summary.ini" ]; return; fi
+    [ -n "$(ini_get "$1/summary.ini" trials_to_10th_success)" ]
+}
 
 list_runs() { # list_runs PHASE
     local name files from s
@@ -197,6 +201,7 @@ fi
 common=(-o "$OUT" --seeds "$SEEDS" --log-seeds "$LOG_SEEDS" --bin "$BIN")
 [ -z "$TRIALS" ] || common+=(--trials "$TRIALS")
 [ -z "$ONLY" ] || common+=(--only "$ONLY")
+[ "$QUICK" = 0 ] || common+=(--quick)
 
 if [ ${#RUN_ONE[@]} -eq 2 ]; then run_one "${RUN_ONE[@]}"; exit; fi
 mkdir -p "$OUT"

@@ -83,5 +83,16 @@ ls "$T/int"/report/*.png >/dev/null 2>&1 && ok "the plots of what ran (report/)"
 grep -q "^Run folder: $T/int" "$T/int.out" && grep -q "make spy LOG=" "$T/int.out" &&
   ok "the run folder's summary printed" || bad "output after Ctrl-C: $(tail -n 4 "$T/int.out" | tr '\n' ' ')"
 [ ! -e "$T/int/stack.pid" ] && ok "stack.pid removed" || bad "stack.pid left behind"
+# paper.sh --quick goes through phase 2 (the transfer, from 3.1 runs that did not succeed in their
+# few trials), and the report of such a smoke run draws its plots without a gnuplot warning
+scripts/paper.sh --quick -o "$T/pq" --only 3.1-two-joint,4-transfer --trials 3 -j 2 --bin build/bin/hrl-train \
+  >"$T/pq.out" 2>&1 || bad "paper.sh --quick: $(tail -n 2 "$T/pq.out" | tr '\n' ' ')"
+if [ -f "$T/pq/4-transfer/s1/summary.ini" ] && [ -f "$T/pq/4-transfer/s2/summary.ini" ] &&
+   [ ! -e "$T/pq/4-transfer/SKIPPED" ] && [ -f "$T/pq/4-transfer/s1/SOURCE" ]; then
+  ok "paper.sh --quick: phase 2 ran the transfer for seeds 1 and 2"
+else bad "paper.sh --quick phase 2: $(grep phase "$T/pq.out" | tr '\n' ' ')"; fi
+scripts/paper-report.sh -i "$T/pq" -o "$T/pq/results.md" --title smoke >"$T/pr.out" 2>&1 || bad "paper-report.sh: $(tail -n 2 "$T/pr.out")"
+grep -qi "warning" "$T/pr.out" && bad "paper-report.sh warns: $(grep -i warning "$T/pr.out" | head -n 2 | tr '\n' ' ')" ||
+  ok "paper-report.sh on the smoke run: no warning"
 echo "$(basename "$0"): $pass passed, $fail failed"
 [ $fail -eq 0 ]
