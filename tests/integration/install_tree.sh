@@ -64,6 +64,11 @@ if HRL_ROBOT_SKIP_CAN_CHECK=1 hrl-run-robot --resume "$run" --dry-run >"$T/robot
 else echo "not ok - hrl-run-robot --dry-run: $(grep -v '^#' "$T/robot.out" | tail -n 3 | tr '\n' ' ')"; fi
 grep -q "$P/bin/hrl-can " "$T/robot.out" && echo "ok - hrl-run-robot runs the installed hrl-can" ||
   echo "not ok - hrl-run-robot commands: $(grep hrl-can "$T/robot.out")"
+# what the systemd units start the nodes from: hrl-run-robot --env-file
+if HRL_ROBOT_SKIP_CAN_CHECK=1 hrl-run-robot --resume "$run" -o "$T/robot-run" --env-file "$T/stack.env" >"$T/env.out" 2>&1 &&
+   [ -s "$T/robot-run/stack.ini" ] && [ ! -e "$T/robot-run/log.lcm" ]; then
+  echo "ok - hrl-run-robot --env-file: the run folder and stack.ini, nothing started"
+else echo "not ok - hrl-run-robot --env-file: $(tail -n 2 "$T/env.out" | tr '\n' ' ')"; fi
 # the copy's include, read by a program itself with the installed config folder in HRL_CONFIG_PATH:
 # it gets past the config to the CAN socket (there is no can0 here)
 HRL_CONFIG_PATH=$P/share/hrl/config timeout 5 hrl-can -c my-robot.ini -i hrl-none >"$T/can.out" 2>&1 || true
@@ -101,6 +106,15 @@ for n in can servo learner planner logger; do
   exe=$P/bin/hrl-$n; [ $n = logger ] && exe=$(command -v lcm-logger)
   grep -q "^ExecStart=$exe " "$U/$f" || bad "$f: ExecStart is not $exe: $(key $f ExecStart)"
 done
+# every variable a unit's command line uses is set: by --env-file (hrl-run-robot, above), by the
+# setup unit's Environment= or robot.env's template
+unset_vars=""
+for v in $(grep -h "^ExecStart=" "$U"/*.service | grep -oE '\$\{?HRL_[A-Z_]+' | tr -d '${' | sort -u); do
+  grep -q "^$v=" "$T/stack.env" "$P/share/hrl/deploy/robot.env.example" 2>/dev/null ||
+    grep -q "^Environment=$v=" "$U/hrl-robot-setup.service" || unset_vars="$unset_vars $v"
+done
+[ -f "$T/stack.env" ] && [ -z "$unset_vars" ] && ok "each HRL_ variable of the units' commands is set by --env-file, Environment= or robot.env" ||
+  bad "variables the units use but nothing sets:$unset_vars"
 # a restarted hrl-can must start disarmed: never --armed, and the configs keep armed = false
 [ -f "$U/hrl-can.service" ] && ! grep -h "^ExecStart" "$U"/*.service | grep -q -- "--armed" && ! grep -rq "^armed *= *true" "$P/share/hrl/config/can.ini" "$P/share/hrl/config/robot-hw.ini" &&
   ok "no unit arms hrl-can: a restarted driver waits for CLEAR" || bad "a unit or the config arms hrl-can"
