@@ -123,7 +123,8 @@ static int on_ini(void *user, const char *sec, const char *key, const char *val)
         return 0;
     }
     if (!strcmp(sec, "config") && !strcmp(key, "include")) {
-        /* relative to the including file; not there, in HRL_CONFIG_PATH's folders in order */
+        /* relative to the including file; not there, in HRL_CONFIG_PATH's folders in order, then in
+         * the installed config folder beside this program's bin/ */
         char path[4096];
         const char *slash = strrchr(cfg->cur_file, '/');
         if (val[0] != '/' && slash)
@@ -146,8 +147,22 @@ static int on_ini(void *user, const char *sec, const char *key, const char *val)
                 d += n + (d[n] == ':');
             }
             if (!found) {
-                set_error(cfg, "%s: include %s: not beside the file nor in HRL_CONFIG_PATH (%s)", origin,
-                          val, search && *search ? search : "unset");
+                /* installed: PREFIX/bin/<program> finds PREFIX/share/hrl/config/ (make install) */
+                char exe[4096], cand[4096];
+                ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+                char *bin = n > 0 ? (exe[n] = 0, strrchr(exe, '/')) : NULL;
+                if (bin) {
+                    *bin = 0;
+                    snprintf(cand, sizeof cand, "%s/../share/hrl/config/%s", exe, val);
+                    if (access(cand, F_OK) == 0) {
+                        snprintf(path, sizeof path, "%s", cand);
+                        found = true;
+                    }
+                }
+            }
+            if (!found) {
+                set_error(cfg, "%s: include %s: not beside the file, in HRL_CONFIG_PATH (%s) nor in the "
+                          "installed PREFIX/share/hrl/config", origin, val, search && *search ? search : "unset");
                 return 0;
             }
         }

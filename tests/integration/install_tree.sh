@@ -69,11 +69,13 @@ if HRL_ROBOT_SKIP_CAN_CHECK=1 hrl-run-robot --resume "$run" -o "$T/robot-run" --
    [ -s "$T/robot-run/stack.ini" ] && [ ! -e "$T/robot-run/log.lcm" ]; then
   echo "ok - hrl-run-robot --env-file: the run folder and stack.ini, nothing started"
 else echo "not ok - hrl-run-robot --env-file: $(tail -n 2 "$T/env.out" | tr '\n' ' ')"; fi
-# the copy's include, read by a program itself with the installed config folder in HRL_CONFIG_PATH:
-# it gets past the config to the CAN socket (there is no can0 here)
-HRL_CONFIG_PATH=$P/share/hrl/config timeout 5 hrl-can -c my-robot.ini -i hrl-none >"$T/can.out" 2>&1 || true
-grep -q "include\|config" "$T/can.out" && echo "not ok - hrl-can on the copy: $(cat "$T/can.out")" ||
-  echo "ok - hrl-can reads the copy and its include (then: $(head -c 60 "$T/can.out"))"
+# the copy's include, read by a program itself, with the installed config folder in HRL_CONFIG_PATH
+# and without (the program's PREFIX/share/hrl/config): it gets past the config to the CAN socket
+for how in "HRL_CONFIG_PATH=$P/share/hrl/config" "HRL_NONE=1"; do
+  env -u HRL_CONFIG_PATH $how timeout 5 hrl-can -c my-robot.ini -i hrl-none >"$T/can.out" 2>&1 || true
+  grep -q "include\|config" "$T/can.out" && echo "not ok - hrl-can on the copy ($how): $(cat "$T/can.out")" ||
+    echo "ok - hrl-can reads the copy and its include, $how (then: $(head -c 60 "$T/can.out"))"
+done
 hrl-spy --print-network >"$T/spy.out" 2>&1 && grep -q "network" "$T/spy.out" && echo "ok - hrl-spy answers" ||
   echo "not ok - hrl-spy: $(cat "$T/spy.out")"
 hrl-netns-run true && echo "ok - hrl-netns-run runs a command" || echo "not ok - hrl-netns-run"
