@@ -16,7 +16,9 @@ hrl_cfg_t *hrl_cfg_new(void);
 void hrl_cfg_free(hrl_cfg_t *cfg);
 
 /* Reads an INI file; later files and --set override earlier values. 0 on success, else -1 with the
- * message in hrl_cfg_error(). A file may `include = other.ini` (relative to itself) in [config].
+ * message in hrl_cfg_error(). A file may `include = other.ini` in [config]: relative to itself, or
+ * when not there, in the folders of $HRL_CONFIG_PATH (colon-separated), then in the installed
+ * PREFIX/share/hrl/config beside the program's bin/.
  * Only a regular file is read (a directory, device or FIFO is an error); a line longer than inih's
  * buffer (198 characters) or with a NUL byte is an error naming file:line. */
 int hrl_cfg_load_file(hrl_cfg_t *cfg, const char *path);
