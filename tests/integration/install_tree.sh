@@ -120,10 +120,21 @@ done
 # a restarted hrl-can must start disarmed: never --armed, and the configs keep armed = false
 [ -f "$U/hrl-can.service" ] && ! grep -h "^ExecStart" "$U"/*.service | grep -q -- "--armed" && ! grep -rq "^armed *= *true" "$P/share/hrl/config/can.ini" "$P/share/hrl/config/robot-hw.ini" &&
   ok "no unit arms hrl-can: a restarted driver waits for CLEAR" || bad "a unit or the config arms hrl-can"
-# stop order: systemd stops in the reverse of After=: the servo after hrl-can, so it stops first
-grep -q "^After=.*hrl-can.service" "$U/hrl-servo.service" && grep -q "^After=.*hrl-servo.service" "$U/hrl-learner.service" &&
-  grep -q "^Before=.*hrl-can.service" "$U/hrl-logger.service" &&
-  ok "stop order: servo, then hrl-can; the logger last" || bad "ordering of the units"
+# stop order: systemd stops in the reverse of the start order that After= gives: from the five
+# units' After= edges, the start order, reversed, must be run-robot.sh's stop order
+order="" left="logger can servo learner planner"
+for _ in 1 2 3 4 5; do
+  for n in $left; do
+    ready=1
+    for d in $(sed -n 's/^After=//p' "$U/hrl-$n.service" | tr ' ' '\n' | sed -n 's/^hrl-\(logger\|can\|servo\|learner\|planner\)\.service$/\1/p'); do
+      [[ " $order " == *" $d "* ]] || ready=0
+    done
+    if [ $ready = 1 ]; then order="$order $n"; left=$(tr ' ' '\n' <<<"$left" | grep -vx "$n" | tr '\n' ' '); break; fi
+  done
+done
+stop=$(tr ' ' '\n' <<<"$order" | grep . | tac | tr '\n' ' ')
+[ "$stop" = "servo can learner planner logger " ] && ok "stop order from After=: $stop(run-robot.sh's)" ||
+  bad "stop order from After=: '$stop', start order '$order', unplaced '$left'"
 
 # DESTDIR stages the same tree with PREFIX in its paths
 if mk install DESTDIR="$T/stage" PREFIX=/opt/hrl >"$T/stage.out" 2>&1 && [ -x "$T/stage/opt/hrl/bin/hrl-run-sim" ] &&
