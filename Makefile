@@ -1,9 +1,6 @@
 # Top-level build. Every library through pkg-config; out of tree into build/ (build/san/ for the
 # sanitizer build of the tests). Each folder adds its libraries, programs and tests in its module.mk.
-#   make            build everything       make test    unit tests (plain + ASan/UBSan) and integration
-#   make run        the simulated stack learns to stand up (over LCM, in a private network)
-#   make robot-demo Section 4 over the hardware path: hrl-can and the clocked servo drive hrl-vrobot
-#   make bench      benchmarks that print figures         make install PREFIX=/usr/local DESTDIR=
+# `make help` lists the targets.
 .DEFAULT_GOAL := all
 SHELL := /bin/bash
 
@@ -99,7 +96,7 @@ DIAG_FILES  := $(addprefix $(B)/diag/,$(DIAGS))
 all: bins $(JAR) unit-tests diag
 bins: $(BIN_FILES)
 unit-tests: $(TEST_FILES)
-# the investigation's diagnostics (docs/standup.md, docs/investigation-standup.md): built, never run by CI
+# the investigation's diagnostics (docs/notebook/standup.md, docs/notebook/investigation-standup.md): built, never run by CI
 diag: $(DIAG_FILES)
 
 deps:
@@ -135,7 +132,7 @@ bench: all $(BENCH_FILES)
 
 # make run: the paper's Section 3.1 (config/experiments/3.1-two-joint.ini) over the whole LCM stack,
 # stopped at 10 stand-ups or RUN_TRIALS trials. Seed 2 stands up for the 10th time at trial 540
-# (seeds 1-10: 9 of 10 do within 1000 trials, at trials 511-837; docs/standup.md section 7); the
+# (seeds 1-10: 9 of 10 do within 1000 trials, at trials 511-837; docs/notebook/standup.md section 7); the
 # stack runs ~2-4x real time here. VIEW=1: hrl-view's window beside the run (HRL_VIEW for run-sim.sh).
 RUN_TRIALS ?= 1000
 RUN_SEED ?= 2
@@ -145,14 +142,57 @@ run:
 	$(if $(VIEW),HRL_VIEW=$(VIEW) )scripts/netns-run.sh scripts/run-sim.sh -c config/experiments/3.1-two-joint.ini -s $(RUN_SEED) \
 	  --set run.max_trials=$(RUN_TRIALS)
 
+# make install PREFIX=/usr/local DESTDIR=: the programs and the launchers (hrl-run-sim, hrl-run-robot,
+# hrl-spy, hrl-netns-run: scripts/hrl-launcher) in PREFIX/bin; the start scripts, spy.sh and config/
+# in PREFIX/share/hrl; the types jar in PREFIX/share/java; the robot's systemd units and networkd file
+# (deploy/) in PREFIX/lib/systemd/{system,network}, with PREFIX written into their paths.
+LAUNCHERS := hrl-run-sim hrl-run-robot hrl-spy hrl-netns-run
+I := $(DESTDIR)$(PREFIX)
 install: bins $(JAR)
-	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/hrl/config $(DESTDIR)$(PREFIX)/share/java
-	install -m 755 $(BIN_FILES) $(DESTDIR)$(PREFIX)/bin
-	cp -r config/. $(DESTDIR)$(PREFIX)/share/hrl/config/
-	install -m 644 $(JAR) $(DESTDIR)$(PREFIX)/share/java/
+	install -d $(I)/bin $(I)/share/hrl/config $(I)/share/hrl/scripts/lib $(I)/share/hrl/tools \
+	  $(I)/share/hrl/deploy $(I)/share/java $(I)/lib/systemd/system $(I)/lib/systemd/network
+	install -m 755 $(BIN_FILES) $(I)/bin
+	for l in $(LAUNCHERS); do install -m 755 scripts/hrl-launcher $(I)/bin/$$l; done
+	install -m 755 scripts/run-sim.sh scripts/run-robot.sh scripts/netns-run.sh $(I)/share/hrl/scripts
+	install -m 644 scripts/lib/stack-config.sh $(I)/share/hrl/scripts/lib
+	install -m 755 tools/spy.sh $(I)/share/hrl/tools
+	cp -r config/. $(I)/share/hrl/config/
+	install -m 644 $(JAR) $(I)/share/java/
+	for u in $(DEPLOY_UNITS); do sed 's|@PREFIX@|$(PREFIX)|g' $$u >$(I)/lib/systemd/system/$${u##*/}; done
+	install -m 644 $(DEPLOY_NETWORK) $(I)/lib/systemd/network
+	install -m 644 deploy/robot.env $(I)/share/hrl/deploy/robot.env.example
 
 clean:
 	rm -rf build
 
+# make help: one line per target (tests/integration/script_cli.sh checks that every .PHONY target
+# of the Makefile and the module.mk files has its line)
 help:
-	@sed -n '1,6p' Makefile
+	@printf '%s\n' \
+	  'make, make all        build everything into build/: programs, unit tests, diagnostics, types jar' \
+	  'make bins             the programs only (build/bin)' \
+	  'make run              the simulated stack learns to stand up (RUN_SEED=2 RUN_TRIALS=1000, VIEW=1)' \
+	  'make test             unit tests plain and under ASan/UBSan, integration tests, make fuzz-short' \
+	  'make test-unit        the unit tests only (make test-san: under ASan/UBSan, build/san)' \
+	  'make test-san         the unit tests under ASan/UBSan' \
+	  'make test-integration the integration tests (private network; with make fuzz-short)' \
+	  'make unit-tests       build the unit tests without running them' \
+	  'make run-unit-tests   run the built unit tests (make run-integration-tests: the scripts)' \
+	  'make run-integration-tests   run the integration scripts, each in scripts/netns-run.sh' \
+	  'make bench            benchmarks that print figures (ratios measured in the same run)' \
+	  'make diag             build the stand-up investigation diagnostics (build/diag; never run)' \
+	  'make paper            every experiment of the paper, then docs/results.md (PAPER_JOBS, PAPER_ARGS)' \
+	  'make paper-quick      smoke run of make paper, both phases, into runs/paper-quick/' \
+	  'make robot-demo       Section 4 over the hardware path against hrl-vrobot (ROBOT_DEMO_SEED)' \
+	  'make spy              lcm-spy with the types (JOIN=runs/<name> a running stack, LOG=run.lcm a replay)' \
+	  'make soak             the long reliability runs (bench/soak.sh; never in CI)' \
+	  'make fuzz-build       build the libFuzzer targets (needs clang)' \
+	  'make fuzz-short       each fuzz target for FUZZ_SECONDS (default 7; in make test)' \
+	  'make fuzz-long        each fuzz target for FUZZ_SECONDS (default 600)' \
+	  'make test-can-vm      the real SocketCAN path in a qemu VM' \
+	  'make can-vm-kernel    fetch the VM test kernel (before the tests, which have no network)' \
+	  'make install          PREFIX=/usr/local DESTDIR=: programs, launchers (hrl-run-sim, hrl-run-robot,' \
+	  '                      hrl-spy, hrl-netns-run), config, jar, systemd units (docs/operating.md 8)' \
+	  'make deps             scripts/install-deps.sh: the Debian packages (root or sudo)' \
+	  'make clean            remove build/' \
+	  'make help             this list'
