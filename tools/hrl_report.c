@@ -2,16 +2,20 @@
  * an output folder of one CSV per channel, the derived tables and the plots of a run: learning
  * curve, sub-goals per trial, the stand-up as stick figures, joint angles with sub-goal switches. */
 #include <errno.h>
+#include <lcm/eventlog.h>
 #include <getopt.h>
 #include <lcm/lcm.h>
 #include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "common/config.h"
 #include "common/proc.h"
 #include "common/robot.h"
+#include "tools/report_info.h"
 #include "tools/report_log.h"
 #include "tools/report_msg.h"
 #include "tools/report_out.h"
@@ -26,6 +30,8 @@ static void usage(FILE *out)
             "Usage: hrl-report -i LOG [-o DIR] [options]\n"
             "       hrl-report --live [-o DIR] [options]       (until Ctrl-C or --idle-exit)\n"
             "       hrl-report --compare LOG_A LOG_B\n"
+            "       hrl-report --info LOG                       (what the log holds and lost)\n"
+            "       hrl-report -i LOG --trial N --extract OUT   (trial N alone, as a log)\n"
             "       hrl-report --demo-log LOG [--demo-trials N] [--demo-seconds S]\n"
             "Reads every message of a run (LCM eventlog file, or live over LCM) and writes into DIR:\n"
             "  <CHANNEL>.csv       every message of that channel, one row each; the header names\n"
@@ -47,7 +53,7 @@ static void usage(FILE *out)
             "                         else " HRL_LCM_DEFAULT_URL ")\n"
             "  -o, --output DIR       output folder, created if needed (default: report)\n"
             "      --trial N          trial for the stick figures and joint plot (default: the\n"
-            "                         last successful one, else the last trial)\n"
+            "                         last successful one, else the last trial), and for --extract\n"
             "      --every N          keep one in N rows of ROBOT_STATE and JOINT_COMMAND (1 kHz)\n"
             "                         in their CSVs ([report] every, default 10)\n"
             "      --frames N         stick figures in the strip ([report] frames, default 8)\n"
@@ -56,7 +62,17 @@ static void usage(FILE *out)
             "      --no-plots         write the tables and plots.gp, do not run gnuplot\n"
             "      --compare A B      exit 0 if two logs hold the same channels and payloads in\n"
             "                         the same order (timestamps and LCM's own LCM_SELF_TEST probes\n"
-            "                         aside), else 1 and say where\n"
+            "                         aside), else 1 and say where: the first event that differs,\n"
+            "                         and which log lacks a message (channel, trial, tick)\n"
+            "      --info LOG         print what LOG holds: duration, channels with their types,\n"
+            "                         counts and rates, the trials with their outcomes, and every\n"
+            "                         loss by name (a gap in a trial's ROBOT_STATE ticks, a missing\n"
+            "                         TRIAL PHASE_START or PHASE_END, a trial number with no\n"
+            "                         message); writes nothing\n"
+            "      --extract OUT      with -i LOG and --trial N: write trial N's messages (those\n"
+            "                         carrying its number, and OPERATOR/CAN_STATUS between its\n"
+            "                         first message and its END) to OUT, an LCM log lcm-logplayer\n"
+            "                         plays; LCM_SELF_TEST probes are left out\n"
             "      --demo-log LOG     write a synthetic log (scripted motions, every message type,\n"
             "                         not a simulation) to try the tools without the stack\n"
             "      --demo-trials N    trials in the demo log (default 4; even ones succeed)\n"
@@ -64,7 +80,8 @@ static void usage(FILE *out)
             "  -h, --help             this text\n"
             "Config: [report] every, frames, block; [robot] (kinematics for the stick figures).\n"
             "A LOG that is not a whole LCM log (not a regular file, no event marker, garbage, a last\n"
-            "event cut short) is refused with one line naming the byte, before anything is written.\n"
+            "event cut short) is refused with one line naming the byte, before anything is written;\n"
+            "--info and --extract refuse it the same way.\n"
             "Exit status: 0 done, 1 bad input (such a LOG) or an output that could not be written.\n");
 }
 
@@ -126,8 +143,80 @@ static double parse_double(const char *s, const char *what, double min, double m
 
 enum {
     OPT_LIVE = 2000, OPT_IDLE, OPT_LCM, OPT_TRIAL, OPT_EVERY, OPT_FRAMES, OPT_BLOCK, OPT_NOPLOTS,
-    OPT_COMPARE, OPT_DEMO, OPT_DEMO_TRIALS, OPT_DEMO_SECONDS
+    OPT_COMPARE, OPT_DEMO, OPT_DEMO_TRIALS, OPT_DEMO_SECONDS, OPT_INFO, OPT_EXTRACT
 };
+
+static int info_event(void *user, const char *channel, const void *data, int len, int64_t ts)
+{
+    hrl_info_add(user, channel, data, len, ts);
+    return !hrl_running;
+}
+
+typedef struct {
+    hrl_trial_filter_t f;
+    lcm_eventlog_t *log;
+    int failed;
+} extract_t;
+
+static int extract_event(void *user, const char *channel, const void *data, int len, int64_t ts)
+{
+    extract_t *x = user;
+    if (!hrl_trial_filter(&x->f, channel, data, len)) return !hrl_running;
+    lcm_eventlog_event_t ev = {.eventnum = x->f.kept - 1, .timestamp = ts,
+                               .channellen = (int32_t)strlen(channel), .datalen = len,
+                               .channel = (char *)channel, .data = (void *)data};
+    if (lcm_eventlog_write_event(x->log, &ev) != 0) x->failed = 1;
+    return x->failed || !hrl_running;
+}
+
+/* --info LOG: the report on stdout. */
+static int run_info(const char *path)
+{
+    char why[4600];
+    if (hrl_log_read(path, count_only, NULL, why, sizeof why) < 0) hrl_die(prog, "%s", why);
+    hrl_info_t *in = malloc(sizeof *in);
+    if (!in) hrl_die(prog, "out of memory");
+    hrl_info_init(in);
+    if (hrl_log_read(path, info_event, in, why, sizeof why) < 0) hrl_die(prog, "%s", why);
+    hrl_info_finish(in);
+    struct stat st;
+    hrl_info_print(in, path, stat(path, &st) ? -1 : (int64_t)st.st_size, stdout);
+    int rc = fflush(stdout) ? 1 : 0;
+    hrl_info_free(in);
+    free(in);
+    return rc;
+}
+
+/* -i LOG --trial N --extract OUT: written to OUT.part, renamed when whole. */
+static int run_extract(const char *in, long trial, const char *out)
+{
+    char why[4600], part[4200];
+    if (hrl_log_read(in, count_only, NULL, why, sizeof why) < 0) hrl_die(prog, "%s", why);
+    struct stat a, b;
+    if (!stat(in, &a) && !stat(out, &b) && a.st_dev == b.st_dev && a.st_ino == b.st_ino)
+        hrl_die(prog, "--extract %s: that is the log being read", out);
+    if (snprintf(part, sizeof part, "%s.part", out) >= (int)sizeof part)
+        hrl_die(prog, "--extract: path too long");
+    extract_t x = {.log = lcm_eventlog_create(part, "w")};
+    if (!x.log) hrl_die(prog, "cannot write %s: %s", part, strerror(errno));
+    hrl_trial_filter_init(&x.f, (int32_t)trial);
+    long n = hrl_log_read(in, extract_event, &x, why, sizeof why);
+    lcm_eventlog_destroy(x.log);
+    if (n < 0 || x.failed || !x.f.entered || !hrl_running) {
+        unlink(part);
+        if (n < 0) hrl_die(prog, "%s", why);
+        if (x.failed) hrl_die(prog, "cannot write %s: %s", part, strerror(errno));
+        if (!hrl_running) hrl_die(prog, "interrupted; nothing written");
+        hrl_die(prog, "trial %ld is not in %s; nothing written", trial, in);
+    }
+    if (rename(part, out)) {
+        unlink(part);
+        hrl_die(prog, "cannot write %s: %s", out, strerror(errno));
+    }
+    fprintf(stderr, "%s: trial %ld: %ld of %ld events -> %s%s\n", prog, trial, x.f.kept, n, out,
+            x.f.ended ? "" : " (the log has no END of it)");
+    return 0;
+}
 
 int main(int argc, char **argv)
 {
@@ -144,6 +233,8 @@ int main(int argc, char **argv)
         {"no-plots", no_argument, NULL, OPT_NOPLOTS},
         {"compare", no_argument, NULL, OPT_COMPARE},
         {"demo-log", required_argument, NULL, OPT_DEMO},
+        {"info", required_argument, NULL, OPT_INFO},
+        {"extract", required_argument, NULL, OPT_EXTRACT},
         {"demo-trials", required_argument, NULL, OPT_DEMO_TRIALS},
         {"demo-seconds", required_argument, NULL, OPT_DEMO_SECONDS},
         {"help", no_argument, NULL, 'h'},
@@ -151,7 +242,8 @@ int main(int argc, char **argv)
         {NULL, 0, NULL, 0}};
     hrl_cfg_t *cfg = hrl_cfg_new();
     if (!cfg) hrl_die(prog, "out of memory");
-    const char *input = NULL, *outdir = "report", *lcm_cli = NULL, *demo = NULL;
+    const char *input = NULL, *outdir = "report", *lcm_cli = NULL, *demo = NULL, *info = NULL,
+               *extract = NULL;
     int live = 0, compare = 0, plots = 1;
     double idle_s = 0;
     long trial = 0, every = -1, frames = -1, block = -1;
@@ -175,6 +267,8 @@ int main(int argc, char **argv)
         case OPT_NOPLOTS: plots = 0; break;
         case OPT_COMPARE: compare = 1; break;
         case OPT_DEMO: demo = optarg; break;
+        case OPT_INFO: info = optarg; break;
+        case OPT_EXTRACT: extract = optarg; break;
         case OPT_DEMO_TRIALS:
             synth.trials = (int)parse_long(optarg, "--demo-trials", 1, 100000);
             break;
@@ -208,6 +302,21 @@ int main(int argc, char **argv)
         return rc ? 1 : 0;
     }
     if (optind < argc) hrl_die(prog, "unexpected argument '%s' (see -h)", argv[optind]);
+    if (info) {
+        if (input || live || extract || demo)
+            hrl_die(prog, "--info LOG takes no -i, --live, --extract or --demo-log");
+        hrl_proc_signals();
+        int rc = run_info(info);
+        hrl_cfg_free(cfg);
+        return rc;
+    }
+    if (extract) {
+        if (!input || !trial) hrl_die(prog, "--extract OUT needs -i LOG and --trial N (see -h)");
+        hrl_proc_signals();
+        int rc = run_extract(input, trial, extract);
+        hrl_cfg_free(cfg);
+        return rc;
+    }
     if (demo) {
         long n = hrl_synth_write(demo, &synth, &robot);
         if (n < 0) hrl_die(prog, "cannot write %s: %s", demo, strerror(errno));

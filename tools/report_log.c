@@ -14,6 +14,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "tools/report_msg.h"
+
 #define LOG_MAGIC 0xEDA1DA01u
 #define HEADER_LEN 28
 #define MAX_CHANNEL 255          /* LCM's own limit is 63; a longer name is not a log */
@@ -156,6 +158,71 @@ static int next_run_event(reader_t *r, char *why, size_t cap)
     return k;
 }
 
+/* "ROBOT_STATE trial 2 tick 100" (the message's own trial and tick; TRIAL adds its phase) */
+static void describe(const reader_t *r, char *buf, size_t cap)
+{
+    hrl_msg_type_t t = hrl_msg_type_of(r->data, r->datalen);
+    int64_t tick;
+    int32_t trial;
+    if (!hrl_msg_stamp(t, r->data, r->datalen, NULL, &tick, &trial)) {
+        snprintf(buf, cap, "%s (%s)", r->channel, hrl_msg_type_name(t));
+        return;
+    }
+    const char *phase = "";
+    if (t == HRL_MSG_TRIAL && r->datalen > 28) /* phase follows utime, tick, trial */
+        phase = r->data[28] == 1 ? " PHASE_START" : r->data[28] == 2 ? " PHASE_END" : " phase";
+    snprintf(buf, cap, "%s trial %d tick %lld%s", r->channel, (int)trial, (long long)tick, phase);
+}
+
+/* How many events after r's current one (reading on from r->pos in a reader of its own) the event
+ * (channel, data, len) comes: 1 for the next one; 0 when not within `max` (LCM_SELF_TEST skipped). */
+static long find_ahead(const reader_t *r, const char *channel, const uint8_t *data, int32_t len,
+                       long max)
+{
+    reader_t s;
+    if (reader_open(&s, r->path, NULL, 0) < 0) return 0;
+    long found = 0;
+    if (fseeko(s.f, (off_t)r->pos, SEEK_SET) == 0) {
+        s.pos = r->pos;
+        for (long d = 1; d <= max; d++) {
+            int k;
+            while ((k = reader_next(&s, NULL, 0)) == 1 && !strcmp(s.channel, "LCM_SELF_TEST")) {
+            }
+            if (k != 1) break;
+            if (s.datalen == len && !strcmp(s.channel, channel) && !memcmp(s.data, data, (size_t)len)) {
+                found = d;
+                break;
+            }
+        }
+    }
+    reader_close(&s);
+    return found;
+}
+
+/* Two events that differ: what each is, and which log lacks messages when the other log's event
+ * comes a little later in it (a lost message is named, not just "payloads differ"). */
+static void say_differ(const reader_t *la, const reader_t *lb, const char *a, const char *b,
+                       long i, char *why, size_t cap)
+{
+    char da[160], db[160];
+    describe(la, da, sizeof da);
+    describe(lb, db, sizeof db);
+    const long max = 100000;
+    long in_a = find_ahead(la, lb->channel, lb->data, lb->datalen, max); /* b lacks a's */
+    long in_b = in_a ? 0 : find_ahead(lb, la->channel, la->data, la->datalen, max);
+    if (in_a || in_b) {
+        long d = in_a ? in_a : in_b;
+        say(why, cap, "event %ld: %s lacks %ld message%s that %s has, the first %s (then %s's "
+                      "event %ld is %s's event %ld)", i, in_a ? b : a, d, d == 1 ? "" : "s",
+            in_a ? a : b, in_a ? da : db, in_a ? b : a, i, in_a ? a : b, i + d);
+    } else if (!strcmp(la->channel, lb->channel)) {
+        say(why, cap, "event %ld on %s: payloads differ (%d and %d bytes): %s in %s, %s in %s", i,
+            la->channel, (int)la->datalen, (int)lb->datalen, da, a, db, b);
+    } else {
+        say(why, cap, "event %ld: %s in %s, %s in %s", i, da, a, db, b);
+    }
+}
+
 int hrl_log_compare(const char *a, const char *b, char *why, size_t cap)
 {
     reader_t la, lb;
@@ -173,20 +240,22 @@ int hrl_log_compare(const char *a, const char *b, char *why, size_t cap)
             break;
         }
         if (!ka || !kb) {
-            if (ka || kb)
-                say(why, cap, "event %ld: %s ends first (%s has more, next on %s)", i, ka ? b : a,
-                    ka ? a : b, ka ? la.channel : lb.channel), rc = 1;
-            else
+            if (ka || kb) {
+                char d[160];
+                describe(ka ? &la : &lb, d, sizeof d);
+                say(why, cap, "event %ld: %s ends first (%s has more, next %s)", i, ka ? b : a,
+                    ka ? a : b, d);
+                rc = 1;
+            } else
                 say(why, cap, "%ld events, same channels and payloads", i);
             break;
         }
-        if (strcmp(la.channel, lb.channel))
-            say(why, cap, "event %ld: channel %s in %s, %s in %s", i, la.channel, a, lb.channel, b),
-                rc = 1;
-        else if (la.datalen != lb.datalen || memcmp(la.data, lb.data, (size_t)la.datalen))
-            say(why, cap, "event %ld on %s: payloads differ (%d and %d bytes)", i, la.channel,
-                (int)la.datalen, (int)lb.datalen), rc = 1;
-        if (rc) break;
+        if (strcmp(la.channel, lb.channel) || la.datalen != lb.datalen ||
+            memcmp(la.data, lb.data, (size_t)la.datalen)) {
+            say_differ(&la, &lb, a, b, i, why, cap);
+            rc = 1;
+            break;
+        }
     }
     reader_close(&la);
     reader_close(&lb);

@@ -70,6 +70,27 @@ hrl_msg_type_t hrl_msg_type_of_channel(const char *channel)
     return HRL_MSG_UNKNOWN;
 }
 
+static uint64_t get_be(const uint8_t *p, int n)
+{
+    uint64_t v = 0;
+    for (int i = 0; i < n; i++) v = v << 8 | p[i];
+    return v;
+}
+
+int hrl_msg_stamp(hrl_msg_type_t t, const void *data, int len, int64_t *utime, int64_t *tick,
+                  int32_t *trial)
+{
+    /* fingerprint (8 bytes), int64 utime, int64 tick, int32 trial: all big-endian */
+    if (t < 0 || t >= HRL_MSG_COUNT || t == HRL_MSG_OPERATOR || t == HRL_MSG_CAN_STATUS || !data ||
+        len < 28)
+        return 0;
+    const uint8_t *b = data;
+    if (utime) *utime = (int64_t)get_be(b + 8, 8);
+    if (tick) *tick = (int64_t)get_be(b + 16, 8);
+    if (trial) *trial = (int32_t)(uint32_t)get_be(b + 24, 4);
+    return 1;
+}
+
 static const char *const headers[HRL_MSG_COUNT] = {
     [HRL_MSG_ROBOT_STATE] =
         "utime[us],tick,trial,theta0[rad],theta1[rad],theta2[rad],theta_dot0[rad/s],"

@@ -38,6 +38,12 @@ const char *hrl_msg_channel(hrl_msg_type_t t);
 /* The type usually on `channel`, or HRL_MSG_UNKNOWN. */
 hrl_msg_type_t hrl_msg_type_of_channel(const char *channel);
 
+/* The fields utime, tick and trial that every type but operator_t and can_status_t starts with,
+ * read at their fixed offsets (a unit test holds every type to that layout): 1 and the values
+ * (any pointer may be NULL), or 0 when t has no such fields or the payload is too short. */
+int hrl_msg_stamp(hrl_msg_type_t t, const void *data, int len, int64_t *utime, int64_t *tick,
+                  int32_t *trial);
+
 /* CSV header: field names with units in brackets, e.g. "utime[us],tick,trial,theta0[rad],...".
  * Arrays are flattened with the index appended (theta0, theta1, theta2). No trailing newline. */
 const char *hrl_msg_csv_header(hrl_msg_type_t t);

@@ -9,11 +9,18 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "hrl_actor_output_t.h"
+#include "hrl_can_status_t.h"
+#include "hrl_joint_command_t.h"
+#include "hrl_learner_status_t.h"
 #include "hrl_lower_event_t.h"
 #include "hrl_operator_t.h"
 #include "hrl_robot_state_t.h"
+#include "hrl_servo_status_t.h"
+#include "hrl_sim_status_t.h"
 #include "hrl_subgoal_t.h"
 #include "hrl_trial_t.h"
+#include "tools/report_info.h"
 #include "tools/report_log.h"
 #include "tools/report_msg.h"
 #include "tools/report_out.h"
@@ -352,6 +359,23 @@ START_TEST(test_log_compare)
     write_log(b, 50, 0, -1, NULL, 1);
     ck_assert_int_eq(hrl_log_compare(a, b, why, sizeof why), 1);
     ck_assert_ptr_nonnull(strstr(why, "event 49"));
+    /* one event missing in the middle: named, with the log that lacks it, in either order */
+    lcm_eventlog_t *log = lcm_eventlog_create(b, "w");
+    ck_assert_ptr_nonnull(log);
+    for (int i = 0; i < 50; i++) {
+        if (i == 30) continue;
+        int len = enc_state(1, i, 0.01 * i);
+        lcm_eventlog_event_t ev = {i, 1000 * i, 11, len, (char *)"ROBOT_STATE", buf};
+        ck_assert_int_eq(lcm_eventlog_write_event(log, &ev), 0);
+    }
+    lcm_eventlog_destroy(log);
+    ck_assert_int_eq(hrl_log_compare(a, b, why, sizeof why), 1);
+    ck_assert_ptr_nonnull(strstr(why, "event 30"));
+    ck_assert_ptr_nonnull(strstr(why, "lacks 1 message"));
+    ck_assert_ptr_nonnull(strstr(why, "ROBOT_STATE trial 1 tick 30"));
+    ck_assert_ptr_null(strstr(why, "payloads differ"));
+    ck_assert_int_eq(hrl_log_compare(b, a, why, sizeof why), 1);
+    ck_assert_ptr_nonnull(strstr(why, "ROBOT_STATE trial 1 tick 30"));
     ck_assert_int_eq(hrl_log_compare(a, "/nonexistent/log", why, sizeof why), -1);
     unlink(a);
     unlink(b);
@@ -566,6 +590,203 @@ START_TEST(test_outputs_from_synthetic_log)
 }
 END_TEST
 
+/* hrl_msg_stamp reads utime, tick and trial at fixed offsets: every type that has them must keep
+ * them first, in that order (a reordered .lcm file fails here, not in a report). */
+#define STAMPED_(type, e)                                                                         \
+    do {                                                                                          \
+        hrl_##type m;                                                                             \
+        memset(&m, 0, sizeof m);                                                                  \
+        m.utime = 111111;                                                                         \
+        m.tick = 222222;                                                                          \
+        m.trial = 333;                                                                            \
+        int n = hrl_##type##_encode(buf, 0, sizeof buf, &m);                                      \
+        ck_assert_int_gt(n, 28);                                                                  \
+        ck_assert_int_eq(hrl_msg_type_of(buf, n), HRL_MSG_##e);                                   \
+        int64_t u = 0, k = 0;                                                                     \
+        int32_t t = 0;                                                                            \
+        ck_assert_int_eq(hrl_msg_stamp(HRL_MSG_##e, buf, n, &u, &k, &t), 1);                      \
+        ck_assert_int_eq(u, 111111);                                                              \
+        ck_assert_int_eq(k, 222222);                                                              \
+        ck_assert_int_eq(t, 333);                                                                 \
+    } while (0)
+
+START_TEST(test_msg_stamp_layout)
+{
+    STAMPED_(robot_state_t, ROBOT_STATE);
+    STAMPED_(joint_command_t, JOINT_COMMAND);
+    STAMPED_(actor_output_t, ACTOR_OUTPUT);
+    STAMPED_(subgoal_t, SUBGOAL);
+    STAMPED_(lower_event_t, LOWER_EVENT);
+    STAMPED_(servo_status_t, SERVO_STATUS);
+    STAMPED_(learner_status_t, LEARNER_STATUS);
+    STAMPED_(sim_status_t, SIM_STATUS);
+    hrl_trial_t tr;
+    memset(&tr, 0, sizeof tr);
+    tr.utime = 5;
+    tr.tick = 6;
+    tr.trial = 7;
+    tr.phase = HRL_TRIAL_T_PHASE_END;
+    int n = hrl_trial_t_encode(buf, 0, sizeof buf, &tr);
+    int64_t u, k;
+    int32_t t;
+    ck_assert_int_eq(hrl_msg_stamp(HRL_MSG_TRIAL, buf, n, &u, &k, &t), 1);
+    ck_assert(u == 5 && k == 6 && t == 7);
+    ck_assert_int_eq(buf[28], HRL_TRIAL_T_PHASE_END); /* the phase byte the trial filter reads */
+    hrl_can_status_t cs;
+    memset(&cs, 0, sizeof cs);
+    n = hrl_can_status_t_encode(buf, 0, sizeof buf, &cs);
+    ck_assert_int_eq(hrl_msg_stamp(HRL_MSG_CAN_STATUS, buf, n, &u, &k, &t), 0);
+    ck_assert_int_eq(hrl_msg_stamp(HRL_MSG_ROBOT_STATE, buf, 20, &u, &k, &t), 0); /* too short */
+}
+END_TEST
+
+/* --info's oracle: in a run of 30 trials, states and TRIAL messages are dropped at random (a fixed
+ * seed); every loss must be listed, each exactly once, and nothing else. A state is never dropped
+ * at a trial's last tick (no later tick shows its absence), nor START and END of one trial. */
+static void info_add(hrl_info_t *in, const char *ch, int len, int64_t *ts)
+{
+    hrl_info_add(in, ch, buf, len, *ts);
+    *ts += 1000;
+}
+
+START_TEST(test_info_names_every_loss)
+{
+    hrl_info_t in;
+    hrl_info_init(&in);
+    uint32_t x = 424242;
+#define RND() ((x = x * 1103515245u + 12345u) >> 16)
+    int64_t ts = 1000000, want_missing = 0;
+    int want_gaps = 0, want_starts = 0, want_ends = 0;
+    int32_t no_start[30] = {0}, no_end[30] = {0};
+    for (int32_t trial = 1; trial <= 30; trial++) {
+        int drop_start = trial > 1 && RND() % 5 == 0, drop_end = !drop_start && trial < 30 && RND() % 5 == 0;
+        if (!drop_start) info_add(&in, "TRIAL", enc_trial(trial, HRL_TRIAL_T_PHASE_START, 0, 0, 0), &ts);
+        else no_start[want_starts++] = trial;
+        int64_t prev_dropped = 0;
+        for (int64_t tick = 0; tick < 200; tick++) {
+            int drop = tick > 0 && tick < 199 && RND() % 50 == 0;
+            if (drop) {
+                want_missing++;
+                if (!prev_dropped) want_gaps++;
+            } else {
+                info_add(&in, "ROBOT_STATE", enc_state(trial, tick, 0.1), &ts);
+            }
+            prev_dropped = drop;
+        }
+        if (!drop_end)
+            info_add(&in, "TRIAL", enc_trial(trial, HRL_TRIAL_T_PHASE_END, HRL_TRIAL_T_RESULT_FALL, 199, 0), &ts);
+        else no_end[want_ends++] = trial;
+    }
+#undef RND
+    hrl_info_finish(&in);
+    ck_assert_int_gt(want_gaps, 3);
+    ck_assert_int_gt(want_starts, 0);
+    ck_assert_int_gt(want_ends, 0);
+    int gaps = 0, starts = 0, ends = 0;
+    int64_t missing = 0;
+    for (size_t i = 0; i < in.nloss; i++) {
+        const hrl_loss_t *l = &in.loss[i];
+        char line[256];
+        hrl_loss_describe(l, line, sizeof line);
+        switch (l->kind) {
+        case HRL_LOSS_STATES:
+            gaps++;
+            missing += l->last - l->first + 1;
+            ck_assert_ptr_nonnull(strstr(line, "ROBOT_STATE of trial"));
+            break;
+        case HRL_LOSS_TRIAL_START:
+            ck_assert_int_eq(l->trial, no_start[starts++]);
+            ck_assert_ptr_nonnull(strstr(line, "PHASE_START"));
+            break;
+        case HRL_LOSS_TRIAL_END:
+            ck_assert_int_eq(l->trial, no_end[ends++]);
+            ck_assert_ptr_nonnull(strstr(line, "PHASE_END"));
+            break;
+        default: ck_abort_msg("unexpected loss: %s", line);
+        }
+    }
+    ck_assert_int_eq(gaps, want_gaps);
+    ck_assert_int_eq(missing, want_missing);
+    ck_assert_int_eq(starts, want_starts);
+    ck_assert_int_eq(ends, want_ends);
+    ck_assert_uint_eq(in.ntr, 30);
+    hrl_info_free(&in);
+
+    /* a whole trial number skipped, a late packet of an earlier trial: one loss, none */
+    hrl_info_init(&in);
+    ts = 0;
+    for (int32_t trial = 1; trial <= 4; trial++) {
+        if (trial == 3) continue;
+        info_add(&in, "TRIAL", enc_trial(trial, HRL_TRIAL_T_PHASE_START, 0, 0, 0), &ts);
+        for (int64_t tick = 0; tick < 10; tick++) info_add(&in, "ROBOT_STATE", enc_state(trial, tick, 0), &ts);
+        if (trial == 4) info_add(&in, "ROBOT_STATE", enc_state(2, 50, 0), &ts);
+        info_add(&in, "TRIAL", enc_trial(trial, HRL_TRIAL_T_PHASE_END, HRL_TRIAL_T_RESULT_SUCCESS, 9, 1), &ts);
+    }
+    hrl_info_finish(&in);
+    ck_assert_uint_eq(in.nloss, 1);
+    ck_assert_int_eq(in.loss[0].kind, HRL_LOSS_TRIAL_ALL);
+    ck_assert_int_eq(in.loss[0].first, 3);
+    ck_assert_int_eq(in.loss[0].last, 3);
+    ck_assert_uint_eq(in.ntr, 3);
+    ck_assert_int_eq(in.tr[2].result, HRL_TRIAL_T_RESULT_SUCCESS);
+    hrl_info_free(&in);
+}
+END_TEST
+
+/* The trial filter on the synthetic log: what it keeps carries the trial's number (or none, and
+ * lies inside the trial), and it keeps every message of the trial. */
+typedef struct {
+    hrl_trial_filter_t f;
+    long with_trial, kept_with_trial, kept_other_trial, kept, self_tests;
+} filt_ctx_t;
+
+static int filt_cb(void *user, const char *ch, const void *d, int len, int64_t ts)
+{
+    (void)ts;
+    filt_ctx_t *c = user;
+    int32_t t;
+    int stamped = hrl_msg_stamp(hrl_msg_type_of(d, len), d, len, NULL, NULL, &t);
+    int keep = hrl_trial_filter(&c->f, ch, d, len);
+    c->with_trial += stamped && t == c->f.trial;
+    c->kept_with_trial += keep && stamped && t == c->f.trial;
+    c->kept_other_trial += keep && stamped && t != c->f.trial;
+    c->self_tests += keep && !strcmp(ch, "LCM_SELF_TEST");
+    c->kept += keep;
+    return 0;
+}
+
+START_TEST(test_trial_filter)
+{
+    char log[] = "/tmp/test_report_filt_XXXXXX";
+    close(mkstemp(log));
+    hrl_robot_t robot;
+    hrl_robot_supine(&robot);
+    hrl_synth_opts_t o;
+    hrl_synth_defaults(&o);
+    o.trials = 4;
+    o.trial_s = 0.3;
+    long n = hrl_synth_write(log, &o, &robot);
+    ck_assert_int_gt(n, 0);
+    for (int32_t trial = 1; trial <= 5; trial++) {
+        filt_ctx_t c;
+        memset(&c, 0, sizeof c);
+        hrl_trial_filter_init(&c.f, trial);
+        ck_assert_int_eq(hrl_log_each(log, filt_cb, &c), n);
+        ck_assert_int_eq(c.kept_with_trial, c.with_trial);
+        ck_assert_int_eq(c.kept_other_trial, 0);
+        ck_assert_int_eq(c.self_tests, 0);
+        if (trial <= 4) {
+            ck_assert_int_gt(c.with_trial, 300);
+            ck_assert(c.f.entered && c.f.ended);
+            ck_assert_int_le(c.kept - c.kept_with_trial, 10); /* a few CAN_STATUS inside it */
+        } else {
+            ck_assert_int_eq(c.kept, 0);
+        }
+    }
+    unlink(log);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("report");
@@ -587,6 +808,9 @@ int main(void)
     tcase_add_test(tc, test_operator_without_nul);
     tcase_add_test(tc, test_state_tick_gaps);
     tcase_add_test(tc, test_outputs_from_synthetic_log);
+    tcase_add_test(tc, test_msg_stamp_layout);
+    tcase_add_test(tc, test_info_names_every_loss);
+    tcase_add_test(tc, test_trial_filter);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_ENV);
