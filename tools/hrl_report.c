@@ -169,18 +169,28 @@ static int extract_event(void *user, const char *channel, const void *data, int 
     return x->failed || !hrl_running;
 }
 
-/* --info LOG: the report on stdout. */
+static int stride_event(void *user, const char *channel, const void *data, int len, int64_t ts)
+{
+    (void)channel, (void)ts;
+    hrl_stride_add(user, data, len);
+    return !hrl_running;
+}
+
+/* --info LOG: the report on stdout. A first pass checks the file and finds the tick stride. */
 static int run_info(const char *path)
 {
     char why[4600];
-    if (hrl_log_read(path, count_only, NULL, why, sizeof why) < 0) hrl_die(prog, "%s", why);
+    hrl_stride_t st;
+    hrl_stride_init(&st);
+    if (hrl_log_read(path, stride_event, &st, why, sizeof why) < 0) hrl_die(prog, "%s", why);
     hrl_info_t *in = malloc(sizeof *in);
     if (!in) hrl_die(prog, "out of memory");
     hrl_info_init(in);
+    in->stride = hrl_stride_get(&st);
     if (hrl_log_read(path, info_event, in, why, sizeof why) < 0) hrl_die(prog, "%s", why);
     hrl_info_finish(in);
-    struct stat st;
-    hrl_info_print(in, path, stat(path, &st) ? -1 : (int64_t)st.st_size, stdout);
+    struct stat fs;
+    hrl_info_print(in, path, stat(path, &fs) ? -1 : (int64_t)fs.st_size, stdout);
     int rc = fflush(stdout) ? 1 : 0;
     hrl_info_free(in);
     free(in);

@@ -9,7 +9,44 @@
 #include "common/lcm_safe.h"
 #include "hrl_trial_t.h"
 
-void hrl_info_init(hrl_info_t *in) { memset(in, 0, sizeof *in); }
+void hrl_info_init(hrl_info_t *in)
+{
+    memset(in, 0, sizeof *in);
+    in->stride = 1;
+}
+
+static int64_t gcd64(int64_t a, int64_t b)
+{
+    while (b) {
+        int64_t t = a % b;
+        a = b;
+        b = t;
+    }
+    return a;
+}
+
+void hrl_stride_init(hrl_stride_t *s) { memset(s, 0, sizeof *s); }
+
+void hrl_stride_add(hrl_stride_t *s, const void *data, int len)
+{
+    int64_t tick;
+    int32_t trial;
+    if (hrl_msg_type_of(data, len) != HRL_MSG_ROBOT_STATE ||
+        !hrl_msg_stamp(HRL_MSG_ROBOT_STATE, data, len, NULL, &tick, &trial) || trial <= 0 ||
+        trial < s->trial)
+        return;
+    if (trial != s->trial) {
+        s->trial = trial;
+        s->last_tick = tick;
+        return;
+    }
+    if (tick > s->last_tick) {
+        s->stride = gcd64(s->stride, tick - s->last_tick);
+        s->last_tick = tick;
+    }
+}
+
+int64_t hrl_stride_get(const hrl_stride_t *s) { return s->stride > 0 ? s->stride : 1; }
 
 void hrl_info_free(hrl_info_t *in)
 {
@@ -39,7 +76,7 @@ static void add_loss(hrl_info_t *in, hrl_loss_kind_t kind, int32_t trial, int64_
         in->oom = 1;
         return;
     }
-    in->loss[in->nloss++] = (hrl_loss_t){kind, trial, first, last, in->events - 1, ts};
+    in->loss[in->nloss++] = (hrl_loss_t){kind, trial, first, last, in->stride, in->events - 1, ts};
 }
 
 static hrl_info_channel_t *channel_of(hrl_info_t *in, const char *name, hrl_msg_type_t type)
@@ -124,10 +161,11 @@ void hrl_info_add(hrl_info_t *in, const char *channel, const void *data, int len
         }
         if (type == HRL_MSG_ROBOT_STATE && !t->end_seen) {
             t->states++;
-            if (t->last_tick >= 0 && tick > t->last_tick + 1) {
-                add_loss(in, HRL_LOSS_STATES, trial, t->last_tick + 1, tick - 1, ts);
+            const int64_t k = in->stride;
+            if (t->last_tick >= 0 && tick > t->last_tick + k) {
+                add_loss(in, HRL_LOSS_STATES, trial, t->last_tick + k, tick - k, ts);
                 t->gaps++;
-                t->missing += tick - t->last_tick - 1;
+                t->missing += (tick - t->last_tick) / k - 1;
             }
             if (tick > t->last_tick) t->last_tick = tick;
         }
@@ -142,16 +180,20 @@ static double rel_s(const hrl_info_t *in, int64_t ts) { return (double)(ts - in-
 void hrl_loss_describe(const hrl_loss_t *l, char *buf, size_t cap)
 {
     switch (l->kind) {
-    case HRL_LOSS_STATES:
-        if (l->first == l->last)
-            snprintf(buf, cap, "ROBOT_STATE of trial %d: tick %" PRId64 " missing (1 state)",
-                     l->trial, l->first);
+    case HRL_LOSS_STATES: {
+        int64_t k = l->stride > 0 ? l->stride : 1, n = (l->last - l->first) / k + 1;
+        char every[64] = "";
+        if (k > 1) snprintf(every, sizeof every, "; the log keeps every %" PRId64 "th tick", k);
+        if (n == 1)
+            snprintf(buf, cap, "ROBOT_STATE of trial %d: tick %" PRId64 " missing (1 state%s)",
+                     l->trial, l->first, every);
         else
             snprintf(buf, cap,
                      "ROBOT_STATE of trial %d: ticks %" PRId64 "-%" PRId64 " missing (%" PRId64
-                     " states)",
-                     l->trial, l->first, l->last, l->last - l->first + 1);
+                     " states%s)",
+                     l->trial, l->first, l->last, n, every);
         break;
+    }
     case HRL_LOSS_TRIAL_START:
         snprintf(buf, cap, "TRIAL PHASE_START of trial %d missing (its messages are there)",
                  l->trial);
@@ -202,6 +244,9 @@ void hrl_info_print(const hrl_info_t *in, const char *source, int64_t file_bytes
     fprintf(out, "file:      %s (%" PRId64 " bytes)\n", source, file_bytes);
     fprintf(out, "duration:  %.3f s (%s to %s)\n", rel_s(in, in->last_us), a, b);
     fprintf(out, "messages:  %ld\n", in->events);
+    if (in->stride > 1)
+        fprintf(out, "states:    one ROBOT_STATE in %" PRId64 " ticks logged (as hrl-train's "
+                     "--log-every); that is no loss\n", in->stride);
     fprintf(out, "channels:  %zu\n", in->nch);
     fprintf(out, "  %-18s %-18s %10s %10s %12s\n", "channel", "type", "messages", "rate[Hz]",
             "bytes");
@@ -242,7 +287,7 @@ void hrl_info_print(const hrl_info_t *in, const char *source, int64_t file_bytes
     for (size_t i = 0; i < in->nloss; i++) {
         if (in->loss[i].kind == HRL_LOSS_STATES) {
             gaps++;
-            missing += in->loss[i].last - in->loss[i].first + 1;
+            missing += (in->loss[i].last - in->loss[i].first) / in->loss[i].stride + 1;
         } else {
             trial_msgs++;
         }

@@ -21,7 +21,8 @@ typedef enum {
 typedef struct {
     hrl_loss_kind_t kind;
     int32_t trial;
-    int64_t first, last; /* STATES: the missing ticks */
+    int64_t first, last; /* STATES: the first and last missing tick; TRIAL_ALL: trials */
+    int64_t stride;      /* STATES: the log's tick stride (1, or 10 for hrl-train's logs) */
     long event;          /* index of the event where it shows (the first after the loss) */
     int64_t ts_us;       /* that event's log timestamp */
 } hrl_loss_t;
@@ -47,7 +48,19 @@ typedef struct {
     int64_t missing;
 } hrl_info_trial_t;
 
+/* The stride of a log's ROBOT_STATE ticks within a trial: the greatest common divisor of the steps
+ * between consecutive states (1 for the stack's log, 10 for hrl-train's --log-every 10). A first
+ * pass over the log, so that a state missing at that stride is told from the states not logged. */
 typedef struct {
+    int32_t trial;
+    int64_t last_tick, stride; /* stride 0: no two states yet */
+} hrl_stride_t;
+void hrl_stride_init(hrl_stride_t *s);
+void hrl_stride_add(hrl_stride_t *s, const void *data, int len);
+int64_t hrl_stride_get(const hrl_stride_t *s); /* 1 when there were not two states */
+
+typedef struct {
+    int64_t stride; /* of the ROBOT_STATE ticks (hrl_stride_get), 1 after init */
     long events;
     int64_t bytes; /* payload and channel bytes */
     int64_t first_us, last_us;
@@ -62,6 +75,7 @@ typedef struct {
 
 void hrl_info_init(hrl_info_t *in);
 void hrl_info_free(hrl_info_t *in);
+/* Set in->stride before the first event when the log keeps one state in N. */
 /* One event of the log, in order (LCM_SELF_TEST included: it is a channel like the others). */
 void hrl_info_add(hrl_info_t *in, const char *channel, const void *data, int len, int64_t ts_us);
 /* After the last event. */

@@ -86,14 +86,51 @@ static int enter(hrl_report_t *r, int32_t trial, int force)
     return 1;
 }
 
+static int64_t gcd64(int64_t a, int64_t b)
+{
+    while (b) {
+        int64_t t = a % b;
+        a = b;
+        b = t;
+    }
+    return a;
+}
+
+/* The trial being tracked is over: its steps above its stride are its gaps. Returns them, and
+ * the states missing in *missing; adds both to the run's totals. Once per trial. */
+static int gap_settle(hrl_report_t *r, int64_t *missing)
+{
+    int gaps = 0;
+    int64_t miss = 0, k = r->gap.stride;
+    if (k > 0) {
+        for (int i = 0; i < r->gap.nsteps; i++)
+            if (r->gap.step[i].step > k) {
+                gaps += (int)r->gap.step[i].count;
+                miss += r->gap.step[i].count * (r->gap.step[i].step / k - 1);
+            }
+        if (r->gap.other_count) {
+            gaps += (int)r->gap.other_count;
+            miss += r->gap.other_sum / k - r->gap.other_count;
+        }
+    }
+    r->state_gaps += gaps;
+    r->states_missing += miss;
+    r->gap_trials += gaps > 0;
+    r->gap.nsteps = 0;
+    r->gap.other_sum = r->gap.other_count = 0;
+    r->gap.stride = 0;
+    r->gap.ended = 1;
+    if (missing) *missing = miss;
+    return gaps;
+}
+
 /* The tick gap tracker follows the newest trial; a START begins any trial (as enter()'s force). */
 static void gap_begin(hrl_report_t *r, int32_t trial)
 {
+    if (r->gap.trial > 0 && !r->gap.ended) gap_settle(r, NULL); /* a trial without its END */
+    memset(&r->gap, 0, sizeof r->gap);
     r->gap.trial = trial;
     r->gap.last_tick = -1;
-    r->gap.ended = 0;
-    r->gap.gaps = 0;
-    r->gap.missing = 0;
 }
 
 static void gap_state(hrl_report_t *r, int32_t trial, int64_t tick)
@@ -101,12 +138,21 @@ static void gap_state(hrl_report_t *r, int32_t trial, int64_t tick)
     if (trial <= 0 || trial < r->gap.trial) return; /* before the first trial, or a late packet */
     if (trial > r->gap.trial) gap_begin(r, trial);
     if (r->gap.ended) return;
-    if (r->gap.last_tick >= 0 && tick > r->gap.last_tick + 1) {
-        if (!r->gap.gaps) r->gap_trials++;
-        r->gap.gaps++;
-        r->gap.missing += tick - r->gap.last_tick - 1;
-        r->state_gaps++;
-        r->states_missing += tick - r->gap.last_tick - 1;
+    if (r->gap.last_tick >= 0 && tick > r->gap.last_tick) {
+        int64_t d = tick - r->gap.last_tick;
+        r->gap.stride = gcd64(r->gap.stride, d);
+        int i = 0;
+        while (i < r->gap.nsteps && r->gap.step[i].step != d) i++;
+        if (i < r->gap.nsteps) {
+            r->gap.step[i].count++;
+        } else if (i < (int)(sizeof r->gap.step / sizeof r->gap.step[0])) {
+            r->gap.step[i].step = d;
+            r->gap.step[i].count = 1;
+            r->gap.nsteps++;
+        } else {
+            r->gap.other_sum += d;
+            r->gap.other_count++;
+        }
     }
     if (tick > r->gap.last_tick) r->gap.last_tick = tick;
 }
@@ -176,10 +222,10 @@ static void add_trial(hrl_report_t *r, const hrl_trial_t *m)
                                                    m->tick,       m->duration,
                                                    m->perf_index, m->successes,
                                                    m->n_subgoals, 0, 0};
-    if (m->trial == r->gap.trial) {
-        r->trials[r->ntrials - 1].state_gaps = r->gap.gaps;
-        r->trials[r->ntrials - 1].states_missing = r->gap.missing;
-        r->gap.ended = 1;
+    if (m->trial == r->gap.trial && !r->gap.ended) {
+        int64_t missing;
+        r->trials[r->ntrials - 1].state_gaps = gap_settle(r, &missing);
+        r->trials[r->ntrials - 1].states_missing = missing;
     }
     hrl_report_trace_t *t = &r->cur;
     if (m->trial == t->trial) {
@@ -251,6 +297,7 @@ int hrl_report_add(hrl_report_t *r, const void *data, int len)
 
 const hrl_report_trace_t *hrl_report_finish(hrl_report_t *r)
 {
+    if (r->gap.trial > 0 && !r->gap.ended) gap_settle(r, NULL);
     settle(r);
     return &r->kept;
 }

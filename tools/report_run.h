@@ -68,14 +68,20 @@ typedef struct {
     int64_t unknown;             /* fingerprint of no hrl type */
     int oom;                     /* an allocation failed: results are incomplete */
     /* Lost states: gaps in the ROBOT_STATE ticks between consecutive states of one trial (until
-     * its PHASE_END). A repeated or older tick (a resend) and a later trial's restart are none. */
+     * its PHASE_END). A repeated or older tick (a resend) and a later trial's restart are none.
+     * A log that keeps one state in N (hrl-train's --log-every) has no gap at that stride: the
+     * stride is the trial's greatest common divisor of its steps, the gaps are the steps above
+     * it, settled when the trial ends (its END, the next trial, or hrl_report_finish). */
     int64_t state_gaps, states_missing;
     int32_t gap_trials;          /* trials with at least one gap */
     struct {
         int32_t trial;           /* 0: none yet */
         int64_t last_tick;
-        int ended, gaps;
-        int64_t missing;
+        int ended;
+        int64_t stride;          /* gcd of the steps so far (0: none) */
+        int nsteps;              /* distinct steps kept in step[] */
+        struct { int64_t step; int64_t count; } step[16];
+        int64_t other_sum, other_count; /* steps past the 16 distinct ones */
     } gap;
 } hrl_report_t;
 

@@ -520,6 +520,70 @@ START_TEST(test_state_tick_gaps)
 }
 END_TEST
 
+/* hrl-train logs one ROBOT_STATE in 10 (--log-every): ticks 0, 10, 20, ... are no loss; a state
+ * missing at that stride is one, and counts as one state. */
+START_TEST(test_state_gaps_at_a_stride)
+{
+    hrl_report_t r;
+    hrl_report_init(&r, 0);
+    for (int32_t trial = 1; trial <= 3; trial++) {
+        int len = enc_trial(trial, HRL_TRIAL_T_PHASE_START, 0, 0, 0);
+        hrl_report_add(&r, buf, len);
+        for (int64_t tick = 0; tick <= 990; tick += 10) {
+            if (trial == 2 && (tick == 500 || tick == 700 || tick == 710)) continue;
+            len = enc_state(trial, tick, 0.0);
+            hrl_report_add(&r, buf, len);
+        }
+        len = enc_trial(trial, HRL_TRIAL_T_PHASE_END, HRL_TRIAL_T_RESULT_FALL, 990, 0);
+        hrl_report_add(&r, buf, len);
+    }
+    hrl_report_finish(&r);
+    ck_assert_int_eq(r.state_gaps, 2);
+    ck_assert_int_eq(r.states_missing, 3);
+    ck_assert_int_eq(r.gap_trials, 1);
+    ck_assert_int_eq(r.trials[0].state_gaps, 0);
+    ck_assert_int_eq(r.trials[1].state_gaps, 2);
+    ck_assert_int_eq(r.trials[1].states_missing, 3);
+    hrl_report_free(&r);
+
+    /* --info: the stride is the log's (a first pass), the gaps listed with their ticks */
+    hrl_stride_t st;
+    hrl_stride_init(&st);
+    for (int pass = 0; pass < 2; pass++) {
+        hrl_info_t in;
+        hrl_info_init(&in);
+        in.stride = hrl_stride_get(&st);
+        for (int32_t trial = 1; trial <= 3; trial++) {
+            int len = enc_trial(trial, HRL_TRIAL_T_PHASE_START, 0, 0, 0);
+            if (pass) hrl_info_add(&in, "TRIAL", buf, len, trial * 1000000);
+            for (int64_t tick = 0; tick <= 990; tick += 10) {
+                if (trial == 2 && (tick == 500 || tick == 700 || tick == 710)) continue;
+                len = enc_state(trial, tick, 0.0);
+                if (pass) hrl_info_add(&in, "ROBOT_STATE", buf, len, trial * 1000000 + tick);
+                else hrl_stride_add(&st, buf, len);
+            }
+            len = enc_trial(trial, HRL_TRIAL_T_PHASE_END, HRL_TRIAL_T_RESULT_FALL, 990, 0);
+            if (pass) hrl_info_add(&in, "TRIAL", buf, len, trial * 1000000 + 995);
+        }
+        if (!pass) {
+            ck_assert_int_eq(hrl_stride_get(&st), 10);
+            hrl_info_free(&in);
+            continue;
+        }
+        ck_assert_uint_eq(in.nloss, 2);
+        ck_assert_int_eq(in.loss[0].first, 500);
+        ck_assert_int_eq(in.loss[0].last, 500);
+        ck_assert_int_eq(in.loss[1].first, 700);
+        ck_assert_int_eq(in.loss[1].last, 710);
+        char line[256];
+        hrl_loss_describe(&in.loss[1], line, sizeof line);
+        ck_assert_ptr_nonnull(strstr(line, "ticks 700-710 missing (2 states"));
+        ck_assert_int_eq(in.tr[1].missing, 3);
+        hrl_info_free(&in);
+    }
+}
+END_TEST
+
 typedef struct {
     hrl_report_t run;
     hrl_report_csv_t *csv;
@@ -807,6 +871,7 @@ int main(void)
     tcase_add_test(tc, test_log_refuses_non_logs);
     tcase_add_test(tc, test_operator_without_nul);
     tcase_add_test(tc, test_state_tick_gaps);
+    tcase_add_test(tc, test_state_gaps_at_a_stride);
     tcase_add_test(tc, test_outputs_from_synthetic_log);
     tcase_add_test(tc, test_msg_stamp_layout);
     tcase_add_test(tc, test_info_names_every_loss);
