@@ -218,6 +218,26 @@ static void out_close(files_t *fs, FILE *f, const char *name)
 
 static double deg(double rad) { return rad / HRL_DEG; }
 
+void hrl_report_label_rows(hrl_report_label_t *l, size_t n, double span, double px, double char_px)
+{
+    enum { ROWS = 6 };
+    double last_right[ROWS];
+    for (int k = 0; k < ROWS; k++) last_right[k] = -1e300;
+    const double per_px = span / px;
+    for (size_t i = 0; i < n; i++) {
+        double half = 0.5 * ((double)strlen(l[i].text) * char_px + 6) * per_px;
+        int row = ROWS - 1;
+        for (int k = 0; k < ROWS; k++)
+            if (l[i].x - half >= last_right[k]) {
+                row = k;
+                break;
+            }
+        l[i].row = row;
+        if (l[i].x + half > last_right[row]) last_right[row] = l[i].x + half;
+        l[i].xd = l[i].x < half ? half : l[i].x; /* not across the left edge */
+    }
+}
+
 static int run_gnuplot(const char *prog, const char *dir, char *err, size_t cap)
 {
     pid_t pid = fork();
@@ -282,6 +302,24 @@ int hrl_report_write_derived(const hrl_report_t *r, const hrl_report_trace_t *ke
     }
     out_close(&fs, f, "subgoal_blocks.csv");
     free(bl);
+    /* sub-goals per trial as a centred moving mean: one bar per trial is a grey block at 1000 */
+    const int win = HRL_REPORT_MA_TRIALS;
+    f = out_open(&fs, "subgoals_avg.csv");
+    if (f) {
+        fprintf(f, "trial,mean_subgoals_%d,success_rate_%d\n", win, win);
+        for (size_t i = 0; i < r->ntrials; i++) {
+            size_t lo = i >= (size_t)win / 2 ? i - (size_t)win / 2 : 0, hi = i + (size_t)win / 2;
+            if (hi >= r->ntrials) hi = r->ntrials - 1;
+            double sum = 0, ok = 0;
+            for (size_t j = lo; j <= hi; j++) {
+                sum += r->trials[j].n_subgoals;
+                ok += r->trials[j].result == HRL_TRIAL_T_RESULT_SUCCESS;
+            }
+            fprintf(f, "%d,%.6g,%.6g\n", r->trials[i].trial, sum / (double)(hi - lo + 1),
+                    ok / (double)(hi - lo + 1));
+        }
+    }
+    out_close(&fs, f, "subgoals_avg.csv");
 
     /* the chosen trial: joint angles in degrees (as the paper plots them), time from its start */
     const int have_trace = kept && kept->n > 0;
@@ -385,13 +423,17 @@ int hrl_report_write_derived(const hrl_report_t *r, const hrl_report_trace_t *ke
                        "lc rgb '#c03020' title 'success'\n",
                     r->ntrials);
             fprintf(f, "set output 'subgoals.png'\n"
-                       "set title 'Sub-goals reached per trial, and mean per %d trials'\n"
-                       "set xlabel 'trial'\nset ylabel 'sub-goals'\nset yrange [0:*]\n"
-                       "plot 'trials.csv' skip 1 using 1:6 with impulses lw 2 lc rgb '#9090a0' "
-                       "title 'per trial', \\\n"
+                       "set title 'Sub-goals reached per trial: moving mean (%d trials), block mean "
+                       "(%d)'\nset key inside left top opaque box\nset offsets 0, 0, 0.4, 0\n"
+                       "set xlabel 'trial'\nset ylabel 'sub-goals reached'\nset yrange [0:*]\n"
+                       "plot 'subgoals_avg.csv' skip 1 using 1:2 with lines lw 2 "
+                       "lc rgb '#4060a0' title 'moving mean, %d trials', \\\n"
                        "     'subgoal_blocks.csv' skip 1 using 4:5 with linespoints lw 2 pt 7 "
-                       "lc rgb '#c03020' title 'mean per %d'\nset yrange [*:*]\n",
-                    block, block);
+                       "lc rgb '#c03020' title 'mean per %d', \\\n"
+                       "     'trials.csv' skip 1 using 1:($3 == 1 ? $6 : 1/0) with points pt 9 "
+                       "ps 1.2 lc rgb '#208020' title 'a success (its sub-goals)'\n"
+                       "set yrange [*:*]\nset offsets 0, 0, 0, 0\nset key outside right top\n",
+                    win, block, win, block);
         }
         if (have_trace) {
             const char *res = result_name(kept->result);
@@ -430,24 +472,55 @@ int hrl_report_write_derived(const hrl_report_t *r, const hrl_report_trace_t *ke
                        "set xrange [*:*]\nset yrange [*:*]\nset grid\nset key outside right top\n"
                        "set datafile separator ','\n");
 
+            /* the stand-up, not the whole trial: a success holds the goal for 2 (T + 1) s after
+             * its last sub-goal, so the window ends 2 s after the last switch */
+            double t_win = t_end;
+            if (kept->result == HRL_TRIAL_T_RESULT_SUCCESS && kept->nsg)
+                t_win = fmin(t_end, kept->sg[kept->nsg - 1].tick * 1e-3 + 2.0);
+            if (!(t_win > 0)) t_win = t_end > 0 ? t_end : 1;
             fprintf(f, "eval sprintf('set terminal %%s size 1200,560', TERM)\n"
                        "set output 'joints.png'\n"
-                       "set title 'Trial %d (%s): joint angles; dashed: sub-goal postures, "
-                       "dotted lines: switches'\n"
-                       "set xlabel 'time in trial (s)'\nset ylabel 'angle (deg)'\n",
-                    kept->trial, res);
+                       "set title 'Trial %d (%s): joint angles, %s'\n"
+                       "set xlabel 'time in trial (s)'\nset ylabel 'angle (deg)'\n"
+                       "set xrange [0:%.3f]\nset yrange [-180:180]\nset ytics 45\n",
+                    kept->trial, res,
+                    t_win < t_end - 1e-6 ? "the stand-up (held until the trial ends)"
+                                         : "the whole trial",
+                    t_win);
+            hrl_report_label_t *lab = calloc(kept->nsg + kept->nev + 1, sizeof *lab);
+            if (!lab) return free(idx), free(gi), snprintf(err, cap, "out of memory"), -1;
+            size_t nl = 0;
+            for (size_t i = 0; i < kept->nsg; i++) {
+                lab[nl] = (hrl_report_label_t){.x = kept->sg[i].tick * 1e-3, .bottom = 0};
+                snprintf(lab[nl].text, sizeof lab[nl].text, "sg %d%s", kept->sg[i].step,
+                         kept->sg[i].is_final ? " (final)" : "");
+                nl++;
+            }
+            size_t nsgl = nl;
+            for (size_t i = 0; i < kept->nev; i++) {
+                lab[nl] = (hrl_report_label_t){.x = kept->ev[i].tick * 1e-3, .bottom = 1};
+                snprintf(lab[nl].text, sizeof lab[nl].text, "%s", event_name(kept->ev[i].kind));
+                nl++;
+            }
+            /* 850 px of plot at about 6 px a character (font 9): rows so that none overlap */
+            hrl_report_label_rows(lab, nsgl, t_win, 850, 6.5);
+            hrl_report_label_rows(lab + nsgl, nl - nsgl, t_win, 850, 6.5);
             int a = 1;
-            for (size_t i = 0; i < nsg; i++)
-                fprintf(f, "set arrow %d from %.3f, graph 0 to %.3f, graph 1 nohead dt 3 "
-                           "lc rgb '#808080'\n"
-                           "set label %d 'sg %d' at %.3f, graph 1.03 center font ',9'\n",
-                        a, kept->sg[i].tick * 1e-3, kept->sg[i].tick * 1e-3, a,
-                        kept->sg[i].step, kept->sg[i].tick * 1e-3),
-                    a++;
-            for (size_t i = 0; i < kept->nev; i++)
-                fprintf(f, "set label %d '%s' at %.3f, graph 0.04 rotate by 90 left "
-                           "font ',9' tc rgb '#c03020'\n",
-                        a++, event_name(kept->ev[i].kind), kept->ev[i].tick * 1e-3);
+            for (size_t i = 0; i < kept->nsg; i++) {
+                double x = kept->sg[i].tick * 1e-3;
+                if (x > t_win) continue;
+                fprintf(f, "set arrow %d from %.3f, graph 0 to %.3f, graph 1 nohead dt 2 lw 1.5 "
+                           "lc rgb '#707070'\n", a, x, x);
+                a++;
+            }
+            for (size_t i = 0; i < nl; i++) {
+                if (lab[i].x > t_win) continue;
+                double y = lab[i].bottom ? 0.03 + 0.05 * lab[i].row : 0.96 - 0.05 * lab[i].row;
+                fprintf(f, "set label %d '%s' at %.4f, graph %.3f center font ',9' tc rgb '%s' "
+                           "front\n",
+                        a++, lab[i].text, lab[i].xd, y, lab[i].bottom ? "#c03020" : "#303030");
+            }
+            free(lab);
             fprintf(f, "plot 'trace.csv' skip 1 using 1:3 with lines lw 2 lc rgb '#208020' "
                        "title 'theta0 pitch', \\\n"
                        "     '' skip 1 using 1:4 with lines lw 2 lc rgb '#c03020' "
@@ -456,12 +529,13 @@ int hrl_report_write_derived(const hrl_report_t *r, const hrl_report_trace_t *ke
                        "title 'theta2 knee'");
             if (nsg)
                 fprintf(f, ", \\\n     'trace_subgoals.csv' skip 1 using 1:6 with steps dt 2 "
-                           "lc rgb '#208020' title 'theta0 of sub-goal', \\\n"
-                           "     '' skip 1 using 1:7 with steps dt 2 lc rgb '#c03020' "
+                           "lw 2 lc rgb '#208020' title 'theta0 of sub-goal', \\\n"
+                           "     '' skip 1 using 1:7 with steps dt 2 lw 2 lc rgb '#c03020' "
                            "title 'hip sub-goal', \\\n"
-                           "     '' skip 1 using 1:8 with steps dt 2 lc rgb '#3060c0' "
+                           "     '' skip 1 using 1:8 with steps dt 2 lw 2 lc rgb '#3060c0' "
                            "title 'knee sub-goal'");
-            fprintf(f, "\n");
+            fprintf(f, "\nunset label\nunset arrow\nset xrange [*:*]\nset yrange [*:*]\n"
+                       "set ytics autofreq\n");
         }
     }
     out_close(&fs, f, "plots.gp");

@@ -35,4 +35,20 @@ int hrl_report_write_derived(const hrl_report_t *r, const hrl_report_trace_t *ke
                              const hrl_robot_t *robot, const char *dir,
                              const hrl_report_plot_opts_t *opts, char *err, size_t cap);
 
+/* A text label on a time axis (the joint plot's sub-goals and lower-level events). */
+typedef struct {
+    double x;       /* s */
+    double xd;      /* where it is drawn: x, or moved right off the left edge */
+    int bottom;     /* 0: the sub-goal row at the top, 1: the events at the bottom */
+    int row;        /* set by hrl_report_label_rows: 0 nearest the edge */
+    char text[32];
+} hrl_report_label_t;
+/* Rows for n labels, sorted by x, so that no two in one row overlap: `span` seconds drawn over
+ * `px` pixels, `char_px` pixels a character; a label goes into the first row with room (up to 6,
+ * the last takes the rest). */
+void hrl_report_label_rows(hrl_report_label_t *l, size_t n, double span, double px, double char_px);
+
+/* Sub-goals per trial in subgoals.png: a moving mean over this many trials, centred. */
+#define HRL_REPORT_MA_TRIALS 21
+
 #endif

@@ -28,4 +28,16 @@ set +e; "$R" --compare "$T/good.lcm" "$T/cut.lcm" >/dev/null 2>"$T/cmp.err"; rc=
 check "--compare with a cut log: exit 1, names it" bash -c "[ $rc -eq 1 ] && grep -q truncated '$T/cmp.err'"
 check "a whole log is read" "$R" -i "$T/good.lcm" -o "$T/out-good" --no-plots
 check "its summary counts no tick gaps" grep -q "^ROBOT_STATE tick gaps: 0 " "$T/out-good/summary.txt"
+# the plots: gnuplot runs plots.gp without an error and draws every picture (a quote in a title
+# once left joints.png empty)
+plots_drawn() {
+  "$R" -i "$T/good.lcm" -o "$T/out-plots" >"$T/plots.out" 2>&1 || { cat "$T/plots.out"; return 1; }
+  ! grep -qi "warning\|error\|failed" "$T/plots.out" || { cat "$T/plots.out"; return 1; }
+  local p
+  for p in learning_curve subgoals standup joints; do
+    [ "$(head -c 4 "$T/out-plots/$p.png" | od -An -tx1 | tr -d ' \n')" = 89504e47 ] ||
+      { echo "  $p.png is no PNG ($(stat -c %s "$T/out-plots/$p.png") bytes)"; return 1; }
+  done
+}
+check "gnuplot draws all four plots, without a word on stderr" plots_drawn
 finish

@@ -584,6 +584,82 @@ START_TEST(test_state_gaps_at_a_stride)
 }
 END_TEST
 
+/* joints.png of a success spans its stand-up (to 2 s past the last switch), not its 10 s, and its
+ * labels, five sub-goal switches and five events within 0.4 s, do not overlap in any row. */
+START_TEST(test_joint_plot_layout)
+{
+    char dir[] = "/tmp/test_report_jp_XXXXXX";
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    hrl_report_t r;
+    hrl_report_init(&r, 0);
+    hrl_report_add(&r, buf, enc_trial(1, HRL_TRIAL_T_PHASE_START, 0, 0, 0));
+    hrl_report_add(&r, buf, enc_subgoal(1, 0, 0));
+    const int64_t sw[] = {150, 200, 240, 500, 520};
+    int s_i = 0;
+    for (int64_t tick = 0; tick < 10000; tick++) {
+        hrl_report_add(&r, buf, enc_state(1, tick, 1.0 - 1e-4 * tick));
+        if (s_i < 5 && tick == sw[s_i]) {
+            hrl_lower_event_t ev;
+            memset(&ev, 0, sizeof ev);
+            ev.tick = tick;
+            ev.trial = 1;
+            ev.step = s_i;
+            ev.kind = HRL_LOWER_EVENT_T_KIND_REACHED;
+            hrl_report_add(&r, buf, hrl_lower_event_t_encode(buf, 0, sizeof buf, &ev));
+            hrl_report_add(&r, buf, enc_subgoal(1, ++s_i, tick));
+        }
+    }
+    hrl_report_add(&r, buf, enc_trial(1, HRL_TRIAL_T_PHASE_END, HRL_TRIAL_T_RESULT_SUCCESS, 9999, 5));
+    const hrl_report_trace_t *k = hrl_report_finish(&r);
+    ck_assert_uint_eq(k->nsg, 6);
+    hrl_robot_t robot;
+    hrl_robot_supine(&robot);
+    hrl_report_plot_opts_t po = {6, 50, NULL};
+    char err[4600];
+    ck_assert_int_eq(hrl_report_write_derived(&r, k, &robot, dir, &po, err, sizeof err), 0);
+    char path[4200], line[1024];
+    snprintf(path, sizeof path, "%s/plots.gp", dir);
+    FILE *f = fopen(path, "r");
+    ck_assert_ptr_nonnull(f);
+    int nlab = 0, sub_impulses = 0, sub_avg = 0;
+    double span = -1, lx[64], ly[64];
+    int llen[64];
+    char section[64] = "";
+    while (fgets(line, sizeof line, f)) {
+        sscanf(line, "set output '%63[^']'", section); /* the plot the lines below draw */
+        if (!strcmp(section, "subgoals.png") && strstr(line, "with impulses")) sub_impulses = 1;
+        if (!strcmp(section, "subgoals.png") && strstr(line, "subgoals_avg.csv")) sub_avg = 1;
+        if (strcmp(section, "joints.png")) continue;
+        double a, b;
+        if (sscanf(line, "set xrange [%lf:%lf]", &a, &b) == 2) span = b;
+        char text[64];
+        int id;
+        if (sscanf(line, "set label %d '%63[^']' at %lf, graph %lf", &id, text, &a, &b) == 4 && nlab < 64) {
+            lx[nlab] = a;
+            ly[nlab] = b;
+            llen[nlab] = (int)strlen(text);
+            nlab++;
+        }
+    }
+    fclose(f);
+    ck_assert_int_eq(sub_impulses, 0);
+    ck_assert_int_eq(sub_avg, 1);
+    ck_assert(span >= 0.52 + 1.0 && span <= 0.52 + 2.0 + 1e-6); /* the stand-up and a little hold */
+    ck_assert_int_eq(nlab, 11); /* sg 0..5, five "reached" */
+    for (int i = 0; i < nlab; i++)
+        for (int j = i + 1; j < nlab; j++) {
+            if (fabs(ly[i] - ly[j]) > 1e-6) continue;
+            double gap_px = fabs(lx[i] - lx[j]) * 850 / span, need = 0.5 * (llen[i] + llen[j]) * 6.5;
+            ck_assert_msg(gap_px >= need, "labels %d and %d overlap: %.0f px apart, need %.0f", i,
+                          j, gap_px, need);
+        }
+    hrl_report_free(&r);
+    char cmd[4200];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    ck_assert_int_eq(system(cmd), 0);
+}
+END_TEST
+
 typedef struct {
     hrl_report_t run;
     hrl_report_csv_t *csv;
@@ -872,6 +948,7 @@ int main(void)
     tcase_add_test(tc, test_operator_without_nul);
     tcase_add_test(tc, test_state_tick_gaps);
     tcase_add_test(tc, test_state_gaps_at_a_stride);
+    tcase_add_test(tc, test_joint_plot_layout);
     tcase_add_test(tc, test_outputs_from_synthetic_log);
     tcase_add_test(tc, test_msg_stamp_layout);
     tcase_add_test(tc, test_info_names_every_loss);
