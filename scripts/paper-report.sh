@@ -8,7 +8,7 @@ ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 
 usage() {
     cat <<'EOF'
-Usage: scripts/paper-report.sh [-i RUNS] [-o REPORT.md] [--png-dir DIR] [--no-logs] [--title T] [--keep FILE]
+Usage: scripts/paper-report.sh [-i RUNS] [-o REPORT.md] [--png-dir DIR] [--no-logs] [--title T] [--keep FILE] [--gp-dir DIR]
 Reads RUNS/<experiment>/s<seed>/ (written by scripts/paper.sh) and writes REPORT.md with a table
 per experiment (runs reaching 10 successes, trials to the 10th success, simulated minutes,
 sub-goals per stand-up: ours beside the paper's), the paper's qualitative findings checked
@@ -21,12 +21,13 @@ Options:
       --no-logs       do not run hrl-report on the logged runs (no stick-figure/joint plots)
       --title T       first heading (default: "Results beside the paper's")
       --keep FILE     append FILE as "Earlier measurements" (earlier results kept, not re-run)
+      --gp-dir DIR    keep the gnuplot scripts and their data there (to redraw a plot)
   -h, --help          this text
 EOF
 }
 die() { echo "paper-report.sh: $*" >&2; exit 1; }
 
-RUNS="$ROOT/runs/paper" OUT="$ROOT/docs/results.md" PNG="" LOGS=1 TITLE="Results beside the paper's" KEEP=""
+RUNS="$ROOT/runs/paper" OUT="$ROOT/docs/results.md" PNG="" LOGS=1 TITLE="Results beside the paper's" KEEP="" GPDIR=""
 while [ $# -gt 0 ]; do
     case "$1" in
     -i|--runs) RUNS=${2:?-i needs a folder}; shift ;;
@@ -35,6 +36,7 @@ while [ $# -gt 0 ]; do
     --no-logs) LOGS=0 ;;
     --title) TITLE=${2:?--title needs a text}; shift ;;
     --keep) KEEP=${2:?--keep needs a file}; shift ;;
+    --gp-dir) GPDIR=${2:?--gp-dir needs a folder}; shift ;;
     -h|--help) usage; exit 0 ;;
     *) die "unknown argument '$1' (see -h)" ;;
     esac
@@ -48,8 +50,11 @@ mkdir -p "$PNG" "$(dirname "$OUT")"
 PNG=$(cd "$PNG" && pwd)
 PNGREL=$(realpath --relative-to="$(dirname "$(realpath -m "$OUT")")" "$PNG")
 REPORT_T0=$(date +%s.%N)
-TMP=$(mktemp -d)
-trap 'rm -rf "$TMP"' EXIT
+if [ -n "$GPDIR" ]; then
+    mkdir -p "$GPDIR"; TMP=$(cd "$GPDIR" && pwd)
+else
+    TMP=$(mktemp -d); trap 'rm -rf "$TMP"' EXIT
+fi
 
 # name | title | paper: runs ok | runs | trials to 10th | simulated min | sub-goals
 PAPER="
@@ -87,11 +92,22 @@ run_stats() {
 }
 
 # mean, sample spread and range of the numeric first column ("-" ignored): "mean sd min max n"
-stats() { awk '$1 != "-" { x[n++] = $1; s += $1 } END {
+# Numbers as numbers, never "2.5e+02": num(x, k) rounds to k significant digits and prints them in
+# fixed notation without trailing zeros (251.3 -> "251.3", 246 with k = 2 -> "250", 93.2 -> "93.2",
+# 0.01234 with k = 2 -> "0.012"). Means get 4 digits, spreads 2, the range 4 or, when whole (trial
+# counts), all of its digits.
+AWK_NUM='function num(x, k,   a, e, d, r, t) {
+    if (x == 0) return "0"
+    a = x < 0 ? -x : x; e = int(log(a) / log(10)); if (10 ^ e > a) e--; if (10 ^ (e + 1) <= a) e++
+    d = k - 1 - e; if (d < 0) { r = 10 ^ (-d); return sprintf("%d", int(x / r + (x < 0 ? -0.5 : 0.5)) * r) }
+    t = sprintf("%." d "f", x); if (t ~ /\./) { sub(/0+$/, "", t); sub(/\.$/, "", t) }; return t }
+function numr(x) { return x == int(x) ? sprintf("%d", x) : num(x, 4) }'
+stats() { awk "$AWK_NUM"'
+    $1 != "-" { x[n++] = $1; s += $1 } END {
     if (!n) { print "- - - - 0"; exit }
     m = s / n; v = 0; lo = hi = x[0]
     for (i = 0; i < n; i++) { v += (x[i] - m) ^ 2; if (x[i] < lo) lo = x[i]; if (x[i] > hi) hi = x[i] }
-    printf "%.4g %.2g %.4g %.4g %d\n", m, (n > 1) ? sqrt(v / (n - 1)) : 0, lo, hi, n }'; }
+    printf "%s %s %s %s %d\n", num(m, 4), num((n > 1) ? sqrt(v / (n - 1)) : 0, 2), numr(lo), numr(hi), n }'; }
 
 {
 echo "# $TITLE"
@@ -192,10 +208,11 @@ while IFS='|' read -r name title p_ok p_n p_t10 p_min p_sg; do
     fi
 
     # plots: performance index per trial (a) and sub-goals per block of 50 trials (b), per seed
-    : >"$TMP/$name.perf"; : >"$TMP/$name.blocks"; : >"$TMP/$name.t10"
+    : >"$TMP/$name.perf"; : >"$TMP/$name.blocks"; : >"$TMP/$name.t10"; seeds=""
     for d in "$dir"/s*; do
         [[ "$d" == *.part ]] && continue
         [ -f "$d/summary.ini" ] || continue
+        seeds="$seeds ${d##*/s}"
         awk -F, 'NR > 1 { n++; print n, $4 }' "$d/trials.csv" >>"$TMP/$name.perf"
         printf '\n\n' >>"$TMP/$name.perf"
         awk -F, 'NR > 1 { n++; b = int((n - 1) / 50); s[b] += $5; c[b]++ }
@@ -204,16 +221,19 @@ while IFS='|' read -r name title p_ok p_n p_t10 p_min p_sg; do
         awk -F, 'NR > 1 { n++; if ($2 == "success" && ++s == 10) print n, $4 }' "$d/trials.csv" >>"$TMP/$name.t10"
     done
     [ -s "$TMP/$name.t10" ] || echo "NaN NaN" >"$TMP/$name.t10"
+    # one colour per seed, the same in both panels, named in the key beside them
     cat >"$TMP/$name.gp" <<EOF
-set terminal pngcairo size 900,640 font ",10"
+set terminal pngcairo size 1000,640 font ",10"
 set output "$PNG/$name.png"
+seeds = "${seeds# }"
 set multiplot layout 2,1 title "$title: $nruns runs"
-set xlabel "trial"; set ylabel "performance index (m s)"; set key off; set grid
+set xlabel "trial"; set ylabel "performance index (m s)"; set grid
+set key outside right top vertical title "seed" box
 set title "(a) integral of the head height per trial; circles: 10th success"
-plot for [i=0:$((nruns - 1))] "$TMP/$name.perf" index i with lines lw 0.6, \
-     "$TMP/$name.t10" with points pt 6 ps 2 lc rgb "black"
+plot for [i=0:$((nruns - 1))] "$TMP/$name.perf" index i with lines lw 0.6 lc i + 1 title word(seeds, i + 1), \\
+     "$TMP/$name.t10" with points pt 6 ps 2 lc rgb "black" title "10th"
 set xrange [0:*]; set ylabel "sub-goals reached"; set title "(b) mean sub-goals reached per block of 50 trials"
-plot for [i=0:$((nruns - 1))] "$TMP/$name.blocks" index i with linespoints pt 7 ps 0.5
+plot for [i=0:$((nruns - 1))] "$TMP/$name.blocks" index i with linespoints pt 7 ps 0.5 lc i + 1 title word(seeds, i + 1)
 unset multiplot
 EOF
     gnuplot "$TMP/$name.gp" || die "gnuplot failed on $name"

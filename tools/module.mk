@@ -19,6 +19,7 @@ hrl-ctl_DEPS := common lcmtypes
 INTEGRATION_TESTS += tests/integration/tools_replay.sh tests/integration/tools_ctl.sh \
                      tests/integration/tools_spy.sh \
                      tests/integration/tools_report.sh tests/integration/tools_report_info.sh \
+                     tests/integration/tools_report_paper.sh \
                      tests/integration/tools_train_out.sh \
                      tests/integration/tools_java_decode.sh
 
