@@ -15,6 +15,7 @@
 #include "common/config.h"
 #include "common/proc.h"
 #include "common/robot.h"
+#include "tools/report_anim.h"
 #include "tools/report_info.h"
 #include "tools/report_log.h"
 #include "tools/report_msg.h"
@@ -43,6 +44,12 @@ static void usage(FILE *out)
             "  standup.dat, plots.gp and the plots learning_curve.png, subgoals.png,\n"
             "  standup.png (stick figures of the chosen trial with its sub-goal postures) and\n"
             "  joints.png (joint angles over time with the sub-goal switches)\n"
+            "  standup_first.gif, standup_last.gif\n"
+            "                      the first and the last successful trial's stand-up, animated\n"
+            "                      at real speed (--fps frames a second, 480 x 320): the robot,\n"
+            "                      its current sub-goal as a blue ghost (its number under the\n"
+            "                      time), the trial number and a progress bar; up to 2 s after\n"
+            "                      the last sub-goal switch, as joints.png\n"
             "  summary.txt         messages and rows per channel, trials, what was chosen, tick gaps\n"
             "Options:\n"
             "  -i, --input LOG        LCM log file to read (lcm-logger's format)\n"
@@ -60,6 +67,9 @@ static void usage(FILE *out)
             "      --block N          trials per block for the sub-goal means ([report] block,\n"
             "                         default 50, as in the paper's figures)\n"
             "      --no-plots         write the tables and plots.gp, do not run gnuplot\n"
+            "      --no-anim          do not write the animations\n"
+            "      --fps N            animation frames per second, a divisor of 100 ([report] fps,\n"
+            "                         default 25: 4/100 s a frame, so the GIF plays at real speed)\n"
             "      --compare A B      exit 0 if two logs hold the same channels and payloads in\n"
             "                         the same order (timestamps and LCM's own LCM_SELF_TEST probes\n"
             "                         aside), else 1 and say where: the first event that differs,\n"
@@ -78,7 +88,7 @@ static void usage(FILE *out)
             "      --demo-trials N    trials in the demo log (default 4; even ones succeed)\n"
             "      --demo-seconds S   seconds per demo trial (default 2)\n" HRL_CFG_USAGE
             "  -h, --help             this text\n"
-            "Config: [report] every, frames, block; [robot] (kinematics for the stick figures).\n"
+            "Config: [report] every, frames, block, fps; [robot] (kinematics for the stick figures).\n"
             "A LOG that is not a whole LCM log (not a regular file, no event marker, garbage, a last\n"
             "event cut short) is refused with one line naming the byte, before anything is written;\n"
             "--info and --extract refuse it the same way.\n"
@@ -143,7 +153,7 @@ static double parse_double(const char *s, const char *what, double min, double m
 
 enum {
     OPT_LIVE = 2000, OPT_IDLE, OPT_LCM, OPT_TRIAL, OPT_EVERY, OPT_FRAMES, OPT_BLOCK, OPT_NOPLOTS,
-    OPT_COMPARE, OPT_DEMO, OPT_DEMO_TRIALS, OPT_DEMO_SECONDS, OPT_INFO, OPT_EXTRACT
+    OPT_COMPARE, OPT_DEMO, OPT_DEMO_TRIALS, OPT_DEMO_SECONDS, OPT_INFO, OPT_EXTRACT, OPT_NOANIM, OPT_FPS
 };
 
 static int info_event(void *user, const char *channel, const void *data, int len, int64_t ts)
@@ -241,6 +251,8 @@ int main(int argc, char **argv)
         {"frames", required_argument, NULL, OPT_FRAMES},
         {"block", required_argument, NULL, OPT_BLOCK},
         {"no-plots", no_argument, NULL, OPT_NOPLOTS},
+        {"no-anim", no_argument, NULL, OPT_NOANIM},
+        {"fps", required_argument, NULL, OPT_FPS},
         {"compare", no_argument, NULL, OPT_COMPARE},
         {"demo-log", required_argument, NULL, OPT_DEMO},
         {"info", required_argument, NULL, OPT_INFO},
@@ -254,9 +266,9 @@ int main(int argc, char **argv)
     if (!cfg) hrl_die(prog, "out of memory");
     const char *input = NULL, *outdir = "report", *lcm_cli = NULL, *demo = NULL, *info = NULL,
                *extract = NULL;
-    int live = 0, compare = 0, plots = 1;
+    int live = 0, compare = 0, plots = 1, anim = 1;
     double idle_s = 0;
-    long trial = 0, every = -1, frames = -1, block = -1;
+    long trial = 0, every = -1, frames = -1, block = -1, fps = -1;
     hrl_synth_opts_t synth;
     hrl_synth_defaults(&synth);
     int opt;
@@ -275,6 +287,8 @@ int main(int argc, char **argv)
         case OPT_FRAMES: frames = parse_long(optarg, "--frames", 1, 100); break;
         case OPT_BLOCK: block = parse_long(optarg, "--block", 1, 100000); break;
         case OPT_NOPLOTS: plots = 0; break;
+        case OPT_NOANIM: anim = 0; break;
+        case OPT_FPS: fps = parse_long(optarg, "--fps", 1, 100); break;
         case OPT_COMPARE: compare = 1; break;
         case OPT_DEMO: demo = optarg; break;
         case OPT_INFO: info = optarg; break;
@@ -294,6 +308,7 @@ int main(int argc, char **argv)
     long cfg_every = hrl_cfg_int(cfg, "report", "every", 10, 1, 1000000);
     long cfg_frames = hrl_cfg_int(cfg, "report", "frames", 8, 1, 100);
     long cfg_block = hrl_cfg_int(cfg, "report", "block", 50, 1, 100000);
+    long cfg_fps = hrl_cfg_int(cfg, "report", "fps", 25, 1, 100);
     const char *cfg_url = hrl_cfg_string(cfg, "lcm", "url", NULL);
     static const char *const owned[] = {"report", "robot", NULL};
     if (hrl_robot_from_config(&robot, cfg) || hrl_cfg_finish(cfg, owned))
@@ -301,6 +316,8 @@ int main(int argc, char **argv)
     if (every < 0) every = cfg_every;
     if (frames < 0) frames = cfg_frames;
     if (block < 0) block = cfg_block;
+    if (fps < 0) fps = cfg_fps;
+    if (100 % fps) hrl_die(prog, "--fps %ld: not a divisor of 100 (a GIF frame lasts whole 1/100 s)", fps);
 
     if (compare) {
         if (argc - optind != 2) hrl_die(prog, "--compare needs two log files (see -h)");
@@ -393,6 +410,28 @@ int main(int argc, char **argv)
     fprintf(sum, "ROBOT_STATE tick gaps: %lld (%lld states missing, in %d trials)\n",
             (long long)c->run.state_gaps, (long long)c->run.states_missing, (int)c->run.gap_trials);
     if (c->run.oom) fprintf(sum, "out of memory: the tables are incomplete\n");
+    /* the first and the last successful stand-up, animated */
+    const hrl_report_trace_t *ok[2] = {&c->run.first_ok, &c->run.last_ok};
+    const char *gif[2] = {"standup_first.gif", "standup_last.gif"};
+    for (int k = 0; anim && k < 2; k++) {
+        char gp[4200];
+        snprintf(gp, sizeof gp, "%s/%s", outdir, gif[k]);
+        if (!ok[k]->trial) {
+            fprintf(sum, "animation %s: none (no successful trial)\n", gif[k]);
+            continue;
+        }
+        hrl_anim_map_t m;
+        double win = hrl_report_standup_s(ok[k]);
+        long nf = hrl_anim_write_gif(gp, &robot, ok[k], win, (int)fps, 480, 320, &m);
+        if (nf < 0) {
+            hrl_warn(prog, "cannot write %s: %s", gp, strerror(errno));
+            rc = -1;
+            continue;
+        }
+        fprintf(sum, "animation %s: trial %d, %.3f s, %ld frames at %ld fps (%ld/100 s each); "
+                     "480x320, x0 %.2f ground %.2f scale %.3f px/m\n",
+                gif[k], ok[k]->trial, win, nf, fps, 100 / fps, m.x0, m.ground, m.scale);
+    }
     if (fclose(sum)) rc = -1, hrl_warn(prog, "cannot write %s", path);
 
     hrl_report_plot_opts_t po = {(int)frames, (int)block, plots ? "gnuplot" : NULL};

@@ -2,7 +2,7 @@
 # CSV and plots), the lcm-spy launcher (`make spy`). Report parsing is a library with unit tests.
 LIBS += report
 report_SRCS := tools/report_msg.c tools/report_run.c tools/report_log.c tools/report_out.c \
-               tools/report_synth.c tools/report_info.c
+               tools/report_synth.c tools/report_info.c tools/report_anim.c
 
 BINS += hrl-report
 hrl-report_SRCS := tools/hrl_report.c
@@ -19,7 +19,7 @@ hrl-ctl_DEPS := common lcmtypes
 INTEGRATION_TESTS += tests/integration/tools_replay.sh tests/integration/tools_ctl.sh \
                      tests/integration/tools_spy.sh \
                      tests/integration/tools_report.sh tests/integration/tools_report_info.sh \
-                     tests/integration/tools_report_paper.sh \
+                     tests/integration/tools_report_paper.sh tests/integration/tools_report_anim.sh \
                      tests/integration/tools_train_out.sh \
                      tests/integration/tools_java_decode.sh
 

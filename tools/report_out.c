@@ -474,10 +474,7 @@ int hrl_report_write_derived(const hrl_report_t *r, const hrl_report_trace_t *ke
 
             /* the stand-up, not the whole trial: a success holds the goal for 2 (T + 1) s after
              * its last sub-goal, so the window ends 2 s after the last switch */
-            double t_win = t_end;
-            if (kept->result == HRL_TRIAL_T_RESULT_SUCCESS && kept->nsg)
-                t_win = fmin(t_end, kept->sg[kept->nsg - 1].tick * 1e-3 + 2.0);
-            if (!(t_win > 0)) t_win = t_end > 0 ? t_end : 1;
+            double t_win = hrl_report_standup_s(kept);
             fprintf(f, "eval sprintf('set terminal %%s size 1200,560', TERM)\n"
                        "set output 'joints.png'\n"
                        "set title 'Trial %d (%s): joint angles, %s'\n"

@@ -30,6 +30,8 @@ void hrl_report_free(hrl_report_t *r)
     free(r->trials);
     trace_free(&r->cur);
     trace_free(&r->kept);
+    trace_free(&r->first_ok);
+    trace_free(&r->last_ok);
     memset(r, 0, sizeof *r);
 }
 
@@ -58,12 +60,52 @@ static int is_success(const hrl_report_trace_t *t)
     return t->trial > 0 && t->result == HRL_TRIAL_T_RESULT_SUCCESS;
 }
 
+/* *dst becomes a copy of *src (its buffers reused); -1 when out of memory (dst emptied). */
+static int trace_copy(hrl_report_trace_t *dst, const hrl_report_trace_t *src)
+{
+    hrl_report_trace_t d = *dst;
+    if (src->n > d.cap) {
+        void *q = realloc(d.s, src->n * sizeof *d.s);
+        if (!q) return trace_free(dst), -1;
+        d.s = q;
+        d.cap = src->n;
+    }
+    if (src->nsg > d.capsg) {
+        void *q = realloc(d.sg, src->nsg * sizeof *d.sg);
+        if (!q) return *dst = d, trace_free(dst), -1;
+        d.sg = q;
+        d.capsg = src->nsg;
+    }
+    if (src->nev > d.capev) {
+        void *q = realloc(d.ev, src->nev * sizeof *d.ev);
+        if (!q) return *dst = d, trace_free(dst), -1;
+        d.ev = q;
+        d.capev = src->nev;
+    }
+    if (src->n) memcpy(d.s, src->s, src->n * sizeof *d.s);
+    if (src->nsg) memcpy(d.sg, src->sg, src->nsg * sizeof *d.sg);
+    if (src->nev) memcpy(d.ev, src->ev, src->nev * sizeof *d.ev);
+    d.trial = src->trial;
+    d.result = src->result;
+    d.ended = src->ended;
+    d.truncated = src->truncated;
+    d.n = src->n;
+    d.nsg = src->nsg;
+    d.nev = src->nev;
+    *dst = d;
+    return 0;
+}
+
 /* The trial being read is complete: keep it if it is the one asked for. Swapping (not copying)
  * the two traces reuses their buffers. */
 static void settle(hrl_report_t *r)
 {
     hrl_report_trace_t *c = &r->cur;
     if (c->trial <= 0) return;
+    if (is_success(c) && c->n) {
+        if (!r->first_ok.trial && trace_copy(&r->first_ok, c)) r->oom = 1;
+        if (trace_copy(&r->last_ok, c)) r->oom = 1;
+    }
     int keep = r->want_trial > 0 ? c->trial == r->want_trial
                                  : (is_success(c) || !is_success(&r->kept));
     if (keep) {
@@ -300,6 +342,15 @@ const hrl_report_trace_t *hrl_report_finish(hrl_report_t *r)
     if (r->gap.trial > 0 && !r->gap.ended) gap_settle(r, NULL);
     settle(r);
     return &r->kept;
+}
+
+double hrl_report_standup_s(const hrl_report_trace_t *t)
+{
+    if (!t->n) return 0;
+    double end = t->s[t->n - 1].tick * 1e-3;
+    if (t->result == HRL_TRIAL_T_RESULT_SUCCESS && t->nsg)
+        end = fmin(end, t->sg[t->nsg - 1].tick * 1e-3 + 2.0);
+    return end > 0 ? end : 1e-3;
 }
 
 size_t hrl_report_blocks(const hrl_report_t *r, int block, hrl_report_block_t *out, size_t max)

@@ -63,6 +63,7 @@ typedef struct {
     size_t ntrials, cap;
     hrl_report_trace_t cur;      /* the trial being read */
     hrl_report_trace_t kept;     /* the chosen one so far */
+    hrl_report_trace_t first_ok, last_ok; /* the first and the last successful trial (copies) */
     int64_t count[HRL_MSG_COUNT];
     int64_t undecodable;         /* known fingerprint, payload did not decode */
     int64_t unknown;             /* fingerprint of no hrl type */
@@ -97,6 +98,11 @@ int hrl_report_add(hrl_report_t *r, const void *data, int len);
 /* After the last message: settles which trace is kept. Returns the kept trace (n == 0 and
  * trial == 0 when there is none). */
 const hrl_report_trace_t *hrl_report_finish(hrl_report_t *r);
+
+/* How much of a trial shows its stand-up (s from its start): a success holds the upright goal for
+ * 2 (T + 1) s after its last sub-goal switch, so up to 2 s after that switch; a trial that did not
+ * succeed, all of it. At least one sample's worth. */
+double hrl_report_standup_s(const hrl_report_trace_t *t);
 
 /* Mean of n_subgoals and the success rate over consecutive blocks of `block` trials (the last
  * block may be shorter). Writes up to max blocks; returns how many there are. */

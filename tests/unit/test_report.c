@@ -20,6 +20,7 @@
 #include "hrl_sim_status_t.h"
 #include "hrl_subgoal_t.h"
 #include "hrl_trial_t.h"
+#include "tools/report_anim.h"
 #include "tools/report_info.h"
 #include "tools/report_log.h"
 #include "tools/report_msg.h"
@@ -660,6 +661,177 @@ START_TEST(test_joint_plot_layout)
 }
 END_TEST
 
+/* A GIF decoder of the test's own, for what hrl_gif_* writes (one global palette, whole frames):
+ * the frames' pixels and delays, or -1 on anything malformed. */
+typedef struct {
+    int w, h, nframes, delay[400];
+    uint8_t *px[400];
+} gif_read_t;
+
+static int gif_read(const uint8_t *b, size_t n, gif_read_t *g)
+{
+    memset(g, 0, sizeof *g);
+    if (n < 13 || memcmp(b, "GIF89a", 6)) return -1;
+    g->w = b[6] | b[7] << 8;
+    g->h = b[8] | b[9] << 8;
+    size_t p = 13 + (b[10] & 0x80 ? 3u * (1u << ((b[10] & 7) + 1)) : 0);
+    int delay = 0;
+    static uint16_t prefix[4096];
+    static uint8_t suffix[4096], stack[4097];
+    while (p < n) {
+        if (b[p] == ';') return 0;
+        if (b[p] == 0x21) { /* extension: GCE gives the delay; the others are skipped */
+            if (b[p + 1] == 0xf9) delay = b[p + 4] | b[p + 5] << 8;
+            p += 2;
+            while (p < n && b[p]) p += 1 + b[p];
+            p++;
+            continue;
+        }
+        if (b[p] != 0x2c || g->nframes >= 400) return -1;
+        p += 10;
+        int min = b[p++], clear = 1 << min, eoi = clear + 1, size = min + 1, next = eoi + 1, old = -1;
+        uint8_t *out = malloc((size_t)g->w * g->h), first = 0;
+        size_t k = 0, total = (size_t)g->w * g->h;
+        uint32_t acc = 0;
+        int nacc = 0, done = 0;
+        while (p < n && b[p]) {
+            size_t len = b[p++];
+            for (size_t i = 0; i < len && !done; i++) {
+                acc |= (uint32_t)b[p + i] << nacc;
+                nacc += 8;
+                while (nacc >= size && !done) {
+                    int code = (int)(acc & ((1u << size) - 1));
+                    acc >>= size;
+                    nacc -= size;
+                    if (code == clear) {
+                        size = min + 1, next = eoi + 1, old = -1;
+                        continue;
+                    }
+                    if (code == eoi) {
+                        done = 1;
+                        break;
+                    }
+                    int sp = 0, c = code;
+                    if (old < 0) {
+                        if (code >= clear) return free(out), -1;
+                        if (k < total) out[k++] = (uint8_t)code;
+                        old = code, first = (uint8_t)code;
+                        continue;
+                    }
+                    if (code > next) return free(out), -1;
+                    if (code == next) stack[sp++] = first, c = old;
+                    while (c >= clear) stack[sp++] = suffix[c], c = prefix[c];
+                    stack[sp++] = (uint8_t)c;
+                    first = (uint8_t)c;
+                    while (sp) {
+                        uint8_t v = stack[--sp];
+                        if (k < total) out[k++] = v;
+                    }
+                    if (next < 4096) {
+                        prefix[next] = (uint16_t)old, suffix[next] = first, next++;
+                        if (next >= (1 << size) && size < 12) size++;
+                    }
+                    old = code;
+                }
+            }
+            p += len;
+        }
+        p++;
+        if (k != total) return free(out), -1;
+        g->px[g->nframes] = out;
+        g->delay[g->nframes++] = delay;
+    }
+    return -1;
+}
+
+/* The animation: the frame count for a known duration and rate, every frame decoded (our
+ * decoder) equal to the picture drawn, each frame 4/100 s; and in every picture the robot's head
+ * where the kinematics put it (computed here from common/robot.h, not by the drawing), the
+ * sub-goal ghost's head where its posture puts it, and nothing at the mirror image of the head. */
+START_TEST(test_animation)
+{
+    hrl_robot_t robot;
+    hrl_robot_default(&robot);
+    hrl_report_t r;
+    hrl_report_init(&r, 0);
+    hrl_report_add(&r, buf, enc_trial(1, HRL_TRIAL_T_PHASE_START, 0, 0, 0));
+    hrl_subgoal_t sg = {0, 0, 1, 0, 7, 1, {0}, 0};
+    double goal[3] = {40 * HRL_DEG, -80 * HRL_DEG, 60 * HRL_DEG};
+    hrl_kin_posture(&robot, goal, sg.posture);
+    hrl_report_add(&r, buf, hrl_subgoal_t_encode(buf, 0, sizeof buf, &sg));
+    for (int64_t tick = 0; tick <= 1230; tick++) { /* 1.23 s: lying to a crouch */
+        hrl_robot_state_t m;
+        memset(&m, 0, sizeof m);
+        m.tick = tick;
+        m.trial = 1;
+        double u = tick / 1230.0;
+        m.theta[0] = (90 - 60 * u) * HRL_DEG;
+        m.theta[1] = -100 * u * HRL_DEG;
+        m.theta[2] = 70 * u * HRL_DEG;
+        hrl_report_add(&r, buf, hrl_robot_state_t_encode(buf, 0, sizeof buf, &m));
+    }
+    hrl_report_add(&r, buf, enc_trial(1, HRL_TRIAL_T_PHASE_END, HRL_TRIAL_T_RESULT_FALL, 1230, 1));
+    hrl_report_finish(&r);
+    const hrl_report_trace_t *tr = &r.kept;
+    ck_assert_uint_eq(tr->n, 1231);
+    ck_assert_double_eq_tol(hrl_report_standup_s(tr), 1.23, 1e-9);
+    ck_assert_uint_eq(hrl_anim_frame_count(1.23, 25), 31); /* 0, 0.04, ..., 1.20 */
+    ck_assert_uint_eq(hrl_anim_frame_count(1.20, 25), 31);
+    ck_assert_uint_eq(hrl_anim_frame_count(1.0, 10), 11);
+
+    char path[] = "/tmp/test_report_gif_XXXXXX";
+    close(mkstemp(path));
+    hrl_anim_map_t m;
+    long nf = hrl_anim_write_gif(path, &robot, tr, 1.23, 25, 320, 240, &m);
+    ck_assert_int_eq(nf, 31);
+    FILE *f = fopen(path, "rb");
+    ck_assert_ptr_nonnull(f);
+    static uint8_t file[4 << 20];
+    size_t n = fread(file, 1, sizeof file, f);
+    fclose(f);
+    gif_read_t *g = malloc(sizeof *g);
+    ck_assert_int_eq(gif_read(file, n, g), 0);
+    ck_assert_int_eq(g->nframes, 31);
+    ck_assert_int_eq(g->w, 320);
+    hrl_canvas_t c;
+    ck_assert_int_eq(hrl_canvas_init(&c, 320, 240), 0);
+    for (int k = 0; k < g->nframes; k++) {
+        double t = k / 25.0;
+        ck_assert_int_eq(g->delay[k], 4);
+        hrl_anim_draw(&c, &m, &robot, tr, t, 1.23);
+        ck_assert_msg(!memcmp(c.px, g->px[k], 320 * 240), "frame %d decodes to another picture", k);
+        /* the head: pose relative to the ankle, lifted so the lowest point is on the ground */
+        const double *th = tr->s[hrl_anim_sample_at(tr, t)].theta;
+        ck_assert_int_eq(tr->s[hrl_anim_sample_at(tr, t)].tick, (int64_t)llround(t * 1000));
+        hrl_pose_t pose;
+        hrl_kin_pose(&robot, th, &pose);
+        double lift = hrl_kin_ankle_height(&robot, th);
+        int hx = (int)lround(m.x0 + m.scale * pose.head[0]);
+        int hy = (int)lround(m.ground - m.scale * (pose.head[1] + lift));
+        ck_assert_msg(g->px[k][hy * 320 + hx] == HRL_ANIM_HEAD, "frame %d: no head at (%d, %d)", k, hx, hy);
+        int mx = (int)lround(m.x0 - m.scale * pose.head[0]); /* mirrored about the ankle */
+        if (abs(mx - hx) > 20 && mx >= 0 && mx < 320)
+            ck_assert_msg(g->px[k][hy * 320 + mx] == HRL_ANIM_BG, "frame %d: something at the mirror (%d, %d)", k, mx, hy);
+        /* the ghost's head, where the sub-goal posture has it, unless the robot covers it */
+        double gth[3];
+        hrl_kin_theta_from_posture(&robot, tr->sg[0].posture, gth);
+        hrl_kin_pose(&robot, gth, &pose);
+        lift = hrl_kin_ankle_height(&robot, gth);
+        int gx = (int)lround(m.x0 + m.scale * pose.head[0]);
+        int gy = (int)lround(m.ground - m.scale * (pose.head[1] + lift));
+        uint8_t v = g->px[k][gy * 320 + gx];
+        ck_assert_msg(v == HRL_ANIM_GHOST_HEAD || v == HRL_ANIM_BODY || v == HRL_ANIM_HEAD,
+                      "frame %d: no ghost head at (%d, %d): %d", k, gx, gy, v);
+        if (k == 0) ck_assert_int_eq(v, HRL_ANIM_GHOST_HEAD); /* lying: far from the ghost */
+    }
+    for (int k = 0; k < g->nframes; k++) free(g->px[k]);
+    free(g);
+    hrl_canvas_free(&c);
+    hrl_report_free(&r);
+    unlink(path);
+}
+END_TEST
+
 typedef struct {
     hrl_report_t run;
     hrl_report_csv_t *csv;
@@ -949,6 +1121,7 @@ int main(void)
     tcase_add_test(tc, test_state_tick_gaps);
     tcase_add_test(tc, test_state_gaps_at_a_stride);
     tcase_add_test(tc, test_joint_plot_layout);
+    tcase_add_test(tc, test_animation);
     tcase_add_test(tc, test_outputs_from_synthetic_log);
     tcase_add_test(tc, test_msg_stamp_layout);
     tcase_add_test(tc, test_info_names_every_loss);
