@@ -270,11 +270,17 @@ EOF
                 cp "$d/report/standup.png" "$PNG/$name-s$s-standup.png"
                 cp "$d/report/joints.png" "$PNG/$name-s$s-joints.png"
                 chosen=$(sed -n 's/^chosen trial: //p' "$d/report/summary.txt")
+                # the last successful stand-up, animated at real speed (hrl-report's standup_last.gif)
+                anim=$(sed -n 's/^animation standup_last.gif: \(trial [0-9]*, [0-9.]* s\),.*/\1/p' "$d/report/summary.txt")
+                rm -f "$PNG/$name-s$s-standup.gif"
+                [ -z "$anim" ] || cp "$d/report/standup_last.gif" "$PNG/$name-s$s-standup.gif"
                 {
                 echo "Seed $s, from its log, trial ${chosen:-?} (hrl-report): stick figures with the"
                 echo "sub-goal postures (as Fig. 5) and joint angles with the sub-goal switches (as Fig. 14)."
+                [ -z "$anim" ] || echo "Beside the strip, the run's last successful stand-up ($anim) at real speed, its sub-goal in blue."
                 echo
                 echo "![$name seed $s stand-up]($PNGREL/$name-s$s-standup.png)"
+                [ -z "$anim" ] || echo "![$name seed $s stand-up, animated]($PNGREL/$name-s$s-standup.gif)"
                 echo "![$name seed $s joints]($PNGREL/$name-s$s-joints.png)"
                 echo
                 } >>"$TMP/body.md"

@@ -16,8 +16,13 @@ mkrun() { # SEED T10: trials 1..T10, the last 10 of them successes, 1 s each
   printf '[run]\nvariant = one_joint\nmax_trials = 1000\n[upper]\ntheta_m_min = 0\ntheta_m_max = 90\ntheta_m_step = 30\ntheta1_min = -150\ntheta1_step = 30\n' >"$d/config.ini"
 }
 mkrun 1 119; mkrun 2 934; mkrun 3 300
+# seed 1 has a log (a demo log: trials 2 and 4 stand up): its stand-up is drawn and animated
+"$B/hrl-report" --demo-log "$RUNS/3.2-d30/s1/log.lcm" --demo-trials 4 --demo-seconds 1 >/dev/null
 check "paper-report.sh writes the report" \
-  scripts/paper-report.sh -i "$RUNS" -o "$T/report.md" --no-logs --gp-dir "$T/gp"
+  scripts/paper-report.sh -i "$RUNS" -o "$T/report.md" --gp-dir "$T/gp"
+check "the logged seed's last stand-up is animated beside its strip" \
+  bash -c "grep -q '^!\[3.2-d30 seed 1 stand-up, animated\](results/3.2-d30-s1-standup.gif)\$' '$T/report.md' &&
+    [ \"\$(head -c 6 '$T/results/3.2-d30-s1-standup.gif')\" = GIF89a ] && grep -q 'last successful stand-up (trial 4, 1.000 s)' '$T/report.md'"
 row=$(grep '^| trials to the 10th success |' "$T/report.md" || true)
 check "trials to the 10th success: 451 +- 430 [119-934] ($row)" \
   [ "$row" = "| trials to the 10th success | 375 | 451 +- 430 [119-934] |" ]
