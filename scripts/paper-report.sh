@@ -296,13 +296,13 @@ done <<<"$PAPER"
 # each run, else its last trial, which is said)
 fig8=0; : >"$TMP/fig8.gp"
 {
-echo "set terminal pngcairo size 1200,420 font \",10\""
+echo "set terminal pngcairo size 1500,460 font \",10\""
 echo "set output \"$PNG/fig8-subgoals.png\""
 echo "set multiplot layout 1,3 title \"Sub-goal sequences in (theta1, theta_m), one line per run\""
 echo "set xlabel \"theta1 (deg)\"; set ylabel \"theta_m (deg)\"; set xrange [-160:10]; set yrange [-5:95]; set grid; set key off"
 } >"$TMP/fig8.gp"
 for w in 25 30 50; do
-    dir="$RUNS/3.2-d$w"; : >"$TMP/fig8-$w.dat"; nsucc=0; nall=0
+    dir="$RUNS/3.2-d$w"; : >"$TMP/fig8-$w.dat"; nsucc=0; nall=0; fseeds=""
     for d in "$dir"/s*; do
         [[ "$d" == *.part ]] && continue
         [ -f "$d/summary.ini" ] || continue
@@ -315,14 +315,15 @@ for w in 25 30 50; do
                   print 0 + 0, 90   # the start posture (theta1 0, theta_m 90)
                   k = split(s, c, " "); for (j = 1; j <= k; j++) print tlo + int(c[j] / n) * tst, mlo + (c[j] % n) * mst
                   printf "\n\n"; exit !any }' "$d/trials.csv" >>"$TMP/fig8-$w.dat" && nsucc=$((nsucc + 1)) || true
-        nall=$((nall + 1)); fig8=1
+        nall=$((nall + 1)); fig8=1; fseeds="$fseeds ${d##*/s}"
     done
     n=$(grep -c '^$' "$TMP/fig8-$w.dat" || true); n=$((n / 2))
     echo "set title \"dtheta1 = $w deg: $nsucc of $nall runs with a success\"" >>"$TMP/fig8.gp"
     if [ "$n" -gt 0 ]; then
-        echo "plot for [i=0:$((n - 1))] \"$TMP/fig8-$w.dat\" index i with linespoints pt 7" >>"$TMP/fig8.gp"
+        echo "seeds = \"${fseeds# }\"; set key outside right top title \"seed\" box" >>"$TMP/fig8.gp"
+        echo "plot for [i=0:$((n - 1))] \"$TMP/fig8-$w.dat\" index i with linespoints pt 7 title word(seeds, i + 1)" >>"$TMP/fig8.gp"
     else
-        echo "plot NaN" >>"$TMP/fig8.gp"
+        echo "set key off; plot NaN" >>"$TMP/fig8.gp"
     fi
 done
 echo "unset multiplot" >>"$TMP/fig8.gp"

@@ -35,5 +35,7 @@ plain_numbers() { # every "A +- B [C-D]" cell: plain decimal numbers
 check "no number in the report is printed as 1e+02" plain_numbers
 check "the panel's gnuplot script names the seeds in its key" \
   bash -c "grep -q '^seeds = \"1 2 3\"' '$T/gp/3.2-d30.gp' && [ \$(grep -c 'title word(seeds, i + 1)' '$T/gp/3.2-d30.gp') = 2 ]"
+check "Fig. 8's panel names the seeds in its key" \
+  bash -c "grep -q '^seeds = \"1 2 3\"; set key' '$T/gp/fig8.gp' && grep -q 'fig8-30.dat.* title word(seeds, i + 1)' '$T/gp/fig8.gp'"
 check "the panel is drawn" bash -c "[ \"\$(head -c 4 '$T/results/3.2-d30.png' | od -An -tx1 | tr -d ' \n')\" = 89504e47 ]"
 finish
