@@ -209,7 +209,8 @@ while IFS='|' read -r name title p_ok p_n p_t10 p_min p_sg; do
 
     # plots: performance index per trial (a) and sub-goals per block of 50 trials (b), per seed
     : >"$TMP/$name.perf"; : >"$TMP/$name.blocks"; : >"$TMP/$name.t10"; seeds=""
-    for d in "$dir"/s*; do
+    mapfile -t seed_dirs < <(printf '%s\n' "$dir"/s* | sort -V) # s1 s2 ... s10, the key in order
+    for d in "${seed_dirs[@]}"; do
         [[ "$d" == *.part ]] && continue
         [ -f "$d/summary.ini" ] || continue
         seeds="$seeds ${d##*/s}"
@@ -303,7 +304,8 @@ echo "set xlabel \"theta1 (deg)\"; set ylabel \"theta_m (deg)\"; set xrange [-16
 } >"$TMP/fig8.gp"
 for w in 25 30 50; do
     dir="$RUNS/3.2-d$w"; : >"$TMP/fig8-$w.dat"; nsucc=0; nall=0; fseeds=""
-    for d in "$dir"/s*; do
+    mapfile -t seed_dirs < <(printf '%s\n' "$dir"/s* | sort -V)
+    for d in "${seed_dirs[@]}"; do
         [[ "$d" == *.part ]] && continue
         [ -f "$d/summary.ini" ] || continue
         c=$d/config.ini
