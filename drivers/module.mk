@@ -1,7 +1,8 @@
 # drivers/: the MIT actuator and pitch-sensor codecs, the CAN transport, the driver state machine;
 # hrl-can. The VM test of the real SocketCAN path: make test-can-vm.
 LIBS += drivers
-drivers_SRCS := drivers/can_mit.c drivers/can_signal.c drivers/can_transport.c \
+drivers_SRCS := drivers/can_mit.c drivers/can_signal.c drivers/can_transport.c drivers/actuator.c \
+                drivers/actuator_mit.c \
                 drivers/can_config.c drivers/can_driver.c drivers/can_probe.c
 
 UNIT_TESTS += test_can_codec
@@ -18,8 +19,24 @@ hrl-can_DEPS := drivers common lcmtypes
 
 # the bring-up tool: who answers on which id, in which reply convention
 BINS += hrl-can-probe
-hrl-can-probe_SRCS := drivers/hrl_can_probe_main.c
+hrl-can-probe_SRCS := drivers/hrl_can_probe_main.c drivers/probe_motion.c
 hrl-can-probe_DEPS := drivers common lcmtypes
+
+# its pure parts: the dead-man, hold and jog, measure
+UNIT_TESTS += test_can_probe
+test_can_probe_SRCS := tests/unit/test_can_probe.c drivers/probe_motion.c
+test_can_probe_DEPS := common
+
+# the bus between hrl-can-probe and hrl-vrobot for its tests (a decoded log of every frame): built
+# with the unit tests into build/tests, never installed
+PROBE_TAP := $(B)/tests/probe_tap
+PROBE_TAP_OBJ := $(call obj,tests/integration/probe_tap.c)
+$(PROBE_TAP): $(PROBE_TAP_OBJ) $(call libfiles,drivers common lcmtypes)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
+$(PROBE_TAP_OBJ): | $(GEN)/.stamp
+-include $(PROBE_TAP_OBJ:.o=.d)
+unit-tests: $(PROBE_TAP)
 
 # The helper of the CAN integration and VM tests (posture player, log checker): built with the unit
 # tests into build/tests, never installed.
@@ -32,7 +49,8 @@ $(CAN_VMTOOL_OBJ): | $(GEN)/.stamp
 -include $(CAN_VMTOOL_OBJ:.o=.d)
 unit-tests: $(CAN_VMTOOL)
 
-INTEGRATION_TESTS += tests/integration/can_stack.sh tests/integration/can_probe.sh
+INTEGRATION_TESTS += tests/integration/can_stack.sh tests/integration/can_probe.sh tests/integration/can_config.sh \
+                     tests/integration/can_probe_hold.sh tests/integration/can_probe_measure.sh
 
 # The bus between hrl-can and hrl-vrobot for the CAN fault tests (flood, faults, bus-off, e-stop):
 # built with the unit tests into build/tests, never installed.
