@@ -278,7 +278,7 @@ EOF
                 {
                 echo "Seed $s, from its log, trial ${chosen:-?} (hrl-report): stick figures with the"
                 echo "sub-goal postures (as Fig. 5) and joint angles with the sub-goal switches (as Fig. 14)."
-                [ -z "$anim" ] || echo "Beside the strip, the run's last successful stand-up ($anim) at real speed, its sub-goal in blue."
+                [ -z "$anim" ] || echo "Under the strip, the run's last successful stand-up ($anim) at real speed, its sub-goal in blue."
                 echo
                 echo "![$name seed $s stand-up]($PNGREL/$name-s$s-standup.png)"
                 [ -z "$anim" ] || echo "![$name seed $s stand-up, animated]($PNGREL/$name-s$s-standup.gif)"
