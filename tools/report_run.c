@@ -30,6 +30,8 @@ void hrl_report_free(hrl_report_t *r)
     free(r->trials);
     trace_free(&r->cur);
     trace_free(&r->kept);
+    trace_free(&r->first_ok);
+    trace_free(&r->last_ok);
     memset(r, 0, sizeof *r);
 }
 
@@ -58,12 +60,52 @@ static int is_success(const hrl_report_trace_t *t)
     return t->trial > 0 && t->result == HRL_TRIAL_T_RESULT_SUCCESS;
 }
 
+/* *dst becomes a copy of *src (its buffers reused); -1 when out of memory (dst emptied). */
+static int trace_copy(hrl_report_trace_t *dst, const hrl_report_trace_t *src)
+{
+    hrl_report_trace_t d = *dst;
+    if (src->n > d.cap) {
+        void *q = realloc(d.s, src->n * sizeof *d.s);
+        if (!q) return trace_free(dst), -1;
+        d.s = q;
+        d.cap = src->n;
+    }
+    if (src->nsg > d.capsg) {
+        void *q = realloc(d.sg, src->nsg * sizeof *d.sg);
+        if (!q) return *dst = d, trace_free(dst), -1;
+        d.sg = q;
+        d.capsg = src->nsg;
+    }
+    if (src->nev > d.capev) {
+        void *q = realloc(d.ev, src->nev * sizeof *d.ev);
+        if (!q) return *dst = d, trace_free(dst), -1;
+        d.ev = q;
+        d.capev = src->nev;
+    }
+    if (src->n) memcpy(d.s, src->s, src->n * sizeof *d.s);
+    if (src->nsg) memcpy(d.sg, src->sg, src->nsg * sizeof *d.sg);
+    if (src->nev) memcpy(d.ev, src->ev, src->nev * sizeof *d.ev);
+    d.trial = src->trial;
+    d.result = src->result;
+    d.ended = src->ended;
+    d.truncated = src->truncated;
+    d.n = src->n;
+    d.nsg = src->nsg;
+    d.nev = src->nev;
+    *dst = d;
+    return 0;
+}
+
 /* The trial being read is complete: keep it if it is the one asked for. Swapping (not copying)
  * the two traces reuses their buffers. */
 static void settle(hrl_report_t *r)
 {
     hrl_report_trace_t *c = &r->cur;
     if (c->trial <= 0) return;
+    if (is_success(c) && c->n) {
+        if (!r->first_ok.trial && trace_copy(&r->first_ok, c)) r->oom = 1;
+        if (trace_copy(&r->last_ok, c)) r->oom = 1;
+    }
     int keep = r->want_trial > 0 ? c->trial == r->want_trial
                                  : (is_success(c) || !is_success(&r->kept));
     if (keep) {
@@ -86,14 +128,51 @@ static int enter(hrl_report_t *r, int32_t trial, int force)
     return 1;
 }
 
+static int64_t gcd64(int64_t a, int64_t b)
+{
+    while (b) {
+        int64_t t = a % b;
+        a = b;
+        b = t;
+    }
+    return a;
+}
+
+/* The trial being tracked is over: its steps above its stride are its gaps. Returns them, and
+ * the states missing in *missing; adds both to the run's totals. Once per trial. */
+static int gap_settle(hrl_report_t *r, int64_t *missing)
+{
+    int gaps = 0;
+    int64_t miss = 0, k = r->gap.stride;
+    if (k > 0) {
+        for (int i = 0; i < r->gap.nsteps; i++)
+            if (r->gap.step[i].step > k) {
+                gaps += (int)r->gap.step[i].count;
+                miss += r->gap.step[i].count * (r->gap.step[i].step / k - 1);
+            }
+        if (r->gap.other_count) {
+            gaps += (int)r->gap.other_count;
+            miss += r->gap.other_sum / k - r->gap.other_count;
+        }
+    }
+    r->state_gaps += gaps;
+    r->states_missing += miss;
+    r->gap_trials += gaps > 0;
+    r->gap.nsteps = 0;
+    r->gap.other_sum = r->gap.other_count = 0;
+    r->gap.stride = 0;
+    r->gap.ended = 1;
+    if (missing) *missing = miss;
+    return gaps;
+}
+
 /* The tick gap tracker follows the newest trial; a START begins any trial (as enter()'s force). */
 static void gap_begin(hrl_report_t *r, int32_t trial)
 {
+    if (r->gap.trial > 0 && !r->gap.ended) gap_settle(r, NULL); /* a trial without its END */
+    memset(&r->gap, 0, sizeof r->gap);
     r->gap.trial = trial;
     r->gap.last_tick = -1;
-    r->gap.ended = 0;
-    r->gap.gaps = 0;
-    r->gap.missing = 0;
 }
 
 static void gap_state(hrl_report_t *r, int32_t trial, int64_t tick)
@@ -101,12 +180,21 @@ static void gap_state(hrl_report_t *r, int32_t trial, int64_t tick)
     if (trial <= 0 || trial < r->gap.trial) return; /* before the first trial, or a late packet */
     if (trial > r->gap.trial) gap_begin(r, trial);
     if (r->gap.ended) return;
-    if (r->gap.last_tick >= 0 && tick > r->gap.last_tick + 1) {
-        if (!r->gap.gaps) r->gap_trials++;
-        r->gap.gaps++;
-        r->gap.missing += tick - r->gap.last_tick - 1;
-        r->state_gaps++;
-        r->states_missing += tick - r->gap.last_tick - 1;
+    if (r->gap.last_tick >= 0 && tick > r->gap.last_tick) {
+        int64_t d = tick - r->gap.last_tick;
+        r->gap.stride = gcd64(r->gap.stride, d);
+        int i = 0;
+        while (i < r->gap.nsteps && r->gap.step[i].step != d) i++;
+        if (i < r->gap.nsteps) {
+            r->gap.step[i].count++;
+        } else if (i < (int)(sizeof r->gap.step / sizeof r->gap.step[0])) {
+            r->gap.step[i].step = d;
+            r->gap.step[i].count = 1;
+            r->gap.nsteps++;
+        } else {
+            r->gap.other_sum += d;
+            r->gap.other_count++;
+        }
     }
     if (tick > r->gap.last_tick) r->gap.last_tick = tick;
 }
@@ -176,10 +264,10 @@ static void add_trial(hrl_report_t *r, const hrl_trial_t *m)
                                                    m->tick,       m->duration,
                                                    m->perf_index, m->successes,
                                                    m->n_subgoals, 0, 0};
-    if (m->trial == r->gap.trial) {
-        r->trials[r->ntrials - 1].state_gaps = r->gap.gaps;
-        r->trials[r->ntrials - 1].states_missing = r->gap.missing;
-        r->gap.ended = 1;
+    if (m->trial == r->gap.trial && !r->gap.ended) {
+        int64_t missing;
+        r->trials[r->ntrials - 1].state_gaps = gap_settle(r, &missing);
+        r->trials[r->ntrials - 1].states_missing = missing;
     }
     hrl_report_trace_t *t = &r->cur;
     if (m->trial == t->trial) {
@@ -251,8 +339,18 @@ int hrl_report_add(hrl_report_t *r, const void *data, int len)
 
 const hrl_report_trace_t *hrl_report_finish(hrl_report_t *r)
 {
+    if (r->gap.trial > 0 && !r->gap.ended) gap_settle(r, NULL);
     settle(r);
     return &r->kept;
+}
+
+double hrl_report_standup_s(const hrl_report_trace_t *t)
+{
+    if (!t->n) return 0;
+    double end = t->s[t->n - 1].tick * 1e-3;
+    if (t->result == HRL_TRIAL_T_RESULT_SUCCESS && t->nsg)
+        end = fmin(end, t->sg[t->nsg - 1].tick * 1e-3 + 2.0);
+    return end > 0 ? end : 1e-3;
 }
 
 size_t hrl_report_blocks(const hrl_report_t *r, int block, hrl_report_block_t *out, size_t max)

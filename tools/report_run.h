@@ -63,19 +63,26 @@ typedef struct {
     size_t ntrials, cap;
     hrl_report_trace_t cur;      /* the trial being read */
     hrl_report_trace_t kept;     /* the chosen one so far */
+    hrl_report_trace_t first_ok, last_ok; /* the first and the last successful trial (copies) */
     int64_t count[HRL_MSG_COUNT];
     int64_t undecodable;         /* known fingerprint, payload did not decode */
     int64_t unknown;             /* fingerprint of no hrl type */
     int oom;                     /* an allocation failed: results are incomplete */
     /* Lost states: gaps in the ROBOT_STATE ticks between consecutive states of one trial (until
-     * its PHASE_END). A repeated or older tick (a resend) and a later trial's restart are none. */
+     * its PHASE_END). A repeated or older tick (a resend) and a later trial's restart are none.
+     * A log that keeps one state in N (hrl-train's --log-every) has no gap at that stride: the
+     * stride is the trial's greatest common divisor of its steps, the gaps are the steps above
+     * it, settled when the trial ends (its END, the next trial, or hrl_report_finish). */
     int64_t state_gaps, states_missing;
     int32_t gap_trials;          /* trials with at least one gap */
     struct {
         int32_t trial;           /* 0: none yet */
         int64_t last_tick;
-        int ended, gaps;
-        int64_t missing;
+        int ended;
+        int64_t stride;          /* gcd of the steps so far (0: none) */
+        int nsteps;              /* distinct steps kept in step[] */
+        struct { int64_t step; int64_t count; } step[16];
+        int64_t other_sum, other_count; /* steps past the 16 distinct ones */
     } gap;
 } hrl_report_t;
 
@@ -91,6 +98,11 @@ int hrl_report_add(hrl_report_t *r, const void *data, int len);
 /* After the last message: settles which trace is kept. Returns the kept trace (n == 0 and
  * trial == 0 when there is none). */
 const hrl_report_trace_t *hrl_report_finish(hrl_report_t *r);
+
+/* How much of a trial shows its stand-up (s from its start): a success holds the upright goal for
+ * 2 (T + 1) s after its last sub-goal switch, so up to 2 s after that switch; a trial that did not
+ * succeed, all of it. At least one sample's worth. */
+double hrl_report_standup_s(const hrl_report_trace_t *t);
 
 /* Mean of n_subgoals and the success rate over consecutive blocks of `block` trials (the last
  * block may be shorter). Writes up to max blocks; returns how many there are. */

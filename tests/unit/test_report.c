@@ -9,11 +9,19 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "hrl_actor_output_t.h"
+#include "hrl_can_status_t.h"
+#include "hrl_joint_command_t.h"
+#include "hrl_learner_status_t.h"
 #include "hrl_lower_event_t.h"
 #include "hrl_operator_t.h"
 #include "hrl_robot_state_t.h"
+#include "hrl_servo_status_t.h"
+#include "hrl_sim_status_t.h"
 #include "hrl_subgoal_t.h"
 #include "hrl_trial_t.h"
+#include "tools/report_anim.h"
+#include "tools/report_info.h"
 #include "tools/report_log.h"
 #include "tools/report_msg.h"
 #include "tools/report_out.h"
@@ -352,6 +360,23 @@ START_TEST(test_log_compare)
     write_log(b, 50, 0, -1, NULL, 1);
     ck_assert_int_eq(hrl_log_compare(a, b, why, sizeof why), 1);
     ck_assert_ptr_nonnull(strstr(why, "event 49"));
+    /* one event missing in the middle: named, with the log that lacks it, in either order */
+    lcm_eventlog_t *log = lcm_eventlog_create(b, "w");
+    ck_assert_ptr_nonnull(log);
+    for (int i = 0; i < 50; i++) {
+        if (i == 30) continue;
+        int len = enc_state(1, i, 0.01 * i);
+        lcm_eventlog_event_t ev = {i, 1000 * i, 11, len, (char *)"ROBOT_STATE", buf};
+        ck_assert_int_eq(lcm_eventlog_write_event(log, &ev), 0);
+    }
+    lcm_eventlog_destroy(log);
+    ck_assert_int_eq(hrl_log_compare(a, b, why, sizeof why), 1);
+    ck_assert_ptr_nonnull(strstr(why, "event 30"));
+    ck_assert_ptr_nonnull(strstr(why, "lacks 1 message"));
+    ck_assert_ptr_nonnull(strstr(why, "ROBOT_STATE trial 1 tick 30"));
+    ck_assert_ptr_null(strstr(why, "payloads differ"));
+    ck_assert_int_eq(hrl_log_compare(b, a, why, sizeof why), 1);
+    ck_assert_ptr_nonnull(strstr(why, "ROBOT_STATE trial 1 tick 30"));
     ck_assert_int_eq(hrl_log_compare(a, "/nonexistent/log", why, sizeof why), -1);
     unlink(a);
     unlink(b);
@@ -496,6 +521,317 @@ START_TEST(test_state_tick_gaps)
 }
 END_TEST
 
+/* hrl-train logs one ROBOT_STATE in 10 (--log-every): ticks 0, 10, 20, ... are no loss; a state
+ * missing at that stride is one, and counts as one state. */
+START_TEST(test_state_gaps_at_a_stride)
+{
+    hrl_report_t r;
+    hrl_report_init(&r, 0);
+    for (int32_t trial = 1; trial <= 3; trial++) {
+        int len = enc_trial(trial, HRL_TRIAL_T_PHASE_START, 0, 0, 0);
+        hrl_report_add(&r, buf, len);
+        for (int64_t tick = 0; tick <= 990; tick += 10) {
+            if (trial == 2 && (tick == 500 || tick == 700 || tick == 710)) continue;
+            len = enc_state(trial, tick, 0.0);
+            hrl_report_add(&r, buf, len);
+        }
+        len = enc_trial(trial, HRL_TRIAL_T_PHASE_END, HRL_TRIAL_T_RESULT_FALL, 990, 0);
+        hrl_report_add(&r, buf, len);
+    }
+    hrl_report_finish(&r);
+    ck_assert_int_eq(r.state_gaps, 2);
+    ck_assert_int_eq(r.states_missing, 3);
+    ck_assert_int_eq(r.gap_trials, 1);
+    ck_assert_int_eq(r.trials[0].state_gaps, 0);
+    ck_assert_int_eq(r.trials[1].state_gaps, 2);
+    ck_assert_int_eq(r.trials[1].states_missing, 3);
+    hrl_report_free(&r);
+
+    /* --info: the stride is the log's (a first pass), the gaps listed with their ticks */
+    hrl_stride_t st;
+    hrl_stride_init(&st);
+    for (int pass = 0; pass < 2; pass++) {
+        hrl_info_t in;
+        hrl_info_init(&in);
+        in.stride = hrl_stride_get(&st);
+        for (int32_t trial = 1; trial <= 3; trial++) {
+            int len = enc_trial(trial, HRL_TRIAL_T_PHASE_START, 0, 0, 0);
+            if (pass) hrl_info_add(&in, "TRIAL", buf, len, trial * 1000000);
+            for (int64_t tick = 0; tick <= 990; tick += 10) {
+                if (trial == 2 && (tick == 500 || tick == 700 || tick == 710)) continue;
+                len = enc_state(trial, tick, 0.0);
+                if (pass) hrl_info_add(&in, "ROBOT_STATE", buf, len, trial * 1000000 + tick);
+                else hrl_stride_add(&st, buf, len);
+            }
+            len = enc_trial(trial, HRL_TRIAL_T_PHASE_END, HRL_TRIAL_T_RESULT_FALL, 990, 0);
+            if (pass) hrl_info_add(&in, "TRIAL", buf, len, trial * 1000000 + 995);
+        }
+        if (!pass) {
+            ck_assert_int_eq(hrl_stride_get(&st), 10);
+            hrl_info_free(&in);
+            continue;
+        }
+        ck_assert_uint_eq(in.nloss, 2);
+        ck_assert_int_eq(in.loss[0].first, 500);
+        ck_assert_int_eq(in.loss[0].last, 500);
+        ck_assert_int_eq(in.loss[1].first, 700);
+        ck_assert_int_eq(in.loss[1].last, 710);
+        char line[256];
+        hrl_loss_describe(&in.loss[1], line, sizeof line);
+        ck_assert_ptr_nonnull(strstr(line, "ticks 700-710 missing (2 states"));
+        ck_assert_int_eq(in.tr[1].missing, 3);
+        hrl_info_free(&in);
+    }
+}
+END_TEST
+
+/* joints.png of a success spans its stand-up (to 2 s past the last switch), not its 10 s, and its
+ * labels, five sub-goal switches and five events within 0.4 s, do not overlap in any row. */
+START_TEST(test_joint_plot_layout)
+{
+    char dir[] = "/tmp/test_report_jp_XXXXXX";
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    hrl_report_t r;
+    hrl_report_init(&r, 0);
+    hrl_report_add(&r, buf, enc_trial(1, HRL_TRIAL_T_PHASE_START, 0, 0, 0));
+    hrl_report_add(&r, buf, enc_subgoal(1, 0, 0));
+    const int64_t sw[] = {150, 200, 240, 500, 520};
+    int s_i = 0;
+    for (int64_t tick = 0; tick < 10000; tick++) {
+        hrl_report_add(&r, buf, enc_state(1, tick, 1.0 - 1e-4 * tick));
+        if (s_i < 5 && tick == sw[s_i]) {
+            hrl_lower_event_t ev;
+            memset(&ev, 0, sizeof ev);
+            ev.tick = tick;
+            ev.trial = 1;
+            ev.step = s_i;
+            ev.kind = HRL_LOWER_EVENT_T_KIND_REACHED;
+            hrl_report_add(&r, buf, hrl_lower_event_t_encode(buf, 0, sizeof buf, &ev));
+            hrl_report_add(&r, buf, enc_subgoal(1, ++s_i, tick));
+        }
+    }
+    hrl_report_add(&r, buf, enc_trial(1, HRL_TRIAL_T_PHASE_END, HRL_TRIAL_T_RESULT_SUCCESS, 9999, 5));
+    const hrl_report_trace_t *k = hrl_report_finish(&r);
+    ck_assert_uint_eq(k->nsg, 6);
+    hrl_robot_t robot;
+    hrl_robot_supine(&robot);
+    hrl_report_plot_opts_t po = {6, 50, NULL};
+    char err[4600];
+    ck_assert_int_eq(hrl_report_write_derived(&r, k, &robot, dir, &po, err, sizeof err), 0);
+    char path[4200], line[1024];
+    snprintf(path, sizeof path, "%s/plots.gp", dir);
+    FILE *f = fopen(path, "r");
+    ck_assert_ptr_nonnull(f);
+    int nlab = 0, sub_impulses = 0, sub_avg = 0;
+    double span = -1, lx[64], ly[64];
+    int llen[64];
+    char section[64] = "";
+    while (fgets(line, sizeof line, f)) {
+        sscanf(line, "set output '%63[^']'", section); /* the plot the lines below draw */
+        if (!strcmp(section, "subgoals.png") && strstr(line, "with impulses")) sub_impulses = 1;
+        if (!strcmp(section, "subgoals.png") && strstr(line, "subgoals_avg.csv")) sub_avg = 1;
+        if (strcmp(section, "joints.png")) continue;
+        double a, b;
+        if (sscanf(line, "set xrange [%lf:%lf]", &a, &b) == 2) span = b;
+        char text[64];
+        int id;
+        if (sscanf(line, "set label %d '%63[^']' at %lf, graph %lf", &id, text, &a, &b) == 4 && nlab < 64) {
+            lx[nlab] = a;
+            ly[nlab] = b;
+            llen[nlab] = (int)strlen(text);
+            nlab++;
+        }
+    }
+    fclose(f);
+    ck_assert_int_eq(sub_impulses, 0);
+    ck_assert_int_eq(sub_avg, 1);
+    ck_assert(span >= 0.52 + 1.0 && span <= 0.52 + 2.0 + 1e-6); /* the stand-up and a little hold */
+    ck_assert_int_eq(nlab, 11); /* sg 0..5, five "reached" */
+    for (int i = 0; i < nlab; i++)
+        for (int j = i + 1; j < nlab; j++) {
+            if (fabs(ly[i] - ly[j]) > 1e-6) continue;
+            double gap_px = fabs(lx[i] - lx[j]) * 850 / span, need = 0.5 * (llen[i] + llen[j]) * 6.5;
+            ck_assert_msg(gap_px >= need, "labels %d and %d overlap: %.0f px apart, need %.0f", i,
+                          j, gap_px, need);
+        }
+    hrl_report_free(&r);
+    char cmd[4200];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    ck_assert_int_eq(system(cmd), 0);
+}
+END_TEST
+
+/* A GIF decoder of the test's own, for what hrl_gif_* writes (one global palette, whole frames):
+ * the frames' pixels and delays, or -1 on anything malformed. */
+typedef struct {
+    int w, h, nframes, delay[400];
+    uint8_t *px[400];
+} gif_read_t;
+
+static int gif_read(const uint8_t *b, size_t n, gif_read_t *g)
+{
+    memset(g, 0, sizeof *g);
+    if (n < 13 || memcmp(b, "GIF89a", 6)) return -1;
+    g->w = b[6] | b[7] << 8;
+    g->h = b[8] | b[9] << 8;
+    size_t p = 13 + (b[10] & 0x80 ? 3u * (1u << ((b[10] & 7) + 1)) : 0);
+    int delay = 0;
+    static uint16_t prefix[4096];
+    static uint8_t suffix[4096], stack[4097];
+    while (p < n) {
+        if (b[p] == ';') return 0;
+        if (b[p] == 0x21) { /* extension: GCE gives the delay; the others are skipped */
+            if (b[p + 1] == 0xf9) delay = b[p + 4] | b[p + 5] << 8;
+            p += 2;
+            while (p < n && b[p]) p += 1 + b[p];
+            p++;
+            continue;
+        }
+        if (b[p] != 0x2c || g->nframes >= 400) return -1;
+        p += 10;
+        int min = b[p++], clear = 1 << min, eoi = clear + 1, size = min + 1, next = eoi + 1, old = -1;
+        uint8_t *out = malloc((size_t)g->w * g->h), first = 0;
+        size_t k = 0, total = (size_t)g->w * g->h;
+        uint32_t acc = 0;
+        int nacc = 0, done = 0;
+        while (p < n && b[p]) {
+            size_t len = b[p++];
+            for (size_t i = 0; i < len && !done; i++) {
+                acc |= (uint32_t)b[p + i] << nacc;
+                nacc += 8;
+                while (nacc >= size && !done) {
+                    int code = (int)(acc & ((1u << size) - 1));
+                    acc >>= size;
+                    nacc -= size;
+                    if (code == clear) {
+                        size = min + 1, next = eoi + 1, old = -1;
+                        continue;
+                    }
+                    if (code == eoi) {
+                        done = 1;
+                        break;
+                    }
+                    int sp = 0, c = code;
+                    if (old < 0) {
+                        if (code >= clear) return free(out), -1;
+                        if (k < total) out[k++] = (uint8_t)code;
+                        old = code, first = (uint8_t)code;
+                        continue;
+                    }
+                    if (code > next) return free(out), -1;
+                    if (code == next) stack[sp++] = first, c = old;
+                    while (c >= clear) stack[sp++] = suffix[c], c = prefix[c];
+                    stack[sp++] = (uint8_t)c;
+                    first = (uint8_t)c;
+                    while (sp) {
+                        uint8_t v = stack[--sp];
+                        if (k < total) out[k++] = v;
+                    }
+                    if (next < 4096) {
+                        prefix[next] = (uint16_t)old, suffix[next] = first, next++;
+                        if (next >= (1 << size) && size < 12) size++;
+                    }
+                    old = code;
+                }
+            }
+            p += len;
+        }
+        p++;
+        if (k != total) return free(out), -1;
+        g->px[g->nframes] = out;
+        g->delay[g->nframes++] = delay;
+    }
+    return -1;
+}
+
+/* The animation: the frame count for a known duration and rate, every frame decoded (our
+ * decoder) equal to the picture drawn, each frame 4/100 s; and in every picture the robot's head
+ * where the kinematics put it (computed here from common/robot.h, not by the drawing), the
+ * sub-goal ghost's head where its posture puts it, and nothing at the mirror image of the head. */
+START_TEST(test_animation)
+{
+    hrl_robot_t robot;
+    hrl_robot_default(&robot);
+    hrl_report_t r;
+    hrl_report_init(&r, 0);
+    hrl_report_add(&r, buf, enc_trial(1, HRL_TRIAL_T_PHASE_START, 0, 0, 0));
+    hrl_subgoal_t sg = {0, 0, 1, 0, 7, 1, {0}, 0};
+    double goal[3] = {40 * HRL_DEG, -80 * HRL_DEG, 60 * HRL_DEG};
+    hrl_kin_posture(&robot, goal, sg.posture);
+    hrl_report_add(&r, buf, hrl_subgoal_t_encode(buf, 0, sizeof buf, &sg));
+    for (int64_t tick = 0; tick <= 1230; tick++) { /* 1.23 s: lying to a crouch */
+        hrl_robot_state_t m;
+        memset(&m, 0, sizeof m);
+        m.tick = tick;
+        m.trial = 1;
+        double u = tick / 1230.0;
+        m.theta[0] = (90 - 60 * u) * HRL_DEG;
+        m.theta[1] = -100 * u * HRL_DEG;
+        m.theta[2] = 70 * u * HRL_DEG;
+        hrl_report_add(&r, buf, hrl_robot_state_t_encode(buf, 0, sizeof buf, &m));
+    }
+    hrl_report_add(&r, buf, enc_trial(1, HRL_TRIAL_T_PHASE_END, HRL_TRIAL_T_RESULT_FALL, 1230, 1));
+    hrl_report_finish(&r);
+    const hrl_report_trace_t *tr = &r.kept;
+    ck_assert_uint_eq(tr->n, 1231);
+    ck_assert_double_eq_tol(hrl_report_standup_s(tr), 1.23, 1e-9);
+    ck_assert_uint_eq(hrl_anim_frame_count(1.23, 25), 31); /* 0, 0.04, ..., 1.20 */
+    ck_assert_uint_eq(hrl_anim_frame_count(1.20, 25), 31);
+    ck_assert_uint_eq(hrl_anim_frame_count(1.0, 10), 11);
+
+    char path[] = "/tmp/test_report_gif_XXXXXX";
+    close(mkstemp(path));
+    hrl_anim_map_t m;
+    long nf = hrl_anim_write_gif(path, &robot, tr, 1.23, 25, 320, 240, &m);
+    ck_assert_int_eq(nf, 31);
+    FILE *f = fopen(path, "rb");
+    ck_assert_ptr_nonnull(f);
+    static uint8_t file[4 << 20];
+    size_t n = fread(file, 1, sizeof file, f);
+    fclose(f);
+    gif_read_t *g = malloc(sizeof *g);
+    ck_assert_int_eq(gif_read(file, n, g), 0);
+    ck_assert_int_eq(g->nframes, 31);
+    ck_assert_int_eq(g->w, 320);
+    hrl_canvas_t c;
+    ck_assert_int_eq(hrl_canvas_init(&c, 320, 240), 0);
+    for (int k = 0; k < g->nframes; k++) {
+        double t = k / 25.0;
+        ck_assert_int_eq(g->delay[k], 4);
+        hrl_anim_draw(&c, &m, &robot, tr, t, 1.23);
+        ck_assert_msg(!memcmp(c.px, g->px[k], 320 * 240), "frame %d decodes to another picture", k);
+        /* the head: pose relative to the ankle, lifted so the lowest point is on the ground */
+        const double *th = tr->s[hrl_anim_sample_at(tr, t)].theta;
+        ck_assert_int_eq(tr->s[hrl_anim_sample_at(tr, t)].tick, (int64_t)llround(t * 1000));
+        hrl_pose_t pose;
+        hrl_kin_pose(&robot, th, &pose);
+        double lift = hrl_kin_ankle_height(&robot, th);
+        int hx = (int)lround(m.x0 + m.scale * pose.head[0]);
+        int hy = (int)lround(m.ground - m.scale * (pose.head[1] + lift));
+        ck_assert_msg(g->px[k][hy * 320 + hx] == HRL_ANIM_HEAD, "frame %d: no head at (%d, %d)", k, hx, hy);
+        int mx = (int)lround(m.x0 - m.scale * pose.head[0]); /* mirrored about the ankle */
+        if (abs(mx - hx) > 20 && mx >= 0 && mx < 320)
+            ck_assert_msg(g->px[k][hy * 320 + mx] == HRL_ANIM_BG, "frame %d: something at the mirror (%d, %d)", k, mx, hy);
+        /* the ghost's head, where the sub-goal posture has it, unless the robot covers it */
+        double gth[3];
+        hrl_kin_theta_from_posture(&robot, tr->sg[0].posture, gth);
+        hrl_kin_pose(&robot, gth, &pose);
+        lift = hrl_kin_ankle_height(&robot, gth);
+        int gx = (int)lround(m.x0 + m.scale * pose.head[0]);
+        int gy = (int)lround(m.ground - m.scale * (pose.head[1] + lift));
+        uint8_t v = g->px[k][gy * 320 + gx];
+        ck_assert_msg(v == HRL_ANIM_GHOST_HEAD || v == HRL_ANIM_BODY || v == HRL_ANIM_HEAD,
+                      "frame %d: no ghost head at (%d, %d): %d", k, gx, gy, v);
+        if (k == 0) ck_assert_int_eq(v, HRL_ANIM_GHOST_HEAD); /* lying: far from the ghost */
+    }
+    for (int k = 0; k < g->nframes; k++) free(g->px[k]);
+    free(g);
+    hrl_canvas_free(&c);
+    hrl_report_free(&r);
+    unlink(path);
+}
+END_TEST
+
 typedef struct {
     hrl_report_t run;
     hrl_report_csv_t *csv;
@@ -566,6 +902,203 @@ START_TEST(test_outputs_from_synthetic_log)
 }
 END_TEST
 
+/* hrl_msg_stamp reads utime, tick and trial at fixed offsets: every type that has them must keep
+ * them first, in that order (a reordered .lcm file fails here, not in a report). */
+#define STAMPED_(type, e)                                                                         \
+    do {                                                                                          \
+        hrl_##type m;                                                                             \
+        memset(&m, 0, sizeof m);                                                                  \
+        m.utime = 111111;                                                                         \
+        m.tick = 222222;                                                                          \
+        m.trial = 333;                                                                            \
+        int n = hrl_##type##_encode(buf, 0, sizeof buf, &m);                                      \
+        ck_assert_int_gt(n, 28);                                                                  \
+        ck_assert_int_eq(hrl_msg_type_of(buf, n), HRL_MSG_##e);                                   \
+        int64_t u = 0, k = 0;                                                                     \
+        int32_t t = 0;                                                                            \
+        ck_assert_int_eq(hrl_msg_stamp(HRL_MSG_##e, buf, n, &u, &k, &t), 1);                      \
+        ck_assert_int_eq(u, 111111);                                                              \
+        ck_assert_int_eq(k, 222222);                                                              \
+        ck_assert_int_eq(t, 333);                                                                 \
+    } while (0)
+
+START_TEST(test_msg_stamp_layout)
+{
+    STAMPED_(robot_state_t, ROBOT_STATE);
+    STAMPED_(joint_command_t, JOINT_COMMAND);
+    STAMPED_(actor_output_t, ACTOR_OUTPUT);
+    STAMPED_(subgoal_t, SUBGOAL);
+    STAMPED_(lower_event_t, LOWER_EVENT);
+    STAMPED_(servo_status_t, SERVO_STATUS);
+    STAMPED_(learner_status_t, LEARNER_STATUS);
+    STAMPED_(sim_status_t, SIM_STATUS);
+    hrl_trial_t tr;
+    memset(&tr, 0, sizeof tr);
+    tr.utime = 5;
+    tr.tick = 6;
+    tr.trial = 7;
+    tr.phase = HRL_TRIAL_T_PHASE_END;
+    int n = hrl_trial_t_encode(buf, 0, sizeof buf, &tr);
+    int64_t u, k;
+    int32_t t;
+    ck_assert_int_eq(hrl_msg_stamp(HRL_MSG_TRIAL, buf, n, &u, &k, &t), 1);
+    ck_assert(u == 5 && k == 6 && t == 7);
+    ck_assert_int_eq(buf[28], HRL_TRIAL_T_PHASE_END); /* the phase byte the trial filter reads */
+    hrl_can_status_t cs;
+    memset(&cs, 0, sizeof cs);
+    n = hrl_can_status_t_encode(buf, 0, sizeof buf, &cs);
+    ck_assert_int_eq(hrl_msg_stamp(HRL_MSG_CAN_STATUS, buf, n, &u, &k, &t), 0);
+    ck_assert_int_eq(hrl_msg_stamp(HRL_MSG_ROBOT_STATE, buf, 20, &u, &k, &t), 0); /* too short */
+}
+END_TEST
+
+/* --info's oracle: in a run of 30 trials, states and TRIAL messages are dropped at random (a fixed
+ * seed); every loss must be listed, each exactly once, and nothing else. A state is never dropped
+ * at a trial's last tick (no later tick shows its absence), nor START and END of one trial. */
+static void info_add(hrl_info_t *in, const char *ch, int len, int64_t *ts)
+{
+    hrl_info_add(in, ch, buf, len, *ts);
+    *ts += 1000;
+}
+
+START_TEST(test_info_names_every_loss)
+{
+    hrl_info_t in;
+    hrl_info_init(&in);
+    uint32_t x = 424242;
+#define RND() ((x = x * 1103515245u + 12345u) >> 16)
+    int64_t ts = 1000000, want_missing = 0;
+    int want_gaps = 0, want_starts = 0, want_ends = 0;
+    int32_t no_start[30] = {0}, no_end[30] = {0};
+    for (int32_t trial = 1; trial <= 30; trial++) {
+        int drop_start = trial > 1 && RND() % 5 == 0, drop_end = !drop_start && trial < 30 && RND() % 5 == 0;
+        if (!drop_start) info_add(&in, "TRIAL", enc_trial(trial, HRL_TRIAL_T_PHASE_START, 0, 0, 0), &ts);
+        else no_start[want_starts++] = trial;
+        int64_t prev_dropped = 0;
+        for (int64_t tick = 0; tick < 200; tick++) {
+            int drop = tick > 0 && tick < 199 && RND() % 50 == 0;
+            if (drop) {
+                want_missing++;
+                if (!prev_dropped) want_gaps++;
+            } else {
+                info_add(&in, "ROBOT_STATE", enc_state(trial, tick, 0.1), &ts);
+            }
+            prev_dropped = drop;
+        }
+        if (!drop_end)
+            info_add(&in, "TRIAL", enc_trial(trial, HRL_TRIAL_T_PHASE_END, HRL_TRIAL_T_RESULT_FALL, 199, 0), &ts);
+        else no_end[want_ends++] = trial;
+    }
+#undef RND
+    hrl_info_finish(&in);
+    ck_assert_int_gt(want_gaps, 3);
+    ck_assert_int_gt(want_starts, 0);
+    ck_assert_int_gt(want_ends, 0);
+    int gaps = 0, starts = 0, ends = 0;
+    int64_t missing = 0;
+    for (size_t i = 0; i < in.nloss; i++) {
+        const hrl_loss_t *l = &in.loss[i];
+        char line[256];
+        hrl_loss_describe(l, line, sizeof line);
+        switch (l->kind) {
+        case HRL_LOSS_STATES:
+            gaps++;
+            missing += l->last - l->first + 1;
+            ck_assert_ptr_nonnull(strstr(line, "ROBOT_STATE of trial"));
+            break;
+        case HRL_LOSS_TRIAL_START:
+            ck_assert_int_eq(l->trial, no_start[starts++]);
+            ck_assert_ptr_nonnull(strstr(line, "PHASE_START"));
+            break;
+        case HRL_LOSS_TRIAL_END:
+            ck_assert_int_eq(l->trial, no_end[ends++]);
+            ck_assert_ptr_nonnull(strstr(line, "PHASE_END"));
+            break;
+        default: ck_abort_msg("unexpected loss: %s", line);
+        }
+    }
+    ck_assert_int_eq(gaps, want_gaps);
+    ck_assert_int_eq(missing, want_missing);
+    ck_assert_int_eq(starts, want_starts);
+    ck_assert_int_eq(ends, want_ends);
+    ck_assert_uint_eq(in.ntr, 30);
+    hrl_info_free(&in);
+
+    /* a whole trial number skipped, a late packet of an earlier trial: one loss, none */
+    hrl_info_init(&in);
+    ts = 0;
+    for (int32_t trial = 1; trial <= 4; trial++) {
+        if (trial == 3) continue;
+        info_add(&in, "TRIAL", enc_trial(trial, HRL_TRIAL_T_PHASE_START, 0, 0, 0), &ts);
+        for (int64_t tick = 0; tick < 10; tick++) info_add(&in, "ROBOT_STATE", enc_state(trial, tick, 0), &ts);
+        if (trial == 4) info_add(&in, "ROBOT_STATE", enc_state(2, 50, 0), &ts);
+        info_add(&in, "TRIAL", enc_trial(trial, HRL_TRIAL_T_PHASE_END, HRL_TRIAL_T_RESULT_SUCCESS, 9, 1), &ts);
+    }
+    hrl_info_finish(&in);
+    ck_assert_uint_eq(in.nloss, 1);
+    ck_assert_int_eq(in.loss[0].kind, HRL_LOSS_TRIAL_ALL);
+    ck_assert_int_eq(in.loss[0].first, 3);
+    ck_assert_int_eq(in.loss[0].last, 3);
+    ck_assert_uint_eq(in.ntr, 3);
+    ck_assert_int_eq(in.tr[2].result, HRL_TRIAL_T_RESULT_SUCCESS);
+    hrl_info_free(&in);
+}
+END_TEST
+
+/* The trial filter on the synthetic log: what it keeps carries the trial's number (or none, and
+ * lies inside the trial), and it keeps every message of the trial. */
+typedef struct {
+    hrl_trial_filter_t f;
+    long with_trial, kept_with_trial, kept_other_trial, kept, self_tests;
+} filt_ctx_t;
+
+static int filt_cb(void *user, const char *ch, const void *d, int len, int64_t ts)
+{
+    (void)ts;
+    filt_ctx_t *c = user;
+    int32_t t;
+    int stamped = hrl_msg_stamp(hrl_msg_type_of(d, len), d, len, NULL, NULL, &t);
+    int keep = hrl_trial_filter(&c->f, ch, d, len);
+    c->with_trial += stamped && t == c->f.trial;
+    c->kept_with_trial += keep && stamped && t == c->f.trial;
+    c->kept_other_trial += keep && stamped && t != c->f.trial;
+    c->self_tests += keep && !strcmp(ch, "LCM_SELF_TEST");
+    c->kept += keep;
+    return 0;
+}
+
+START_TEST(test_trial_filter)
+{
+    char log[] = "/tmp/test_report_filt_XXXXXX";
+    close(mkstemp(log));
+    hrl_robot_t robot;
+    hrl_robot_supine(&robot);
+    hrl_synth_opts_t o;
+    hrl_synth_defaults(&o);
+    o.trials = 4;
+    o.trial_s = 0.3;
+    long n = hrl_synth_write(log, &o, &robot);
+    ck_assert_int_gt(n, 0);
+    for (int32_t trial = 1; trial <= 5; trial++) {
+        filt_ctx_t c;
+        memset(&c, 0, sizeof c);
+        hrl_trial_filter_init(&c.f, trial);
+        ck_assert_int_eq(hrl_log_each(log, filt_cb, &c), n);
+        ck_assert_int_eq(c.kept_with_trial, c.with_trial);
+        ck_assert_int_eq(c.kept_other_trial, 0);
+        ck_assert_int_eq(c.self_tests, 0);
+        if (trial <= 4) {
+            ck_assert_int_gt(c.with_trial, 300);
+            ck_assert(c.f.entered && c.f.ended);
+            ck_assert_int_le(c.kept - c.kept_with_trial, 10); /* a few CAN_STATUS inside it */
+        } else {
+            ck_assert_int_eq(c.kept, 0);
+        }
+    }
+    unlink(log);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("report");
@@ -586,7 +1119,13 @@ int main(void)
     tcase_add_test(tc, test_log_refuses_non_logs);
     tcase_add_test(tc, test_operator_without_nul);
     tcase_add_test(tc, test_state_tick_gaps);
+    tcase_add_test(tc, test_state_gaps_at_a_stride);
+    tcase_add_test(tc, test_joint_plot_layout);
+    tcase_add_test(tc, test_animation);
     tcase_add_test(tc, test_outputs_from_synthetic_log);
+    tcase_add_test(tc, test_msg_stamp_layout);
+    tcase_add_test(tc, test_info_names_every_loss);
+    tcase_add_test(tc, test_trial_filter);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_ENV);
