@@ -1,4 +1,5 @@
-/* Atomic replacement of a file: temp + fsync + rename + fsync(dir). */
+/* Atomic replacement of a file: temp + fsync + rename + fsync(dir); without the fsyncs when the
+ * caller does not need the file to survive a power loss (only a crash of the process). */
 #include "common/atomic_file.h"
 
 #include <errno.h>
@@ -17,6 +18,12 @@ int hrl_atomic_write(const char *path, int (*write)(FILE *f, void *ctx), void *c
 int hrl_atomic_write_keep(const char *path, const char *keep, int (*write)(FILE *f, void *ctx),
                           void *ctx, char *err, size_t errlen)
 {
+    return hrl_atomic_write_opt(path, keep, 1, write, ctx, err, errlen);
+}
+
+int hrl_atomic_write_opt(const char *path, const char *keep, int durable,
+                         int (*write)(FILE *f, void *ctx), void *ctx, char *err, size_t errlen)
+{
     char tmp[4096];
     if (snprintf(tmp, sizeof tmp, "%s.tmp.%d", path, (int)getpid()) >= (int)sizeof tmp) {
         snprintf(err, errlen, "%s: path too long", path);
@@ -29,7 +36,7 @@ int hrl_atomic_write_keep(const char *path, const char *keep, int (*write)(FILE 
     }
     int rc = write(f, ctx);
     if (rc == 0 && fflush(f) != 0) rc = -1;
-    if (rc == 0 && fsync(fileno(f)) != 0) rc = -1;
+    if (rc == 0 && durable && fsync(fileno(f)) != 0) rc = -1;
     int saved = errno;
     if (fclose(f) != 0 && rc == 0) {
         rc = -1;
@@ -58,6 +65,7 @@ int hrl_atomic_write_keep(const char *path, const char *keep, int (*write)(FILE 
         unlink(tmp);
         return -1;
     }
+    if (!durable) return 0;
     char dir[4096];
     snprintf(dir, sizeof dir, "%s", path);
     int dfd = open(dirname(dir), O_RDONLY | O_DIRECTORY);

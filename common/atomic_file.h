@@ -16,4 +16,10 @@ int hrl_atomic_write(const char *path, int (*write)(FILE *f, void *ctx), void *c
 int hrl_atomic_write_keep(const char *path, const char *keep, int (*write)(FILE *f, void *ctx),
                           void *ctx, char *err, size_t errlen);
 
+/* The same; durable = 0 leaves out both fsyncs: the file is still either the old version or the
+ * new one after the process is killed, but a power loss or an OS crash may lose the new one (or,
+ * on some file systems, leave it empty). For files that can be made again (an experiment's). */
+int hrl_atomic_write_opt(const char *path, const char *keep, int durable,
+                         int (*write)(FILE *f, void *ctx), void *ctx, char *err, size_t errlen);
+
 #endif

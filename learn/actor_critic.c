@@ -2,6 +2,7 @@
  * actor_critic.h and docs/learning.md, and this file follows it line by line. */
 #include "learn/actor_critic.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -163,7 +164,10 @@ static double dot(const double *a, const double *b, int n)
 static int learn(hrl_ac_t *ac, double delta, double Vprev)
 {
     const int K = hrl_ingnet_units(ac->critic);
-    for (int i = 0; i < K; i++) ac->e[i] = ac->rho * ac->e[i] + ac->trace_gain * ac->b_prev[i];
+    for (int i = 0; i < K; i++) { /* a trace decayed below the normal range is 0 (issue 19) */
+        double v = ac->rho * ac->e[i] + ac->trace_gain * ac->b_prev[i];
+        ac->e[i] = fabs(v) >= DBL_MIN ? v : 0.0;
+    }
     const double one = 1.0;
     hrl_ingnet_update(ac->critic, ac->e, &one, ac->lr_c * delta);
     hrl_ingnet_update(ac->actor, ac->b_prev, ac->n, ac->lr_a * delta * ac->sigma_prev);

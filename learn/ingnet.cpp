@@ -1,8 +1,10 @@
 // INGnet with Eigen on preallocated storage: Eigen Maps over plain arrays, so the C side owns the
-// memory and the hot path never allocates (checked: Eigen asserts if it would, see below).
+// memory and the hot path never allocates (checked: Eigen asserts if it would, see below). No
+// activation is subnormal (hrl_ingnet_basis).
 #define EIGEN_RUNTIME_NO_MALLOC // Eigen asserts on any heap use inside the guarded sections
 #include <Eigen/Dense>
 
+#include <cfloat>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -104,8 +106,13 @@ double hrl_ingnet_basis(hrl_ingnet_t *net, const double *x, double *b)
     D = ((C.rowwise() - X).array().rowwise() * M.array()).square().rowwise().sum();
     // relative to the nearest unit: the ratios are exact and nothing underflows far from all units
     const double dmin = D.minCoeff();
+    // Beyond exp's normal range the activation is 0, not a subnormal (Eigen's vectorised exp never
+    // returns 0: 5.6e-309 for every far unit), and so after normalising: a subnormal costs ~100
+    // cycles in every sum, trace and update it reaches, and adds nothing to a sum of 1.
     B = (dmin - D.array()).exp();
+    B = (B.array() >= DBL_MIN).select(B, 0.0);
     B /= B.sum();
+    B = (B.array() >= DBL_MIN).select(B, 0.0);
     return std::exp(-dmin);
 }
 

@@ -1,9 +1,11 @@
-/* Checkpoint framing: fields are written one by one in little-endian order (never a struct dump),
+/* Checkpoint framing: fields are written in little-endian order, one by one (arrays of doubles in one
+ * copy where the machine is little-endian: the same bytes; never a struct dump),
  * and each block carries its length and a CRC32 so that damage is found before parsing. */
 #include "learn/serial.h"
 
 #include <errno.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -80,9 +82,26 @@ void hrl_wbuf_f64(hrl_wbuf_t *w, double v)
     hrl_wbuf_u64(w, u);
 }
 
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+#define HRL_SER_LE 1 /* a double's bytes in memory are already the file's order */
+#else
+#define HRL_SER_LE 0
+#endif
+
 void hrl_wbuf_f64s(hrl_wbuf_t *w, const double *v, size_t n)
 {
-    for (size_t i = 0; i < n; i++) hrl_wbuf_f64(w, v[i]);
+    if (!HRL_SER_LE) {
+        for (size_t i = 0; i < n; i++) hrl_wbuf_f64(w, v[i]);
+        return;
+    }
+    /* the same bytes as field by field, in one copy; the first non-finite value is still named */
+    if (!w->bad[0])
+        for (size_t i = 0; i < n; i++)
+            if (!isfinite(v[i])) {
+                describe(w->bad, sizeof w->bad, &w->at);
+                break;
+            }
+    hrl_wbuf_bytes(w, v, n * sizeof(double));
 }
 
 void hrl_rbuf_init(hrl_rbuf_t *r, const void *p, size_t len)
@@ -147,21 +166,52 @@ double hrl_rbuf_f64(hrl_rbuf_t *r)
 
 void hrl_rbuf_f64s(hrl_rbuf_t *r, double *v, size_t n)
 {
-    for (size_t i = 0; i < n; i++) v[i] = hrl_rbuf_f64(r);
+    if (!HRL_SER_LE || n > SIZE_MAX / sizeof(double)) {
+        for (size_t i = 0; i < n; i++) v[i] = hrl_rbuf_f64(r);
+        return;
+    }
+    hrl_rbuf_bytes(r, v, n * sizeof(double)); /* zeros and err when too short, as one by one */
+    if (!r->bad[0])
+        for (size_t i = 0; i < n; i++)
+            if (!isfinite(v[i])) {
+                describe(r->bad, sizeof r->bad, &r->at);
+                break;
+            }
+}
+
+/* CRC-32 (IEEE 802.3, reflected, the zlib one), slicing by 8: eight tables built once per process,
+ * eight bytes per step. The same values as the bytewise form (tests/unit/test_serial.c checks). */
+static uint32_t crc_t[8][256];
+static pthread_once_t crc_once = PTHREAD_ONCE_INIT;
+
+static void crc_init(void)
+{
+    for (uint32_t i = 0; i < 256; i++) {
+        uint32_t c = i;
+        for (int k = 0; k < 8; k++) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+        crc_t[0][i] = c;
+    }
+    for (uint32_t i = 0; i < 256; i++)
+        for (int s = 1; s < 8; s++) crc_t[s][i] = (crc_t[s - 1][i] >> 8) ^ crc_t[0][crc_t[s - 1][i] & 0xff];
 }
 
 uint32_t hrl_crc32(uint32_t crc, const void *p, size_t n)
 {
-    /* the table costs 2 us to build; checkpoints are rare, so no global state is worth it */
-    uint32_t t[256];
-    for (uint32_t i = 0; i < 256; i++) {
-        uint32_t c = i;
-        for (int k = 0; k < 8; k++) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-        t[i] = c;
-    }
+    pthread_once(&crc_once, crc_init);
     const uint8_t *b = p;
     crc = ~crc;
-    for (size_t i = 0; i < n; i++) crc = t[(crc ^ b[i]) & 0xff] ^ (crc >> 8);
+    while (n >= 8) {
+        uint32_t lo = crc ^ ((uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 |
+                             (uint32_t)b[3] << 24);
+        uint32_t hi = (uint32_t)b[4] | (uint32_t)b[5] << 8 | (uint32_t)b[6] << 16 |
+                      (uint32_t)b[7] << 24;
+        crc = crc_t[7][lo & 0xff] ^ crc_t[6][(lo >> 8) & 0xff] ^ crc_t[5][(lo >> 16) & 0xff] ^
+              crc_t[4][lo >> 24] ^ crc_t[3][hi & 0xff] ^ crc_t[2][(hi >> 8) & 0xff] ^
+              crc_t[1][(hi >> 16) & 0xff] ^ crc_t[0][hi >> 24];
+        b += 8;
+        n -= 8;
+    }
+    while (n--) crc = crc_t[0][(crc ^ *b++) & 0xff] ^ (crc >> 8);
     return ~crc;
 }
 

@@ -16,11 +16,17 @@
 int hrl_ckpt_write(const char *dir, const char *name, int (*write)(FILE *f, void *ctx), void *ctx,
                    char *err, size_t errlen)
 {
+    return hrl_ckpt_write_opt(dir, name, 1, write, ctx, err, errlen);
+}
+
+int hrl_ckpt_write_opt(const char *dir, const char *name, int durable,
+                       int (*write)(FILE *f, void *ctx), void *ctx, char *err, size_t errlen)
+{
     char path[4200], keep[4200];
     snprintf(path, sizeof path, "%s/%s.ckpt", dir, name);
     snprintf(keep, sizeof keep, "%s/%s.prev.ckpt", dir, name);
     hrl_ser_refusal_clear();
-    int rc = hrl_atomic_write_keep(path, keep, write, ctx, err, errlen);
+    int rc = hrl_atomic_write_opt(path, keep, durable, write, ctx, err, errlen);
     if (rc < 0 && hrl_ser_refusal()[0]) /* the state itself was refused (non-finite): say which */
         snprintf(err, errlen, "%s: %s (the last good checkpoint is kept)", path, hrl_ser_refusal());
     return rc;

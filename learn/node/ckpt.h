@@ -11,6 +11,10 @@
 /* Writes DIR/NAME.ckpt (keeping DIR/NAME.prev.ckpt) with write(f, ctx). 0 or -1 (err). */
 int hrl_ckpt_write(const char *dir, const char *name, int (*write)(FILE *f, void *ctx), void *ctx,
                    char *err, size_t errlen);
+/* The same; durable = 0 without fsync (hrl-train: a rerun makes the files again; the stack, which
+ * may drive the robot, always uses hrl_ckpt_write). */
+int hrl_ckpt_write_opt(const char *dir, const char *name, int durable,
+                       int (*write)(FILE *f, void *ctx), void *ctx, char *err, size_t errlen);
 /* The paths of the newest learner and planner checkpoints of DIR saved at the same trial.
  * 0, or -1 with the reason (none there, or no matching pair). */
 int hrl_ckpt_pick(const char *dir, char *learner, char *planner, size_t n, char *err, size_t errlen);

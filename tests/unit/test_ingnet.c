@@ -2,11 +2,13 @@
  * widths, the allocation rule (A.3) at its edges and at capacity, the update form, Eigen against the
  * plain-C loops, and save/load bit for bit with damaged and foreign files refused. */
 #include <check.h>
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "common/rng.h"
+#include "learn/actor_critic.h"
 #include "learn/ingnet.h"
 
 static hrl_ingnet_t *net1d(double mu, int out, int cap)
@@ -96,6 +98,96 @@ START_TEST(normalisation_sums_to_one)
         for (int k = 0; k < 3; k++) ck_assert(b[k] >= 0.0 && b[k] <= 1.0);
     }
     hrl_ingnet_free(n);
+}
+END_TEST
+
+/* Issue 19: far from a unit its activation is below the smallest normal double; such values (exp's
+ * subnormal results: Eigen's vectorised exp never returns 0) are 0, so no subnormal reaches the sums,
+ * traces and updates, and the normal activations are unchanged (the plain-C form says which ones). */
+static int subnormal(double v) { return v != 0.0 && fabs(v) < DBL_MIN; }
+
+START_TEST(no_subnormal_activations)
+{
+    hrl_rng_t r;
+    hrl_rng_seed(&r, 19);
+    int zeroed = 0;
+    for (int K = 1; K <= 23; K++) { /* every length: the vector loop's head and tail elements */
+        hrl_ingnet_params_t p;
+        memset(&p, 0, sizeof p);
+        p.in_dim = 2;
+        p.out_dim = 1;
+        p.capacity = K;
+        p.mu[0] = 1.0;
+        p.mu[1] = 0.5;
+        hrl_ingnet_t *n = hrl_ingnet_new(&p);
+        for (int k = 0; k < K; k++) { /* scaled distances 0..~40: exponents down to -1600 */
+            double c[2] = {40 * hrl_rng_uniform(&r), 20 * hrl_rng_uniform(&r)}, w = k;
+            hrl_ingnet_add(n, c, &w);
+        }
+        double b[23], bref[23];
+        for (int t = 0; t < 300; t++) {
+            double x[2] = {44 * hrl_rng_uniform(&r) - 2, 84 * hrl_rng_uniform(&r) - 2}, y, s = 0;
+            hrl_ingnet_eval(n, x, &y, b);
+            hrl_ingnet_ref_basis(hrl_ingnet_centers(n), p.mu, K, 2, x, bref);
+            for (int k = 0; k < K; k++) {
+                ck_assert_msg(!subnormal(b[k]), "K=%d unit %d: subnormal activation %g", K, k, b[k]);
+                if (b[k] == 0.0) { /* only what was below the normal range */
+                    ck_assert_msg(bref[k] < 1.01 * DBL_MIN, "K=%d unit %d: %g zeroed", K, k, bref[k]);
+                    zeroed += bref[k] != 0.0;
+                } else {
+                    ck_assert_double_eq_tol(b[k], bref[k], 1e-14);
+                }
+                s += b[k];
+            }
+            ck_assert_double_eq_tol(s, 1.0, 1e-14);
+            ck_assert(!subnormal(y));
+        }
+        hrl_ingnet_free(n);
+    }
+    ck_assert_int_gt(zeroed, 0); /* the cases were there */
+}
+END_TEST
+
+/* The doubles at the end of an actor-critic's record: traces e[K], then b(x_prev)[K]. */
+static void ac_tail(hrl_ac_t *ac, double *e, double *bp, int K)
+{
+    hrl_wbuf_t w;
+    hrl_wbuf_init(&w);
+    hrl_ac_write(ac, &w);
+    /* after them: x_prev[nx], amax, sigma, noise[nu], have_prev (i32), updates (i64) */
+    size_t tail = 8 * (size_t)(hrl_ac_nx(ac) + 2 + hrl_ac_nu(ac)) + 4 + 8;
+    size_t at = w.len - tail - 16 * (size_t)K;
+    memcpy(e, w.buf + at, 8 * (size_t)K);
+    memcpy(bp, w.buf + at + 8 * (size_t)K, 8 * (size_t)K);
+    hrl_wbuf_free(&w);
+}
+
+START_TEST(no_subnormal_traces)
+{
+    hrl_ac_params_t p;
+    hrl_ac_params_default(&p);
+    p.capacity = 400;
+    hrl_ac_t *ac = hrl_ac_new(&p, 2, 1);
+    hrl_rng_t r;
+    hrl_rng_seed(&r, 5);
+    hrl_ac_begin(ac, &r);
+    hrl_ac_out_t o;
+    double *e = malloc(8 * 400), *bp = malloc(8 * 400);
+    /* a sweep out to 40 rad and back: the units left behind decay through the subnormal range */
+    int bad = 0, steps = 0;
+    for (int k = 0; k < 2000; k++) {
+        double ph = k < 1000 ? k : 2000 - k, x[2] = {0.04 * ph, 0.5 * sin(0.01 * k)};
+        hrl_ac_step(ac, x, -1.0, 0.2, &r, &o);
+        int K = hrl_ac_units(ac);
+        ac_tail(ac, e, bp, K);
+        for (int i = 0; i < K; i++) bad += subnormal(e[i]) + subnormal(bp[i]);
+        steps++;
+    }
+    ck_assert_int_gt(hrl_ac_units(ac), 50);
+    ck_assert_msg(bad == 0, "%d subnormal traces or activations over %d steps", bad, steps);
+    free(e);
+    free(bp);
+    hrl_ac_free(ac);
 }
 END_TEST
 
@@ -303,6 +395,8 @@ int main(void)
     tcase_add_test(tc, per_dimension_widths);
     tcase_add_test(tc, normalisation_sums_to_one);
     tcase_add_test(tc, allocation_rule_edges);
+    tcase_add_test(tc, no_subnormal_activations);
+    tcase_add_test(tc, no_subnormal_traces);
     tcase_add_test(tc, update_form);
     tcase_add_test(tc, eigen_matches_plain_c);
     tcase_add_test(tc, save_load_bit_for_bit);

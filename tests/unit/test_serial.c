@@ -99,6 +99,75 @@ static size_t lower_bytes(const hrl_lower_t *l, char **buf)
 }
 
 /* a 25-byte file claiming a 1 GiB block: the reader allocated the claim, then found it truncated */
+/* Issue 19: the CRC is sliced by 8 and arrays of doubles are copied whole; the bytes and the checksum
+ * must be those of the bytewise definitions, for every length, alignment and split of a stream. */
+static uint32_t crc_bytewise(uint32_t crc, const uint8_t *b, size_t n)
+{
+    crc = ~crc;
+    for (size_t i = 0; i < n; i++) {
+        crc ^= b[i];
+        for (int k = 0; k < 8; k++) crc = (crc & 1) ? 0xEDB88320u ^ (crc >> 1) : crc >> 1;
+    }
+    return ~crc;
+}
+
+START_TEST(crc_is_crc32)
+{
+    ck_assert_uint_eq(hrl_crc32(0, "123456789", 9), 0xCBF43926u); /* the standard check value */
+    ck_assert_uint_eq(hrl_crc32(0, "", 0), 0u);
+    uint8_t buf[300];
+    uint32_t x = 12345;
+    for (size_t i = 0; i < sizeof buf; i++) buf[i] = (uint8_t)((x = x * 1103515245u + 12345u) >> 16);
+    for (size_t off = 0; off < 9; off++)
+        for (size_t n = 0; n + off <= 140; n++) {
+            uint32_t want = crc_bytewise(0, buf + off, n);
+            ck_assert_uint_eq(hrl_crc32(0, buf + off, n), want);
+            for (size_t cut = 0; cut <= n; cut += 7) /* a CRC carried across two calls */
+                ck_assert_uint_eq(hrl_crc32(hrl_crc32(0, buf + off, cut), buf + off + cut, n - cut), want);
+        }
+}
+END_TEST
+
+START_TEST(f64s_are_f64_by_f64)
+{
+    double v[37];
+    for (int i = 0; i < 37; i++) v[i] = (i - 18) * 1.37e-3 + (i % 5 ? 0.0 : 5e-324 * i);
+    v[36] = -0.0;
+    for (int bad = -1; bad < 37; bad += 12) {
+        hrl_wbuf_t a, b;
+        hrl_wbuf_init(&a);
+        hrl_wbuf_init(&b);
+        double w[37];
+        memcpy(w, v, sizeof v);
+        if (bad >= 0) w[bad] = bad % 2 ? NAN : -INFINITY;
+        hrl_wbuf_i32(&a, 7);
+        hrl_wbuf_i32(&b, 7); /* an offset of 4: copies need not be aligned */
+        a.at.field = b.at.field = "weights";
+        for (int i = 0; i < 37; i++) hrl_wbuf_f64(&a, w[i]);
+        hrl_wbuf_f64s(&b, w, 37);
+        ck_assert_uint_eq(a.len, b.len);
+        ck_assert_int_eq(memcmp(a.buf, b.buf, a.len), 0);
+        ck_assert_str_eq(a.bad, b.bad);
+        ck_assert_int_eq(bad >= 0, b.bad[0] != 0);
+        hrl_rbuf_t r;
+        double back[37];
+        hrl_rbuf_init(&r, b.buf, b.len);
+        ck_assert_int_eq(hrl_rbuf_i32(&r), 7);
+        r.at.field = "weights";
+        hrl_rbuf_f64s(&r, back, 37);
+        ck_assert_int_eq(r.err, 0);
+        ck_assert_int_eq(memcmp(back, w, sizeof w), 0);
+        ck_assert_int_eq(bad >= 0, r.bad[0] != 0);
+        hrl_rbuf_init(&r, b.buf, b.len - 1); /* one byte short: an error, zeros, nothing read */
+        hrl_rbuf_i32(&r);
+        hrl_rbuf_f64s(&r, back, 37);
+        ck_assert_int_ne(r.err, 0);
+        hrl_wbuf_free(&a);
+        hrl_wbuf_free(&b);
+    }
+}
+END_TEST
+
 START_TEST(claimed_length_checked_before_allocating)
 {
     uint8_t b[25] = "TEST";
@@ -324,6 +393,8 @@ int main(void)
     Suite *s = suite_create("serial");
     TCase *t = tcase_create("serial");
     tcase_add_checked_fixture(t, setup, teardown);
+    tcase_add_test(t, crc_is_crc32);
+    tcase_add_test(t, f64s_are_f64_by_f64);
     tcase_add_test(t, claimed_length_checked_before_allocating);
     tcase_add_test(t, pipe_refused);
     tcase_add_test(t, fifo_checkpoint_refused);

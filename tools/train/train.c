@@ -58,13 +58,37 @@ static int save_learner(FILE *f, void *ctx) { return hrl_learner_save(ctx, f); }
 
 static void checkpoint(hrl_train_t *t, const char *name, int (*w)(FILE *, void *), void *ctx)
 {
-    if (!t->dir[0]) return;
+    if (!t->dir[0] || t->fatal) return;
     char path[4200], err[512];
     snprintf(path, sizeof path, "%s/checkpoints", t->dir);
-    if (hrl_ckpt_write(path, name, w, ctx, err, sizeof err) < 0) {
+    if (hrl_ckpt_write_opt(path, name, t->ckpt_durable, w, ctx, err, sizeof err) < 0) {
         snprintf(t->err, sizeof t->err, "checkpoint: %s", err);
         t->fatal = 1;
     }
+}
+
+/* The learner saves at its trial's end (as hrl-learner does) when that trial is one to checkpoint;
+ * the planner's state of the same trial follows when the planner ends it. */
+static int ckpt_wanted(const hrl_train_t *t, int trial)
+{
+    return t->dir[0] && (t->stopping || !hrl_running || trial % t->ckpt_every == 0);
+}
+
+static void planner_ckpt(hrl_train_t *t)
+{
+    hrl_ckpt_bytes_t b = {t->pl.snap, t->pl.snap_len};
+    checkpoint(t, "planner", hrl_ckpt_write_bytes, &b);
+    if (!t->fatal) t->ckpt_last = t->ended_trial;
+}
+
+/* The pair of the last trial ended, unless written already: the learner's state is still the one
+ * of that trial's end (it changes only while a trial runs) and the planner's snapshot is kept. */
+static void final_ckpt(hrl_train_t *t)
+{
+    if (!t->dir[0] || t->fatal || t->ended_trial <= 0 || t->ckpt_last == t->ended_trial) return;
+    if (t->ckpt_due != t->ended_trial) checkpoint(t, "learner", save_learner, &t->ln);
+    t->ckpt_due = t->ended_trial;
+    if (t->pl.snap) planner_ckpt(t);
 }
 
 static void planner_out(hrl_train_t *t, const hrl_planner_out_t *o)
@@ -72,10 +96,11 @@ static void planner_out(hrl_train_t *t, const hrl_planner_out_t *o)
     /* the same publication order as hrl-planner */
     if (o->has_end) {
         push_trial(t, &o->end);
-        /* the state at the trial's end, as hrl-planner saves it */
-        hrl_ckpt_bytes_t b = {o->snapshot, o->snapshot_len};
+        t->ended_trial = o->end.trial;
+        /* the state at the trial's end, as hrl-planner saves it (its snapshot is kept until the
+         * next trial's end) */
         if (o->snapshot) {
-            checkpoint(t, "planner", hrl_ckpt_write_bytes, &b);
+            if (t->ckpt_due == o->end.trial) planner_ckpt(t);
         } else if (t->dir[0]) { /* the state could not be saved (non-finite): never go on unsaved */
             snprintf(t->err, sizeof t->err, "checkpoint: planner: %s",
                      hrl_ser_refusal()[0] ? hrl_ser_refusal() : "cannot serialise the planner");
@@ -105,7 +130,10 @@ static void learner_out(hrl_train_t *t, const hrl_learner_out_t *o)
         hrl_train_msg_t *m = push(t, HRL_TM_ACTOR);
         if (m) m->u.actor = o->output;
     }
-    if (o->ended) checkpoint(t, "learner", save_learner, &t->ln);
+    if (o->ended && ckpt_wanted(t, t->ln.trial)) {
+        checkpoint(t, "learner", save_learner, &t->ln);
+        t->ckpt_due = t->ln.trial;
+    }
     if (o->has_output && t->ln.steps % t->ln.tp.status_every == 0) {
         hrl_train_msg_t *m = push(t, HRL_TM_LSTATUS);
         if (m) hrl_learner_status(&t->ln, &m->u.lstatus);
@@ -236,6 +264,9 @@ int hrl_train_init(hrl_train_t *t, hrl_cfg_t *cfg, unsigned long long seed, cons
                      vp.learner_every, t->ln.tp.learner_every);
         return -1;
     }
+    t->ckpt_every = (int)hrl_cfg_int(cfg, "run", "checkpoint_every", 50, 1, 1000000);
+    t->ckpt_durable = hrl_cfg_bool(cfg, "run", "checkpoint_fsync", false);
+    if (hrl_cfg_error(cfg)) return -1;
     if (dir) {
         snprintf(t->dir, sizeof t->dir, "%s", dir);
         char p[4200];
@@ -291,11 +322,7 @@ int hrl_train_run(hrl_train_t *t, long max_trials_now, void (*progress)(hrl_trai
     planner_out(t, &po);
     long ended = 0;
     while (t->q_len > 0 && !t->done && !t->fatal) {
-        if (!hrl_running) { /* SIGINT/SIGTERM: stop here; what ended is checkpointed already */
-            snprintf(t->err, sizeof t->err, "interrupted after %d trials", t->pl.trial - 1);
-            t->fatal = 1;
-            break;
-        }
+        if (!hrl_running) t->stopping = 1; /* SIGINT/SIGTERM: stop at this trial's end */
         hrl_train_msg_t *m = &t->q[t->q_head];
         t->q_head = (t->q_head + 1) % HRL_TRAIN_QUEUE;
         t->q_len--;
@@ -310,7 +337,13 @@ int hrl_train_run(hrl_train_t *t, long max_trials_now, void (*progress)(hrl_trai
             ended++;
             if (progress) progress(t, ctx);
             if (max_trials_now > 0 && ended >= max_trials_now) break;
+            if (t->stopping) break;
         }
+    }
+    final_ckpt(t);
+    if (t->stopping && !t->fatal) {
+        snprintf(t->err, sizeof t->err, "interrupted after %d trials (checkpointed)", t->ended_trial);
+        t->fatal = 1;
     }
     /* log what remains queued at the end (the DONE message) */
     while (t->q_len > 0 && !t->fatal) {

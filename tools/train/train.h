@@ -50,6 +50,14 @@ typedef struct {
     int64_t messages;   /* delivered */
     int64_t ticks;      /* simulated 1 ms steps */
     unsigned long long seed;
+    /* checkpoints ([run] checkpoint_every, checkpoint_fsync): the pair is written at the end of
+     * every trial whose number is a multiple of ckpt_every, at the run's end, and at the end of the
+     * trial under way when SIGINT/SIGTERM came; fsync only with ckpt_durable */
+    int ckpt_every, ckpt_durable;
+    int ckpt_due;       /* the trial whose learner was saved at its end (the planner's follows) */
+    int ckpt_last;      /* the last trial whose pair was written (0: none yet) */
+    int ended_trial;    /* the last trial the planner ended */
+    int stopping;       /* a signal came: stop at the end of the trial under way */
 } hrl_train_t;
 
 /* Reads every section, opens DIR (creates it; log.lcm, checkpoints/, trials.csv, config.ini) when
@@ -60,7 +68,9 @@ int hrl_train_init(hrl_train_t *t, hrl_cfg_t *cfg, unsigned long long seed, cons
  * parameters (from its config) and count the run from zero (the paper's Section 4). */
 int hrl_train_resume(hrl_train_t *t, const char *ckpt_dir, int transfer);
 /* Runs until the planner ends the run, or max_trials_now more trials (0: no limit) have ended.
- * progress(ctx) is called at every trial end. Returns 0, or -1 (t->err). */
+ * progress(ctx) is called at every trial end. On SIGINT/SIGTERM (hrl_running cleared) the trial
+ * under way is finished and checkpointed, then it returns -1 ("interrupted"). The last trial ended
+ * is checkpointed before it returns (unless a checkpoint itself failed). Returns 0, or -1 (t->err). */
 int hrl_train_run(hrl_train_t *t, long max_trials_now, void (*progress)(hrl_train_t *, void *),
                   void *ctx);
 int hrl_train_write_summary(hrl_train_t *t, double wall_s);
