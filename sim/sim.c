@@ -25,6 +25,9 @@ struct hrl_sim {
     dJointID fixture, plane2d;
     double com_local[3];  /* m, each body's centre of mass from the link's lower joint */
     double mass[3], inertia[3];
+    /* each body's phi and its sine and cosine, for the state the bodies are in now: computed once
+     * after every place and step (pose()), so the sensors, contacts and truth take no atan2 */
+    double phi[3], sphi[3], cphi[3];
 
     dContactGeom contact[MAXC]; /* found after the last step, used by the next one */
     int ncontact;
@@ -118,6 +121,16 @@ static double body_phi(dBodyID b)
 }
 static double body_phidot(dBodyID b) { return -dBodyGetAngularVel(b)[2]; }
 
+/* The pose cache (phi, sin, cos per body) for the bodies' state now. */
+static void pose(hrl_sim_t *s)
+{
+    for (int i = 0; i < 3; i++) {
+        s->phi[i] = body_phi(s->body[i]);
+        s->sphi[i] = sin(s->phi[i]);
+        s->cphi[i] = cos(s->phi[i]);
+    }
+}
+
 static void set_body_phi(dBodyID b, double phi)
 {
     dQuaternion q = {cos(-phi / 2), 0, 0, sin(-phi / 2)};
@@ -145,15 +158,16 @@ static void place(hrl_sim_t *s, const double theta[3], const double theta_dot[3]
         base[0] += L * sn, base[1] += L * cs;
         vb[0] += phid[i] * L * cs, vb[1] -= phid[i] * L * sn;
     }
+    pose(s);
 }
 
 /* A point of link i at distance d from its lower joint, world (x, z). */
 static void link_point(const hrl_sim_t *s, int i, double d, double out[2])
 {
     const dReal *P = dBodyGetPosition(s->body[i]);
-    double phi = body_phi(s->body[i]), e = d - s->com_local[i];
-    out[0] = P[0] + e * sin(phi);
-    out[1] = P[1] + e * cos(phi);
+    double e = d - s->com_local[i];
+    out[0] = P[0] + e * s->sphi[i];
+    out[1] = P[1] + e * s->cphi[i];
 }
 
 static void destroy_world(hrl_sim_t *s)
@@ -187,7 +201,7 @@ static int32_t contact_bits(const hrl_sim_t *s)
     double foot = half_low(s, HRL_SHANK, 0);
     if (s->foot) {
         const dReal *P = dBodyGetPosition(s->body[HRL_SHANK]);
-        double c[4][2], phi = body_phi(s->body[HRL_SHANK]), az = P[1] - s->com_local[HRL_SHANK] * cos(phi);
+        double c[4][2], phi = s->phi[HRL_SHANK], az = P[1] - s->com_local[HRL_SHANK] * s->cphi[HRL_SHANK];
         hrl_kin_foot_corners(&s->p.robot, phi, c);
         for (int k = 0; k < 4; k++) foot = fmin(foot, az + c[k][1]);
     }
@@ -216,7 +230,7 @@ static void collide(hrl_sim_t *s)
 static void truth_joints(const hrl_sim_t *s, double th[3], double thd[3])
 {
     double phi[3], phid[3];
-    for (int i = 0; i < 3; i++) phi[i] = body_phi(s->body[i]), phid[i] = body_phidot(s->body[i]);
+    for (int i = 0; i < 3; i++) phi[i] = s->phi[i], phid[i] = body_phidot(s->body[i]);
     const double *sg = s->p.robot.joint_sign;
     th[0] = phi[HRL_SHANK];
     th[2] = sg[1] * wrap(phi[HRL_THIGH] - phi[HRL_SHANK]);
@@ -449,6 +463,7 @@ static void project_planar(hrl_sim_t *s)
         dBodySetLinearVel(b, V[0], V[1], 0.0);
         dBodySetAngularVel(b, 0.0, 0.0, W[2]);
     }
+    pose(s);
 }
 
 int hrl_sim_step(hrl_sim_t *s, const double tau_in[2])
@@ -558,4 +573,5 @@ double hrl_sim_energy(const hrl_sim_t *s)
 }
 
 int64_t hrl_sim_steps(const hrl_sim_t *s) { return s->steps; }
+bool hrl_sim_faulted(const hrl_sim_t *s) { return s->faulted; }
 const hrl_sim_params_t *hrl_sim_params(const hrl_sim_t *s) { return &s->p; }

@@ -92,6 +92,7 @@ typedef struct {
 void hrl_sim_truth(const hrl_sim_t *s, hrl_sim_truth_t *t);
 double hrl_sim_energy(const hrl_sim_t *s); /* kinetic + potential, J */
 int64_t hrl_sim_steps(const hrl_sim_t *s); /* since the last reset */
+bool hrl_sim_faulted(const hrl_sim_t *s);  /* hrl_sim_truth's faulted, without the rest of it */
 const hrl_sim_params_t *hrl_sim_params(const hrl_sim_t *s);
 /* ODE warnings in this process so far (counted, never printed: see sim.c). */
 long hrl_sim_ode_messages(void);

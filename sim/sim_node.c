@@ -31,9 +31,7 @@ static void fill(hrl_sim_node_t *n, hrl_robot_state_t *out)
     out->utime = n->sim_us;
     out->tick = n->tick;
     out->trial = n->trial;
-    hrl_sim_truth_t t;
-    hrl_sim_truth(n->sim, &t);
-    out->fault = (t.faulted || n->estop) ? 1 : 0;
+    out->fault = (hrl_sim_faulted(n->sim) || n->estop) ? 1 : 0;
 }
 
 static void reset(hrl_sim_node_t *n, const double th[3], const double thd[3], int32_t trial,
