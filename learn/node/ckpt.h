@@ -1,5 +1,6 @@
-/* The run's checkpoint pair: learner.ckpt and planner.ckpt in one folder, each written atomically at
- * every trial's end with the version before kept as *.prev.ckpt. The two processes write theirs
+/* The run's checkpoint pair: learner.ckpt and planner.ckpt in one folder, each written atomically
+ * (the stack: at every trial's end, fsync'd; hrl-train: every [run] checkpoint_every trials, at the
+ * end and on a signal, without fsync) with the version before kept as *.prev.ckpt. The two processes write theirs
  * independently, so a kill can leave one a trial ahead of the other; a resume takes the newest
  * pair saved at the same trial. */
 #ifndef HRL_LEARN_NODE_CKPT_H

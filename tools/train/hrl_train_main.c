@@ -25,6 +25,10 @@ static void usage(FILE *f)
             "lcm-logplayer), checkpoints/, trials.csv (one line per trial), config.ini (every value used)\n"
             "and summary.ini (seed, trials, successes, trials_to_10th_success, simulated_s,\n"
             "subgoals_per_success, wall_s).\n"
+            "Checkpoints (learner.ckpt, planner.ckpt, each with its .prev.ckpt) are written at the end\n"
+            "of every trial numbered a multiple of [run] checkpoint_every (default 50), at the run's end,\n"
+            "and on SIGINT/SIGTERM at the end of the trial under way (then exit 1); fsync'd only with\n"
+            "[run] checkpoint_fsync = true (a run can be made again; the stack always fsyncs).\n"
             "\nOptions:\n" HRL_CFG_USAGE
             "  -s, --seed N           random seed (required)\n"
             "  -o, --out DIR          run folder (required)\n"

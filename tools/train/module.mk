@@ -7,4 +7,4 @@ hrl-train_SRCS := tools/train/hrl_train_main.c
 hrl-train_DEPS := train learnnode learn control sim common lcmtypes
 
 INTEGRATION_TESTS += tests/integration/stack_equals_train.sh tests/integration/train_ckpt.sh
-BENCH_SCRIPTS += bench/stack_speed.sh
+BENCH_SCRIPTS += bench/train_speed.sh bench/stack_speed.sh

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# hrl-train against the bare simulator, in the same benchmark run (issue 19): a whole Section 3.1
+# run (config/experiments/3.1-two-joint.ini, seed TRAIN_BENCH_SEED, default 2: 540 trials, no log,
+# checkpoints as configured) and build/bench/bench_sim stepping the same ODE model with nothing
+# around it. Prints both real-time factors, by CPU time of the process and by wall time, and their
+# ratio, the figure "hrl-train / bare ODE", with the load average it ran under. Figures only.
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+seed=${TRAIN_BENCH_SEED:-2}
+cfg=${TRAIN_BENCH_CONFIG:-$here/config/experiments/3.1-two-joint.ini}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+get() { sed -n "s/^$2 = //p" "$1"; }
+load0=$(cut -d' ' -f1 /proc/loadavg)
+# bare ODE first and last, hrl-train between: a load that changes shows as the two bare figures
+bare() { "$here/build/bench/bench_sim" "${TRAIN_BENCH_STEPS:-100000}" | sed -n 's/.*direct .*real-time factor \([0-9.]*\) (CPU) \/ \([0-9.]*\) (wall).*/\1 \2/p'; }
+read -r b1c b1w <<<"$(bare)"
+/usr/bin/time -f "%e %U %S" -o "$work/time" "${TRAIN_BIN:-$here/build/bin/hrl-train}" -q --no-log -c "$cfg" -s "$seed" -o "$work/run" "$@"
+read -r b2c b2w <<<"$(bare)"
+read -r tw tu ts <"$work/time"
+sim=$(get "$work/run/summary.ini" simulated_s)
+trials=$(get "$work/run/summary.ini" trials)
+load1=$(cut -d' ' -f1 /proc/loadavg)
+awk -v sim="$sim" -v tw="$tw" -v tu="$tu" -v ts="$ts" -v b1c="$b1c" -v b1w="$b1w" -v b2c="$b2c" -v b2w="$b2w" \
+    -v n="$trials" -v seed="$seed" -v l0="$load0" -v l1="$load1" 'BEGIN {
+  bc = (b1c + b2c) / 2; bw = (b1w + b2w) / 2; tc = sim / (tu + ts); tww = sim / tw
+  printf "hrl-train, whole Section 3.1 run (seed %d: %d trials, %.1f s simulated), load average %s -> %s:\n", seed, n, sim, l0, l1
+  printf "  bare ODE (bench_sim direct)  : real-time factor %7.1f (CPU) %7.1f (wall)  [before %.1f/%.1f, after %.1f/%.1f]\n", bc, bw, b1c, b1w, b2c, b2w
+  printf "  hrl-train                    : real-time factor %7.1f (CPU) %7.1f (wall)  [%.2f s wall, %.2f s user, %.2f s sys]\n", tc, tww, tw, tu, ts
+  printf "  hrl-train / bare ODE         : %.2f (CPU)  %.2f (wall)\n", tc / bc, tww / bw }'
