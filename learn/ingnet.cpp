@@ -44,6 +44,36 @@ bool params_ok(const hrl_ingnet_params_t *p)
         if (!(p->mu[i] > 0.0) || !std::isfinite(p->mu[i])) return false;
     return std::isfinite(p->e_max) && std::isfinite(p->a_min);
 }
+
+// b[k] = exp(dmin - d[k]), element for element what Eigen's `B = (dmin - D.array()).exp()` gives
+// (its packet exp on the packets of the aligned middle, std::exp on the elements before and after,
+// as Eigen's assignment loop splits them), except that a packet whose every exponent is below -709
+// is not computed: its values would be below DBL_MIN, which the caller makes 0 anyway. Most units
+// are that far from any one state, so most of the exp work goes.
+void far_exp(const double *d, double dmin, double *b, int K)
+{
+    using Packet = Eigen::internal::packet_traits<double>::type;
+    constexpr int PS = Eigen::internal::packet_traits<double>::size;
+    constexpr double FAR = -709.0; // exp(-709) = 1.2e-308 < DBL_MIN
+    const Eigen::Index n = K;
+    const Eigen::Index start =
+        PS > 1 ? Eigen::internal::first_aligned<PS * int(sizeof(double))>(b, n) : n;
+    const Eigen::Index end = start + ((n - start) / PS) * PS;
+    for (Eigen::Index k = 0; k < start; k++) b[k] = std::exp(dmin - d[k]);
+    const Packet pm = Eigen::internal::pset1<Packet>(dmin);
+    for (Eigen::Index k = start; k < end; k += PS) {
+        Packet a = Eigen::internal::psub(pm, Eigen::internal::ploadu<Packet>(d + k));
+        double t[PS];
+        Eigen::internal::pstoreu(t, a);
+        bool far = true;
+        for (int i = 0; i < PS; i++) far = far && t[i] < FAR;
+        if (far)
+            Eigen::internal::pstore(b + k, Eigen::internal::pset1<Packet>(0.0));
+        else
+            Eigen::internal::pstore(b + k, Eigen::internal::pexp(a));
+    }
+    for (Eigen::Index k = end; k < n; k++) b[k] = std::exp(dmin - d[k]);
+}
 } // namespace
 
 extern "C" {
@@ -109,7 +139,7 @@ double hrl_ingnet_basis(hrl_ingnet_t *net, const double *x, double *b)
     // Beyond exp's normal range the activation is 0, not a subnormal (Eigen's vectorised exp never
     // returns 0: 5.6e-309 for every far unit), and so after normalising: a subnormal costs ~100
     // cycles in every sum, trace and update it reaches, and adds nothing to a sum of 1.
-    B = (dmin - D.array()).exp();
+    far_exp(net->d2, dmin, b, K);
     B = (B.array() >= DBL_MIN).select(B, 0.0);
     B /= B.sum();
     B = (B.array() >= DBL_MIN).select(B, 0.0);
