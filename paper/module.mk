@@ -14,4 +14,4 @@ paper-quick: $(B)/bin/hrl-train $(B)/bin/hrl-report
 	  scripts/paper-report.sh -i runs/paper-quick -o runs/paper-quick/report/results.md \
 	    --title "Smoke run (paper.sh --quick): plumbing, not results" || st=1; exit $$st
 
-INTEGRATION_TESTS += tests/integration/paper_quick.sh
+INTEGRATION_TESTS += tests/integration/paper_quick.sh tests/integration/paper_schedule.sh

@@ -109,6 +109,20 @@ echo
 
 : >"$TMP/body.md" ; : >"$TMP/summary.tsv" ; : >"$TMP/bar.md" ; : >"$TMP/other.md"
 allwall=0
+# hrl-report on the first logged run of each experiment, all at once (one process per core): the
+# loop below only reads what they left ($d/report.rc)
+if [ "$LOGS" = 1 ]; then
+    while IFS='|' read -r name _; do
+        [ -n "$name" ] && [ -d "$RUNS/$name" ] || continue
+        for d in "$RUNS/$name"/s*; do
+            [[ "$d" == *.part ]] && continue
+            [ -f "$d/log.lcm" ] && [ -f "$d/summary.ini" ] || continue
+            printf '%s\0' "$d"
+            break
+        done
+    done <<<"$PAPER" | xargs -0 -r -P "$(nproc 2>/dev/null || echo 2)" -I{} sh -c \
+        '"$1" -i "$2/log.lcm" -o "$2/report" >"$2/report.log" 2>&1; echo $? >"$2/report.rc"' sh "$ROOT/build/bin/hrl-report" {}
+fi
 while IFS='|' read -r name title p_ok p_n p_t10 p_min p_sg; do
     [ -n "$name" ] || continue
     dir="$RUNS/$name"
@@ -245,7 +259,7 @@ EOF
         for d in "$dir"/s*; do
             [[ "$d" == *.part ]] && continue
             [ -f "$d/log.lcm" ] && [ -f "$d/summary.ini" ] || continue
-            if "$ROOT/build/bin/hrl-report" -i "$d/log.lcm" -o "$d/report" >"$d/report.log" 2>&1; then
+            if [ "$(cat "$d/report.rc" 2>/dev/null)" = 0 ]; then
                 s=${d##*/s}
                 cp "$d/report/standup.png" "$PNG/$name-s$s-standup.png"
                 cp "$d/report/joints.png" "$PNG/$name-s$s-joints.png"
@@ -416,6 +430,9 @@ if [ -f "$RUNS/wall.log" ]; then
     echo
     awk '{ for (i = 1; i <= NF; i++) if ($i ~ /^wall_s=/) s += substr($i, 8) } END {
         printf "Total of the invocations: %.0f s (%.1f min). ", s, s / 60 }' "$RUNS/wall.log"
+    # the last whole invocation (its "total" line: both phases, transfers included)
+    awk '$2 == "total" { for (i = 1; i <= NF; i++) if ($i ~ /^total_s=/) t = substr($i, 9); j = $0 }
+         END { if (t != "") printf "The last paper.sh invocation in all: %.0f s (%.1f min) (%s). ", t, t / 60, j }' "$RUNS/wall.log"
 fi
 echo "Sum of the runs' own wall times: $allwall s (one core each). This report: $(awk -v a="$REPORT_T0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }') s."
 echo

@@ -13,9 +13,11 @@ usage() {
 Usage: scripts/paper.sh [options]
 Runs the paper's experiments with hrl-train, one process per (experiment, seed), into
 OUT/<experiment>/s<seed>/ (trials.csv, summary.ini, config.ini, checkpoints/, train.log, and
-log.lcm for the seeds of --log-seeds). Phase 1: every experiment learnt from scratch. Phase 2:
-4-transfer, started from the checkpoints of the 3.1 runs that reached 10 successes (none: it is
-skipped and OUT/4-transfer/SKIPPED says why). Runs already done (summary.ini) are skipped.
+log.lcm for the seeds of --log-seeds). Phase 1: every experiment learnt from scratch, the longest
+runs first. Phase 2: 4-transfer, started from the checkpoints of the 3.1 runs that reached 10
+successes (none: it is skipped and OUT/4-transfer/SKIPPED says why); without --phase each seed's
+transfer starts as soon as its 3.1 run has finished, in phase 1. Runs already done (summary.ini)
+are skipped. The total wall time goes to OUT/wall.log.
 
 Experiments (config/experiments/):
   3.1-two-joint  3.1-free  3.1-paper  3.2-d25  3.2-d30  3.2-d50  3.2-d25-free  3.2-d30-free
@@ -107,6 +109,16 @@ ini_get() { # ini_get FILE KEY: the value of KEY (any section), empty if absent
 # a source run reached the paper's success criterion (10 stand-ups)
 source_ok() { [ -n "$(ini_get "$1/summary.ini" trials_to_10th_success)" ]; }
 
+# Phase 1 starts the longest runs first, so that no long one is left alone at the end (the mean wall
+# time of a run, longest first, from docs/results.md); an experiment not named here comes last.
+LONGEST_FIRST="3.3-plain 3.1-free 3.2-d30-free 3.1-paper 3.4-no-rsub 3.2-d25-free 3.1-two-joint
+3.2-d30 3.2-d25 3.2-d50-free 4-scratch 3.2-d50 4-transfer"
+by_length() { # the EXPERIMENTS lines, longest first
+    local n
+    for n in $LONGEST_FIRST; do echo "$EXPERIMENTS" | awk -F'|' -v n="$n" '$1 == n'; done
+    echo "$EXPERIMENTS" | awk -F'|' -v l=" $(echo $LONGEST_FIRST) " 'NF > 1 && index(l, " " $1 " ") == 0'
+}
+
 list_runs() { # list_runs PHASE
     local name files from s
     while IFS='|' read -r name files from; do
@@ -120,7 +132,7 @@ list_runs() { # list_runs PHASE
                 if source_ok "$OUT/$from/s$s"; then echo "$name $s"; fi
             done
         fi
-    done <<<"$EXPERIMENTS"
+    done < <(by_length)
 }
 
 # a run is complete when it used its trials or reached its successes (an exit 0 alone is not
@@ -181,6 +193,14 @@ run_one() { # run_one EXPERIMENT SEED
         rm -rf "$dir"
         mv "$part" "$dir"
         echo "done  $name seed $seed: $(ini_get "$dir/summary.ini" trials) trials, $(ini_get "$dir/summary.ini" successes) successes, $(ini_get "$dir/summary.ini" wall_s) s"
+        # the transfers of this seed start now, not after the whole of phase 1 (the full run only)
+        if [ "${PAPER_CHAIN:-0}" = 1 ]; then
+            local e src_of
+            while IFS='|' read -r e _ src_of; do
+                [ -n "$e" ] && [ "$src_of" = "$name" ] && wanted "$e" && source_ok "$dir" || continue
+                run_one "$e" "$seed" || return 1
+            done <<<"$EXPERIMENTS"
+        fi
     else
         echo "FAIL  $name seed $seed (see $part/train.log): $(tail -n 1 "$part/train.log")" >&2
         return 1
@@ -226,6 +246,9 @@ stop() {
 }
 trap stop INT TERM
 fail=0
+T0=$(date +%s.%N)
+# without --phase, each worker of phase 1 goes on with the transfers of the seed it just finished
+[ -n "$PHASE" ] || export PAPER_CHAIN=1
 for p in ${PHASE:-1 2}; do
     t0=$(date +%s.%N)
     runs=$(list_runs "$p")
@@ -250,4 +273,8 @@ for p in ${PHASE:-1 2}; do
         "$(echo "$t1 - $t0" | awk '{ print $1 - $3 }')" "$(hostname)" "$(nproc)" "${BIN##*/}" >>"$OUT/wall.log"
     echo "    args: ${ARGS_GIVEN:-(none)}" >>"$OUT/wall.log"
 done
+total=$(echo "$T0 $(date +%s.%N)" | awk '{ printf "%.1f", $2 - $1 }')
+printf '%s total phases=%s jobs=%s total_s=%s (%.1f min) load=%s\n' "$(date -u +%FT%TZ)" "$(echo ${PHASE:-1 2} | tr ' ' ,)" "$JOBS" \
+    "$total" "$(echo "$total" | awk '{ print $1 / 60 }')" "$(cut -d' ' -f1-3 /proc/loadavg)" >>"$OUT/wall.log"
+echo "paper.sh: total $total s ($(echo "$total" | awk '{ printf "%.1f", $1 / 60 }') min), $JOBS at a time, into $OUT (wall.log)"
 exit $fail
