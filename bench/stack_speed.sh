@@ -36,6 +36,28 @@ for w in train stack; do
   if [ -n "$t10" ]; then echo "  $w: 10th success at trial $t10"; else echo "  $w: no 10th success within $n trials"; fi
 done
 
+# ---- the stack's scheduling and transport, side by side (issue 19) ----------------------------
+# pinned (run-sim.sh's default: the lockstep chain on one CPU, the logger on the other) against no
+# pinning, and LCM's mpudpm provider against udpm, each over the same trials
+if [ "${STACK_BENCH_VARIANTS:-1}" = 1 ]; then
+  unpin=()
+  for p in sim servo learner planner logger; do unpin+=(--set "rt.${p}_cpu=-1"); done
+  s=$(od -An -N4 -tu4 /dev/urandom | tr -d ' ')
+  mp="mpudpm://239.255.$(((s >> 8) & 255)).$((s & 255)):$((20000 + s % 40000))?ttl=0"
+  echo "the stack over $n trials, each way (the trials must be hrl-train's):"
+  for v in pinned unpinned mpudpm; do
+    extra=() url=()
+    [ $v = unpinned ] && extra=("${unpin[@]}")
+    [ $v = mpudpm ] && url=(env "LCM_URL=$mp")
+    "${url[@]}" "$here/scripts/run-sim.sh" -s "$seed" -o "$work/v-$v" --set run.max_trials="$n" "${extra[@]}" --no-report \
+      >"$work/v-$v.out" 2>&1 || { echo "  $v: run-sim failed: $(tail -n 1 "$work/v-$v.out")"; continue; }
+    same=differ; cmp -s "$work/train/trials.csv" "$work/v-$v/trials.csv" && same=identical
+    awk -v v="$v" -v ss="$(get "$work/v-$v/summary.ini" simulated_s)" -v ws="$(get "$work/v-$v/summary.ini" wall_s)" -v same="$same" \
+      'BEGIN { printf "  %-9s: %7.1f s simulated in %7.2f s wall  real-time factor %6.1f  trials %s\n", v, ss, ws, ss / ws, same }'
+  done
+  echo "  (load average $(cut -d' ' -f1-3 /proc/loadavg))"
+fi
+
 # ---- the time to the 10th success, both ways --------------------------------------------------
 [ "${STACK_BENCH_T10:-1}" = 1 ] || exit 0
 s10=${STACK_BENCH_T10_SEED:-2}

@@ -21,7 +21,9 @@
 #   `make spy JOIN=DIR` joins that network and no other.
 #   Scheduling from the config: [rt] <proc>_priority (SCHED_FIFO 1..89, 0: none) and <proc>_cpu
 #   (-1: any) for proc = sim servo learner planner logger; the processes get the config without
-#   these keys. Defaults: none, the logger SCHED_FIFO 20 where allowed.
+#   these keys. Defaults: no priority, the logger SCHED_FIFO 20 where allowed; on a machine of 2 or
+#   more CPUs sim, servo, learner and planner all on the last CPU and the logger on CPU 0 (the
+#   lockstep chain is one message at a time: on one CPU it runs 3x faster), -1 for any CPU.
 #   env BIN=dir where the programs are (default build/bin); LCM_URL overrides the LCM URL (default:
 #   the stack's own, udpm://239.255.A.B:PORT?ttl=0 derived from the session, so that two stacks in
 #   one network never share a channel; printed, and recorded in the run folder's lcm_url: give it
@@ -50,7 +52,7 @@ while [ $# -gt 0 ]; do
     --no-log) log=0; shift ;;
     --no-report) report=0; shift ;;
     --force) force=1; shift ;;
-    -h|--help) sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,33p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "run-sim: unknown argument '$1' (see -h)" >&2; exit 1 ;;
   esac
 done
@@ -100,10 +102,16 @@ awk -v a="$tau_servo" -v b="$tau_sim" 'BEGIN { exit !(a + 0 <= b + 0) }' \
   || die "[servo] tau_limit = $tau_servo N m is above [sim] tau_limit = $tau_sim N m: the sim would refuse the servo's strongest commands; make the servo's at most the sim's"
 declare -A prio cpu
 nproc=$(nproc 2>/dev/null || echo 1)
+# The lockstep chain (sim -> servo -> learner -> planner) hands one message at a time along: on one
+# CPU each hop is a switch between runnable threads instead of waking an idle CPU (issue 19: 15x
+# real time instead of 4.5x); the logger, which takes every message, gets the other CPU.
+chain_cpu=-1 logger_cpu=-1
+[ "$nproc" -ge 2 ] && chain_cpu=$((nproc - 1)) logger_cpu=0
 for p in sim servo learner planner logger; do
   d=0; [ $p = logger ] && chrt -f 20 true 2>/dev/null && d=20
   prio[$p]=$(cfg_get rt "${p}_priority" $d)
-  cpu[$p]=$(cfg_get rt "${p}_cpu" -1)
+  dc=$chain_cpu; [ $p = logger ] && dc=$logger_cpu
+  cpu[$p]=$(cfg_get rt "${p}_cpu" "$dc")
   [[ ${prio[$p]} =~ ^[0-9]+$ ]] && [ "${prio[$p]}" -le 89 ] || die "[rt] ${p}_priority = '${prio[$p]}': expected 0..89"
   [[ ${cpu[$p]} =~ ^-?[0-9]+$ ]] && [ "${cpu[$p]}" -ge -1 ] && [ "${cpu[$p]}" -lt "$nproc" ] \
     || die "[rt] ${p}_cpu = '${cpu[$p]}': expected -1 (any) or a CPU in 0..$((nproc - 1))"
