@@ -25,10 +25,12 @@ fresh() { # fresh SIZE: an empty tmpfs of that size at $work/disk
 loads() { "$BIN/hrl-train" -q -s "$seed" -o "$work/check-$RANDOM" --no-log --set run.max_trials=1 --resume "$1" >"$work/loads.out" 2>&1; }
 no_tmp() { ! ls "$1" | grep -q '\.tmp\.'; }
 
-# 1. hrl-train, no log: the checkpoints grow with the INGnet units until the disk is full
+# 1. hrl-train, no log: the checkpoints grow with the INGnet units until the disk is full (a
+# checkpoint at every trial, so that good ones are there before the one that fails; by default
+# hrl-train writes every 50 trials, and a disk full before the first leaves none)
 fresh 192k
 set +e
-"$BIN/hrl-train" -q -s "$seed" -o "$work/disk/run" --no-log --set run.max_trials=400 >"$work/t1.out" 2>&1
+"$BIN/hrl-train" -q -s "$seed" -o "$work/disk/run" --no-log --set run.max_trials=400 --set run.checkpoint_every=1 >"$work/t1.out" 2>&1
 rc=$?
 set -e
 msg=$(grep -m1 -i "space\|checkpoint" "$work/t1.out" || true)
