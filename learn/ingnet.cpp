@@ -45,7 +45,9 @@ bool params_ok(const hrl_ingnet_params_t *p)
     return std::isfinite(p->e_max) && std::isfinite(p->a_min);
 }
 
-// b[k] = exp(dmin - d[k]), element for element what Eigen's `B = (dmin - D.array()).exp()` gives
+inline double normal_or_0(double v) { return v >= DBL_MIN ? v : 0.0; }
+
+// b[k] = exp(dmin - d[k]) or 0 below DBL_MIN, element for element what Eigen's `B = (dmin - D.array()).exp()` gives
 // (its packet exp on the packets of the aligned middle, std::exp on the elements before and after,
 // as Eigen's assignment loop splits them), except that a packet whose every exponent is below -709
 // is not computed: its values would be below DBL_MIN, which the caller makes 0 anyway. Most units
@@ -59,7 +61,7 @@ void far_exp(const double *d, double dmin, double *b, int K)
     const Eigen::Index start =
         PS > 1 ? Eigen::internal::first_aligned<PS * int(sizeof(double))>(b, n) : n;
     const Eigen::Index end = start + ((n - start) / PS) * PS;
-    for (Eigen::Index k = 0; k < start; k++) b[k] = std::exp(dmin - d[k]);
+    for (Eigen::Index k = 0; k < start; k++) b[k] = normal_or_0(std::exp(dmin - d[k]));
     const Packet pm = Eigen::internal::pset1<Packet>(dmin);
     for (Eigen::Index k = start; k < end; k += PS) {
         Packet a = Eigen::internal::psub(pm, Eigen::internal::ploadu<Packet>(d + k));
@@ -67,12 +69,15 @@ void far_exp(const double *d, double dmin, double *b, int K)
         Eigen::internal::pstoreu(t, a);
         bool far = true;
         for (int i = 0; i < PS; i++) far = far && t[i] < FAR;
-        if (far)
+        if (far) {
             Eigen::internal::pstore(b + k, Eigen::internal::pset1<Packet>(0.0));
-        else
-            Eigen::internal::pstore(b + k, Eigen::internal::pexp(a));
+        } else { // and below DBL_MIN: 0
+            Packet e = Eigen::internal::pexp(a);
+            Packet keep = Eigen::internal::pcmp_le(Eigen::internal::pset1<Packet>(DBL_MIN), e);
+            Eigen::internal::pstore(b + k, Eigen::internal::pand(e, keep));
+        }
     }
-    for (Eigen::Index k = end; k < n; k++) b[k] = std::exp(dmin - d[k]);
+    for (Eigen::Index k = end; k < n; k++) b[k] = normal_or_0(std::exp(dmin - d[k]));
 }
 } // namespace
 
@@ -140,9 +145,9 @@ double hrl_ingnet_basis(hrl_ingnet_t *net, const double *x, double *b)
     // returns 0: 5.6e-309 for every far unit), and so after normalising: a subnormal costs ~100
     // cycles in every sum, trace and update it reaches, and adds nothing to a sum of 1.
     far_exp(net->d2, dmin, b, K);
-    B = (B.array() >= DBL_MIN).select(B, 0.0);
-    B /= B.sum();
-    B = (B.array() >= DBL_MIN).select(B, 0.0);
+    const double sum = B.sum();
+    for (int k = 0; k < K; k++) // IEEE division, as B /= sum; 0 stays 0
+        if (b[k] != 0.0) b[k] = normal_or_0(b[k] / sum);
     return std::exp(-dmin);
 }
 
@@ -191,11 +196,16 @@ void hrl_ingnet_update(hrl_ingnet_t *net, const double *b, const double *c, doub
 {
     const int K = net->K, m = net->p.out_dim;
     if (K == 0) return;
-    NoMalloc guard;
-    Eigen::Map<RowMat> W(net->w, K, m);
-    Eigen::Map<const Vec> B(b, K);
-    SmallVec sc = scale * Eigen::Map<const Vec>(c, m); // bounded size: on the stack
-    W.noalias() += B * sc.transpose();
+    double sc[HRL_INGNET_MAX_OUT];
+    for (int j = 0; j < m; j++) sc[j] = scale * c[j];
+    // w += b_k sc, the rank-one update Eigen makes (a product, then a sum, per element); a unit
+    // with b_k = 0 (most: far from x) is left as it is, which adding 0 would leave it
+    for (int k = 0; k < K; k++) {
+        const double bk = b[k];
+        if (bk == 0.0) continue;
+        double *w = net->w + (size_t)k * m;
+        for (int j = 0; j < m; j++) w[j] += bk * sc[j];
+    }
 }
 
 void hrl_ingnet_write(const hrl_ingnet_t *net, hrl_wbuf_t *w)
