@@ -13,7 +13,7 @@ BUILD_PKGS=(
   gnuplot-nox can-utils iproute2 util-linux
 )
 VM_PKGS=(qemu-system-x86 busybox-static cpio)
-BENCH_PKGS=(rt-tests stress-ng valgrind)
+BENCH_PKGS=(rt-tests stress-ng valgrind time) # time: /usr/bin/time in bench/train_speed.sh
 # lcm-spy needs a full (not headless) Java runtime and jchart2d; its screenshot test Xvfb, xwd,
 # xwininfo, xdotool and ImageMagick's convert (tools/, tests/integration/tools_spy_screenshot.sh);
 # hrl-view GTK 3 and cairo (tools/view/, tests/integration/view_screenshot.sh)
