@@ -1,5 +1,6 @@
-/* The run's checkpoint pair: learner.ckpt and planner.ckpt in one folder, each written atomically at
- * every trial's end with the version before kept as *.prev.ckpt. The two processes write theirs
+/* The run's checkpoint pair: learner.ckpt and planner.ckpt in one folder, each written atomically
+ * (the stack: at every trial's end, fsync'd; hrl-train: every [run] checkpoint_every trials, at the
+ * end and on a signal, without fsync) with the version before kept as *.prev.ckpt. The two processes write theirs
  * independently, so a kill can leave one a trial ahead of the other; a resume takes the newest
  * pair saved at the same trial. */
 #ifndef HRL_LEARN_NODE_CKPT_H
@@ -11,6 +12,10 @@
 /* Writes DIR/NAME.ckpt (keeping DIR/NAME.prev.ckpt) with write(f, ctx). 0 or -1 (err). */
 int hrl_ckpt_write(const char *dir, const char *name, int (*write)(FILE *f, void *ctx), void *ctx,
                    char *err, size_t errlen);
+/* The same; durable = 0 without fsync (hrl-train: a rerun makes the files again; the stack, which
+ * may drive the robot, always uses hrl_ckpt_write). */
+int hrl_ckpt_write_opt(const char *dir, const char *name, int durable,
+                       int (*write)(FILE *f, void *ctx), void *ctx, char *err, size_t errlen);
 /* The paths of the newest learner and planner checkpoints of DIR saved at the same trial.
  * 0, or -1 with the reason (none there, or no matching pair). */
 int hrl_ckpt_pick(const char *dir, char *learner, char *planner, size_t n, char *err, size_t errlen);
