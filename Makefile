@@ -81,6 +81,17 @@ ALL_OBJS := $(call obj,$(ALL_SRCS))
 # every object waits for the generated message headers
 $(ALL_OBJS): | $(GEN)/.stamp
 
+# The version every program prints (--version, at start, in run folders): VERSION, and the commit
+# built from (`git describe --always --dirty`; "unknown" without git). The header is rewritten only
+# when that changes, so a new commit recompiles common/cli.c alone.
+HRL_COMMIT_NOW = $(shell git describe --always --dirty 2>/dev/null || echo unknown)
+$(GEN)/hrl_version.h: FORCE | $(GEN)/.stamp
+	@printf '#define HRL_VERSION "%s"\n#define HRL_COMMIT "%s"\n' "$$(cat VERSION)" "$(HRL_COMMIT_NOW)" >$@.tmp
+	@if cmp -s $@.tmp $@; then rm -f $@.tmp; else mv $@.tmp $@; fi
+$(B)/obj/common/cli.o: $(GEN)/hrl_version.h
+.PHONY: FORCE
+FORCE:
+
 $(B)/obj/%.o: %.c
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<

@@ -226,17 +226,17 @@ int hrl_cfg_load_file(hrl_cfg_t *cfg, const char *path)
     return cfg->err[0] ? -1 : 0;
 }
 
-int hrl_cfg_set(hrl_cfg_t *cfg, const char *a)
+static int set_from(hrl_cfg_t *cfg, const char *a, const char *option)
 {
     const char *dot = strchr(a, '.');
     const char *eq = strchr(a, '=');
     if (!dot || !eq || dot > eq || dot == a || eq == dot + 1) {
-        set_error(cfg, "--set %s: expected SECTION.KEY=VALUE", a);
+        set_error(cfg, "%s %s: expected SECTION.KEY=VALUE", option ? option : "--set", a);
         return -1;
     }
     char sec[128], key[128];
     if ((size_t)(dot - a) >= sizeof sec || (size_t)(eq - dot - 1) >= sizeof key) {
-        set_error(cfg, "--set %s: name too long", a);
+        set_error(cfg, "%s %s: name too long", option ? option : "--set", a);
         return -1;
     }
     memcpy(sec, a, dot - a);
@@ -244,8 +244,18 @@ int hrl_cfg_set(hrl_cfg_t *cfg, const char *a)
     memcpy(key, dot + 1, eq - dot - 1);
     key[eq - dot - 1] = 0;
     char origin[300];
-    snprintf(origin, sizeof origin, "--set %s.%s", sec, key);
+    if (option)
+        snprintf(origin, sizeof origin, "%s", option);
+    else
+        snprintf(origin, sizeof origin, "--set %s.%s", sec, key);
     return put(cfg, sec, key, eq + 1, origin);
+}
+
+int hrl_cfg_set(hrl_cfg_t *cfg, const char *a) { return set_from(cfg, a, NULL); }
+
+int hrl_cfg_set_as(hrl_cfg_t *cfg, const char *a, const char *option)
+{
+    return set_from(cfg, a, option);
 }
 
 static cfg_entry_t *use(hrl_cfg_t *cfg, const char *sec, const char *key)
@@ -459,24 +469,34 @@ int hrl_cfg_finish(hrl_cfg_t *cfg, const char *const *owned)
 
 const char *hrl_cfg_error(const hrl_cfg_t *cfg) { return cfg->err[0] ? cfg->err : NULL; }
 
+int hrl_cfg_print(const hrl_cfg_t *cfg, FILE *f)
+{
+    /* sections in the order of their first read, each once (inih would merge a repeated one, a
+     * reader's eye would not); within one, keys in the order read */
+    for (int ord = 1; ord <= cfg->reads; ord++) {
+        const cfg_entry_t *first = NULL;
+        for (int i = 0; i < cfg->n && !first; i++)
+            if (cfg->e[i].order == ord) first = &cfg->e[i];
+        if (!first) continue;
+        bool seen = false;
+        for (int i = 0; i < cfg->n && !seen; i++)
+            seen = cfg->e[i].order > 0 && cfg->e[i].order < ord && !strcmp(cfg->e[i].sec, first->sec);
+        if (seen) continue;
+        fprintf(f, "%s[%s]\n", ord > 1 ? "\n" : "", first->sec);
+        for (int o2 = ord; o2 <= cfg->reads; o2++)
+            for (int i = 0; i < cfg->n; i++)
+                if (cfg->e[i].order == o2 && !strcmp(cfg->e[i].sec, first->sec))
+                    fprintf(f, "%s = %s\n", cfg->e[i].key, cfg->e[i].val);
+    }
+    return ferror(f) ? -1 : 0;
+}
+
 int hrl_cfg_dump(const hrl_cfg_t *cfg, const char *path)
 {
     FILE *f = fopen(path, "w");
     if (!f) return -1;
-    /* group by section in order of first read */
-    const char *last = "";
-    for (int ord = 1; ord <= cfg->reads; ord++) {
-        for (int i = 0; i < cfg->n; i++) {
-            const cfg_entry_t *e = &cfg->e[i];
-            if (e->order != ord) continue;
-            if (strcmp(last, e->sec)) {
-                fprintf(f, "%s[%s]\n", ord > 1 ? "\n" : "", e->sec);
-                last = e->sec;
-            }
-            fprintf(f, "%s = %s\n", e->key, e->val);
-        }
-    }
-    return fclose(f) == 0 ? 0 : -1;
+    int rc = hrl_cfg_print(cfg, f);
+    return fclose(f) == 0 && rc == 0 ? 0 : -1;
 }
 
 int hrl_cfg_option(hrl_cfg_t *cfg, int opt, const char *arg)

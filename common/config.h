@@ -7,6 +7,7 @@
 
 #include <stdbool.h>
 #include <stddef.h>
+#include <stdio.h>
 
 #define HRL_DEG (3.14159265358979323846 / 180.0)
 
@@ -22,6 +23,9 @@ void hrl_cfg_free(hrl_cfg_t *cfg);
 int hrl_cfg_load_file(hrl_cfg_t *cfg, const char *path);
 /* One override "section.key=value". */
 int hrl_cfg_set(hrl_cfg_t *cfg, const char *assignment);
+/* The same for a value a program's own option gives (hrl-servo --mode): errors name `option`
+ * ("--mode: servo.mode = ...") instead of --set. */
+int hrl_cfg_set_as(hrl_cfg_t *cfg, const char *assignment, const char *option);
 
 /* Typed getters. An absent key gives `def`. A malformed or out-of-range value records the first
  * error (see hrl_cfg_error) and returns `def`, so a caller may read all keys then check once. */
@@ -55,7 +59,9 @@ void hrl_cfg_fail(hrl_cfg_t *cfg, const char *fmt, ...) __attribute__((format(pr
 /* The first error, or NULL. */
 const char *hrl_cfg_error(const hrl_cfg_t *cfg);
 
-/* Writes every value that was read, as INI, in the order read (for run folders). */
+/* Writes every value that was read (defaults included), as INI: sections in the order first read,
+ * keys in the order read (for run folders and --print-config). */
+int hrl_cfg_print(const hrl_cfg_t *cfg, FILE *f);
 int hrl_cfg_dump(const hrl_cfg_t *cfg, const char *path);
 
 /* Handles the common options of every process: -c FILE / --config FILE, --set KEY=VALUE.

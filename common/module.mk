@@ -5,3 +5,7 @@ common_SRCS := $(wildcard common/*.c)
 UNIT_TESTS += test_lcm_safe
 test_lcm_safe_SRCS := tests/unit/test_lcm_safe.c
 test_lcm_safe_DEPS := common lcmtypes
+
+UNIT_TESTS += test_cli
+test_cli_SRCS := tests/unit/test_cli.c
+test_cli_DEPS := common

@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/cli.h"
 #include "common/config.h"
 #include "common/lcm_safe.h"
 #include "common/proc.h"
@@ -40,7 +41,7 @@ static void usage(FILE *f)
             "            SERVO_STATUS and, at exit, on stdout.\n"
             "\n"
             "Options:\n"
-            "  -h, --help             this text\n" HRL_CFG_USAGE
+            "  -h, --help             this text\n" HRL_CLI_USAGE HRL_CFG_USAGE
             "      --lcm URL          LCM URL (default: [lcm] url, $LCM_DEFAULT_URL, %s)\n"
             "      --mode MODE        lockstep or clocked (default: [servo] mode, lockstep)\n"
             "      --realtime         SCHED_FIFO and mlockall (a warning, not a failure, if refused)\n"
@@ -54,7 +55,8 @@ static void usage(FILE *f)
             "Config sections: [servo] (gains k_deg, b_deg, u_max, tau_limit, hold_joint, limits,\n"
             "session, ...),\n"
             "[rt] (realtime, priority, cpu, prefault_kb); see config/servo.ini and docs/servo.md.\n"
-            "Exit status: 0 on a normal end, 1 on bad input or a protocol timeout.\n",
+            "Exit status: 0 on a normal end, 1 on bad input or a protocol timeout, " HRL_CLI_EXIT_USAGE
+            ".\n",
             HRL_LCM_DEFAULT_URL, HRL_RT_PRIO_MAX);
 }
 
@@ -231,6 +233,7 @@ int main(int argc, char **argv)
     static const struct option longopts[] = {
         {"help", no_argument, NULL, 'h'},
         HRL_CFG_LONG_OPTIONS,
+        HRL_CLI_LONG_OPTIONS,
         {"lcm", required_argument, NULL, OPT_LCM},
         {"mode", required_argument, NULL, OPT_MODE},
         {"realtime", no_argument, NULL, OPT_RT},
@@ -243,46 +246,50 @@ int main(int argc, char **argv)
     const char *lcm_cli = NULL;
     /* command-line choices become config overrides applied after every -c, so the CLI wins */
     char over[16][64];
-    int nover = 0;
-#define OVER(...)                                                                                 \
+    const char *over_opt[16];
+    int nover = 0, print_config = 0;
+#define OVER(OPTNAME, ...)                                                                        \
     do {                                                                                          \
-        if (nover == 16) hrl_die(PROG, "too many options");                                       \
+        if (nover == 16) hrl_cli_usage_error(PROG, "too many options");                           \
+        over_opt[nover] = OPTNAME;                                                                \
         snprintf(over[nover++], sizeof over[0], __VA_ARGS__);                                     \
     } while (0)
     int opt;
-    while ((opt = getopt_long(argc, argv, "hc:", longopts, NULL)) != -1) {
+    while ((opt = hrl_cli_getopt(PROG, argc, argv, "hc:", longopts)) != -1) {
         int r = hrl_cfg_option(cfg, opt, optarg);
         if (r < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
         if (r > 0) continue;
         switch (opt) {
         case 'h': usage(stdout); return 0;
         case OPT_LCM: lcm_cli = optarg; break;
-        case OPT_MODE: OVER("servo.mode=%s", optarg); break;
-        case OPT_RT: OVER("rt.realtime=true"); break;
-        case OPT_PRIO: {
-            char *end;
-            long v = strtol(optarg, &end, 10);
-            if (*optarg == 0 || *end || v < 1 || v > HRL_RT_PRIO_MAX)
-                hrl_die(PROG, "--priority %s: expected 1..%d (kept below 90)", optarg, HRL_RT_PRIO_MAX);
-            OVER("rt.priority=%ld", v);
+        case OPT_MODE:
+            if (strcmp(optarg, "lockstep") && strcmp(optarg, "clocked"))
+                hrl_cli_usage_error(PROG, "--mode '%.40s': expected lockstep or clocked", optarg);
+            OVER("--mode", "servo.mode=%s", optarg);
             break;
-        }
-        case OPT_CPU: OVER("rt.cpu=%.40s", optarg); break;
-        default: usage(stderr); return 1;
+        case OPT_RT: OVER("--realtime", "rt.realtime=true"); break;
+        case OPT_PRIO:
+            OVER("--priority", "rt.priority=%ld",
+                 hrl_cli_integer(PROG, "--priority", optarg, 1, HRL_RT_PRIO_MAX));
+            break;
+        case OPT_CPU: OVER("--cpu", "rt.cpu=%ld", hrl_cli_integer(PROG, "--cpu", optarg, -1, 1023)); break;
+        case HRL_CLI_OPT_PRINT_CONFIG: print_config = 1; break;
+        default: hrl_cli_usage_error(PROG, "option '%s' is not handled", argv[optind - 1]);
         }
     }
-    if (optind < argc) hrl_die(PROG, "unexpected argument '%s' (see -h)", argv[optind]);
+    if (optind < argc) hrl_cli_usage_error(PROG, "unexpected argument '%s'", argv[optind]);
     for (int i = 0; i < nover; i++)
-        if (hrl_cfg_set(cfg, over[i]) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+        if (hrl_cfg_set_as(cfg, over[i], over_opt[i]) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
 
     static app_t app; /* static: the servo struct stays off the stack that the loop prefaults */
     hrl_servo_params_t params;
     hrl_rt_opts_t rt;
     if (hrl_servo_params_from_config(&params, cfg) < 0 || hrl_rt_opts_from_config(&rt, cfg) < 0)
         hrl_die(PROG, "%s", hrl_cfg_error(cfg));
-    const char *url = hrl_lcm_url(lcm_cli, hrl_cfg_string(cfg, "lcm", "url", NULL));
+    const char *url = hrl_cli_lcm_url(PROG, cfg, lcm_cli);
     static const char *const owned[] = {"servo", "rt", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+    if (print_config) return hrl_cfg_print(cfg, stdout) == 0 && fflush(stdout) == 0 ? 0 : 1;
 
     hrl_servo_init(&app.servo, &params);
     app.lcm = lcm_create(url);
@@ -301,6 +308,7 @@ int main(int argc, char **argv)
     }
     int fd = lcm_get_fileno(app.lcm);
     hrl_proc_signals();
+    hrl_cli_banner(PROG);
 
     int got = 0;
     if (params.clocked || rt.realtime || rt.cpu >= 0) {

@@ -12,6 +12,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "common/cli.h"
 #include "common/config.h"
 #include "common/lcm_safe.h"
 #include "common/proc.h"
@@ -52,7 +53,7 @@ static void usage(FILE *f)
             "any time, is obeyed. docs/security.md says what this does and does not protect against.\n"
             "\n"
             "Options:\n"
-            "  -h, --help             this text\n" HRL_CFG_USAGE
+            "  -h, --help             this text\n" HRL_CLI_USAGE HRL_CFG_USAGE
             "      --lcm URL          LCM URL (default: [lcm] url, $LCM_DEFAULT_URL, %s)\n"
             "  -i, --interface IF     CAN interface, or unix:PATH for the virtual robot's socket\n"
             "                         (default: [can] interface, can0)\n"
@@ -67,7 +68,8 @@ static void usage(FILE *f)
             "status_hz and at every state or watchdog change).\n"
             "Config sections: [can], [motor0] (hip), [motor1] (knee), [pitch]; see config/can.ini and\n"
             "docs/can.md. SIGINT/SIGTERM: zero torque, then exit motor mode, then exit.\n"
-            "Exit status: 0 after a signal, 1 on bad input or a bus or LCM failure.\n",
+            "Exit status: 0 after a signal, 1 on bad input or a bus or LCM failure,\n"
+            HRL_CLI_EXIT_USAGE ".\n",
             HRL_LCM_DEFAULT_URL, HRL_RT_PRIO_MAX);
 }
 
@@ -153,7 +155,7 @@ int main(int argc, char **argv)
 {
     enum { OPT_LCM = 2000, OPT_RT, OPT_PRIO, OPT_ARMED };
     static const struct option longopts[] = {
-        {"help", no_argument, NULL, 'h'},   HRL_CFG_LONG_OPTIONS,
+        {"help", no_argument, NULL, 'h'},   HRL_CFG_LONG_OPTIONS, HRL_CLI_LONG_OPTIONS,
         {"lcm", required_argument, NULL, OPT_LCM},
         {"interface", required_argument, NULL, 'i'},
         {"realtime", no_argument, NULL, OPT_RT},
@@ -164,8 +166,8 @@ int main(int argc, char **argv)
     hrl_cfg_t *cfg = hrl_cfg_new();
     if (!cfg) hrl_die(PROG, "out of memory");
     const char *lcm_cli = NULL, *if_cli = NULL, *prio_cli = NULL;
-    int realtime = 0, verbose = 0, armed = 0, opt;
-    while ((opt = getopt_long(argc, argv, "hc:i:v", longopts, NULL)) != -1) {
+    int realtime = 0, verbose = 0, armed = 0, print_config = 0, opt;
+    while ((opt = hrl_cli_getopt(PROG, argc, argv, "hc:i:v", longopts)) != -1) {
         int r = hrl_cfg_option(cfg, opt, optarg);
         if (r < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
         if (r > 0) continue;
@@ -174,24 +176,29 @@ int main(int argc, char **argv)
         case OPT_LCM: lcm_cli = optarg; break;
         case 'i': if_cli = optarg; break;
         case OPT_RT: realtime = 1; break;
-        case OPT_PRIO: prio_cli = optarg; break;
+        case OPT_PRIO:
+            hrl_cli_integer(PROG, "--priority", optarg, 1, HRL_RT_PRIO_MAX);
+            prio_cli = optarg;
+            break;
+        case HRL_CLI_OPT_PRINT_CONFIG: print_config = 1; break;
         case 'v': verbose = 1; break;
         case OPT_ARMED: armed = 1; break;
-        default: usage(stderr); return 1;
+        default: hrl_cli_usage_error(PROG, "option '%s' is not handled", argv[optind - 1]);
         }
     }
-    if (optind < argc) hrl_die(PROG, "unexpected argument '%s' (see -h)", argv[optind]);
+    if (optind < argc) hrl_cli_usage_error(PROG, "unexpected argument '%s'", argv[optind]);
     if (if_cli) {
         char a[200];
         snprintf(a, sizeof a, "can.interface=%s", if_cli);
-        if (hrl_cfg_set(cfg, a) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+        if (hrl_cfg_set_as(cfg, a, "--interface") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     }
-    if (armed && hrl_cfg_set(cfg, "can.armed=true") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
-    if (realtime && hrl_cfg_set(cfg, "rt.realtime=true") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+    if (armed && hrl_cfg_set_as(cfg, "can.armed=true", "--armed") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+    if (realtime && hrl_cfg_set_as(cfg, "rt.realtime=true", "--realtime") < 0)
+        hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     if (prio_cli) {
         char a[64];
         snprintf(a, sizeof a, "rt.priority=%s", prio_cli);
-        if (hrl_cfg_set(cfg, a) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+        if (hrl_cfg_set_as(cfg, a, "--priority") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     }
 
     hrl_can_cfg_t c;
@@ -200,9 +207,10 @@ int main(int argc, char **argv)
     double status_hz = hrl_cfg_double(cfg, "can", "status_hz", 10.0, 0.1, 1000.0);
     hrl_rt_opts_t rt;
     if (hrl_rt_opts_from_config(&rt, cfg) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
-    const char *url = hrl_lcm_url(lcm_cli, hrl_cfg_string(cfg, "lcm", "url", NULL));
+    const char *url = hrl_cli_lcm_url(PROG, cfg, lcm_cli);
     static const char *const owned[] = {"can", "motor0", "motor1", "pitch", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+    if (print_config) return hrl_cfg_print(cfg, stdout) == 0 && fflush(stdout) == 0 ? 0 : 1;
 
     app_t *a = &A;
     /* the replies' ids ([can] reply_id): the master id, the motors' own, or both for auto */
@@ -227,6 +235,7 @@ int main(int argc, char **argv)
     if (hrl_rt_setup(&rt, warn, sizeof warn) < 0) hrl_die(PROG, "%s", warn);
     if (warn[0]) hrl_warn(PROG, "%s", warn);
     hrl_proc_signals();
+    hrl_cli_banner(PROG);
 
     const int64_t period = c.period_us;
     const int64_t status_every = (int64_t)(1e6 / status_hz);

@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/cli.h"
 #include "common/config.h"
 #include "common/proc.h"
 #include "drivers/can_driver.h"
@@ -30,18 +31,19 @@ static void usage(FILE *f)
             "FD takes a motor out of motor mode: do not run it while hrl-can drives the motors.\n"
             "\n"
             "Options:\n"
-            "  -h, --help        this text\n" HRL_CFG_USAGE
+            "  -h, --help        this text\n" HRL_CLI_USAGE HRL_CFG_USAGE
             "  -i, --interface IF  SocketCAN interface or unix:PATH (default: [can] interface)\n"
             "      --ids A-B     the id range to probe (1..2047)\n"
             "      --wait-ms N   how long to wait for each answer\n"
-            "Exit status: 0 when at least one motor answered, 2 when none did, 1 on bad input or a bus\n"
-            "failure.\n");
+            "Exit status: 0 when at least one motor answered, 3 when none did, 1 on bad input or a bus\n"
+            "failure, " HRL_CLI_EXIT_USAGE ".\n");
 }
 
 int main(int argc, char **argv)
 {
     enum { OPT_IDS = 2000, OPT_WAIT };
     static const struct option longopts[] = {{"help", no_argument, NULL, 'h'}, HRL_CFG_LONG_OPTIONS,
+                                             HRL_CLI_LONG_OPTIONS,
                                              {"interface", required_argument, NULL, 'i'},
                                              {"ids", required_argument, NULL, OPT_IDS},
                                              {"wait-ms", required_argument, NULL, OPT_WAIT},
@@ -49,34 +51,42 @@ int main(int argc, char **argv)
     hrl_cfg_t *cfg = hrl_cfg_new();
     if (!cfg) hrl_die(PROG, "out of memory");
     const char *if_cli = NULL;
-    int lo = 1, hi = 16, wait_ms = 20, opt;
-    while ((opt = getopt_long(argc, argv, "hc:i:", longopts, NULL)) != -1) {
+    int lo = 1, hi = 16, wait_ms = 20, print_config = 0, opt;
+    while ((opt = hrl_cli_getopt(PROG, argc, argv, "hc:i:", longopts)) != -1) {
         int r = hrl_cfg_option(cfg, opt, optarg);
         if (r < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
         if (r > 0) continue;
         switch (opt) {
         case 'h': usage(stdout); return 0;
         case 'i': if_cli = optarg; break;
-        case OPT_IDS:
-            if (sscanf(optarg, "%d-%d", &lo, &hi) != 2 || lo < 1 || hi > 0x7FF || lo > hi)
-                hrl_die(PROG, "--ids '%s': want A-B within 1-2047", optarg);
+        case OPT_IDS: {
+            char a[24], b[24];
+            long l, h;
+            const char *dash = strchr(optarg, '-');
+            if (!dash || dash == optarg || (size_t)(dash - optarg) >= sizeof a || strlen(dash + 1) >= sizeof b)
+                hrl_cli_usage_error(PROG, "--ids '%.40s': expected A-B within 1-2047", optarg);
+            snprintf(a, sizeof a, "%.*s", (int)(dash - optarg), optarg);
+            snprintf(b, sizeof b, "%s", dash + 1);
+            if (hrl_parse_integer(a, &l) < 0 || hrl_parse_integer(b, &h) < 0 || l < 1 || h > 0x7FF || l > h)
+                hrl_cli_usage_error(PROG, "--ids '%.40s': expected A-B within 1-2047", optarg);
+            lo = (int)l, hi = (int)h;
             break;
-        case OPT_WAIT:
-            wait_ms = atoi(optarg);
-            if (wait_ms < 1 || wait_ms > 10000) hrl_die(PROG, "--wait-ms '%s': want 1..10000", optarg);
-            break;
-        default: usage(stderr); return 1;
+        }
+        case OPT_WAIT: wait_ms = (int)hrl_cli_integer(PROG, "--wait-ms", optarg, 1, 10000); break;
+        case HRL_CLI_OPT_PRINT_CONFIG: print_config = 1; break;
+        default: hrl_cli_usage_error(PROG, "option '%s' is not handled", argv[optind - 1]);
         }
     }
-    if (optind < argc) hrl_die(PROG, "unexpected argument '%s' (see -h)", argv[optind]);
+    if (optind < argc) hrl_cli_usage_error(PROG, "unexpected argument '%s'", argv[optind]);
     if (if_cli) {
         char a[200];
         snprintf(a, sizeof a, "can.interface=%s", if_cli);
-        if (hrl_cfg_set(cfg, a) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+        if (hrl_cfg_set_as(cfg, a, "--interface") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     }
     hrl_can_cfg_t c;
     char err[512];
     if (hrl_can_cfg_read(&c, cfg, err, sizeof err) < 0) hrl_die(PROG, "%s", err);
+    if (print_config) return hrl_cfg_print(cfg, stdout) == 0 && fflush(stdout) == 0 ? 0 : 1;
 
     hrl_can_tp_t tp;
     /* no filter: every standard data frame (ids == NULL) */
@@ -120,5 +130,5 @@ int main(int argc, char **argv)
     printf("%s: %d motor(s) answered of ids %d-%d on %s\n", PROG, found, lo, hi, c.ifname);
     hrl_can_tp_close(&tp);
     hrl_cfg_free(cfg);
-    return found ? 0 : 2;
+    return found ? 0 : 3;
 }

@@ -22,6 +22,7 @@
 #   and hrl-can: the driver obeys no JOINT_COMMAND of another session (docs/security.md)
 #   Then place the robot lying flat and start each trial with `hrl-ctl start` (docs/operating.md).
 set -euo pipefail
+argv=("$0" "$@") # the command, for the run folder's record
 prog=run-robot
 here=$(cd "$(dirname "$0")/.." && pwd)
 BIN=${BIN:-$here/build/bin}
@@ -216,6 +217,12 @@ fi
 mkdir -p "$out"
 write_stack_cfg "$cfg" "$stack_cfg"
 for p in "${order[@]}"; do show "$p"; done >"$out/commands.txt"
+record_run "$out" "${argv[@]}" # commit, command, and each process's configuration
+for p in can servo learner planner; do
+  declare -n rc_cmd=cmd_$p
+  record_config "$out" "$p" "${rc_cmd[@]}"
+done
+unset -n rc_cmd
 
 declare -A pid
 alive() { [ -n "${pid[$1]:-}" ] && kill -0 "${pid[$1]}" 2>/dev/null; }

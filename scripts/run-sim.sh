@@ -30,6 +30,7 @@
 #   another session (docs/security.md);
 #   HRL_VIEW=1 also opens hrl-view's window (make run VIEW=1): it only listens, its end is not the run's
 set -euo pipefail
+argv=("$0" "$@") # the command, for the run folder's record
 here=$(cd "$(dirname "$0")/.." && pwd)
 BIN=${BIN:-$here/build/bin}
 cfg=""
@@ -170,6 +171,7 @@ echo $$ >"$out/stack.pid"
 start() { # start NAME CMD... : output to $out/NAME.log, the command line to commands.txt
   local n=$1; shift
   printf '%s: %s\n' "$n" "$*" >>"$out/commands.txt"
+  case $n in sim | servo | learner) record_config "$out" "$n" "$@" ;; esac
   "$@" >"$out/$n.log" 2>&1 &
   pid[$n]=$!
   name[${pid[$n]}]=$n
@@ -177,6 +179,7 @@ start() { # start NAME CMD... : output to $out/NAME.log, the command line to com
 }
 
 printf '%s\n' "$url" >"$out/lcm_url"
+record_run "$out" "${argv[@]}" # commit, command; each process's configuration as it starts
 echo "run-sim: LCM URL $url (this stack's own; for hrl-ctl or lcm-spy: LCM_DEFAULT_URL=\$(cat $out/lcm_url))" >&2
 : >"$out/pids"
 t0=$(date +%s.%N)
@@ -196,6 +199,7 @@ start sim "${pre_sim[@]}" "$BIN/hrl-sim" "${common[@]}" --set sim.session="$sess
 start servo "${pre_servo[@]}" "$BIN/hrl-servo" "${common[@]}" --mode lockstep --set servo.session="$session"
 start learner "${pre_learner[@]}" "$BIN/hrl-learner" "${common[@]}" --lockstep -s "$seed" -o "$out" "${learner_resume[@]}"
 # the planner waits until it hears the other three, then starts the first trial
+record_config "$out" planner "${pre_planner[@]}" "$BIN/hrl-planner" "${common[@]}" -s "$seed" -o "$out" --progress "${planner_resume[@]}"
 printf 'planner: %s\n' "${pre_planner[*]} $BIN/hrl-planner ${common[*]} -s $seed -o $out --progress ${planner_resume[*]}" >>"$out/commands.txt"
 "${pre_planner[@]}" "$BIN/hrl-planner" "${common[@]}" -s "$seed" -o "$out" --progress "${planner_resume[@]}" \
   2> >(tee "$out/planner.log" >&2) &

@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/cli.h"
 #include "common/config.h"
 #include "common/lcm_safe.h"
 #include "common/proc.h"
@@ -31,7 +32,7 @@ static void usage(FILE *f)
             "first TRIAL it publishes only SIM_STATUS (about once a second), unless --start is given.\n"
             "\n"
             "Options:\n"
-            "  -h, --help             this text\n" HRL_CFG_USAGE
+            "  -h, --help             this text\n" HRL_CLI_USAGE HRL_CFG_USAGE
             "      --lcm URL          LCM URL (default: [lcm] url, $LCM_DEFAULT_URL, %s)\n"
             "      --start            reset to lying (90, 0, 0) deg as trial 0 and publish tick 0 at once\n"
             "\n"
@@ -42,7 +43,8 @@ static void usage(FILE *f)
             "Config sections: [robot] (masses, lengths, inertias, foot, friction, limits), [sim] (step,\n"
             "contact and stop softness, limits, test rigs, session), [sensors] (noise, delay, encoder rate\n"
             "filter, seed); see config/robot.ini, config/sim.ini.\n"
-            "Exit status: 0 on a normal end, 1 on bad input or an LCM failure.\n",
+            "Exit status: 0 on a normal end, 1 on bad input or an LCM failure, " HRL_CLI_EXIT_USAGE
+            ".\n",
             HRL_LCM_DEFAULT_URL);
 }
 
@@ -142,15 +144,15 @@ int main(int argc, char **argv)
 {
     enum { OPT_LCM = 2000, OPT_START };
     static const struct option opts[] = {
-        {"help", no_argument, NULL, 'h'}, HRL_CFG_LONG_OPTIONS,
+        {"help", no_argument, NULL, 'h'}, HRL_CFG_LONG_OPTIONS, HRL_CLI_LONG_OPTIONS,
         {"lcm", required_argument, NULL, OPT_LCM}, {"start", no_argument, NULL, OPT_START},
         {NULL, 0, NULL, 0}};
     hrl_cfg_t *cfg = hrl_cfg_new();
     if (!cfg) hrl_die(PROG, "out of memory");
     const char *url_cli = NULL;
-    bool start = false;
+    bool start = false, print_config = false;
     int o;
-    while ((o = getopt_long(argc, argv, "hc:", opts, NULL)) != -1) {
+    while ((o = hrl_cli_getopt(PROG, argc, argv, "hc:", opts)) != -1) {
         int r = hrl_cfg_option(cfg, o, optarg);
         if (r < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
         if (r > 0) continue;
@@ -158,19 +160,21 @@ int main(int argc, char **argv)
         case 'h': usage(stdout); return 0;
         case OPT_LCM: url_cli = optarg; break;
         case OPT_START: start = true; break;
-        default: usage(stderr); return 1;
+        case HRL_CLI_OPT_PRINT_CONFIG: print_config = true; break;
+        default: hrl_cli_usage_error(PROG, "option '%s' is not handled", argv[optind - 1]);
         }
     }
-    if (optind < argc) hrl_die(PROG, "unexpected argument '%s' (see -h)", argv[optind]);
+    if (optind < argc) hrl_cli_usage_error(PROG, "unexpected argument '%s'", argv[optind]);
 
     static app_t a; /* the encode buffer lives here, not on the stack */
     hrl_sim_params_t p;
     if (hrl_sim_params_from_config(&p, cfg) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     int64_t session = hrl_sim_node_session_from_config(cfg);
     if (hrl_cfg_error(cfg)) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
-    const char *url = hrl_lcm_url(url_cli, hrl_cfg_string(cfg, "lcm", "url", NULL));
+    const char *url = hrl_cli_lcm_url(PROG, cfg, url_cli);
     static const char *const owned[] = {"robot", "sim", "sensors", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+    if (print_config) return hrl_cfg_print(cfg, stdout) == 0 && fflush(stdout) == 0 ? 0 : 1;
 
     if (hrl_sim_node_init(&a.node, &p) < 0) hrl_die(PROG, "cannot set up the ODE world");
     a.node.session = session;
@@ -185,6 +189,7 @@ int main(int argc, char **argv)
     hrl_subscribe_trial(a.lcm, "TRIAL", on_trial, &a);
     hrl_subscribe_operator(a.lcm, "OPERATOR", on_operator, &a);
     hrl_proc_signals();
+    hrl_cli_banner(PROG);
 
     a.last_wall_us = a.last_status_wall_us = hrl_now_us();
     a.next_status_us = (int64_t)p.status_every_ms * 1000;

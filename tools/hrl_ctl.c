@@ -13,6 +13,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "common/cli.h"
 #include "common/config.h"
 #include "common/lcm_safe.h"
 #include "common/msg_names.h"
@@ -50,7 +51,7 @@ static void usage(FILE *out)
             "            with nothing else that can (simulation), clear says so and exits 0\n"
             "  quit      ask every process of the stack to shut down cleanly\n"
             "  status    show the stack's state: listen --wait seconds, print it once, exit\n"
-            "            (exit 2 when nothing was heard)\n"
+            "            (exit 4 when nothing was heard)\n"
             "  status --watch   refresh every --period seconds until Ctrl-C or a closed output:\n"
             "            a full screen on a terminal, where keys send commands too (s start,\n"
             "            o stop, e or space e-stop, r resume, C clear, Q quit the stack, q leave\n"
@@ -72,11 +73,12 @@ static void usage(FILE *out)
             "      --wait S           how long status listens before printing (default 1.5)\n"
             "      --stale S          age after which a channel is shown as stale (default 2)\n"
             "      --repeat N         stop and quit: send N times with the same seq, 20 ms apart,\n"
-            "                         for a lossy network (default 1)\n" HRL_CFG_USAGE
+            "                         for a lossy network (default 1)\n" HRL_CFG_USAGE HRL_CLI_USAGE
             "  -h, --help             this text\n"
             "Exit status: 0 sent (estop, clear: and confirmed) or shown, 1 bad input or LCM\n"
-            "unavailable, 2 status heard nothing, 3 estop or clear not confirmed in time (the\n"
-            "line on stderr says by whom).\n");
+            "unavailable, " HRL_CLI_EXIT_USAGE ",\n"
+            "3 estop or clear not confirmed in time (the line on stderr says by whom), 4 status\n"
+            "heard nothing.\n");
 }
 
 /* ---- sending ----------------------------------------------------------------------------------- */
@@ -463,12 +465,7 @@ static void restore_tty(void)
 
 static double parse_double(const char *s, const char *what, double min, double max)
 {
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (errno || end == s || *end || !(v >= min && v <= max))
-        hrl_die(prog, "%s: '%s' is not a number in [%g, %g]", what, s, min, max);
-    return v;
+    return hrl_cli_number(prog, what, s, min, max);
 }
 
 enum { OPT_LCM = 2000, OPT_WATCH, OPT_PERIOD, OPT_WAIT, OPT_STALE, OPT_REPEAT, OPT_TIMEOUT };
@@ -484,14 +481,15 @@ int main(int argc, char **argv)
                                              {"timeout", required_argument, NULL, OPT_TIMEOUT},
                                              {"help", no_argument, NULL, 'h'},
                                              HRL_CFG_LONG_OPTIONS,
+                                             HRL_CLI_LONG_OPTIONS,
                                              {NULL, 0, NULL, 0}};
     hrl_cfg_t *cfg = hrl_cfg_new();
     if (!cfg) hrl_die(prog, "out of memory");
     const char *lcm_cli = NULL;
-    int watch = 0, repeat = 1;
+    int watch = 0, repeat = 1, print_config = 0;
     double period = 0.5, wait_s = 1.5, stale = 2.0, timeout_s = 2.0;
     int opt;
-    while ((opt = getopt_long(argc, argv, "c:h", longopts, NULL)) != -1) {
+    while ((opt = hrl_cli_getopt(prog, argc, argv, "c:h", longopts)) != -1) {
         int r = hrl_cfg_option(cfg, opt, optarg);
         if (r < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
         if (r > 0) continue;
@@ -501,30 +499,31 @@ int main(int argc, char **argv)
         case OPT_PERIOD: period = parse_double(optarg, "--period", 0.05, 60); break;
         case OPT_WAIT: wait_s = parse_double(optarg, "--wait", 0, 3600); break;
         case OPT_STALE: stale = parse_double(optarg, "--stale", 0.01, 3600); break;
-        case OPT_REPEAT: repeat = (int)parse_double(optarg, "--repeat", 1, 100); break;
+        case OPT_REPEAT: repeat = (int)hrl_cli_integer(prog, "--repeat", optarg, 1, 100); break;
         case OPT_TIMEOUT: timeout_s = parse_double(optarg, "--timeout", 0.05, 60); break;
         case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 1;
+        case HRL_CLI_OPT_PRINT_CONFIG: print_config = 1; break;
+        default: hrl_cli_usage_error(prog, "option '%s' is not handled", argv[optind - 1]);
         }
     }
-    const char *cfg_url = hrl_cfg_string(cfg, "lcm", "url", NULL);
+    const char *url = hrl_cli_lcm_url(prog, cfg, lcm_cli);
     static const char *const owned[] = {NULL};
     if (hrl_cfg_finish(cfg, owned)) hrl_die(prog, "%s", hrl_cfg_error(cfg));
-    if (optind >= argc) hrl_die(prog, "no command given (see -h)");
-    if (argc - optind > 1) hrl_die(prog, "one command at a time: unexpected '%s'", argv[optind + 1]);
+    if (print_config) return hrl_cfg_print(cfg, stdout) == 0 && fflush(stdout) == 0 ? 0 : 1;
+    if (optind >= argc) hrl_cli_usage_error(prog, "no command given");
+    if (argc - optind > 1) hrl_cli_usage_error(prog, "one command at a time: unexpected '%s'", argv[optind + 1]);
     const char *command = argv[optind];
     int8_t cmd = 0;
     for (int i = 0; i < N_COMMANDS; i++)
         if (!strcmp(command, commands[i].name)) cmd = commands[i].cmd;
     if (!cmd && strcmp(command, "status"))
-        hrl_die(prog, "unknown command '%s' (start, stop, estop, resume, clear, quit, status)",
-                command);
-    if (watch && cmd) hrl_die(prog, "--watch goes with status only");
+        hrl_cli_usage_error(prog, "unknown command '%s' (start, stop, estop, resume, clear, quit, status)",
+                            command);
+    if (watch && cmd) hrl_cli_usage_error(prog, "--watch goes with status only");
     if (repeat > 1 && cmd != HRL_OPERATOR_T_CMD_STOP && cmd != HRL_OPERATOR_T_CMD_QUIT)
-        hrl_die(prog, "--repeat is for stop and quit only: estop and clear resend until confirmed, "
-                      "start and resume must not be repeated (see -h)");
+        hrl_cli_usage_error(prog, "--repeat is for stop and quit only: estop and clear resend until "
+                                  "confirmed, start and resume must not be repeated");
 
-    const char *url = hrl_lcm_url(lcm_cli, cfg_url);
     sender_t snd = {0};
     snd.repeat = repeat;
     char host[256] = "localhost";
@@ -652,7 +651,7 @@ int main(int argc, char **argv)
         print_view(stdout, st, url, stale, 0);
         if (!st->heard) {
             fprintf(stderr, "%s: nothing heard on %s in %.1f s\n", prog, url, wait_s);
-            rc = 2;
+            rc = 4;
         }
     }
     lcm_destroy(snd.lcm);

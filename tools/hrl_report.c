@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/cli.h"
 #include "common/config.h"
 #include "common/proc.h"
 #include "common/robot.h"
@@ -60,12 +61,13 @@ static void usage(FILE *out)
             "      --demo-log LOG     write a synthetic log (scripted motions, every message type,\n"
             "                         not a simulation) to try the tools without the stack\n"
             "      --demo-trials N    trials in the demo log (default 4; even ones succeed)\n"
-            "      --demo-seconds S   seconds per demo trial (default 2)\n" HRL_CFG_USAGE
+            "      --demo-seconds S   seconds per demo trial (default 2)\n" HRL_CFG_USAGE HRL_CLI_USAGE
             "  -h, --help             this text\n"
             "Config: [report] every, frames, block; [robot] (kinematics for the stick figures).\n"
             "A LOG that is not a whole LCM log (not a regular file, no event marker, garbage, a last\n"
             "event cut short) is refused with one line naming the byte, before anything is written.\n"
-            "Exit status: 0 done, 1 bad input (such a LOG) or an output that could not be written.\n");
+            "Exit status: 0 done (--compare: the same), 1 bad input (such a LOG), an output that could\n"
+            "not be written or (--compare) logs that differ, " HRL_CLI_EXIT_USAGE ".\n");
 }
 
 typedef struct {
@@ -106,22 +108,12 @@ static void on_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 
 static long parse_long(const char *s, const char *what, long min, long max)
 {
-    char *end;
-    errno = 0;
-    long v = strtol(s, &end, 10);
-    if (errno || end == s || *end || v < min || v > max)
-        hrl_die(prog, "%s: '%s' is not a whole number in [%ld, %ld]", what, s, min, max);
-    return v;
+    return hrl_cli_integer(prog, what, s, min, max);
 }
 
 static double parse_double(const char *s, const char *what, double min, double max)
 {
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (errno || end == s || *end || !(v >= min && v <= max))
-        hrl_die(prog, "%s: '%s' is not a number in [%g, %g]", what, s, min, max);
-    return v;
+    return hrl_cli_number(prog, what, s, min, max);
 }
 
 enum {
@@ -148,17 +140,18 @@ int main(int argc, char **argv)
         {"demo-seconds", required_argument, NULL, OPT_DEMO_SECONDS},
         {"help", no_argument, NULL, 'h'},
         HRL_CFG_LONG_OPTIONS,
+        HRL_CLI_LONG_OPTIONS,
         {NULL, 0, NULL, 0}};
     hrl_cfg_t *cfg = hrl_cfg_new();
     if (!cfg) hrl_die(prog, "out of memory");
     const char *input = NULL, *outdir = "report", *lcm_cli = NULL, *demo = NULL;
-    int live = 0, compare = 0, plots = 1;
+    int live = 0, compare = 0, plots = 1, print_config = 0;
     double idle_s = 0;
     long trial = 0, every = -1, frames = -1, block = -1;
     hrl_synth_opts_t synth;
     hrl_synth_defaults(&synth);
     int opt;
-    while ((opt = getopt_long(argc, argv, "i:o:c:h", longopts, NULL)) != -1) {
+    while ((opt = hrl_cli_getopt(prog, argc, argv, "i:o:c:h", longopts)) != -1) {
         int r = hrl_cfg_option(cfg, opt, optarg);
         if (r < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
         if (r > 0) continue;
@@ -182,7 +175,8 @@ int main(int argc, char **argv)
             synth.trial_s = parse_double(optarg, "--demo-seconds", 0.05, 3600);
             break;
         case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 1;
+        case HRL_CLI_OPT_PRINT_CONFIG: print_config = 1; break;
+        default: hrl_cli_usage_error(prog, "option '%s' is not handled", argv[optind - 1]);
         }
     }
 
@@ -190,16 +184,17 @@ int main(int argc, char **argv)
     long cfg_every = hrl_cfg_int(cfg, "report", "every", 10, 1, 1000000);
     long cfg_frames = hrl_cfg_int(cfg, "report", "frames", 8, 1, 100);
     long cfg_block = hrl_cfg_int(cfg, "report", "block", 50, 1, 100000);
-    const char *cfg_url = hrl_cfg_string(cfg, "lcm", "url", NULL);
+    const char *url = live ? hrl_cli_lcm_url(prog, cfg, lcm_cli) : NULL;
     static const char *const owned[] = {"report", "robot", NULL};
     if (hrl_robot_from_config(&robot, cfg) || hrl_cfg_finish(cfg, owned))
         hrl_die(prog, "%s", hrl_cfg_error(cfg));
+    if (print_config) return hrl_cfg_print(cfg, stdout) == 0 && fflush(stdout) == 0 ? 0 : 1;
     if (every < 0) every = cfg_every;
     if (frames < 0) frames = cfg_frames;
     if (block < 0) block = cfg_block;
 
     if (compare) {
-        if (argc - optind != 2) hrl_die(prog, "--compare needs two log files (see -h)");
+        if (argc - optind != 2) hrl_cli_usage_error(prog, "--compare needs two log files");
         char why[512];
         int rc = hrl_log_compare(argv[optind], argv[optind + 1], why, sizeof why);
         if (rc < 0) hrl_die(prog, "%s", why);
@@ -207,7 +202,7 @@ int main(int argc, char **argv)
         hrl_cfg_free(cfg);
         return rc ? 1 : 0;
     }
-    if (optind < argc) hrl_die(prog, "unexpected argument '%s' (see -h)", argv[optind]);
+    if (optind < argc) hrl_cli_usage_error(prog, "unexpected argument '%s'", argv[optind]);
     if (demo) {
         long n = hrl_synth_write(demo, &synth, &robot);
         if (n < 0) hrl_die(prog, "cannot write %s: %s", demo, strerror(errno));
@@ -215,7 +210,7 @@ int main(int argc, char **argv)
         hrl_cfg_free(cfg);
         return 0;
     }
-    if (!!input == live) hrl_die(prog, "give either -i LOG or --live (see -h)");
+    if (!!input == live) hrl_cli_usage_error(prog, "give either -i LOG or --live");
 
     char why[4600];
     /* a file that is not a whole LCM log is refused before any output is written */
@@ -231,7 +226,6 @@ int main(int argc, char **argv)
     if (input) {
         if (hrl_log_read(input, on_event, c, why, sizeof why) < 0) hrl_die(prog, "%s", why);
     } else {
-        const char *url = hrl_lcm_url(lcm_cli, cfg_url);
         lcm_t *lcm = lcm_create(url);
         if (!lcm) hrl_die(prog, "cannot open LCM at %s", url);
         lcm_subscription_t *sub = lcm_subscribe(lcm, ".*", on_lcm, c);

@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 
 #include "common/atomic_file.h"
+#include "common/cli.h"
 #include "common/lcm_safe.h"
 #include "common/proc.h"
 #include "learn/node/ckpt.h"
@@ -37,8 +38,10 @@ static void usage(FILE *f)
             "                         state of a later trial only at tick 0, so that one forged or stray\n"
             "                         state ahead cannot make the real ones look old (default: off, the\n"
             "                         robot, where a lost state is skipped)\n"
-            "  -h, --help             this text\n"
-            "\nConfig sections read: [run] [trial] [robot] [lower] (or [plain]) [lcm].\n");
+            "  -h, --help             this text\n" HRL_CLI_USAGE
+            "\nConfig sections read: [run] [trial] [robot] [lower] (or [plain]) [lcm].\n"
+            "Exit status: 0 when the planner ended the run or on a signal, 1 on bad input or an LCM\n"
+            "or checkpoint failure, " HRL_CLI_EXIT_USAGE ".\n");
 }
 
 typedef struct {
@@ -205,7 +208,7 @@ static void watch_states(app_t *a)
 
 int main(int argc, char **argv)
 {
-    static const struct option opts[] = {HRL_CFG_LONG_OPTIONS,
+    static const struct option opts[] = {HRL_CFG_LONG_OPTIONS, HRL_CLI_LONG_OPTIONS,
                                          {"seed", required_argument, NULL, 's'},
                                          {"out", required_argument, NULL, 'o'},
                                          {"resume", required_argument, NULL, 'R'},
@@ -219,36 +222,33 @@ int main(int argc, char **argv)
     if (!cfg) hrl_die(prog, "out of memory");
     unsigned long long seed = 1;
     const char *out_dir = NULL, *resume = NULL, *url = NULL;
-    int transfer = 0;
+    int transfer = 0, print_config = 0;
     int c;
-    while ((c = getopt_long(argc, argv, "c:s:o:h", opts, NULL)) != -1) {
+    while ((c = hrl_cli_getopt(prog, argc, argv, "c:s:o:h", opts)) != -1) {
         int r = hrl_cfg_option(cfg, c, optarg);
         if (r < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
         if (r > 0) continue;
         switch (c) {
-        case 's': {
-            char *end;
-            seed = strtoull(optarg, &end, 0);
-            if (*end || end == optarg) hrl_die(prog, "--seed %s: not a number", optarg);
-            break;
-        }
+        case 's': seed = hrl_cli_seed(prog, "--seed", optarg); break;
+        case HRL_CLI_OPT_PRINT_CONFIG: print_config = 1; break;
         case 'o': out_dir = optarg; break;
         case 'R': resume = optarg; break;
         case 'T': resume = optarg, transfer = 1; break;
         case 'L': url = optarg; break;
         case 'K': a.lockstep = 1; break;
         case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 1;
+        default: hrl_cli_usage_error(prog, "option '%s' is not handled", argv[optind - 1]);
         }
     }
-    if (optind < argc) hrl_die(prog, "unexpected argument '%s' (see -h)", argv[optind]);
+    if (optind < argc) hrl_cli_usage_error(prog, "unexpected argument '%s'", argv[optind]);
 
     a.prev_trial = -1;
     if (hrl_learner_init(&a.ln, cfg, seed) < 0)
         hrl_die(prog, "%s", hrl_cfg_error(cfg) ? hrl_cfg_error(cfg) : "cannot create the learner");
-    const char *cfg_url = hrl_cfg_string(cfg, "lcm", "url", NULL);
+    const char *lcm_url = hrl_cli_lcm_url(prog, cfg, url);
     static const char *const owned[] = {"run", "trial", "lower", "plain", "lcm", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
+    if (print_config) return hrl_cfg_print(cfg, stdout) == 0 && fflush(stdout) == 0 ? 0 : 1;
     char err[512];
     if (resume) {
         char path[4200];
@@ -261,8 +261,8 @@ int main(int argc, char **argv)
     }
     if (out_dir && hrl_ckpt_mkdir(out_dir, a.ckpt, sizeof a.ckpt, err, sizeof err) < 0)
         hrl_die(prog, "%s", err);
-    a.lcm = lcm_create(hrl_lcm_url(url, cfg_url));
-    if (!a.lcm) hrl_die(prog, "cannot open LCM at %s", hrl_lcm_url(url, cfg_url));
+    a.lcm = lcm_create(lcm_url);
+    if (!a.lcm) hrl_die(prog, "cannot open LCM at %s", lcm_url);
     hrl_robot_state_t_subscription_t *s1 = hrl_robot_state_t_subscribe(a.lcm, "ROBOT_STATE", on_state, &a);
     hrl_subgoal_t_subscription_t *s2 = hrl_subgoal_t_subscribe(a.lcm, "SUBGOAL", on_subgoal, &a);
     lcm_subscription_t *s3 = hrl_subscribe_trial(a.lcm, "TRIAL", on_trial, &a);
@@ -272,6 +272,7 @@ int main(int argc, char **argv)
     lcm_subscription_set_queue_capacity(s3, 1000);
 
     hrl_proc_signals();
+    hrl_cli_banner(prog);
     while (hrl_running && !a.done && !a.fatal) {
         if (hrl_lcm_wait(a.lcm, 100) < 0) {
             fprintf(stderr, "%s: LCM receive failed\n", prog);

@@ -17,6 +17,7 @@
 #include "hrl_servo_status_t.h"
 #include "hrl_sim_status_t.h"
 #include "learn/node/ckpt.h"
+#include "common/cli.h"
 #include "learn/serial.h"
 #include "learn/node/planner_node.h"
 
@@ -39,11 +40,13 @@ static void usage(FILE *f)
             "                         from zero (learning on the robot from a simulated run)\n"
             "      --wait-for LIST    comma list of sim,servo,learner to hear before starting\n"
             "                         (default sim,servo,learner; 'none' starts at once)\n"
-            "      --wait-s S         give up waiting after S seconds (default 30)\n"
+            "      --wait-s S         give up waiting after S seconds (default 30, above 0, at most 1e6)\n"
             "      --progress         a progress line on stderr (a refreshing one on a terminal)\n"
             "      --lcm URL          LCM URL (default [lcm] url, $LCM_DEFAULT_URL, or " HRL_LCM_DEFAULT_URL ")\n"
-            "  -h, --help             this text\n"
-            "\nConfig sections read: [run] [trial] [robot] [upper] [planner] [lcm].\n");
+            "  -h, --help             this text\n" HRL_CLI_USAGE
+            "\nConfig sections read: [run] [trial] [robot] [upper] [planner] [lcm].\n"
+            "Exit status: 0 at the run's end (or on a signal), 1 on bad input, a process not heard\n"
+            "within --wait-s or an LCM or file failure, " HRL_CLI_EXIT_USAGE ".\n");
 }
 
 typedef struct {
@@ -239,7 +242,7 @@ static void on_learner(const lcm_recv_buf_t *rb, const char *ch, const hrl_learn
 
 int main(int argc, char **argv)
 {
-    static const struct option opts[] = {HRL_CFG_LONG_OPTIONS,
+    static const struct option opts[] = {HRL_CFG_LONG_OPTIONS, HRL_CLI_LONG_OPTIONS,
                                          {"seed", required_argument, NULL, 's'},
                                          {"out", required_argument, NULL, 'o'},
                                          {"resume", required_argument, NULL, 'R'},
@@ -256,34 +259,28 @@ int main(int argc, char **argv)
     a.seed = 1;
     const char *out_dir = NULL, *resume = NULL, *url = NULL, *wait_for = "sim,servo,learner";
     double wait_s = 30;
-    int new_run = 0;
+    int new_run = 0, print_config = 0;
     int c;
-    while ((c = getopt_long(argc, argv, "c:s:o:h", opts, NULL)) != -1) {
+    while ((c = hrl_cli_getopt(prog, argc, argv, "c:s:o:h", opts)) != -1) {
         int r = hrl_cfg_option(cfg, c, optarg);
         if (r < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
         if (r > 0) continue;
-        char *end;
         switch (c) {
-        case 's':
-            a.seed = strtoull(optarg, &end, 0);
-            if (*end || end == optarg) hrl_die(prog, "--seed %s: not a number", optarg);
-            break;
+        case 's': a.seed = hrl_cli_seed(prog, "--seed", optarg); break;
+        case HRL_CLI_OPT_PRINT_CONFIG: print_config = 1; break;
         case 'o': out_dir = optarg; break;
         case 'R': resume = optarg; break;
         case 'N': new_run = 1; break;
         case 'W': wait_for = optarg; break;
-        case 'T':
-            wait_s = strtod(optarg, &end);
-            if (*end || end == optarg || wait_s <= 0) hrl_die(prog, "--wait-s %s: not a positive number", optarg);
-            break;
+        case 'T': wait_s = hrl_cli_duration(prog, "--wait-s", optarg, 1e6); break;
         case 'P': a.progress = 1; break;
         case 'L': url = optarg; break;
         case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 1;
+        default: hrl_cli_usage_error(prog, "option '%s' is not handled", argv[optind - 1]);
         }
     }
-    if (optind < argc) hrl_die(prog, "unexpected argument '%s' (see -h)", argv[optind]);
-    if (new_run && !resume) hrl_die(prog, "--new-run needs --resume");
+    if (optind < argc) hrl_cli_usage_error(prog, "unexpected argument '%s'", argv[optind]);
+    if (new_run && !resume) hrl_cli_usage_error(prog, "--new-run needs --resume");
     int need_sim = 0, need_servo = 0, need_learner = 0;
     if (strcmp(wait_for, "none")) {
         char buf[256];
@@ -292,15 +289,16 @@ int main(int argc, char **argv)
             if (!strcmp(t, "sim")) need_sim = 1;
             else if (!strcmp(t, "servo")) need_servo = 1;
             else if (!strcmp(t, "learner")) need_learner = 1;
-            else hrl_die(prog, "--wait-for: unknown process '%s' (sim, servo, learner, none)", t);
+            else hrl_cli_usage_error(prog, "--wait-for: unknown process '%s' (sim, servo, learner, none)", t);
         }
     }
 
     if (hrl_planner_init(&a.pl, cfg, a.seed) < 0)
         hrl_die(prog, "%s", hrl_cfg_error(cfg) ? hrl_cfg_error(cfg) : "cannot create the planner");
-    const char *cfg_url = hrl_cfg_string(cfg, "lcm", "url", NULL);
+    const char *lcm_url = hrl_cli_lcm_url(prog, cfg, url);
     static const char *const owned[] = {"run", "trial", "upper", "planner", "lcm", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
+    if (print_config) return hrl_cfg_print(cfg, stdout) == 0 && fflush(stdout) == 0 ? 0 : 1;
     char err[512];
     if (resume) {
         char path[4200];
@@ -322,8 +320,8 @@ int main(int argc, char **argv)
         if (ftell(a.trials) == 0) hrl_planner_trials_header(a.trials);
     }
     a.tty = isatty(2);
-    a.lcm = lcm_create(hrl_lcm_url(url, cfg_url));
-    if (!a.lcm) hrl_die(prog, "cannot open LCM at %s", hrl_lcm_url(url, cfg_url));
+    a.lcm = lcm_create(lcm_url);
+    if (!a.lcm) hrl_die(prog, "cannot open LCM at %s", lcm_url);
     hrl_lower_event_t_subscription_t *s1 = hrl_lower_event_t_subscribe(a.lcm, "LOWER_EVENT", on_event, &a);
     lcm_subscription_t *s2 = hrl_subscribe_operator(a.lcm, "OPERATOR", on_operator, &a);
     hrl_lower_event_t_subscription_set_queue_capacity(s1, 1000);
@@ -333,6 +331,7 @@ int main(int argc, char **argv)
         hrl_learner_status_t_subscribe(a.lcm, "LEARNER_STATUS", on_learner, &a);
 
     hrl_proc_signals();
+    hrl_cli_banner(prog);
     int64_t deadline = hrl_now_us() + (int64_t)(wait_s * 1e6);
     while (hrl_running && ((need_sim && !a.heard_sim) || (need_servo && !a.heard_servo) ||
                            (need_learner && !a.heard_learner))) {

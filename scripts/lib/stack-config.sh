@@ -97,3 +97,19 @@ awk -v dir="$(dirname "$1")" '
   sec == "config" && k == "include" && v !~ /^\// { print "include = " dir "/" v; next }
   { print raw }' "$1" >"$2"
 }
+# Provenance of a run folder (issue 22): what ran, from which commit, with which configuration.
+record_run() { # record_run DIR ARGV...: DIR/commit (the programs' git commit), DIR/command (ARGV)
+  local v
+  v=$("$BIN/hrl-planner" --version) || die "$BIN/hrl-planner --version failed"
+  sed -n 's/.* (commit \(.*\))$/\1/p' <<<"$v" >"$1/commit"
+  printf -v v '%q ' "${@:2}"
+  printf '%s\n' "${v% }" >"$1/command"
+  : >"$1/versions"
+}
+record_config() { # record_config DIR NAME CMD...: CMD --print-config into DIR/config-NAME.ini, its version into DIR/versions
+  local d=$1 n=$2 a; shift 2
+  for a in "$@"; do [[ $a == "$BIN"/hrl-* ]] && { "$a" --version >>"$d/versions"; break; }; done
+  "$@" --print-config >"$d/config-$n.ini" 2>"$d/config-$n.err" ||
+    die "$n: --print-config failed: $(head -n 1 "$d/config-$n.err")"
+  rm -f "$d/config-$n.err"
+}

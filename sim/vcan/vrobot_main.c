@@ -14,6 +14,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "common/cli.h"
 #include "common/config.h"
 #include "common/lcm_safe.h"
 #include "common/proc.h"
@@ -38,7 +39,7 @@ static void usage(FILE *f)
             "otherwise). The ODE sim steps 1 ms when every motor in motor mode has a new command.\n"
             "\n"
             "Options:\n"
-            "  -h, --help             this text\n" HRL_CFG_USAGE
+            "  -h, --help             this text\n" HRL_CLI_USAGE HRL_CFG_USAGE
             "  -i, --interface IF     SocketCAN interface, or unix:PATH to listen on a seqpacket\n"
             "                         socket hrl-can connects to (default: [vrobot] interface, can1)\n"
             "      --truth CHANNEL    also publish the sim's exact state as robot_state_t on this LCM\n"
@@ -76,7 +77,8 @@ static void usage(FILE *f)
             "temp_c, pitch_idle_us, place_s,\n"
             "place_delay_s, settle_s), the bus as hrl-can reads it ([can] master_id, [motor0],\n"
             "[motor1], [pitch]), and the sim's [robot], [sim], [sensors]; see config/vrobot.ini.\n"
-            "SIGINT/SIGTERM: exit. Exit status: 0 after a signal, 1 on bad input or a bus failure.\n",
+            "SIGINT/SIGTERM: exit.\n"
+            "Exit status: 0 after a signal, 1 on bad input or a bus failure, " HRL_CLI_EXIT_USAGE ".\n",
             HRL_LCM_DEFAULT_URL);
 }
 
@@ -283,7 +285,7 @@ int main(int argc, char **argv)
 {
     enum { OPT_LCM = 2000, OPT_TRUTH, OPT_CONTROL, OPT_AUTO, OPT_CLEAR };
     static const struct option longopts[] = {
-        {"help", no_argument, NULL, 'h'}, HRL_CFG_LONG_OPTIONS,
+        {"help", no_argument, NULL, 'h'}, HRL_CFG_LONG_OPTIONS, HRL_CLI_LONG_OPTIONS,
         {"interface", required_argument, NULL, 'i'},
         {"truth", required_argument, NULL, OPT_TRUTH},
         {"lcm", required_argument, NULL, OPT_LCM},
@@ -295,8 +297,8 @@ int main(int argc, char **argv)
     hrl_cfg_t *cfg = hrl_cfg_new();
     if (!cfg) hrl_die(PROG, "out of memory");
     const char *if_cli = NULL, *truth = NULL, *lcm_cli = NULL, *control = NULL;
-    int verbose = 0, opt;
-    while ((opt = getopt_long(argc, argv, "hc:i:v", longopts, NULL)) != -1) {
+    int verbose = 0, print_config = 0, opt;
+    while ((opt = hrl_cli_getopt(PROG, argc, argv, "hc:i:v", longopts)) != -1) {
         int r = hrl_cfg_option(cfg, opt, optarg);
         if (r < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
         if (r > 0) continue;
@@ -309,16 +311,22 @@ int main(int argc, char **argv)
         case OPT_AUTO: AP.on = true; break;
         case OPT_CLEAR: AP.clear_faults = true; break;
         case 'v': verbose = 1; break;
-        default: usage(stderr); return 1;
+        case HRL_CLI_OPT_PRINT_CONFIG: print_config = 1; break;
+        default: hrl_cli_usage_error(PROG, "option '%s' is not handled", argv[optind - 1]);
         }
     }
-    if (optind < argc) hrl_die(PROG, "unexpected argument '%s' (see -h)", argv[optind]);
+    if (optind < argc) hrl_cli_usage_error(PROG, "unexpected argument '%s'", argv[optind]);
+    if (AP.clear_faults && !AP.on) hrl_cli_usage_error(PROG, "--auto-clear goes with --auto-place");
+    if (if_cli) {
+        char a[300];
+        snprintf(a, sizeof a, "vrobot.interface=%s", if_cli);
+        if (hrl_cfg_set_as(cfg, a, "--interface") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+    }
 
     char err[512];
     hrl_vcan_params_t vp;
     if (hrl_vcan_params_read(&vp, cfg, err, sizeof err) < 0) hrl_die(PROG, "%s", err);
     const char *ifname = hrl_cfg_string(cfg, "vrobot", "interface", "can1");
-    if (if_cli) ifname = if_cli;
     hrl_sim_params_t sp;
     if (hrl_sim_params_from_config(&sp, cfg) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     /* lying, as every trial starts: the model's [robot] lying_deg, the planner's start posture */
@@ -329,9 +337,10 @@ int main(int argc, char **argv)
     double place_s = hrl_cfg_double(cfg, "vrobot", "place_s", 0.5, 0.001, 60.0);
     AP.delay_s = hrl_cfg_double(cfg, "vrobot", "place_delay_s", 0.5, 0.0, 60.0);
     AP.settle_s = hrl_cfg_double(cfg, "vrobot", "settle_s", 0.5, 0.0, 60.0);
-    const char *url = truth || AP.on ? hrl_lcm_url(lcm_cli, hrl_cfg_string(cfg, "lcm", "url", NULL)) : NULL;
+    const char *url = truth || AP.on ? hrl_cli_lcm_url(PROG, cfg, lcm_cli) : NULL;
     static const char *const owned[] = {"vrobot", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+    if (print_config) return hrl_cfg_print(cfg, stdout) == 0 && fflush(stdout) == 0 ? 0 : 1;
 
     plant_t plant = {.sim = hrl_sim_new(&sp), .place_steps = (int)lround(place_s * 1000)};
     if (!plant.sim) hrl_die(PROG, "cannot set up the ODE simulation");
@@ -342,7 +351,6 @@ int main(int argc, char **argv)
 
     lcm_t *lcm = NULL;
     if (url && !(lcm = lcm_create(url))) hrl_die(PROG, "cannot open LCM at %s", url);
-    if (AP.clear_faults && !AP.on) hrl_die(PROG, "--auto-clear goes with --auto-place");
     if (AP.on) {
         AP.lcm = lcm;
         if (!hrl_subscribe_trial(lcm, "TRIAL", ap_on_trial, NULL) ||
@@ -377,6 +385,7 @@ int main(int argc, char **argv)
         if (ctl.fd < 0) hrl_die(PROG, "--control %s: %s", control, strerror(errno));
     }
     hrl_proc_signals();
+    hrl_cli_banner(PROG);
     hrl_vcan_init(&V, &vp, (hrl_vcan_plant_t){&plant, plant_step, plant_read, plant_place}, hrl_now_us());
     int64_t steps_seen = 0, send_fail = 0, seq = 0;
     int rc = 0;

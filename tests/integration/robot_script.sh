@@ -63,6 +63,9 @@ use File::Basename;
 my $n = basename($0);
 my $t = $ENV{FAKE_DIR};
 sub note { open(my $f, ">>", $_[0]) or die "$_[0]: $!"; print $f "$_[1]\n"; close $f; }
+# the run folder's record asks each program its version and configuration
+if (@ARGV && $ARGV[-1] eq "--version") { print "$n 0 (commit stand-in)\n"; exit 0; }
+if (@ARGV && $ARGV[-1] eq "--print-config") { print "[stand_in]\n"; exit 0; }
 note("$t/args", "$n @ARGV");
 $SIG{TERM} = sub { note("$t/order", "$n TERM"); exit 0; };
 $SIG{INT} = sub { note("$t/order", "$n INT"); exit 0; };

@@ -11,10 +11,11 @@ field() { sed -n "s/.* $1 \([-0-9.]*\).*/\1/p" "$2" | head -1; }
 fail=0
 check() { if eval "$1"; then echo "ok: $2"; else echo "FAIL: $2 ($1)"; fail=1; fi; }
 
-# bad input: one clear line, status 1
-for args in "--priority 90" "--mode fast" "--set servo.nope=1" "extra"; do
+# bad input: one clear line, status 2 for a usage error, 1 for a bad config
+for args in "--priority 90:2" "--mode fast:2" "--set servo.nope=1:1" "extra:2"; do
+  want=${args##*:}; args=${args%:*}
   if build/bin/hrl-servo $args >"$tmp/bad.out" 2>&1; then r=0; else r=$?; fi
-  check "[ $r -eq 1 ] && [ \$(wc -l <$tmp/bad.out) -eq 1 ]" "hrl-servo $args: one-line error, exit 1"
+  check "[ $r -eq $want ] && [ \$(wc -l <$tmp/bad.out) -eq 1 ]" "hrl-servo $args: one-line error, exit $want"
 done
 build/bin/hrl-servo -h | grep -q "Usage: hrl-servo" && echo "ok: -h prints usage"
 

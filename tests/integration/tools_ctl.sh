@@ -2,25 +2,25 @@
 # hrl-ctl over LCM in the private network: its commands arrive on OPERATOR as operator_t with the
 # right command, seq and origin (recorded by lcm-logger, read back by hrl-report); the status view
 # shows a replayed run's trial, sub-goal, servo and CAN state, once or refreshing; bad input is a
-# one-line error with status 1.
+# one-line error with status 1 (2 for a usage error).
 source "$(dirname "$0")/tools_lib.sh"
 CTL="$B/hrl-ctl"
 
 check "-h prints the usage and exits 0" bash -c "'$CTL' -h | grep -q 'Usage: hrl-ctl'"
-one_line_error() { # expected status 1 and a single line on stderr naming the problem
-  local want=$1; shift
+one_line_error() { # RC WANT CMD...: expected status RC and a single line on stderr naming the problem
+  local want_rc=$1 want=$2; shift 2
   set +e; "$@" >/dev/null 2>"$T/err"; local rc=$?; set -e
-  [ $rc -eq 1 ] && [ "$(wc -l <"$T/err")" -eq 1 ] && grep -q -- "$want" "$T/err" ||
+  [ $rc -eq "$want_rc" ] && [ "$(wc -l <"$T/err")" -eq 1 ] && grep -q -- "$want" "$T/err" ||
     { echo "  rc=$rc: $(cat "$T/err")"; return 1; }
 }
-check "unknown command: one-line error, status 1" one_line_error "unknown command 'jump'" "$CTL" jump
-check "no command: one-line error" one_line_error "no command" "$CTL"
-check "--watch with a command is refused" one_line_error "status only" "$CTL" --watch start
-check "a bad --set is refused" one_line_error "nosuch" "$CTL" --set nosuch.key=1 status
-check "a repeated start is refused" one_line_error "repeat" "$CTL" --repeat 2 start
-check "--repeat with estop is refused (it resends until confirmed)" one_line_error "repeat" "$CTL" --repeat 2 estop
-check "a bad --timeout is refused" one_line_error "timeout" "$CTL" --timeout 0 estop
-check "a bad --period is refused" one_line_error "period" "$CTL" --period x status --watch
+check "unknown command: one-line usage error, status 2" one_line_error 2 "unknown command 'jump'" "$CTL" jump
+check "no command: one-line usage error" one_line_error 2 "no command" "$CTL"
+check "--watch with a command is refused" one_line_error 2 "status only" "$CTL" --watch start
+check "a bad --set is refused (status 1)" one_line_error 1 "nosuch" "$CTL" --set nosuch.key=1 status
+check "a repeated start is refused" one_line_error 2 "repeat" "$CTL" --repeat 2 start
+check "--repeat with estop is refused (it resends until confirmed)" one_line_error 2 "repeat" "$CTL" --repeat 2 estop
+check "a bad --timeout is refused" one_line_error 2 "timeout" "$CTL" --timeout 0 estop
+check "a bad --period is refused" one_line_error 2 "period" "$CTL" --period x status --watch
 
 # commands: recorded and decoded
 start_logger "$T/ops.lcm"
@@ -40,10 +40,10 @@ check "OPERATOR carries start once, estop and clear resent with one seq, stop tw
 origins=$(cut -d, -f4 "$T/ops/OPERATOR.csv" | tail -n +2 | sort -u | wc -l)
 check "each hrl-ctl names itself host:pid ($origins origins for 4 processes)" [ "$origins" -eq 4 ]
 
-# status with nobody talking: exit 2 and says so
+# status with nobody talking: exit 4 and says so
 set +e; "$CTL" status --wait 0.3 >"$T/quiet.out" 2>"$T/quiet.err"; rc=$?; set -e
-check "status with nothing heard exits 2 and says so" \
-  bash -c "[ $rc -eq 2 ] && grep -q 'nothing heard' '$T/quiet.err' && grep -q 'nothing on TRIAL' '$T/quiet.out'"
+check "status with nothing heard exits 4 and says so" \
+  bash -c "[ $rc -eq 4 ] && grep -q 'nothing heard' '$T/quiet.err' && grep -q 'nothing on TRIAL' '$T/quiet.out'"
 
 # status during a replayed run
 "$B/hrl-report" --demo-log "$T/run.lcm" --demo-trials 3 --demo-seconds 1.5 >/dev/null

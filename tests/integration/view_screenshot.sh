@@ -55,7 +55,7 @@ out=$(env -u DISPLAY -u WAYLAND_DISPLAY "$VIEW" 2>&1) && rc=0 || rc=$?
 check "no display: status 1 and one line ($out)" \
   bash -c "[ $rc = 1 ] && [ \$(printf '%s\n' \"\$1\" | wc -l) = 1 ] && grep -q 'no display' <<<\"\$1\"" _ "$out"
 out=$("$VIEW" --size 10 2>&1) && rc=0 || rc=$?
-check "bad --size: status 1 and one line" bash -c "[ $rc = 1 ] && [ \$(printf '%s\n' \"\$1\" | wc -l) = 1 ]" _ "$out"
+check "bad --size: status 2 (a usage error) and one line" bash -c "[ $rc = 2 ] && [ \$(printf '%s\n' \"\$1\" | wc -l) = 1 ]" _ "$out"
 
 # ---- 1. headless screenshot of known messages --------------------------------------------------
 shoot() { # shoot PNG [view_pub args]: hrl-view --screenshot after view_pub's 8 messages

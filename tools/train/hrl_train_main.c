@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "common/cli.h"
 #include "common/proc.h"
 #include "tools/train/train.h"
 
@@ -22,8 +23,8 @@ static void usage(FILE *f)
             "level called in the same order as the LCM stack in lockstep, with no sockets. Without -c it\n"
             "runs the paper's Section 3.1 two-joint experiment (config/experiments/ has the others).\n"
             "DIR receives log.lcm (LCM eventlog of the messages the stack would send: replay it with\n"
-            "lcm-logplayer), checkpoints/, trials.csv (one line per trial), config.ini (every value used)\n"
-            "and summary.ini (seed, trials, successes, trials_to_10th_success, simulated_s,\n"
+            "lcm-logplayer), checkpoints/, trials.csv (one line per trial), config.ini (every value used),\n"
+            "commit (the git commit built from), command (this command line) and summary.ini (seed, trials, successes, trials_to_10th_success, simulated_s,\n"
             "subgoals_per_success, wall_s).\n"
             "\nOptions:\n" HRL_CFG_USAGE
             "  -s, --seed N           random seed (required)\n"
@@ -42,7 +43,10 @@ static void usage(FILE *f)
             "                         1 logs all of the 1 kHz traffic); other channels are all logged\n"
             "      --no-log           no log.lcm\n"
             "  -q, --quiet            no progress line\n"
-            "  -h, --help             this text\n");
+            "  -h, --help             this text\n" HRL_CLI_USAGE
+            "      (--print-config needs neither -s nor -o)\n"
+            "Exit status: 0 when the run ended (the trial limit or 10 stand-ups), 1 on bad input or a\n"
+            "failure to read or write, " HRL_CLI_EXIT_USAGE ".\n");
 }
 
 /* A run folder: what an earlier hrl-train or run-sim.sh left, which a new run would overwrite. */
@@ -95,7 +99,7 @@ static void on_trial_end(hrl_train_t *t, void *ctx)
 
 int main(int argc, char **argv)
 {
-    static const struct option opts[] = {HRL_CFG_LONG_OPTIONS,
+    static const struct option opts[] = {HRL_CFG_LONG_OPTIONS, HRL_CLI_LONG_OPTIONS,
                                          {"seed", required_argument, NULL, 's'},
                                          {"out", required_argument, NULL, 'o'},
                                          {"resume", required_argument, NULL, 'R'},
@@ -110,19 +114,17 @@ int main(int argc, char **argv)
     hrl_cfg_t *cfg = hrl_cfg_new();
     if (!cfg) hrl_die(prog, "out of memory");
     unsigned long long seed = 0;
-    int have_seed = 0, log_every = 10, no_log = 0, new_run = 0, force = 0;
+    int have_seed = 0, log_every = 10, no_log = 0, new_run = 0, force = 0, print_config = 0;
     const char *out = NULL, *resume = NULL, *transfer = NULL;
     prog_ctx_t pc = {0, isatty(2), 0};
     int c;
-    char *end;
-    while ((c = getopt_long(argc, argv, "c:s:o:qh", opts, NULL)) != -1) {
+    while ((c = hrl_cli_getopt(prog, argc, argv, "c:s:o:qh", opts)) != -1) {
         int r = hrl_cfg_option(cfg, c, optarg);
         if (r < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
         if (r > 0) continue;
         switch (c) {
         case 's':
-            seed = strtoull(optarg, &end, 0);
-            if (*end || end == optarg) hrl_die(prog, "--seed %s: not a number", optarg);
+            seed = hrl_cli_seed(prog, "--seed", optarg);
             have_seed = 1;
             break;
         case 'o': out = optarg; break;
@@ -130,20 +132,29 @@ int main(int argc, char **argv)
         case 'W': new_run = 1; break;
         case 'F': force = 1; break;
         case 'T': transfer = optarg; break;
-        case 'E':
-            log_every = (int)strtol(optarg, &end, 10);
-            if (*end || end == optarg || log_every < 1) hrl_die(prog, "--log-every %s: not a positive integer", optarg);
-            break;
+        case 'E': log_every = (int)hrl_cli_integer(prog, "--log-every", optarg, 1, 1000000); break;
         case 'N': no_log = 1; break;
         case 'q': pc.quiet = 1; break;
         case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 1;
+        case HRL_CLI_OPT_PRINT_CONFIG: print_config = 1; break;
+        default: hrl_cli_usage_error(prog, "option '%s' is not handled", argv[optind - 1]);
         }
     }
-    if (optind < argc) hrl_die(prog, "unexpected argument '%s' (see -h)", argv[optind]);
-    if (!have_seed) hrl_die(prog, "-s SEED is required (see -h)");
-    if (!out) hrl_die(prog, "-o DIR is required (see -h)");
-    if (force && resume) hrl_die(prog, "--force and --resume exclude each other");
+    if (optind < argc) hrl_cli_usage_error(prog, "unexpected argument '%s'", argv[optind]);
+    static hrl_train_t t;
+    static const char *const owned[] = {"run", "trial", "robot", "sim", "sensors", "servo",
+                                        "lower", "upper", "plain", "planner", NULL};
+    if (print_config) { /* the configuration alone: no run folder is made */
+        if (hrl_train_init(&t, cfg, seed, NULL, log_every) < 0)
+            hrl_die(prog, "%s", hrl_cfg_error(cfg) ? hrl_cfg_error(cfg) : t.err);
+        if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
+        return hrl_cfg_print(cfg, stdout) == 0 && fflush(stdout) == 0 ? 0 : 1;
+    }
+    if (!have_seed) hrl_cli_usage_error(prog, "-s SEED is required");
+    if (!out) hrl_cli_usage_error(prog, "-o DIR is required");
+    if (force && resume) hrl_cli_usage_error(prog, "--force and --resume exclude each other");
+    if (new_run && !resume) hrl_cli_usage_error(prog, "--new-run needs --resume");
+    if (resume && transfer) hrl_cli_usage_error(prog, "--resume and --transfer exclude each other");
     if (holds_run(out) && !force) {
         if (!resume)
             hrl_die(prog, "%s already holds a run (log.lcm, checkpoints/, trials.csv or summary.ini): "
@@ -151,11 +162,8 @@ int main(int argc, char **argv)
         move_aside(out);
     }
 
-    static hrl_train_t t;
     if (hrl_train_init(&t, cfg, seed, out, log_every) < 0)
         hrl_die(prog, "%s", hrl_cfg_error(cfg) ? hrl_cfg_error(cfg) : t.err);
-    static const char *const owned[] = {"run", "trial", "robot", "sim", "sensors", "servo",
-                                        "lower", "upper", "plain", "planner", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
     if (no_log && t.log) {
         lcm_eventlog_destroy(t.log);
@@ -167,13 +175,14 @@ int main(int argc, char **argv)
     char p[4200];
     snprintf(p, sizeof p, "%s/config.ini", out);
     if (hrl_cfg_dump(cfg, p) < 0) hrl_die(prog, "%s: cannot write", p);
-    if (new_run && !resume) hrl_die(prog, "--new-run needs --resume");
-    if (resume && transfer) hrl_die(prog, "--resume and --transfer exclude each other");
+    if (hrl_cli_record_run(out, argc, argv) < 0)
+        hrl_die(prog, "%s/commit, %s/command: cannot write: %s", out, out, strerror(errno));
     if (resume && hrl_train_resume(&t, resume, 0) < 0) hrl_die(prog, "%s", t.err);
     if (transfer && hrl_train_resume(&t, transfer, 1) < 0) hrl_die(prog, "%s", t.err);
     if (new_run) hrl_planner_new_run(&t.pl);
 
     hrl_proc_signals();
+    if (!pc.quiet) hrl_cli_banner(prog);
     pc.t0 = hrl_now_us();
     int rc = hrl_train_run(&t, 0, on_trial_end, &pc);
     double wall = (hrl_now_us() - pc.t0) * 1e-6;

@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/cli.h"
 #include "common/config.h"
 #include "common/proc.h"
 #include "common/robot.h"
@@ -44,12 +45,13 @@ static void usage(FILE *out)
             "      --after N          messages on the channels above before the screenshot\n"
             "                         (default 1)\n"
             "      --timeout S        longest wait for them (default 10); short of N: the picture\n"
-            "                         is still written and the exit status is 2\n"
+            "                         is still written and the exit status is 3\n"
             "The robot's geometry comes from [robot] and the grid from [upper] of the config, as\n"
-            "for the stack (give the same -c FILE as the run, e.g. its stack.ini).\n" HRL_CFG_USAGE
+            "for the stack (give the same -c FILE as the run, e.g. its stack.ini).\n" HRL_CFG_USAGE HRL_CLI_USAGE
             "  -h, --help             this text\n"
             "Exit status: 0 closed (window, q, Ctrl-C, SIGTERM) or screenshot written; 1 bad input,\n"
-            "no display, LCM unavailable or the PNG not written; 2 screenshot short of messages.\n");
+            "no display, LCM unavailable or the PNG not written; " HRL_CLI_EXIT_USAGE ";\n"
+            "3 screenshot short of messages.\n");
 }
 
 typedef struct {
@@ -177,19 +179,14 @@ static int run_screenshot(app_t *a, const char *url, const char *file, int w, in
     if (a->view.messages < after) {
         fprintf(stderr, "%s: heard only %ld of the %ld messages in %.1f s\n", prog,
                 a->view.messages, after, timeout_s);
-        return 2;
+        return 3;
     }
     return 0;
 }
 
 static double parse_double(const char *s, const char *what, double min, double max)
 {
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (errno || end == s || *end || !(v >= min && v <= max))
-        hrl_die(prog, "%s: '%s' is not a number in [%g, %g]", what, s, min, max);
-    return v;
+    return hrl_cli_number(prog, what, s, min, max);
 }
 
 enum { OPT_LCM = 2000, OPT_SIZE, OPT_STALE, OPT_SHOT, OPT_AFTER, OPT_TIMEOUT };
@@ -204,16 +201,16 @@ int main(int argc, char **argv)
                                              {"timeout", required_argument, NULL, OPT_TIMEOUT},
                                              {"help", no_argument, NULL, 'h'},
                                              HRL_CFG_LONG_OPTIONS,
+                                             HRL_CLI_LONG_OPTIONS,
                                              {NULL, 0, NULL, 0}};
     hrl_cfg_t *cfg = hrl_cfg_new();
     if (!cfg) hrl_die(prog, "out of memory");
     const char *lcm_cli = NULL, *shot = NULL;
-    int w = 960, h = 600, have_after = 0, have_timeout = 0;
+    int w = 960, h = 600, have_after = 0, have_timeout = 0, print_config = 0;
     long after = 1;
     double stale = 2.0, timeout_s = 10;
     int opt;
-    opterr = 0; /* one line of our own instead */
-    while ((opt = getopt_long(argc, argv, "c:h", longopts, NULL)) != -1) {
+    while ((opt = hrl_cli_getopt(prog, argc, argv, "c:h", longopts)) != -1) {
         int r = hrl_cfg_option(cfg, opt, optarg);
         if (r < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
         if (r > 0) continue;
@@ -223,23 +220,24 @@ int main(int argc, char **argv)
             char x;
             if (sscanf(optarg, "%d%c%d", &w, &x, &h) != 3 || x != 'x' || w < 320 || h < 240 ||
                 w > 8192 || h > 8192)
-                hrl_die(prog, "--size: '%s' is not WxH with W in [320, 8192], H in [240, 8192]",
-                        optarg);
+                hrl_cli_usage_error(prog, "--size '%.40s': expected WxH with W in 320..8192, H in 240..8192",
+                                    optarg);
             break;
         }
         case OPT_STALE: stale = parse_double(optarg, "--stale", 0.01, 3600); break;
         case OPT_SHOT: shot = optarg; break;
-        case OPT_AFTER: after = (long)parse_double(optarg, "--after", 0, 1e9), have_after = 1; break;
+        case OPT_AFTER: after = hrl_cli_integer(prog, "--after", optarg, 0, 1000000000), have_after = 1; break;
         case OPT_TIMEOUT:
             timeout_s = parse_double(optarg, "--timeout", 0, 86400), have_timeout = 1;
             break;
         case 'h': usage(stdout); return 0;
-        default: hrl_die(prog, "bad option '%s' (see -h)", argv[optind - 1]);
+        case HRL_CLI_OPT_PRINT_CONFIG: print_config = 1; break;
+        default: hrl_cli_usage_error(prog, "option '%s' is not handled", argv[optind - 1]);
         }
     }
-    if (optind < argc) hrl_die(prog, "unexpected argument '%s' (see -h)", argv[optind]);
+    if (optind < argc) hrl_cli_usage_error(prog, "unexpected argument '%s'", argv[optind]);
     if (!shot && (have_after || have_timeout))
-        hrl_die(prog, "--after and --timeout go with --screenshot FILE");
+        hrl_cli_usage_error(prog, "--after and --timeout go with --screenshot FILE");
 
     hrl_robot_t robot;
     hrl_robot_default(&robot);
@@ -247,9 +245,10 @@ int main(int argc, char **argv)
     hrl_ql_params_default(&qp);
     if (hrl_robot_from_config(&robot, cfg) || hrl_ql_params_from_config(&qp, cfg))
         hrl_die(prog, "%s", hrl_cfg_error(cfg));
-    const char *cfg_url = hrl_cfg_string(cfg, "lcm", "url", NULL);
+    const char *url = hrl_cli_lcm_url(prog, cfg, lcm_cli);
     static const char *const owned[] = {NULL}; /* a run's whole config is welcome: read what we need */
     if (hrl_cfg_finish(cfg, owned)) hrl_die(prog, "%s", hrl_cfg_error(cfg));
+    if (print_config) return hrl_cfg_print(cfg, stdout) == 0 && fflush(stdout) == 0 ? 0 : 1;
     hrl_ql_t *ql = hrl_ql_new(&qp, 1);
     if (!ql) hrl_die(prog, "the [upper] grid is not valid (each range a whole number of steps)");
 
@@ -257,7 +256,6 @@ int main(int argc, char **argv)
     if (!a) hrl_die(prog, "out of memory");
     hrl_view_init(&a->view, &robot, ql);
     a->view.stale_s = stale;
-    const char *url = hrl_lcm_url(lcm_cli, cfg_url);
     a->lcm = lcm_create(url);
     if (!a->lcm) hrl_die(prog, "cannot open LCM at %s", url);
     /* parentheses: LCM anchors the expression as ^...$ */
