@@ -10,7 +10,8 @@
 #include <string.h>
 
 #include "common/proc.h"
-#include "hrl_version.h" /* generated at build time: HRL_VERSION, HRL_COMMIT */
+#include "hrl_version.h"
+#include "hrl_version_t.h" /* generated at build time: HRL_VERSION, HRL_COMMIT */
 
 const char hrl_version[] = HRL_VERSION;
 const char hrl_commit[] = HRL_COMMIT;

@@ -61,6 +61,12 @@ double hrl_cli_duration(const char *prog, const char *opt, const char *arg, doub
 double hrl_cli_number(const char *prog, const char *opt, const char *arg, double min, double max);
 long hrl_cli_integer(const char *prog, const char *opt, const char *arg, long min, long max);
 
+/* Publishes this process's version_t (program, version, commit, pid) once on VERSION, so that a
+ * run's log records what ran (a new channel: a field in the status types would change their
+ * hashes, and every recorded log would no longer decode). 0, or -1 when publishing failed. */
+typedef struct _lcm_t lcm_t;
+int hrl_cli_publish_version(lcm_t *lcm, const char *prog);
+
 /* A run folder's record of what ran: DIR/commit (hrl_commit) and DIR/command (argv, quoted for a
  * shell), as scripts/run-sim.sh writes them. 0, or -1 with errno set. */
 int hrl_cli_record_run(const char *dir, int argc, char **argv);

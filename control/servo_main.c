@@ -309,6 +309,7 @@ int main(int argc, char **argv)
     int fd = lcm_get_fileno(app.lcm);
     hrl_proc_signals();
     hrl_cli_banner(PROG);
+    hrl_cli_publish_version(app.lcm, PROG);
 
     int got = 0;
     if (params.clocked || rt.realtime || rt.cpu >= 0) {

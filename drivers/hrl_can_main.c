@@ -236,6 +236,7 @@ int main(int argc, char **argv)
     if (warn[0]) hrl_warn(PROG, "%s", warn);
     hrl_proc_signals();
     hrl_cli_banner(PROG);
+    hrl_cli_publish_version(a->lcm, PROG);
 
     const int64_t period = c.period_us;
     const int64_t status_every = (int64_t)(1e6 / status_hz);

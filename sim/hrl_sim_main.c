@@ -190,6 +190,7 @@ int main(int argc, char **argv)
     hrl_subscribe_operator(a.lcm, "OPERATOR", on_operator, &a);
     hrl_proc_signals();
     hrl_cli_banner(PROG);
+    hrl_cli_publish_version(a.lcm, PROG);
 
     a.last_wall_us = a.last_status_wall_us = hrl_now_us();
     a.next_status_us = (int64_t)p.status_every_ms * 1000;

@@ -19,6 +19,7 @@
 #include "hrl_sim_status_t.h"
 #include "hrl_subgoal_t.h"
 #include "hrl_trial_t.h"
+#include "hrl_version_t.h"
 
 static const char *const type_names[HRL_MSG_COUNT] = {
 #define NAME_(e, t, c) #t,
@@ -101,6 +102,7 @@ static const char *const headers[HRL_MSG_COUNT] = {
         "cmd_age_us[us],rejected",
     [HRL_MSG_SIM_STATUS] = "utime[us],tick,trial,steps,resets,rejected,energy[J],"
                            "real_time_factor[1]",
+    [HRL_MSG_VERSION] = "utime[us],pid,program,version,commit",
 };
 
 const char *hrl_msg_csv_header(hrl_msg_type_t t)
@@ -152,6 +154,16 @@ static void adds(row_t *r, const char *s)
     tmp[k++] = '"';
     tmp[k] = 0;
     addf(r, "%s", tmp);
+}
+
+/* A fixed-size text field: up to its first NUL, never past its size. */
+static void addn(row_t *r, const int8_t *s, size_t n)
+{
+    char tmp[64];
+    size_t k = 0;
+    for (; k < n && k + 1 < sizeof tmp && s[k]; k++) tmp[k] = (char)s[k];
+    tmp[k] = 0;
+    adds(r, tmp);
 }
 
 int hrl_msg_csv_row(hrl_msg_type_t t, const void *data, int len, char *buf, size_t cap)
@@ -272,6 +284,14 @@ int hrl_msg_csv_row(hrl_msg_type_t t, const void *data, int len, char *buf, size
         addl(&r, m.resets), addl(&r, m.rejected), addd(&r, m.energy);
         addd(&r, m.real_time_factor);
         hrl_sim_status_t_decode_cleanup(&m);
+        break;
+    }
+    case HRL_MSG_VERSION: {
+        hrl_version_t m;
+        if (hrl_version_t_decode(data, 0, len, &m) < 0) return -1;
+        addl(&r, m.utime), addl(&r, m.pid);
+        addn(&r, m.program, sizeof m.program), addn(&r, m.version, sizeof m.version);
+        addn(&r, m.commit, sizeof m.commit);
         break;
     }
     default: return -1;

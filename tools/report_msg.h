@@ -19,7 +19,8 @@
     X(SERVO_STATUS, servo_status_t, "SERVO_STATUS")        \
     X(LEARNER_STATUS, learner_status_t, "LEARNER_STATUS")  \
     X(CAN_STATUS, can_status_t, "CAN_STATUS")              \
-    X(SIM_STATUS, sim_status_t, "SIM_STATUS")
+    X(SIM_STATUS, sim_status_t, "SIM_STATUS")              \
+    X(VERSION, version_t, "VERSION")
 
 typedef enum {
     HRL_MSG_UNKNOWN = -1,

@@ -13,6 +13,7 @@
 #include "hrl_learner_status_t.h"
 #include "hrl_lower_event_t.h"
 #include "hrl_operator_t.h"
+#include "hrl_version_t.h"
 #include "hrl_robot_state_t.h"
 #include "hrl_servo_status_t.h"
 #include "hrl_sim_status_t.h"
@@ -85,7 +86,10 @@ long hrl_synth_write(const char *path, const hrl_synth_opts_t *o, const hrl_robo
 
     char origin[] = "synth:0";
     hrl_operator_t op = {w->now_us, 1, HRL_OPERATOR_T_CMD_START, origin};
-    PUT(w, operator_t, "OPERATOR", &op);
+    PUT(w, operator_t, "OPERATOR", &op); /* first: tools_java_decode.sh cuts the first event */
+    hrl_version_t ver = {.utime = w->now_us, .pid = 0};
+    memcpy(ver.program, "synth", 5), memcpy(ver.version, "0", 1), memcpy(ver.commit, "synth", 5);
+    PUT(w, version_t, "VERSION", &ver);
 
     const int tick_step = 1000 / o->state_hz, status_every = 1000 / o->status_hz;
     const int64_t nticks = (int64_t)(o->trial_s * 1000.0 + 0.5);

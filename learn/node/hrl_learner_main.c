@@ -273,6 +273,7 @@ int main(int argc, char **argv)
 
     hrl_proc_signals();
     hrl_cli_banner(prog);
+    hrl_cli_publish_version(a.lcm, prog);
     while (hrl_running && !a.done && !a.fatal) {
         if (hrl_lcm_wait(a.lcm, 100) < 0) {
             fprintf(stderr, "%s: LCM receive failed\n", prog);

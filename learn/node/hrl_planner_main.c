@@ -332,6 +332,7 @@ int main(int argc, char **argv)
 
     hrl_proc_signals();
     hrl_cli_banner(prog);
+    hrl_cli_publish_version(a.lcm, prog);
     int64_t deadline = hrl_now_us() + (int64_t)(wait_s * 1e6);
     while (hrl_running && ((need_sim && !a.heard_sim) || (need_servo && !a.heard_servo) ||
                            (need_learner && !a.heard_learner))) {

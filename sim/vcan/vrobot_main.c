@@ -386,6 +386,7 @@ int main(int argc, char **argv)
     }
     hrl_proc_signals();
     hrl_cli_banner(PROG);
+    if (lcm) hrl_cli_publish_version(lcm, PROG);
     hrl_vcan_init(&V, &vp, (hrl_vcan_plant_t){&plant, plant_step, plant_read, plant_place}, hrl_now_us());
     int64_t steps_seen = 0, send_fail = 0, seq = 0;
     int rc = 0;

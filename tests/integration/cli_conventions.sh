@@ -5,7 +5,8 @@
 # --version gives "PROG VERSION (commit HASH)" with the commit built from; -h has an exit-status
 # section; --print-config prints INI that the program reads back; an LCM URL with ttl > 1 is warned
 # about; `hrl-ctl status --watch | head -1` ends; a run-sim.sh run folder records the commit, the
-# command and every process's configuration. Inside scripts/netns-run.sh.
+# command and every process's configuration, and its log each process's VERSION. Inside
+# scripts/netns-run.sh.
 source "$(dirname "$0")/tools_lib.sh"
 PROGS=(hrl-servo hrl-can hrl-can-probe hrl-learner hrl-planner hrl-sim hrl-vrobot hrl-ctl
   hrl-report hrl-train hrl-view)
@@ -127,4 +128,10 @@ check "hrl-train's run folder names the commit and the command (rc $rc)" \
   bash -c "grep -qx '$commit' '$T/train/commit' && grep -qxF -- '$B/hrl-train -s 1 -o $T/train --set run.max_trials=1 -q' '$T/train/command'"
 check "the processes said their version at start" \
   bash -c "for p in sim servo learner planner; do grep -qx \"hrl-\$p $version (commit $commit)\" '$T/run/'\$p.log || exit 1; done"
+# the log records them too: each process's version_t on VERSION as it started
+"$B/hrl-report" -i "$T/run/log.lcm" -o "$T/rep" --no-plots >/dev/null 2>&1 || true
+for p in sim servo learner planner; do
+  check "the run's log has hrl-$p's VERSION with the commit" \
+    grep -q ",\"hrl-$p\",\"$version\",\"$commit\"$" "$T/rep/VERSION.csv"
+done
 finish

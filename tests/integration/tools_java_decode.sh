@@ -17,8 +17,8 @@ decode() { java -cp "$LCMJAR:$JAR:$CLS" DecodeLog "$@"; }
 "$B/hrl-report" --demo-log "$T/run.lcm" --demo-trials 3 --demo-seconds 0.5 >/dev/null
 decode "$T/run.lcm" >"$T/decode.out" 2>&1 && rc=0 || rc=$?
 check "every event of a run log decodes with the jar's classes" [ $rc -eq 0 ]
-check "all 11 message types on their 11 channels" \
-  grep -q "on 11 channels, 11 types, 0 undecodable" "$T/decode.out"
+check "all 12 message types on their 12 channels" \
+  grep -q "on 12 channels, 12 types, 0 undecodable" "$T/decode.out"
 n_c=$(grep '^events:' <("$B/hrl-report" -i "$T/run.lcm" -o "$T/rep" --no-plots 2>/dev/null; cat "$T/rep/summary.txt") | awk '{print $2}')
 check "Java and C read the same number of events ($n_c)" grep -q "DecodeLog: $n_c events" "$T/decode.out"
 

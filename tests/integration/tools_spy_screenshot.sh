@@ -44,7 +44,7 @@ if [ -z "$win" ]; then
   fail "the lcm-spy window opens: $(tail -n 5 "$T/spy.out")"; finish; exit 1
 fi
 ok "the lcm-spy window opens"
-check "lcm-spy found the project's 11 types in the jar" grep -q "Found 11 LCM types" "$T/spy.out"
+check "lcm-spy found the project's 12 types in the jar" grep -q "Found 12 LCM types" "$T/spy.out"
 
 ( lcm-logplayer -s 4 "$T/run.lcm"; lcm-logplayer "$T/run.lcm" ) >/dev/null 2>&1 &
 PLAYER=$!
