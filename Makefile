@@ -88,7 +88,7 @@ HRL_COMMIT_NOW = $(shell git describe --always --dirty 2>/dev/null || echo unkno
 $(GEN)/hrl_version.h: FORCE | $(GEN)/.stamp
 	@printf '#define HRL_VERSION "%s"\n#define HRL_COMMIT "%s"\n' "$$(cat VERSION)" "$(HRL_COMMIT_NOW)" >$@.tmp
 	@if cmp -s $@.tmp $@; then rm -f $@.tmp; else mv $@.tmp $@; fi
-$(B)/obj/common/cli.o: $(GEN)/hrl_version.h
+$(B)/obj/common/cli.o build/fuzz/obj/common/cli.o: $(GEN)/hrl_version.h
 .PHONY: FORCE
 FORCE:
 
