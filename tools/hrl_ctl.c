@@ -57,9 +57,9 @@ static void usage(FILE *out)
             "            o stop, e or space e-stop, r resume, C clear, Q quit the stack, q leave\n"
             "            the view; e-stop and clear resent as above, the outcome shown); one line\n"
             "            per refresh when the output is not a terminal\n"
-            "start, stop, resume and quit are published once (or --repeat times): the receivers\n"
-            "do not drop repeats by (origin, seq), so a repeated start or resume could start a\n"
-            "second trial. estop and clear are safe to repeat: both only set or lift a latch.\n"
+            "start, stop, resume and quit are published once (or --repeat times): hrl-planner\n"
+            "acts once on repeats of a command (the same origin, seq and utime), so a repeated\n"
+            "start cannot start a second trial. estop and clear only set or lift a latch.\n"
             "The status view reads TRIAL, SUBGOAL, LOWER_EVENT, SERVO_STATUS, LEARNER_STATUS,\n"
             "CAN_STATUS and SIM_STATUS; a line older than --stale seconds is marked stale. TRIAL\n"
             "messages whose lengths do not fit them are dropped, not decoded.\n"
@@ -287,12 +287,12 @@ static int confirm_send(confirm_t *c, sender_t *snd, const hrl_operator_t *m)
 static void subscribe_status(lcm_t *lcm, status_t *st)
 {
     hrl_subscribe_trial(lcm, "TRIAL", on_trial, st);
-    hrl_subgoal_t_subscribe(lcm, "SUBGOAL", on_subgoal, st);
-    hrl_lower_event_t_subscribe(lcm, "LOWER_EVENT", on_event, st);
-    hrl_servo_status_t_subscribe(lcm, "SERVO_STATUS", on_servo, st);
-    hrl_learner_status_t_subscribe(lcm, "LEARNER_STATUS", on_learner, st);
-    hrl_can_status_t_subscribe(lcm, "CAN_STATUS", on_can, st);
-    hrl_sim_status_t_subscribe(lcm, "SIM_STATUS", on_sim, st);
+    hrl_subscribe_subgoal(lcm, "SUBGOAL", on_subgoal, st);
+    hrl_subscribe_lower_event(lcm, "LOWER_EVENT", on_event, st);
+    hrl_subscribe_servo_status(lcm, "SERVO_STATUS", on_servo, st);
+    hrl_subscribe_learner_status(lcm, "LEARNER_STATUS", on_learner, st);
+    hrl_subscribe_can_status(lcm, "CAN_STATUS", on_can, st);
+    hrl_subscribe_sim_status(lcm, "SIM_STATUS", on_sim, st);
 }
 
 /* hrl-ctl estop / clear: resend until confirmed or the deadline. 0 confirmed, 3 not, 1 LCM. */
@@ -414,12 +414,15 @@ static void print_view(FILE *o, const status_t *s, const char *url, double stale
     if (age(&s->cn, stale, a, sizeof a)) {
         const hrl_can_status_t *c = &s->can;
         fprintf(o, "can       %s  watchdog %s  motors %s/%s  errors %d/%d  temp %.1f/%.1f C  "
-                   "bus-off %d  tx %lld rx %lld bad %lld err-frames %lld  cmd age %d us%s%s",
+                   "bus-off %d  tx %lld rx %lld bad %lld err-frames %lld  cmd age %d us  fault %s  "
+                   "reply-id %s/%s  lost %lld/%lld  tx-dropped %lld%s%s",
                 hrl_name_can_state(c->state), hrl_name_watchdog(c->watchdog), c->motor_ok[0] ? "ok" : "SILENT",
                 c->motor_ok[1] ? "ok" : "SILENT", c->motor_error[0], c->motor_error[1],
                 c->motor_temp[0], c->motor_temp[1], c->bus_off_count, (long long)c->frames_tx,
                 (long long)c->frames_rx, (long long)c->frames_bad, (long long)c->error_frames,
-                c->cmd_age_us, a, eol);
+                c->cmd_age_us, hrl_name_can_fault(c->fault_cause), hrl_name_reply_id(c->reply_id[0]),
+                hrl_name_reply_id(c->reply_id[1]), (long long)c->lost_replies[0],
+                (long long)c->lost_replies[1], (long long)c->tx_dropped, a, eol);
     } else
         fprintf(o, "can       -- (no CAN_STATUS: simulation, or hrl-can not running)%s", eol);
     if (age(&s->sm, stale, a, sizeof a)) {

@@ -1,6 +1,7 @@
 /* hrl-view's library: the state kept from messages (trial results, this trial's cells, alarms) and
  * the drawing, read back from a cairo image surface at the pixels the kinematics give. */
 #include <check.h>
+#include <malloc.h>
 #include <fontconfig/fontconfig.h>
 #include <math.h>
 #include <string.h>
@@ -123,6 +124,39 @@ START_TEST(alarms_name_estop_and_faults)
 }
 END_TEST
 
+START_TEST(can_status_fields_shown)
+{
+    /* issue 18's CAN_STATUS fields: the fault's cause, the id each motor replies on, the replies
+     * lost and the frames dropped; distinct values so a mix-up shows */
+    char s[300];
+    hrl_view_can_text(&v, s, sizeof s);
+    ck_assert_str_eq(s, "can --");
+    hrl_can_status_t cn;
+    memset(&cn, 0, sizeof cn);
+    cn.state = HRL_CAN_STATUS_T_STATE_FAULT;
+    cn.fault_cause = HRL_CAN_STATUS_T_FAULT_SILENT;
+    cn.reply_id[0] = HRL_CAN_STATUS_T_REPLY_MASTER;
+    cn.reply_id[1] = HRL_CAN_STATUS_T_REPLY_MOTOR;
+    cn.lost_replies[0] = 4;
+    cn.lost_replies[1] = 7;
+    cn.tx_dropped = 9;
+    int len = hrl_can_status_t_encode(buf, 0, sizeof buf, &cn);
+    ck_assert_int_eq(hrl_view_on_message(&v, "CAN_STATUS", buf, len, 1000), 1);
+    hrl_view_can_text(&v, s, sizeof s);
+    ck_assert_str_eq(s, "can FAULT (silent)  reply-id master/motor  lost 4/7  tx-dropped 9");
+    hrl_view_alarm(&v, 1000, s, sizeof s);
+    ck_assert_ptr_nonnull(strstr(s, "CAN FAULT (silent)"));
+    /* running: no cause shown */
+    cn.state = HRL_CAN_STATUS_T_STATE_RUNNING;
+    cn.fault_cause = HRL_CAN_STATUS_T_FAULT_NONE;
+    cn.reply_id[1] = HRL_CAN_STATUS_T_REPLY_UNKNOWN;
+    len = hrl_can_status_t_encode(buf, 0, sizeof buf, &cn);
+    ck_assert_int_eq(hrl_view_on_message(&v, "CAN_STATUS", buf, len, 2000), 1);
+    hrl_view_can_text(&v, s, sizeof s);
+    ck_assert_str_eq(s, "can RUNNING  reply-id master/unknown  lost 4/7  tx-dropped 9");
+}
+END_TEST
+
 START_TEST(bad_and_foreign_messages)
 {
     ck_assert_int_eq(hrl_view_on_message(&v, "ROBOT_STATE", "xx", 2, 0), -1);
@@ -132,6 +166,32 @@ START_TEST(bad_and_foreign_messages)
     double nan3[3] = {NAN, 0, 0};
     ck_assert_int_eq(feed_state(nan3, 0), -1);
     ck_assert_int_eq(v.have_state, 0);
+}
+END_TEST
+
+/* A TRIAL whose n_cells claims more than the message holds is refused before LCM's decoder
+ * allocates the claim (it would leak it: 100 such messages of 100 kB claims grew the heap by 10 MB,
+ * a flood without bound); the same for one claiming a negative count. */
+START_TEST(trial_with_a_false_length_allocates_nothing)
+{
+    uint8_t b[512];
+    hrl_trial_t t;
+    memset(&t, 0, sizeof t);
+    t.trial = 1;
+    int len = hrl_trial_t_encode(b, 0, sizeof b, &t);
+    ck_assert_int_gt(len, 0);
+    const int at = len - 4; /* n_cells, no cells after it */
+    struct mallinfo2 m0 = mallinfo2();
+    for (int i = 0; i < 100; i++) {
+        int32_t claim = 25000 + i; /* x 4 bytes: 100 kB, below the mmap threshold */
+        b[at] = (uint8_t)(claim >> 24), b[at + 1] = (uint8_t)(claim >> 16);
+        b[at + 2] = (uint8_t)(claim >> 8), b[at + 3] = (uint8_t)claim;
+        ck_assert_int_eq(hrl_view_on_message(&v, "TRIAL", b, len, 1000), -1);
+    }
+    struct mallinfo2 m1 = mallinfo2();
+    ck_assert_msg(m1.uordblks < m0.uordblks + 1000000, "heap grew by %zu bytes", m1.uordblks - m0.uordblks);
+    b[at] = 0xff; /* negative */
+    ck_assert_int_eq(hrl_view_on_message(&v, "TRIAL", b, len, 1000), -1);
 }
 END_TEST
 
@@ -179,7 +239,9 @@ int main(void)
     tcase_add_test(tc, results_counted_once_and_kept_in_order);
     tcase_add_test(tc, visited_cells_belong_to_this_trial);
     tcase_add_test(tc, alarms_name_estop_and_faults);
+    tcase_add_test(tc, can_status_fields_shown);
     tcase_add_test(tc, bad_and_foreign_messages);
+    tcase_add_test(tc, trial_with_a_false_length_allocates_nothing);
     tcase_add_test(tc, draws_the_head_where_the_kinematics_put_it);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
