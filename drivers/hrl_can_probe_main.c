@@ -17,6 +17,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include "common/cli.h"
 #include "common/config.h"
 #include "common/proc.h"
 #include "drivers/can_driver.h"
@@ -67,7 +68,7 @@ static void usage(FILE *f)
             "  config/can.ini. 'q' or end of input aborts.\n"
             "\n"
             "Options:\n"
-            "  -h, --help             this text\n" HRL_CFG_USAGE
+            "  -h, --help             this text\n" HRL_CLI_USAGE HRL_CFG_USAGE
             "  -i, --interface IF     SocketCAN interface or unix:PATH (default: [can] interface)\n"
             "      --ids A-B          scan: the id range (1..2047)\n"
             "      --wait-ms N        how long to wait for each answer (1..10000)\n"
@@ -81,9 +82,10 @@ static void usage(FILE *f)
             "Config: [can], [motor0], [motor1] as hrl-can reads them (config/can.ini), and [probe]\n"
             "(config/probe.ini: deadman_timeout_s, silent_s, tau_max, hold_kp, hold_kd, jog_rate_deg_s,\n"
             "jog_rate_max_deg_s, jog_travel_deg, jog_travel_max_deg).\n"
-            "Exit status: scan: 0 when at least one motor answered, 2 when none did; hold/jog/measure:\n"
+            "Exit status: scan: 0 when at least one motor answered, 3 when none did; hold/jog/measure:\n"
             "0 when the operator ended it (key, end of input, signal; measure: printed), 3 when a motor\n"
-            "was silent or at fault, or measure saw no motion; 1 on bad input or a bus failure.\n");
+            "was silent or at fault, or measure saw no motion; 1 on bad input or a bus failure;\n"
+            HRL_CLI_EXIT_USAGE ".\n");
 }
 
 /* ---- the bus -------------------------------------------------------------------------------- */
@@ -524,23 +526,19 @@ static int run_scan(int lo, int hi, int wait_ms)
         if (!answered) printf("id %d: silent within %d ms\n", id, wait_ms);
     }
     printf("%s: %d motor(s) answered of ids %d-%d on %s\n", PROG, found, lo, hi, C.ifname);
-    return found ? 0 : 2;
+    return found ? 0 : 3;
 }
 
 static double num(const char *opt, const char *s, double lo, double hi)
 {
-    char *e;
-    errno = 0;
-    double x = strtod(s, &e);
-    if (e == s || *e || errno || !isfinite(x) || x < lo || x > hi)
-        hrl_die(PROG, "%s '%s': want a number in %g..%g", opt, s, lo, hi);
-    return x;
+    return hrl_cli_number(PROG, opt, s, lo, hi);
 }
 
 int main(int argc, char **argv)
 {
     enum { OPT_IDS = 2000, OPT_WAIT, OPT_FD, OPT_TIMEOUT, OPT_TAU, OPT_TRAVEL, OPT_RATE, OPT_TURN, OPT_FROM };
     static const struct option longopts[] = {{"help", no_argument, NULL, 'h'}, HRL_CFG_LONG_OPTIONS,
+                                             HRL_CLI_LONG_OPTIONS,
                                              {"interface", required_argument, NULL, 'i'},
                                              {"ids", required_argument, NULL, OPT_IDS},
                                              {"wait-ms", required_argument, NULL, OPT_WAIT},
@@ -556,45 +554,56 @@ int main(int argc, char **argv)
     if (!cfg) hrl_die(PROG, "out of memory");
     const char *if_cli = NULL, *timeout_cli = NULL, *tau_cli = NULL, *travel_cli = NULL, *rate_cli = NULL;
     double turn = NAN, from = NAN;
-    int lo = 1, hi = 16, wait_ms = 20, key_fd = 0, opt;
-    while ((opt = getopt_long(argc, argv, "hc:i:", longopts, NULL)) != -1) {
+    int lo = 1, hi = 16, wait_ms = 20, key_fd = 0, print_config = 0, opt;
+    while ((opt = hrl_cli_getopt(PROG, argc, argv, "hc:i:", longopts)) != -1) {
         int r = hrl_cfg_option(cfg, opt, optarg);
         if (r < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
         if (r > 0) continue;
         switch (opt) {
         case 'h': usage(stdout); return 0;
         case 'i': if_cli = optarg; break;
-        case OPT_IDS:
-            if (sscanf(optarg, "%d-%d", &lo, &hi) != 2 || lo < 1 || hi > 0x7FF || lo > hi)
-                hrl_die(PROG, "--ids '%s': want A-B within 1-2047", optarg);
+        case OPT_IDS: {
+            char a[24], b[24];
+            long l, h;
+            const char *dash = strchr(optarg, '-');
+            if (!dash || dash == optarg || (size_t)(dash - optarg) >= sizeof a || strlen(dash + 1) >= sizeof b)
+                hrl_cli_usage_error(PROG, "--ids '%.40s': expected A-B within 1-2047", optarg);
+            snprintf(a, sizeof a, "%.*s", (int)(dash - optarg), optarg);
+            snprintf(b, sizeof b, "%s", dash + 1);
+            if (hrl_parse_integer(a, &l) < 0 || hrl_parse_integer(b, &h) < 0 || l < 1 || h > 0x7FF || l > h)
+                hrl_cli_usage_error(PROG, "--ids '%.40s': expected A-B within 1-2047", optarg);
+            lo = (int)l, hi = (int)h;
             break;
+        }
         case OPT_WAIT: wait_ms = (int)num("--wait-ms", optarg, 1, 10000); break;
-        case OPT_FD: key_fd = (int)num("--deadman-fd", optarg, 0, 1023); break;
+        case OPT_FD: key_fd = (int)hrl_cli_integer(PROG, "--deadman-fd", optarg, 0, 1023); break;
         case OPT_TIMEOUT: timeout_cli = optarg; break;
         case OPT_TAU: tau_cli = optarg; break;
         case OPT_TRAVEL: travel_cli = optarg; break;
         case OPT_RATE: rate_cli = optarg; break;
         case OPT_TURN: turn = num("--turn", optarg, -360, 360) / R2D; break;
         case OPT_FROM: from = num("--from", optarg, -360, 360) / R2D; break;
-        default: usage(stderr); return 1;
+        case HRL_CLI_OPT_PRINT_CONFIG: print_config = 1; break;
+        default: hrl_cli_usage_error(PROG, "option '%s' is not handled", argv[optind - 1]);
         }
     }
     const char *cmd = optind < argc ? argv[optind++] : "scan";
     int joint = -1;
     if (!strcmp(cmd, "jog") || !strcmp(cmd, "measure")) {
-        if (optind >= argc) hrl_die(PROG, "%s: which joint? (hip or knee; see -h)", cmd);
+        if (optind >= argc) hrl_cli_usage_error(PROG, "%s: which joint? (hip or knee)", cmd);
         joint = parse_joint(argv[optind++]);
     } else if (strcmp(cmd, "scan") && strcmp(cmd, "hold")) {
-        hrl_die(PROG, "unknown mode '%s': want scan, hold, jog or measure (see -h)", cmd);
+        hrl_cli_usage_error(PROG, "unknown mode '%s': want scan, hold, jog or measure", cmd);
     }
-    if (optind < argc) hrl_die(PROG, "unexpected argument '%s' (see -h)", argv[optind]);
-    if (!strcmp(cmd, "measure") && isnan(turn)) hrl_die(PROG, "measure: --turn DEG is needed (the known rotation)");
-    if (!isnan(turn) && fabs(turn) < 1.0 / R2D) hrl_die(PROG, "--turn: at least 1 deg either way");
+    if (optind < argc) hrl_cli_usage_error(PROG, "unexpected argument '%s'", argv[optind]);
+    if (!strcmp(cmd, "measure") && isnan(turn))
+        hrl_cli_usage_error(PROG, "measure: --turn DEG is needed (the known rotation)");
+    if (!isnan(turn) && fabs(turn) < 1.0 / R2D) hrl_cli_usage_error(PROG, "--turn: at least 1 deg either way");
     if (fcntl(key_fd, F_GETFD) < 0) hrl_die(PROG, "--deadman-fd %d: not an open file descriptor", key_fd);
     if (if_cli) {
         char a[200];
         snprintf(a, sizeof a, "can.interface=%s", if_cli);
-        if (hrl_cfg_set(cfg, a) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+        if (hrl_cfg_set_as(cfg, a, "--interface") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     }
     char err[512];
     if (hrl_can_cfg_read(&C, cfg, err, sizeof err) < 0) hrl_die(PROG, "%s", err);
@@ -610,6 +619,7 @@ int main(int argc, char **argv)
     double travel_max = hrl_cfg_double(cfg, "probe", "jog_travel_max_deg", 30.0, 0.1, 360.0);
     static const char *const owned[] = {"probe", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+    if (print_config) return hrl_cfg_print(cfg, stdout) == 0 && fflush(stdout) == 0 ? 0 : 1;
     if (timeout_cli) mo.timeout_s = num("--timeout", timeout_cli, 0.02, 1.0);
     if (tau_cli) mo.tau_max = num("--tau-max", tau_cli, 0.01, 1000.0);
     if (rate_cli) rate_deg = num("--rate", rate_cli, 0.1, 360.0);

@@ -27,6 +27,7 @@
 #   Installed (make install): `hrl-run-robot ARGS` is this script with the installed programs and
 #   PREFIX/share/hrl/config/robot-hw.ini; its run folders then go to ./runs/ of the current folder.
 set -euo pipefail
+argv=("$0" "$@") # the command, for the run folder's record
 prog=run-robot
 here=$(cd "$(dirname "$0")/.." && pwd)
 usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "$0"; }
@@ -229,6 +230,12 @@ fi
 mkdir -p "$out"
 write_stack_cfg "$cfg" "$stack_cfg"
 for p in "${order[@]}"; do show "$p"; done >"$out/commands.txt"
+record_run "$out" "${argv[@]}" # commit, command, and each process's configuration
+for p in can servo learner planner; do
+  declare -n rc_cmd=cmd_$p
+  record_config "$out" "$p" "${rc_cmd[@]}"
+done
+unset -n rc_cmd
 if [ -n "$env_file" ]; then
   # what the units of deploy/ start each node with (systemd's EnvironmentFile=: one KEY=VALUE a
   # line, none with a space: the paths come from the checks above)
