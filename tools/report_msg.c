@@ -82,9 +82,15 @@ int hrl_msg_stamp(hrl_msg_type_t t, const void *data, int len, int64_t *utime, i
                   int32_t *trial)
 {
     /* fingerprint (8 bytes), int64 utime, int64 tick, int32 trial: all big-endian */
-    if (t < 0 || t >= HRL_MSG_COUNT || t == HRL_MSG_OPERATOR || t == HRL_MSG_CAN_STATUS || !data ||
-        len < 28)
-        return 0;
+    /* the types that have the layout, named (a new type without it, such as VERSION, must not be
+     * read as one: test_msg_stamp_layout checks every type either way) */
+    switch (t) {
+    case HRL_MSG_ROBOT_STATE: case HRL_MSG_JOINT_COMMAND: case HRL_MSG_ACTOR_OUTPUT:
+    case HRL_MSG_SUBGOAL: case HRL_MSG_LOWER_EVENT: case HRL_MSG_SERVO_STATUS:
+    case HRL_MSG_LEARNER_STATUS: case HRL_MSG_SIM_STATUS: case HRL_MSG_TRIAL: break;
+    default: return 0;
+    }
+    if (!data || len < 28) return 0;
     const uint8_t *b = data;
     if (utime) *utime = (int64_t)get_be(b + 8, 8);
     if (tick) *tick = (int64_t)get_be(b + 16, 8);

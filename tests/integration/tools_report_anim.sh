@@ -40,6 +40,6 @@ done
 check "--fps 10: 16 frames of 10/100 s" bash -c "'$R' -i '$T/demo.lcm' -o '$T/out10' --no-plots --fps 10 &&
   [ \$(identify '$T/out10/standup_first.gif' | wc -l) = 16 ] && [ \"\$(identify -format '%T\n' '$T/out10/standup_first.gif' | sort -u)\" = 10 ]"
 set +e; "$R" -i "$T/demo.lcm" -o "$T/out3" --no-plots --fps 3 2>"$T/fps3.err"; rc=$?; set -e
-check "--fps 3 is refused: one line, exit 1" bash -c "[ $rc = 1 ] && [ \$(wc -l <'$T/fps3.err') = 1 ] && grep -q 'divisor of 100' '$T/fps3.err'"
+check "--fps 3 is refused: one line, exit 2 (a usage error)" bash -c "[ $rc = 2 ] && [ \$(wc -l <'$T/fps3.err') = 1 ] && grep -q 'divisor of 100' '$T/fps3.err'"
 check "--no-anim writes none" bash -c "'$R' -i '$T/demo.lcm' -o '$T/out-none' --no-plots --no-anim && ! ls '$T'/out-none/*.gif 2>/dev/null"
 finish

@@ -16,7 +16,7 @@ R="$B/hrl-report"
 "$R" --demo-log "$T/good.lcm" --demo-trials 5 --demo-seconds 0.5 >/dev/null
 
 # lcm_events FILE: one line per event: channel trial tick phase (trial/tick/phase "-" where the
-# message has no such field: OPERATOR and CAN_STATUS, whose payload has no trial at byte 24)
+# message has no such field: OPERATOR, CAN_STATUS and VERSION, whose payload has no trial at byte 24)
 lcm_events() {
   perl -e '
     open(my $f, "<:raw", $ARGV[0]) or die "$ARGV[0]: $!";
@@ -24,7 +24,7 @@ lcm_events() {
       my ($magic, $n, $ts, $cl, $dl) = unpack("N Q> Q> N N", $h);
       die "bad magic\n" unless $magic == 0xEDA1DA01;
       read($f, my $ch, $cl); read($f, my $d, $dl);
-      if ($ch =~ /^(OPERATOR|CAN_STATUS|LCM_SELF_TEST)$/ || $dl < 29) { print "$ch - - -\n"; next }
+      if ($ch =~ /^(OPERATOR|CAN_STATUS|VERSION|LCM_SELF_TEST)$/ || $dl < 29) { print "$ch - - -\n"; next }
       my ($tick, $trial, $phase) = unpack("x16 q> l> c", $d);
       print "$ch $trial $tick $phase\n";
     }' "$1"
@@ -39,7 +39,7 @@ lcm_drop() {
       my (undef, undef, undef, $cl, $dl) = unpack("N Q> Q> N N", $h);
       read($f, my $ch, $cl); read($f, my $d, $dl);
       my ($tick, $trial, $phase) = (-1, -1, -1);
-      ($tick, $trial, $phase) = unpack("x16 q> l> c", $d) if $ch !~ /^(OPERATOR|CAN_STATUS)$/ && $dl >= 29;
+      ($tick, $trial, $phase) = unpack("x16 q> l> c", $d) if $ch !~ /^(OPERATOR|CAN_STATUS|VERSION)$/ && $dl >= 29;
       next if eval $cond;
       print $o $h, $ch, $d;
     }' "$1" "$2" "$3"

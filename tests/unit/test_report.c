@@ -11,6 +11,7 @@
 
 #include "hrl_actor_output_t.h"
 #include "hrl_can_status_t.h"
+#include "hrl_version_t.h"
 #include "hrl_joint_command_t.h"
 #include "hrl_learner_status_t.h"
 #include "hrl_lower_event_t.h"
@@ -949,6 +950,20 @@ START_TEST(test_msg_stamp_layout)
     n = hrl_can_status_t_encode(buf, 0, sizeof buf, &cs);
     ck_assert_int_eq(hrl_msg_stamp(HRL_MSG_CAN_STATUS, buf, n, &u, &k, &t), 0);
     ck_assert_int_eq(hrl_msg_stamp(HRL_MSG_ROBOT_STATE, buf, 20, &u, &k, &t), 0); /* too short */
+    /* a type without the layout is not read as one (VERSION's pid and name were taken for a
+     * trial 1744830464 by --info once it was added) */
+    hrl_version_t ve;
+    memset(&ve, 0, sizeof ve);
+    ve.utime = 5;
+    ve.pid = 12345;
+    memcpy(ve.program, "hrl-servo", 9);
+    n = hrl_version_t_encode(buf, 0, sizeof buf, &ve);
+    ck_assert_int_eq(hrl_msg_stamp(HRL_MSG_VERSION, buf, n, &u, &k, &t), 0);
+    hrl_operator_t op;
+    memset(&op, 0, sizeof op);
+    op.origin = (char *)"a-long-enough-origin:1234";
+    n = hrl_operator_t_encode(buf, 0, sizeof buf, &op);
+    ck_assert_int_eq(hrl_msg_stamp(HRL_MSG_OPERATOR, buf, n, &u, &k, &t), 0);
 }
 END_TEST
 
