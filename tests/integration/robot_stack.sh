@@ -117,5 +117,10 @@ check "[ \"${steps:-0}\" -gt 100 ]" "the learner stepped (${steps:-0} steps)"
 kill -INT "${pids[0]}" 2>/dev/null; wait "${pids[0]}" 2>/dev/null || true
 check "grep -q 'placed $ran times' \"$T/vrobot.log\"" \
   "hrl-vrobot was placed before each trial"
-[ $res = 0 ] && echo "robot_stack: all checks held" || cat "$T/run-robot.err"
+if [ $res = 0 ]; then echo "robot_stack: all checks held"; else
+  # what each process said, for the cause (a loaded machine once gave an abort at 48 ms, not seen again)
+  cat "$T/run-robot.err"
+  for f in "$T"/robot/*.log "$T"/vrobot.log; do [ -f "$f" ] && grep -v '^trial ' "$f" | sed "s|^|  ${f##*/}: |" | tail -n 15; done
+  grep -h 'abort\|not ready\|NOT_READY\|fault' "$T"/robot/*.log 2>/dev/null | head -n 20 || true
+fi
 exit $res
