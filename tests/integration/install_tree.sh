@@ -50,7 +50,7 @@ if [ -n "$run" ] && [ "$(sed -n 's/^trials = //p' "$run/summary.ini")" = 3 ] &&
    [ -f "$run/checkpoints/learner.ckpt" ] && [ -f "$run/checkpoints/planner.ckpt" ]; then
   echo "ok - 3 trials ran: summary, trials.csv, log and checkpoints in ./$run"
 else echo "not ok - the run folder: '$run': $(ls "$run" 2>&1 | tr '\n' ' ')"; fi
-grep -q "^sim: $P/bin/hrl-sim " "$run/commands.txt" && ! grep -q "$here" "$run/commands.txt" &&
+grep -Eq "^sim: (taskset -c [0-9]+ )?(chrt -f [0-9]+ )?$P/bin/hrl-sim " "$run/commands.txt" && ! grep -q "$here" "$run/commands.txt" &&
   echo "ok - the installed programs ran" || echo "not ok - commands: $(head -n 3 "$run/commands.txt")"
 ls "$run"/report/*.png >/dev/null 2>&1 && echo "ok - hrl-report's plots written" ||
   echo "not ok - no plots: $(tail -n 2 "$run/report.log" 2>&1)"

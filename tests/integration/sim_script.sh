@@ -25,7 +25,7 @@ c=$work/run/commands.txt
 grep -q "^learner: taskset -c 0 .*hrl-learner" "$c" && ok "hrl-learner on CPU 0 (from the file)" || bad "learner CPU: $(grep learner "$c")"
 grep -q "^planner: .*taskset -c 1 .*hrl-planner" "$c" && ok "hrl-planner on CPU 1" || bad "planner CPU: $(grep planner "$c")"
 if [ $prio -gt 0 ]; then
-  grep -q "^sim: chrt -f 3 .*hrl-sim" "$c" && ok "hrl-sim SCHED_FIFO 3 (from --set)" || bad "sim priority: $(grep '^sim' "$c")"
+  grep -q "^sim: .*chrt -f 3 .*hrl-sim" "$c" && ok "hrl-sim SCHED_FIFO 3 (from --set)" || bad "sim priority: $(grep '^sim' "$c")"
 fi
 grep -q "_cpu\|_priority" "$work/run/stack.ini" && bad "stack.ini still has the script's keys" || ok "the processes' config has no [rt] <proc>_ keys"
 [ "$(sed -n 's/^trials = //p' "$work/run/summary.ini")" = 2 ] && ok "2 trials ran" || bad "trials: $(cat "$work/run/summary.ini")"
