@@ -86,7 +86,7 @@ $(GEN)/hrl_version.h: FORCE | $(GEN)/.stamp
 	@printf '#define HRL_VERSION "%s"\n#define HRL_COMMIT "%s"\n' "$$(cat VERSION)" "$(HRL_COMMIT_NOW)" >$@.tmp
 	@if cmp -s $@.tmp $@; then rm -f $@.tmp; else mv $@.tmp $@; fi
 $(B)/obj/common/cli.o build/fuzz/obj/common/cli.o: $(GEN)/hrl_version.h
-.PHONY: FORCE
+# FORCE: a target with no rule and no file, so always out of date (not .PHONY: an internal name)
 FORCE:
 
 $(B)/obj/%.o: %.c
@@ -200,6 +200,7 @@ help:
 	  'make fuzz-build       build the libFuzzer targets (needs clang)' \
 	  'make fuzz-short       each fuzz target for FUZZ_SECONDS (default 7; in make test)' \
 	  'make fuzz-long        each fuzz target for FUZZ_SECONDS (default 600)' \
+	  'make fuzz             the same as make fuzz-long' \
 	  'make test-can-vm      the real SocketCAN path in a qemu VM' \
 	  'make can-vm-kernel    fetch the VM test kernel (before the tests, which have no network)' \
 	  'make install          PREFIX=/usr/local DESTDIR=: programs, launchers (hrl-run-sim, hrl-run-robot,' \
