@@ -401,6 +401,132 @@ START_TEST(save_load_mid_episode_continues_exactly)
 }
 END_TEST
 
+/* Analytic case 1: one unit (V constant over the state space) and a constant reward r. The TD error
+ * is delta = r - V / tau, so every rate, trace and step size has the fixed point V = r tau: the
+ * discounted integral of r over an infinite future, int_0^inf r exp(-s/tau) ds. Several r, tau,
+ * kappa and both rate readings, each from two starting values on either side. */
+START_TEST(constant_reward_converges_to_r_tau)
+{
+    const double rs[] = {-0.6, 0.25, -1.0};
+    const double taus[] = {0.5, 0.2, 1.0};
+    const double kappas[] = {0.1, 0.05, 0.3};
+    for (int c = 0; c < 3; c++)
+        for (int per = 0; per < 2; per++)
+            for (int s0 = 0; s0 < 2; s0++) {
+                P.tau = taus[c];
+                P.kappa = kappas[c];
+                P.rate_per_second = per;
+                P.alpha_c = per ? 5.0 : 0.05;
+                double target = rs[c] * taus[c];
+                hrl_ac_t *ac = one_unit(s0 ? 2.0 : -2.0, 0.0);
+                hrl_rng_t rng;
+                hrl_rng_seed(&rng, 11);
+                hrl_ac_begin(ac, &rng);
+                double x[2] = {0.1, -0.2};
+                hrl_ac_out_t o;
+                for (int k = 0; k < 40000; k++) {
+                    x[0] = 0.3 * sin(0.01 * k); /* the state moves; with one unit V does not */
+                    hrl_ac_step(ac, x, rs[c], 1.0, &rng, &o);
+                }
+                ck_assert_msg(fabs(o.V - target) < 1e-6, "r %g tau %g per %d: V %.9f, r tau %.9f",
+                              rs[c], taus[c], per, o.V, target);
+                ck_assert_msg(fabs(o.delta) < 1e-5, "delta %g at the fixed point", o.delta);
+                hrl_ac_free(ac);
+            }
+}
+END_TEST
+
+/* Analytic case 2: the critic's time course, and its independence of the learner step dt. With
+ * rates per second (rate_per = second), one unit, a constant reward r, V(0) = 0 and the trace
+ * starting at 0, the continuous equations (12)-(14) give
+ *   de/dt = -e/kappa + 1            ->  e(t) = kappa (1 - exp(-t/kappa))
+ *   dV/dt = alpha_c e(t) (r - V/tau) ->  r tau - V(t) = r tau exp(-(alpha_c/tau) E(t)),
+ *   E(t) = int_0^t e = kappa (t - kappa (1 - exp(-t/kappa))).
+ * The discretisation at dt = 0.01 s and at 0.005 s must both follow it: the stated tolerance is 1%
+ * of r tau for each against the closed form (the discrete steps lag by about one dt) and 0.5% between
+ * them, at every 0.5 s of a 6 s run. With rates per step (the paper's reading) halving dt doubles the
+ * learning per second: the same check shows the two step sizes apart. */
+static void critic_course(double dt, int per_second, double alpha, double *V, int nV)
+{
+    P.dt = dt;
+    P.rate_per_second = per_second;
+    P.alpha_c = alpha;
+    P.tau = 0.5;
+    P.kappa = 0.1;
+    hrl_ac_t *ac = one_unit(0.0, 0.0);
+    hrl_rng_t rng;
+    hrl_rng_seed(&rng, 3);
+    hrl_ac_begin(ac, &rng);
+    double x[2] = {0, 0};
+    hrl_ac_out_t o;
+    int per = (int)lround(0.5 / dt);
+    hrl_ac_step(ac, x, 0.0, 1.0, &rng, &o); /* t = 0: outputs only */
+    for (int k = 1, i = 0; i < nV; k++) {
+        hrl_ac_step(ac, x, -1.0, 1.0, &rng, &o);
+        if (k % per == 0) V[i++] = o.V;
+    }
+    hrl_ac_free(ac);
+}
+
+START_TEST(critic_time_course_and_dt)
+{
+    enum { N = 12 };
+    const double r = -1.0, tau = 0.5, kappa = 0.1, alpha = 2.0;
+    double a[N], b[N];
+    critic_course(0.01, 1, alpha, a, N);
+    critic_course(0.005, 1, alpha, b, N);
+    for (int i = 0; i < N; i++) {
+        double t = 0.5 * (i + 1);
+        double E = kappa * (t - kappa * (1.0 - exp(-t / kappa)));
+        double V = r * tau * (1.0 - exp(-(alpha / tau) * E));
+        ck_assert_msg(fabs(a[i] - V) < 0.01 * fabs(r * tau), "dt 0.01, t %g: V %.6f, closed form %.6f",
+                      t, a[i], V);
+        ck_assert_msg(fabs(b[i] - V) < 0.01 * fabs(r * tau), "dt 0.005, t %g: V %.6f, closed form %.6f",
+                      t, b[i], V);
+        ck_assert_msg(fabs(a[i] - b[i]) < 0.005 * fabs(r * tau), "t %g: dt 0.01 %.6f, dt 0.005 %.6f", t,
+                      a[i], b[i]);
+    }
+    /* per step: alpha 0.02 per step is 2 per second at dt 0.01 but 4 at dt 0.005 */
+    critic_course(0.01, 0, 0.02, a, N);
+    critic_course(0.005, 0, 0.02, b, N);
+    ck_assert_msg(fabs(a[0] - b[0]) > 0.05 * fabs(r * tau), "per step: %.6f and %.6f", a[0], b[0]);
+}
+END_TEST
+
+/* The input widths: mu is given per degree (angles) and seconds per degree (rates) and the nets take
+ * radians, so a unit at the origin has a = exp(-1) exactly one width 1/mu away along each input:
+ * 1/0.035 deg = 28.6 deg along an angle, 1/0.0087 deg/s = 114.9 deg/s along a rate. Two-joint (three
+ * angles, three rates) and one-joint (two and two); a swapped or missing conversion moves a by
+ * orders of magnitude. */
+START_TEST(input_widths_in_degrees)
+{
+    const int nxs[] = {6, 4};
+    for (int c = 0; c < 2; c++) {
+        int nx = nxs[c], nang = nx / 2;
+        P.a_min = 0.0;
+        P.mu_angle = 0.035;
+        P.mu_rate = 0.0087;
+        hrl_ac_t *ac = hrl_ac_new(&P, nx, 1);
+        ck_assert_ptr_nonnull(ac);
+        double zero[6] = {0}, w = 0.0;
+        hrl_ingnet_add(hrl_ac_critic(ac), zero, &w);
+        for (int i = 0; i < nx; i++) {
+            double x[6] = {0};
+            double width_deg = i < nang ? 1.0 / 0.035 : 1.0 / 0.0087; /* deg or deg/s */
+            x[i] = width_deg * (3.14159265358979323846 / 180.0);        /* rad or rad/s */
+            double b[8];
+            double a = hrl_ingnet_basis(hrl_ac_critic(ac), x, b);
+            ck_assert_msg(fabs(a - exp(-1.0)) < 1e-12, "nx %d input %d: a %.15f, exp(-1) %.15f", nx,
+                          i, a, exp(-1.0));
+            x[i] *= 2.0; /* and exp(-4) two widths away: the metric is quadratic */
+            a = hrl_ingnet_basis(hrl_ac_critic(ac), x, b);
+            ck_assert_double_eq_tol(a, exp(-4.0), 1e-12);
+        }
+        hrl_ac_free(ac);
+    }
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("actor_critic");
@@ -413,6 +539,9 @@ int main(void)
     tcase_add_test(tc, allocation_timing);
     tcase_add_test(tc, noise_unit_variance);
     tcase_add_test(tc, noise_white_scale);
+    tcase_add_test(tc, constant_reward_converges_to_r_tau);
+    tcase_add_test(tc, critic_time_course_and_dt);
+    tcase_add_test(tc, input_widths_in_degrees);
     suite_add_tcase(s, tc);
     TCase *tl = tcase_create("learning");
     tcase_set_timeout(tl, 120);
