@@ -43,6 +43,8 @@ void hrl_ac_params_default(hrl_ac_params_t *p)
     p->e_max = 0.0;
     p->a_min = 0.4;
     p->noise_scale = HRL_AC_NOISE_UNIT;
+    p->sigma_normalised = 0;
+    p->V0 = -0.5;
 }
 
 int hrl_ac_params_read(hrl_ac_params_t *p, hrl_cfg_t *cfg, const char *sec)
@@ -66,6 +68,11 @@ int hrl_ac_params_read(hrl_ac_params_t *p, hrl_cfg_t *cfg, const char *sec)
     p->a_min = hrl_cfg_double(cfg, sec, "a_min", p->a_min, 0.0, 1.0);
     static const char *const scales[] = {"unit", "white", NULL};
     p->noise_scale = hrl_cfg_choice(cfg, sec, "noise_scale", scales, p->noise_scale);
+    static const char *const mods[] = {"paper", "normalised", NULL};
+    p->sigma_normalised = hrl_cfg_choice(cfg, sec, "sigma_modulation", mods, p->sigma_normalised);
+    p->V0 = hrl_cfg_double(cfg, sec, "V0", p->V0, -1e3, 1e3);
+    if (p->sigma_normalised && !(p->V0 < p->V1))
+        hrl_cfg_fail(cfg, "[%s] V0 = %g must be below V1 = %g", sec, p->V0, p->V1);
     return hrl_cfg_error(cfg) ? -1 : 0;
 }
 
@@ -74,7 +81,8 @@ static int params_ok(const hrl_ac_params_t *p)
     return p->tau > 0 && p->kappa > 0 && p->tau_n > 0 && p->dt > 0 && p->dt < p->tau &&
            p->capacity >= 1 && p->mu_angle > 0 && p->mu_rate > 0 && p->alpha_c >= 0 &&
            p->alpha_a >= 0 && (p->critic_init == HRL_AC_INIT_TARGET ||
-                               p->critic_init == HRL_AC_INIT_VALUE);
+                               p->critic_init == HRL_AC_INIT_VALUE) &&
+           (!p->sigma_normalised || p->V0 < p->V1);
 }
 
 static void derive(hrl_ac_t *ac)
@@ -209,7 +217,10 @@ void hrl_ac_step(hrl_ac_t *ac, const double *x, double r, double sigma_s, hrl_rn
     double V = 0.0;
     hrl_ingnet_output(ac->critic, ac->b_cur, &V);
     hrl_ingnet_output(ac->actor, ac->b_cur, out->f);
-    double m = ac->p.sigma_modulate ? fmin(1.0, fmax(0.0, ac->p.V1 - V)) : 1.0;
+    double m = !ac->p.sigma_modulate ? 1.0
+               : ac->p.sigma_normalised
+                   ? fmin(1.0, fmax(0.0, (ac->p.V1 - V) / (ac->p.V1 - ac->p.V0)))
+                   : fmin(1.0, fmax(0.0, ac->p.V1 - V));
     out->V = V;
     out->sigma = sigma_s * m;
     for (int j = 0; j < ac->nu; j++) out->n[j] = ac->n[j];
@@ -270,6 +281,8 @@ void hrl_ac_params_write(const hrl_ac_params_t *p, hrl_wbuf_t *w)
     hrl_wbuf_f64(w, p->e_max);
     hrl_wbuf_f64(w, p->a_min);
     hrl_wbuf_i32(w, p->noise_scale);
+    hrl_wbuf_i32(w, p->sigma_normalised);
+    hrl_wbuf_f64(w, p->V0);
 }
 
 void hrl_ac_params_readbuf(hrl_ac_params_t *p, hrl_rbuf_t *r)
@@ -291,6 +304,8 @@ void hrl_ac_params_readbuf(hrl_ac_params_t *p, hrl_rbuf_t *r)
     p->e_max = hrl_rbuf_f64(r);
     p->a_min = hrl_rbuf_f64(r);
     p->noise_scale = hrl_rbuf_i32(r);
+    p->sigma_normalised = hrl_rbuf_flag(r);
+    p->V0 = hrl_rbuf_f64(r);
 }
 
 void hrl_ac_write(const hrl_ac_t *ac, hrl_wbuf_t *w)

@@ -11,7 +11,8 @@
  * then the allocation rule is tried at x_{k-1} (the state delta_k is about) with error |delta_k| dt,
  * and the outputs for the coming interval are formed at x_k with the updated weights:
  *   V_k = V(x_k), f_k = f(x_k), n_k = rho_n n_{k-1} + sqrt(1 - rho_n^2) N(0,1) (unit variance),
- *   sigma_k = sigma_s min(1, max(0, V1 - V_k))   (or sigma_s when modulation is off).
+ *   sigma_k = sigma_s min(1, max(0, V1 - V_k))   (or sigma_s when modulation is off; with
+ *   sigma_normalised, sigma_s min(1, max(0, (V1 - V_k) / (V1 - V0)))).
  * The command applied over [t_k, t_{k+1}) is f_k + sigma_k n_k (eq. 16). A module's first step after
  * hrl_ac_begin only forms outputs (its noise n_0 is the one hrl_ac_begin drew). hrl_ac_end closes the last interval instead of a step:
  *   delta = r + (r_final - V(x_{k-1})) / dt   (r_final a lump reward; the value after the end is 0)
@@ -41,6 +42,9 @@ typedef struct {
     double tau_n;            /* s, noise low-pass time constant */
     double V1;               /* sigma = sigma_s min(1, max(0, V1 - V)) */
     int sigma_modulate;      /* 0: sigma = sigma_s (Section 3.4's fixed noise) */
+    int sigma_normalised;    /* 1 (ours, sigma_modulation = normalised): Doya (2000)'s
+                                sigma = sigma_s min(1, max(0, (V1 - V) / (V1 - V0))); 0: the paper's */
+    double V0;               /* the value at which the normalised modulation reaches 1; < V1 */
     double dt;               /* s, learner step */
     int rate_per_second;     /* 0 (default): rates per step, the paper's reading; 1: times dt */
     int critic_init;         /* HRL_AC_INIT_TARGET: the TD target (A.3's desired output); VALUE */
@@ -60,8 +64,8 @@ enum { HRL_AC_NOISE_UNIT = 0, HRL_AC_NOISE_WHITE = 1 };
 void hrl_ac_params_default(hrl_ac_params_t *p);
 /* Reads the actor-critic keys of section `sec` over the values already in *p (so the caller's
  * defaults stand when a key is absent). 0, or -1 with the error in cfg. Keys: alpha_c alpha_a tau
- * kappa tau_n V1 sigma_modulate dt rate_per (step|second) critic_init (target|value) capacity
- * mu_angle (1/deg) mu_rate (s/deg) e_max a_min. */
+ * kappa tau_n V1 sigma_modulate sigma_modulation (paper|normalised) V0 dt rate_per (step|second)
+ * critic_init (target|value) capacity mu_angle (1/deg) mu_rate (s/deg) e_max a_min noise_scale. */
 int hrl_ac_params_read(hrl_ac_params_t *p, hrl_cfg_t *cfg, const char *sec);
 
 typedef struct {

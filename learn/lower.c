@@ -10,7 +10,8 @@
 #include "learn/serial.h"
 
 #define LOWER_MAGIC "HRLL"
-#define LOWER_VERSION 3 /* 2: noise_scale; 3: sigma_schedule and the modules' uses */
+#define LOWER_VERSION 4 /* 2: noise_scale; 3: sigma_schedule and the modules' uses; 4: the
+                           * stand-up schedule and the modules' stand-ups */
 
 struct hrl_lower {
     hrl_lower_params_t p;
@@ -21,6 +22,7 @@ struct hrl_lower {
     int *has_hat;       /* [max_modules] */
     double (*hat)[3];   /* [max_modules] remembered thetadot_hat, rad/s */
     long *uses;         /* [max_modules] trials in which the module has taken control */
+    long *standups;     /* [max_modules] successful stand-ups through the module */
     hrl_rng_t rng;
     long successes, pool_refused;
 };
@@ -41,6 +43,9 @@ void hrl_lower_params_default(hrl_lower_params_t *p)
     p->fall_reward = -1.5;
     p->reach = 10.0 * HRL_DEG;
     p->max_modules = 32;
+    p->sigma_standups = 0;
+    p->standups1 = 0;
+    p->standups2 = 10;
 }
 
 int hrl_lower_params_from_config(hrl_lower_params_t *p, hrl_cfg_t *cfg)
@@ -54,8 +59,16 @@ int hrl_lower_params_from_config(hrl_lower_params_t *p, hrl_cfg_t *cfg)
     p->m1 = hrl_cfg_int(cfg, s, "m1", p->m1, 0, 100000000);
     p->m2 = hrl_cfg_int(cfg, s, "m2", p->m2, p->m1, 100000000); /* the ramp needs m2 >= m1 */
     p->sigma_fixed = hrl_cfg_double(cfg, s, "sigma_fixed", p->sigma_fixed, 0.0, 100.0);
-    static const char *const sched[] = {"trials", "module", NULL};
-    p->sigma_per_module = hrl_cfg_choice(cfg, s, "sigma_schedule", sched, p->sigma_per_module);
+    static const char *const sched[] = {"trials", "module", "standups", "trials_standups", NULL};
+    int sc = hrl_cfg_choice(cfg, s, "sigma_schedule", sched,
+                            p->sigma_per_module ? 1 : p->sigma_standups ? 1 + p->sigma_standups : 0);
+    p->sigma_per_module = sc == 1;
+    p->sigma_standups = sc >= 2 ? sc - 1 : 0;
+    p->standups1 = hrl_cfg_int(cfg, s, "standups1", p->standups1, 0, 1000000);
+    p->standups2 = hrl_cfg_int(cfg, s, "standups2", p->standups2, 0, 1000000);
+    if (p->standups2 < p->standups1)
+        hrl_cfg_fail(cfg, "[lower] standups2 = %ld is below standups1 = %ld", p->standups2,
+                     p->standups1);
     p->s_theta = hrl_cfg_deg(cfg, s, "s_theta", 30.0, 1e-3, 1e4);
     p->s_thetadot = hrl_cfg_deg(cfg, s, "s_thetadot", 60.0, 1e-3, 1e5);
     p->eta = hrl_cfg_double(cfg, s, "eta", p->eta, 0.0, 1.0);
@@ -68,7 +81,8 @@ int hrl_lower_params_from_config(hrl_lower_params_t *p, hrl_cfg_t *cfg)
 static hrl_lower_t *alloc_lower(const hrl_lower_params_t *p, int nx, int nu, int make_modules)
 {
     if (!p || !(nx == 4 || nx == 6) || !(nu == 1 || nu == 2) || p->max_modules < 1 ||
-        p->m2 < p->m1)
+        p->m2 < p->m1 || p->standups2 < p->standups1 || p->sigma_standups < 0 ||
+        p->sigma_standups > 2)
         return NULL;
     hrl_lower_t *l = calloc(1, sizeof *l);
     if (!l) return NULL;
@@ -82,7 +96,8 @@ static hrl_lower_t *alloc_lower(const hrl_lower_params_t *p, int nx, int nu, int
     l->has_hat = calloc(m, sizeof *l->has_hat);
     l->hat = calloc(m, sizeof *l->hat);
     l->uses = calloc(m, sizeof *l->uses);
-    if (!l->pool || !l->cell || !l->has_hat || !l->hat || !l->uses) goto fail;
+    l->standups = calloc(m, sizeof *l->standups);
+    if (!l->pool || !l->cell || !l->has_hat || !l->hat || !l->uses || !l->standups) goto fail;
     if (make_modules)
         for (size_t i = 0; i < m; i++)
             if (!(l->pool[i] = hrl_ac_new(&l->p.ac, nx, nu))) goto fail;
@@ -109,6 +124,7 @@ void hrl_lower_free(hrl_lower_t *l)
     free(l->has_hat);
     free(l->hat);
     free(l->uses);
+    free(l->standups);
     free(l);
 }
 
@@ -140,6 +156,7 @@ hrl_ac_t *hrl_lower_module(hrl_lower_t *l, int cell)
     l->cell[i] = cell;
     l->has_hat[i] = 0;
     l->uses[i] = 0;
+    l->standups[i] = 0;
     return l->pool[i];
 }
 
@@ -162,9 +179,26 @@ long hrl_lower_uses(const hrl_lower_t *l, int cell)
     return i < 0 ? 0 : l->uses[i];
 }
 
+long hrl_lower_standups(const hrl_lower_t *l, int cell)
+{
+    int i = slot_of(l, cell);
+    return i < 0 ? 0 : l->standups[i];
+}
+
+static double ramp(double a, double b, long m1, long m2, long m)
+{
+    if (m <= m1) return a;
+    if (m >= m2) return b;
+    return ((double)(m2 - m) * a + (double)(m - m1) * b) / (double)(m2 - m1);
+}
+
 double hrl_lower_sigma_at(const hrl_lower_t *l, int cell, long trial, int is_final)
 {
-    return hrl_lower_sigma_s(l, l->p.sigma_per_module ? hrl_lower_uses(l, cell) : trial, is_final);
+    const hrl_lower_params_t *p = &l->p;
+    double s = hrl_lower_sigma_s(l, p->sigma_per_module ? hrl_lower_uses(l, cell) : trial, is_final);
+    if (!p->sigma_standups || p->sigma_fixed > 0 || is_final) return s;
+    double k = ramp(p->sigma1, p->sigma2, p->standups1, p->standups2, hrl_lower_standups(l, cell));
+    return p->sigma_standups == 1 ? k : fmin(s, k);
 }
 
 double hrl_lower_sigma_s(const hrl_lower_t *l, long m, int is_final)
@@ -172,10 +206,7 @@ double hrl_lower_sigma_s(const hrl_lower_t *l, long m, int is_final)
     const hrl_lower_params_t *p = &l->p;
     if (p->sigma_fixed > 0) return p->sigma_fixed;
     if (is_final) return p->sigma0;
-    if (m <= p->m1) return p->sigma1;
-    if (m >= p->m2) return p->sigma2;
-    return ((double)(p->m2 - m) * p->sigma1 + (double)(m - p->m1) * p->sigma2) /
-           (double)(p->m2 - p->m1);
+    return ramp(p->sigma1, p->sigma2, p->m1, p->m2, m);
 }
 
 double hrl_lower_reward_track(const hrl_lower_t *l, const double *X, const double *Xhat, int ndim)
@@ -205,7 +236,9 @@ void hrl_lower_on_success(hrl_lower_t *l, int n, const int *cells, const double 
     const int nd = l->nx / 2;
     for (int k = 0; k < n; k++) {
         if (!hrl_lower_module(l, cells[k])) continue; /* pool exhausted: counted there */
-        int i = slot_of(l, cells[k]);
+        int i = slot_of(l, cells[k]), again = 0;
+        for (int j = 0; j < k; j++) again |= cells[j] == cells[k];
+        if (!again) l->standups[i]++;
         if (!l->has_hat[i]) {
             for (int d = 0; d < nd; d++) l->hat[i][d] = thetadot[k][d];
             l->has_hat[i] = 1;
@@ -251,6 +284,9 @@ static void write_params(const hrl_lower_params_t *p, hrl_wbuf_t *w)
     hrl_wbuf_f64(w, p->reach);
     hrl_wbuf_i32(w, p->max_modules);
     hrl_wbuf_i32(w, p->sigma_per_module);
+    hrl_wbuf_i32(w, p->sigma_standups);
+    hrl_wbuf_i64(w, p->standups1);
+    hrl_wbuf_i64(w, p->standups2);
 }
 
 static void read_params(hrl_lower_params_t *p, hrl_rbuf_t *r)
@@ -270,6 +306,9 @@ static void read_params(hrl_lower_params_t *p, hrl_rbuf_t *r)
     p->reach = hrl_rbuf_f64(r);
     p->max_modules = hrl_rbuf_i32(r);
     p->sigma_per_module = hrl_rbuf_flag(r);
+    p->sigma_standups = hrl_rbuf_i32(r);
+    p->standups1 = (long)hrl_rbuf_i64(r);
+    p->standups2 = (long)hrl_rbuf_i64(r);
 }
 
 int hrl_lower_save(const hrl_lower_t *l, FILE *f)
@@ -290,6 +329,7 @@ int hrl_lower_save(const hrl_lower_t *l, FILE *f)
         hrl_wbuf_i32(&w, l->has_hat[i]);
         hrl_wbuf_f64s(&w, l->hat[i], 3);
         hrl_wbuf_i64(&w, l->uses[i]);
+        hrl_wbuf_i64(&w, l->standups[i]);
         hrl_ac_write(l->pool[i], &w);
     }
     hrl_ser_at(&w.at, -1, NULL, NULL);
@@ -311,7 +351,8 @@ hrl_lower_t *hrl_lower_load(FILE *f, char *err, size_t errlen)
     read_params(&p, &r);
     int nx = hrl_rbuf_i32(&r), nu = hrl_rbuf_i32(&r);
     /* the whole module pool is preallocated: bounded before allocating */
-    int sane = !r.err && !r.bad[0] && p.max_modules >= 1 && p.max_modules <= 4096 && nx >= 1 &&
+    int sane = !r.err && !r.bad[0] && p.sigma_standups >= 0 && p.sigma_standups <= 2 &&
+               p.max_modules >= 1 && p.max_modules <= 4096 && nx >= 1 &&
                nu >= 1 && nx <= 6 && nu <= 2 &&
                (uint64_t)p.max_modules * hrl_ac_state_bytes(&p.ac, nx, nu) <= HRL_SER_MAX_STATE;
     hrl_lower_t *l = sane ? alloc_lower(&p, nx, nu, 0) : NULL;
@@ -337,6 +378,7 @@ hrl_lower_t *hrl_lower_load(FILE *f, char *err, size_t errlen)
         l->has_hat[i] = hrl_rbuf_flag(&r);
         hrl_rbuf_f64s(&r, l->hat[i], 3);
         l->uses[i] = (long)hrl_rbuf_i64(&r);
+        l->standups[i] = (long)hrl_rbuf_i64(&r);
         if (!(l->pool[i] = hrl_ac_read(&r, err, errlen))) goto bad;
         if (hrl_ac_nx(l->pool[i]) != nx || hrl_ac_nu(l->pool[i]) != nu) {
             snprintf(err, errlen, "lower-level checkpoint damaged (module %d dimensions)", i);

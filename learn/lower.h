@@ -23,6 +23,11 @@ typedef struct {
     double sigma_fixed;   /* > 0: sigma = sigma_fixed always, no schedule nor V modulation (3.4) */
     int sigma_per_module; /* ours (sigma_schedule = module): m in (21) counts the trials in which
                              that module took control, not the run's trials (paper: trials) */
+    int sigma_standups;   /* ours: sigma_schedule = standups (1): sigma_s falls with the successful
+                             stand-ups through the module, sigma1 up to standups1 of them, linear to
+                             sigma2 at standups2, whatever the trial; trials_standups (2): the
+                             smaller of that and (21) on the trial clock; 0: (21) only (paper) */
+    long standups1, standups2;
     double s_theta;       /* rad, width of (19) */
     double s_thetadot;    /* rad/s, width of (20) */
     double eta;           /* thetadot_hat <- eta thetadot_hat + (1 - eta) thetadot */
@@ -56,8 +61,11 @@ double hrl_lower_sigma_s(const hrl_lower_t *l, long trial, int is_final);
 /* A module takes control (once per sub-goal of a trial): counts its uses. */
 void hrl_lower_begin(hrl_lower_t *l, int cell);
 long hrl_lower_uses(const hrl_lower_t *l, int cell);
+/* Successful stand-ups that passed through the module of `cell` (once per stand-up). */
+long hrl_lower_standups(const hrl_lower_t *l, int cell);
 /* (21) for the module of `cell` at the run's trial `trial`: m is the trial, or the module's uses
- * with sigma_schedule = module. */
+ * with sigma_schedule = module; with standups, the ramp over the module's stand-ups (its minimum
+ * with (21) for trials_standups). */
 double hrl_lower_sigma_at(const hrl_lower_t *l, int cell, long trial, int is_final);
 /* (19) in upper-level coordinates X = (theta_m, theta1[, theta2]), ndim 3 or 2. */
 double hrl_lower_reward_track(const hrl_lower_t *l, const double *X, const double *Xhat, int ndim);

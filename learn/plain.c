@@ -8,7 +8,7 @@
 #include "learn/serial.h"
 
 #define PLAIN_MAGIC "HRLP"
-#define PLAIN_VERSION 2 /* 2: noise_scale */
+#define PLAIN_VERSION 3 /* 2: noise_scale; 3: sigma_normalised, V0 */
 
 struct hrl_plain {
     hrl_plain_params_t p;

@@ -527,6 +527,37 @@ START_TEST(input_widths_in_degrees)
 }
 END_TEST
 
+/* sigma_modulation = normalised (Doya 2000): sigma = sigma_s min(1, max(0, (V1 - V) / (V1 - V0))).
+ * Against the closed form over V from below V0 to above V1, for two (V0, V1); with V0 = V1 - 1 it is
+ * the paper's min(1, max(0, V1 - V)) exactly; V0 >= V1 is refused. */
+START_TEST(sigma_modulation_normalised)
+{
+    const double V0s[] = {-1.5, -0.5}, V1s[] = {0.5, 0.5};
+    for (int c = 0; c < 2; c++)
+        for (int i = 0; i <= 40; i++) {
+            double v = -2.5 + 0.1 * i;
+            P.sigma_modulate = 1;
+            P.sigma_normalised = 1;
+            P.V0 = V0s[c];
+            P.V1 = V1s[c];
+            hrl_ac_t *ac = one_unit(v, 0);
+            hrl_rng_t rng;
+            hrl_rng_seed(&rng, 1);
+            hrl_ac_begin(ac, &rng);
+            double x[2] = {0, 0};
+            hrl_ac_out_t o;
+            hrl_ac_step(ac, x, 0, 0.4, &rng, &o);
+            double want = 0.4 * fmin(1.0, fmax(0.0, (V1s[c] - v) / (V1s[c] - V0s[c])));
+            ck_assert_msg(fabs(o.sigma - want) < 1e-15, "V0 %g V %g: sigma %g, want %g", V0s[c], v,
+                          o.sigma, want);
+            if (c == 1) ck_assert_double_eq_tol(o.sigma, 0.4 * fmin(1.0, fmax(0.0, 0.5 - v)), 1e-15);
+            hrl_ac_free(ac);
+        }
+    P.V0 = 0.5;
+    ck_assert_ptr_null(hrl_ac_new(&P, 2, 1));
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("actor_critic");
@@ -542,6 +573,7 @@ int main(void)
     tcase_add_test(tc, constant_reward_converges_to_r_tau);
     tcase_add_test(tc, critic_time_course_and_dt);
     tcase_add_test(tc, input_widths_in_degrees);
+    tcase_add_test(tc, sigma_modulation_normalised);
     suite_add_tcase(s, tc);
     TCase *tl = tcase_create("learning");
     tcase_set_timeout(tl, 120);

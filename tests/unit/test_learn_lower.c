@@ -179,6 +179,89 @@ START_TEST(sigma_schedule_per_module)
 }
 END_TEST
 
+/* sigma_schedule = standups: sigma_s of a module falls with the successful stand-ups that passed
+ * through it (sigma1 up to n1 of them, linear to sigma2 at n2), whatever the trial; a cell met twice
+ * in one stand-up counts once; the final sub-goal keeps sigma0; the counts survive a checkpoint.
+ * trials_standups: the smaller of the trial schedule (21) and the stand-up one. The oracle is the
+ * closed-form ramp at every count 0..n2+2 and at several trials. */
+static double ramp(double a, double b, long n1, long n2, long m)
+{
+    if (m <= n1) return a;
+    if (m >= n2) return b;
+    return ((double)(n2 - m) * a + (double)(m - n1) * b) / (double)(n2 - n1);
+}
+
+START_TEST(sigma_schedule_standups)
+{
+    hrl_cfg_t *cfg = hrl_cfg_new();
+    ck_assert_int_eq(hrl_cfg_set(cfg, "lower.sigma_schedule=standups"), 0);
+    ck_assert_int_eq(hrl_cfg_set(cfg, "lower.standups1=1"), 0);
+    ck_assert_int_eq(hrl_cfg_set(cfg, "lower.standups2=5"), 0);
+    hrl_lower_params_t p;
+    ck_assert_int_eq(hrl_lower_params_from_config(&p, cfg), 0);
+    hrl_cfg_free(cfg);
+    p.max_modules = 4;
+    p.ac.capacity = 10;
+    hrl_lower_t *l = hrl_lower_new(&p, 6, 2, 3);
+    ck_assert_ptr_nonnull(l);
+    const long trials[] = {1, 299, 450, 700, 5000};
+    const int chain[3] = {4, 7, 4}; /* 4 twice: counts once */
+    const double td[3][3] = {{0}};
+    for (int n = 0; n <= 7; n++) {
+        for (int t = 0; t < 5; t++) {
+            ck_assert_double_eq_tol(hrl_lower_sigma_at(l, 4, trials[t], 0),
+                                    ramp(0.5, 0.1, 1, 5, n), 1e-15);
+            ck_assert_double_eq_tol(hrl_lower_sigma_at(l, 7, trials[t], 0),
+                                    ramp(0.5, 0.1, 1, 5, n), 1e-15);
+            ck_assert_double_eq(hrl_lower_sigma_at(l, 9, trials[t], 0), 0.5); /* never stood */
+            ck_assert_double_eq(hrl_lower_sigma_at(l, 4, trials[t], 1), 0.01);
+        }
+        ck_assert_int_eq(hrl_lower_standups(l, 4), n);
+        hrl_lower_on_success(l, 3, chain, td);
+    }
+    hrl_lower_module(l, 9);
+    hrl_lower_on_success(l, 1, (const int[]){9}, td);
+    ck_assert_int_eq(hrl_lower_standups(l, 9), 1);
+    ck_assert_int_eq(hrl_lower_standups(l, 4), 8);
+    /* the counts survive a checkpoint */
+    char *buf;
+    size_t len;
+    FILE *f = open_memstream(&buf, &len);
+    ck_assert_int_eq(hrl_lower_save(l, f), 0);
+    fclose(f);
+    f = fmemopen(buf, len, "rb");
+    char err[128];
+    hrl_lower_t *c = hrl_lower_load(f, err, sizeof err);
+    fclose(f);
+    ck_assert_msg(c != NULL, "%s", err);
+    ck_assert_int_eq(hrl_lower_standups(c, 4), 8);
+    ck_assert_int_eq(hrl_lower_standups(c, 9), 1);
+    ck_assert_double_eq(hrl_lower_sigma_at(c, 4, 1, 0), 0.1);
+    /* trials_standups: the smaller of the two */
+    p.sigma_standups = 2;
+    hrl_lower_set_params(c, &p);
+    for (int t = 0; t < 5; t++) {
+        double clock = ramp(0.5, 0.1, 300, 600, trials[t]);
+        ck_assert_double_eq_tol(hrl_lower_sigma_at(c, 9, trials[t], 0), fmin(clock, 0.5), 1e-15);
+        ck_assert_double_eq_tol(hrl_lower_sigma_at(c, 4, trials[t], 0), 0.1, 1e-15);
+        ck_assert_double_eq_tol(hrl_lower_sigma_at(c, 11, trials[t], 0), clock, 1e-15);
+    }
+    /* the paper's schedule ignores the counts */
+    p.sigma_standups = 0;
+    hrl_lower_set_params(c, &p);
+    ck_assert_double_eq(hrl_lower_sigma_at(c, 4, 1, 0), 0.5);
+    hrl_lower_free(c);
+    hrl_lower_free(l);
+    free(buf);
+    /* a ramp that ends before it starts is refused */
+    cfg = hrl_cfg_new();
+    ck_assert_int_eq(hrl_cfg_set(cfg, "lower.standups1=4"), 0);
+    ck_assert_int_eq(hrl_cfg_set(cfg, "lower.standups2=2"), 0);
+    ck_assert_int_eq(hrl_lower_params_from_config(&p, cfg), -1);
+    hrl_cfg_free(cfg);
+}
+END_TEST
+
 START_TEST(sigma_schedule_breakpoints)
 {
     hrl_lower_t *l = mk(6, 2, 2);
@@ -401,6 +484,7 @@ int main(void)
     tcase_add_test(tc, config_overrides_and_errors);
     tcase_add_test(tc, sigma_schedule_breakpoints);
     tcase_add_test(tc, sigma_schedule_per_module);
+    tcase_add_test(tc, sigma_schedule_standups);
     tcase_add_test(tc, rewards_at_edges);
     tcase_add_test(tc, module_pool);
     tcase_add_test(tc, save_load_continues_exactly);
