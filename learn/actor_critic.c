@@ -14,6 +14,7 @@ struct hrl_ac {
     double *b_prev; /* [capacity] b(x_{k-1}) */
     double *b_cur;  /* [capacity] b(x_k) */
     double *b_tmp;  /* [capacity] for hrl_ac_value */
+    double *z;      /* [capacity * nu] the actor's eligibility traces (actor_kappa > 0) */
     double x_prev[HRL_INGNET_MAX_IN];
     double amax_prev;
     double sigma_prev;
@@ -21,7 +22,7 @@ struct hrl_ac {
     int have_prev;
     long updates;
     /* derived from p, never saved */
-    double gamma, rho, trace_gain, rho_n, noise_gain, noise_sd, lr_c, lr_a;
+    double gamma, rho, trace_gain, rho_n, noise_gain, noise_sd, lr_c, lr_a, rho_a;
 };
 
 void hrl_ac_params_default(hrl_ac_params_t *p)
@@ -45,6 +46,7 @@ void hrl_ac_params_default(hrl_ac_params_t *p)
     p->noise_scale = HRL_AC_NOISE_UNIT;
     p->sigma_normalised = 0;
     p->V0 = -0.5;
+    p->actor_kappa = 0.0;
 }
 
 int hrl_ac_params_read(hrl_ac_params_t *p, hrl_cfg_t *cfg, const char *sec)
@@ -71,6 +73,7 @@ int hrl_ac_params_read(hrl_ac_params_t *p, hrl_cfg_t *cfg, const char *sec)
     static const char *const mods[] = {"paper", "normalised", NULL};
     p->sigma_normalised = hrl_cfg_choice(cfg, sec, "sigma_modulation", mods, p->sigma_normalised);
     p->V0 = hrl_cfg_double(cfg, sec, "V0", p->V0, -1e3, 1e3);
+    p->actor_kappa = hrl_cfg_double(cfg, sec, "actor_kappa", p->actor_kappa, 0.0, 1e3);
     if (p->sigma_normalised && !(p->V0 < p->V1))
         hrl_cfg_fail(cfg, "[%s] V0 = %g must be below V1 = %g", sec, p->V0, p->V1);
     return hrl_cfg_error(cfg) ? -1 : 0;
@@ -82,7 +85,7 @@ static int params_ok(const hrl_ac_params_t *p)
            p->capacity >= 1 && p->mu_angle > 0 && p->mu_rate > 0 && p->alpha_c >= 0 &&
            p->alpha_a >= 0 && (p->critic_init == HRL_AC_INIT_TARGET ||
                                p->critic_init == HRL_AC_INIT_VALUE) &&
-           (!p->sigma_normalised || p->V0 < p->V1);
+           (!p->sigma_normalised || p->V0 < p->V1) && p->actor_kappa >= 0;
 }
 
 static void derive(hrl_ac_t *ac)
@@ -96,6 +99,7 @@ static void derive(hrl_ac_t *ac)
     ac->noise_gain = ac->noise_sd * sqrt(1.0 - ac->rho_n * ac->rho_n); /* stationary sd noise_sd */
     ac->lr_c = p->alpha_c * (p->rate_per_second ? p->dt : 1.0);
     ac->lr_a = p->alpha_a * (p->rate_per_second ? p->dt : 1.0);
+    ac->rho_a = p->actor_kappa > 0 ? exp(-p->dt / p->actor_kappa) : 0.0;
 }
 
 static hrl_ac_t *alloc_ac(const hrl_ac_params_t *p, int nx, int nu, int make_nets)
@@ -112,7 +116,8 @@ static hrl_ac_t *alloc_ac(const hrl_ac_params_t *p, int nx, int nu, int make_net
     ac->b_prev = calloc(cap, sizeof(double));
     ac->b_cur = calloc(cap, sizeof(double));
     ac->b_tmp = calloc(cap, sizeof(double));
-    if (!ac->e || !ac->b_prev || !ac->b_cur || !ac->b_tmp) goto fail;
+    ac->z = calloc(cap * (size_t)nu, sizeof(double));
+    if (!ac->e || !ac->b_prev || !ac->b_cur || !ac->b_tmp || !ac->z) goto fail;
     if (make_nets) {
         hrl_ingnet_params_t np;
         memset(&np, 0, sizeof np);
@@ -147,12 +152,14 @@ void hrl_ac_free(hrl_ac_t *ac)
     free(ac->b_prev);
     free(ac->b_cur);
     free(ac->b_tmp);
+    free(ac->z);
     free(ac);
 }
 
 void hrl_ac_begin(hrl_ac_t *ac, hrl_rng_t *rng)
 {
     memset(ac->e, 0, sizeof(double) * (size_t)ac->p.capacity);
+    memset(ac->z, 0, sizeof(double) * (size_t)ac->p.capacity * (size_t)ac->nu);
     for (int j = 0; j < ac->nu; j++) ac->n[j] = ac->noise_sd * hrl_rng_gauss(rng);
     ac->have_prev = 0;
     ac->sigma_prev = 0.0;
@@ -174,7 +181,17 @@ static int learn(hrl_ac_t *ac, double delta, double Vprev)
     for (int i = 0; i < K; i++) ac->e[i] = ac->rho * ac->e[i] + ac->trace_gain * ac->b_prev[i];
     const double one = 1.0;
     hrl_ingnet_update(ac->critic, ac->e, &one, ac->lr_c * delta);
-    hrl_ingnet_update(ac->actor, ac->b_prev, ac->n, ac->lr_a * delta * ac->sigma_prev);
+    if (ac->p.actor_kappa > 0) {
+        double *w = hrl_ingnet_weights(ac->actor), g = (1.0 - ac->rho_a) * ac->sigma_prev;
+        for (int i = 0; i < K; i++)
+            for (int j = 0; j < ac->nu; j++) {
+                double *z = &ac->z[i * ac->nu + j];
+                *z = ac->rho_a * *z + g * ac->n[j] * ac->b_prev[i];
+                w[i * ac->nu + j] += ac->lr_a * delta * *z;
+            }
+    } else {
+        hrl_ingnet_update(ac->actor, ac->b_prev, ac->n, ac->lr_a * delta * ac->sigma_prev);
+    }
     ac->updates++;
 
     double err = fabs(delta) * ac->p.dt; /* V(x_{k-1}) against its TD target, in value units */
@@ -191,6 +208,7 @@ static int learn(hrl_ac_t *ac, double delta, double Vprev)
     hrl_ingnet_add(ac->critic, ac->x_prev, &v0);
     hrl_ingnet_add(ac->actor, ac->x_prev, f0); /* the policy is left as it was at x_{k-1} */
     ac->e[K] = 0.0;
+    for (int j = 0; j < ac->nu; j++) ac->z[K * ac->nu + j] = 0.0;
     return 1;
 }
 
@@ -283,6 +301,7 @@ void hrl_ac_params_write(const hrl_ac_params_t *p, hrl_wbuf_t *w)
     hrl_wbuf_i32(w, p->noise_scale);
     hrl_wbuf_i32(w, p->sigma_normalised);
     hrl_wbuf_f64(w, p->V0);
+    hrl_wbuf_f64(w, p->actor_kappa);
 }
 
 void hrl_ac_params_readbuf(hrl_ac_params_t *p, hrl_rbuf_t *r)
@@ -306,6 +325,7 @@ void hrl_ac_params_readbuf(hrl_ac_params_t *p, hrl_rbuf_t *r)
     p->noise_scale = hrl_rbuf_i32(r);
     p->sigma_normalised = hrl_rbuf_flag(r);
     p->V0 = hrl_rbuf_f64(r);
+    p->actor_kappa = hrl_rbuf_f64(r);
 }
 
 void hrl_ac_write(const hrl_ac_t *ac, hrl_wbuf_t *w)
@@ -324,6 +344,7 @@ void hrl_ac_write(const hrl_ac_t *ac, hrl_wbuf_t *w)
     w->at.field = "traces and last step";
     hrl_wbuf_f64s(w, ac->e, (size_t)K);
     hrl_wbuf_f64s(w, ac->b_prev, (size_t)K);
+    hrl_wbuf_f64s(w, ac->z, (size_t)K * (size_t)ac->nu);
     hrl_wbuf_f64s(w, ac->x_prev, (size_t)ac->nx);
     hrl_wbuf_f64(w, ac->amax_prev);
     hrl_wbuf_f64(w, ac->sigma_prev);
@@ -337,7 +358,7 @@ void hrl_ac_write(const hrl_ac_t *ac, hrl_wbuf_t *w)
 /* What hrl_ac_read preallocates for a module of this capacity (its nets included), in bytes. */
 static uint64_t ac_bytes(int capacity, int nx, int nu)
 {
-    return (uint64_t)(capacity > 0 ? capacity : 0) * 8u * (uint64_t)(4 + (nx + 3) + (nx + nu + 2));
+    return (uint64_t)(capacity > 0 ? capacity : 0) * 8u * (uint64_t)(4 + nu + (nx + 3) + (nx + nu + 2));
 }
 
 uint64_t hrl_ac_state_bytes(const hrl_ac_params_t *p, int nx, int nu)
@@ -382,6 +403,7 @@ hrl_ac_t *hrl_ac_read(hrl_rbuf_t *r, char *err, size_t errlen)
     r->at.field = "traces and last step";
     hrl_rbuf_f64s(r, ac->e, (size_t)K);
     hrl_rbuf_f64s(r, ac->b_prev, (size_t)K);
+    hrl_rbuf_f64s(r, ac->z, (size_t)K * (size_t)nu);
     hrl_rbuf_f64s(r, ac->x_prev, (size_t)nx);
     ac->amax_prev = hrl_rbuf_f64(r);
     ac->sigma_prev = hrl_rbuf_f64(r);

@@ -8,6 +8,8 @@
  *   e      <- rho e + kappa (1 - rho) b(x_{k-1}),  rho = exp(-dt/kappa)   (eq. 14, exact for b held)
  *   v      += alpha_c delta_k e                 [* dt when rate_per_second]         (eq. 13)
  *   w_j    += alpha_a delta_k sigma_{k-1} n_{j,k-1} b(x_{k-1})   [* dt likewise]    (eq. 17)
+ *   (with actor_kappa > 0: z_j <- rho_a z_j + (1 - rho_a) sigma_{k-1} n_{j,k-1} b(x_{k-1}),
+ *    w_j += alpha_a delta_k z_j, z cleared by hrl_ac_begin)
  * then the allocation rule is tried at x_{k-1} (the state delta_k is about) with error |delta_k| dt,
  * and the outputs for the coming interval are formed at x_k with the updated weights:
  *   V_k = V(x_k), f_k = f(x_k), n_k = rho_n n_{k-1} + sqrt(1 - rho_n^2) N(0,1) (unit variance),
@@ -45,6 +47,9 @@ typedef struct {
     int sigma_normalised;    /* 1 (ours, sigma_modulation = normalised): Doya (2000)'s
                                 sigma = sigma_s min(1, max(0, (V1 - V) / (V1 - V0))); 0: the paper's */
     double V0;               /* the value at which the normalised modulation reaches 1; < V1 */
+    double actor_kappa;      /* s; > 0 (ours): the actor learns through an eligibility trace
+                                z <- rho_a z + (1 - rho_a) sigma n b, rho_a = exp(-dt/actor_kappa),
+                                w += alpha_a delta z; 0: the paper's w += alpha_a delta sigma n b */
     double dt;               /* s, learner step */
     int rate_per_second;     /* 0 (default): rates per step, the paper's reading; 1: times dt */
     int critic_init;         /* HRL_AC_INIT_TARGET: the TD target (A.3's desired output); VALUE */
@@ -64,7 +69,7 @@ enum { HRL_AC_NOISE_UNIT = 0, HRL_AC_NOISE_WHITE = 1 };
 void hrl_ac_params_default(hrl_ac_params_t *p);
 /* Reads the actor-critic keys of section `sec` over the values already in *p (so the caller's
  * defaults stand when a key is absent). 0, or -1 with the error in cfg. Keys: alpha_c alpha_a tau
- * kappa tau_n V1 sigma_modulate sigma_modulation (paper|normalised) V0 dt rate_per (step|second)
+ * kappa tau_n V1 sigma_modulate sigma_modulation (paper|normalised) V0 actor_kappa dt rate_per (step|second)
  * critic_init (target|value) capacity mu_angle (1/deg) mu_rate (s/deg) e_max a_min noise_scale. */
 int hrl_ac_params_read(hrl_ac_params_t *p, hrl_cfg_t *cfg, const char *sec);
 

@@ -309,11 +309,14 @@ static int pm_episode(hrl_ac_t *ac, hrl_rng_t *rng, double sigma_s, int learn, i
     return PM_TIMEOUT;
 }
 
+static double pm_actor_kappa; /* the point mass's actor trace (0: the paper's one-step update) */
+
 static int pm_learn(int critic_init, uint64_t seed, int max_episodes, hrl_ac_t **out)
 {
     hrl_ac_params_t p;
     hrl_ac_params_default(&p);
     p.critic_init = critic_init;
+    p.actor_kappa = pm_actor_kappa;
     p.capacity = 500;
     hrl_ac_t *ac = hrl_ac_new(&p, 2, 1);
     hrl_rng_t rng;
@@ -356,6 +359,7 @@ static unsigned char *ac_bytes(const hrl_ac_t *ac, size_t *n)
 
 START_TEST(save_load_mid_episode_continues_exactly)
 {
+    pm_actor_kappa = _i ? 0.05 : 0.0; /* and with the actor's trace, which is state too */
     hrl_ac_t *ac;
     pm_learn(HRL_AC_INIT_TARGET, 7, 20, &ac);
     hrl_rng_t rng;
@@ -398,6 +402,7 @@ START_TEST(save_load_mid_episode_continues_exactly)
     free(b2);
     hrl_ac_free(copy);
     hrl_ac_free(ac);
+    pm_actor_kappa = 0.0;
 }
 END_TEST
 
@@ -558,6 +563,82 @@ START_TEST(sigma_modulation_normalised)
 }
 END_TEST
 
+/* actor_kappa > 0 (ours): the actor learns through its own eligibility trace,
+ *   z_j <- rho_a z_j + (1 - rho_a) sigma_{k-1} n_{j,k-1} b(x_{k-1}),  rho_a = exp(-dt/actor_kappa),
+ *   w_j += alpha_a delta_k z_j,
+ * instead of the last step's sigma n b alone: by hand over three steps and a terminal update; a
+ * vanishing actor_kappa is the one-step rule to rounding over a 300-step episode; begin clears z. */
+START_TEST(actor_trace_by_hand)
+{
+    P.actor_kappa = 0.05;
+    hrl_ac_t *ac = one_unit(0.2, 0.1);
+    hrl_rng_t rng, twin;
+    hrl_rng_seed(&rng, 5);
+    twin = rng;
+    hrl_ac_begin(ac, &rng);
+    double ra = exp(-0.01 / 0.05), rn = exp(-0.1);
+    double n0 = hrl_rng_gauss(&twin);
+    double x[2] = {0.3, -0.1};
+    hrl_ac_out_t o;
+    hrl_ac_step(ac, x, 0.0, 1.0, &rng, &o);
+    double s0 = o.sigma, w = 0.1, z = 0.0;
+    hrl_ac_step(ac, x, -0.5, 1.0, &rng, &o);
+    z = (1 - ra) * s0 * n0;
+    w += 0.02 * o.delta * z;
+    ck_assert_double_eq_tol(W(ac, 1, 0), w, 1e-15);
+    double n1 = rn * n0 + sqrt(1 - rn * rn) * hrl_rng_gauss(&twin), s1 = o.sigma;
+    hrl_ac_step(ac, x, -0.2, 1.0, &rng, &o);
+    z = ra * z + (1 - ra) * s1 * n1;
+    w += 0.02 * o.delta * z;
+    ck_assert_double_eq_tol(W(ac, 1, 0), w, 1e-15);
+    double n2 = rn * n1 + sqrt(1 - rn * rn) * hrl_rng_gauss(&twin), s2 = o.sigma;
+    double Vp = o.V;
+    hrl_ac_end(ac, -0.1, -1.5, 1); /* a fall: the whole trace takes the blame */
+    z = ra * z + (1 - ra) * s2 * n2;
+    w += 0.02 * (-0.1 + (-1.5 - Vp) / 0.01) * z;
+    ck_assert_double_eq_tol(W(ac, 1, 0), w, 1e-13);
+    /* begin clears the trace: the next first update uses (1 - rho_a) sigma n only */
+    twin = rng;
+    hrl_ac_begin(ac, &rng);
+    n0 = hrl_rng_gauss(&twin);
+    hrl_ac_step(ac, x, 0.0, 1.0, &rng, &o);
+    s0 = o.sigma;
+    double w0 = W(ac, 1, 0);
+    hrl_ac_step(ac, x, -0.5, 1.0, &rng, &o);
+    ck_assert_double_eq_tol(W(ac, 1, 0), w0 + 0.02 * o.delta * (1 - ra) * s0 * n0, 1e-15);
+    hrl_ac_free(ac);
+
+    /* actor_kappa -> 0: the paper's rule */
+    double wk[2];
+    for (int c = 0; c < 2; c++) {
+        P.actor_kappa = c ? 1e-6 : 0.0;
+        ac = one_unit(0.2, 0.1);
+        hrl_rng_seed(&rng, 8);
+        hrl_ac_begin(ac, &rng);
+        for (int k = 0; k < 300; k++) {
+            x[0] = 0.2 * sin(0.03 * k);
+            hrl_ac_step(ac, x, -0.3 + 0.2 * cos(0.05 * k), 1.0, &rng, &o);
+        }
+        wk[c] = W(ac, 1, 0);
+        hrl_ac_free(ac);
+    }
+    ck_assert_msg(fabs(wk[0] - wk[1]) < 1e-12, "one-step %.15f, trace 1e-6 s %.15f", wk[0], wk[1]);
+    ck_assert_msg(fabs(wk[0] - 0.1) > 1e-6, "the actor did not move: %.15f", wk[0]);
+}
+END_TEST
+
+START_TEST(point_mass_learns_with_actor_trace)
+{
+    pm_actor_kappa = 0.05;
+    hrl_ac_t *ac;
+    int first = pm_learn(HRL_AC_INIT_TARGET, 42, 400, &ac);
+    fprintf(stderr, "point mass (actor trace 0.05 s): reaches after %d episodes\n", first);
+    ck_assert_msg(first > 0 && first <= 400, "actor trace: not learnt in 400 episodes");
+    hrl_ac_free(ac);
+    pm_actor_kappa = 0.0;
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("actor_critic");
@@ -574,11 +655,13 @@ int main(void)
     tcase_add_test(tc, critic_time_course_and_dt);
     tcase_add_test(tc, input_widths_in_degrees);
     tcase_add_test(tc, sigma_modulation_normalised);
+    tcase_add_test(tc, actor_trace_by_hand);
     suite_add_tcase(s, tc);
     TCase *tl = tcase_create("learning");
     tcase_set_timeout(tl, 120);
     tcase_add_test(tl, point_mass_learns_to_reach);
-    tcase_add_test(tl, save_load_mid_episode_continues_exactly);
+    tcase_add_loop_test(tl, save_load_mid_episode_continues_exactly, 0, 2);
+    tcase_add_test(tl, point_mass_learns_with_actor_trace);
     suite_add_tcase(s, tl);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_NORMAL);
