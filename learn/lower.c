@@ -75,6 +75,7 @@ int hrl_lower_params_from_config(hrl_lower_params_t *p, hrl_cfg_t *cfg)
     p->fall_reward = hrl_cfg_double(cfg, s, "fall_reward", p->fall_reward, -1e3, 1e3);
     p->reach = hrl_cfg_deg(cfg, s, "reach", 10.0, 1e-3, 360.0);
     p->max_modules = (int)hrl_cfg_int(cfg, s, "max_modules", p->max_modules, 1, 4096);
+    p->chain_values = hrl_cfg_bool(cfg, s, "chain_values", p->chain_values != 0);
     return hrl_cfg_error(cfg) ? -1 : 0;
 }
 
@@ -287,6 +288,7 @@ static void write_params(const hrl_lower_params_t *p, hrl_wbuf_t *w)
     hrl_wbuf_i32(w, p->sigma_standups);
     hrl_wbuf_i64(w, p->standups1);
     hrl_wbuf_i64(w, p->standups2);
+    hrl_wbuf_i32(w, p->chain_values);
 }
 
 static void read_params(hrl_lower_params_t *p, hrl_rbuf_t *r)
@@ -309,6 +311,7 @@ static void read_params(hrl_lower_params_t *p, hrl_rbuf_t *r)
     p->sigma_standups = hrl_rbuf_i32(r);
     p->standups1 = (long)hrl_rbuf_i64(r);
     p->standups2 = (long)hrl_rbuf_i64(r);
+    p->chain_values = hrl_rbuf_flag(r);
 }
 
 int hrl_lower_save(const hrl_lower_t *l, FILE *f)

@@ -28,6 +28,9 @@ typedef struct {
                              sigma2 at standups2, whatever the trial; trials_standups (2): the
                              smaller of that and (21) on the trial clock; 0: (21) only (paper) */
     long standups1, standups2;
+    int chain_values;     /* ours (chain_values = true): a module reaching its sub-goal before any
+                             stand-up went through it is paid the next module's value at the arrival
+                             state instead of (20)'s 0 (learn/node/learner_node.c) */
     double s_theta;       /* rad, width of (19) */
     double s_thetadot;    /* rad/s, width of (20) */
     double eta;           /* thetadot_hat <- eta thetadot_hat + (1 - eta) thetadot */

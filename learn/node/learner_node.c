@@ -124,6 +124,15 @@ static void end_trial(hrl_learner_t *ln, hrl_learner_out_t *out)
     out->ended = 1;
 }
 
+/* [lower] chain_values: the waiting arrival update, paid `v` (the next module's value there, or 0
+ * when the trial ends first). */
+static void chain_resolve(hrl_learner_t *ln, double v)
+{
+    if (!ln->chain_ac) return;
+    hrl_ac_end(ln->chain_ac, ln->chain_r, v, 1);
+    ln->chain_ac = NULL;
+}
+
 void hrl_learner_on_trial(hrl_learner_t *ln, const hrl_trial_t *t, hrl_learner_out_t *out)
 {
     memset(out, 0, sizeof *out);
@@ -137,6 +146,7 @@ void hrl_learner_on_trial(hrl_learner_t *ln, const hrl_trial_t *t, hrl_learner_o
                                      : ln->trial > 0 && t->trial > ln->trial + 1)
             return;
         int keep = ln->has_pending && ln->pending.trial == t->trial;
+        chain_resolve(ln, 0.0);
         ln->phase = HRL_LN_WAIT_SUBGOAL;
         ln->trial = t->trial;
         ln->step = 0;
@@ -155,6 +165,7 @@ void hrl_learner_on_trial(hrl_learner_t *ln, const hrl_trial_t *t, hrl_learner_o
         return;
     }
     if (t->trial != ln->trial) return;
+    chain_resolve(ln, 0.0);
     if (ln->phase == HRL_LN_RUNNING || ln->phase == HRL_LN_WAIT_SUBGOAL) {
         /* stopped from outside (operator, planner abort): no update, like a time-out */
         if (ln->ac) hrl_ac_end(ln->ac, 0.0, 0.0, 0);
@@ -346,8 +357,16 @@ static void observe(hrl_learner_t *ln, const hrl_robot_state_t *st, hrl_learner_
             ln->holding = 1;
             ln->t_final = t;
         } else if (reached) {
-            double rr = hrl_lower_reward_reached(ln->lower, ln->cell, &x[ln->nx / 2]);
-            hrl_ac_end(ln->ac, r, rr, 1);
+            double hat[3];
+            if (hrl_lower_params(ln->lower)->chain_values && !ln->is_final &&
+                !hrl_lower_thetadot_hat(ln->lower, ln->cell, hat)) {
+                ln->chain_ac = ln->ac; /* paid at the next SUBGOAL, V_next(x) instead of 0 */
+                ln->chain_r = r;
+                memcpy(ln->chain_x, x, sizeof ln->chain_x);
+            } else {
+                double rr = hrl_lower_reward_reached(ln->lower, ln->cell, &x[ln->nx / 2]);
+                hrl_ac_end(ln->ac, r, rr, 1);
+            }
             if (ln->n_reached < HRL_LN_MAX_REACHED) {
                 ln->cells[ln->n_reached] = ln->cell;
                 for (int i = 0; i < 3; i++) ln->thetadot[ln->n_reached][i] = st->theta_dot[i];
@@ -390,6 +409,7 @@ void hrl_learner_on_subgoal(hrl_learner_t *ln, const hrl_subgoal_t *sg, hrl_lear
     ln->theta_hat[0] = sg->posture[1];
     ln->theta_hat[1] = ln->ndim == 3 ? sg->posture[2] : 0.0;
     ln->ac = ln->plain ? hrl_plain_ac(ln->plain) : hrl_lower_module(ln->lower, sg->cell);
+    chain_resolve(ln, ln->ac && ln->chain_ac ? hrl_ac_value(ln->ac, ln->chain_x, NULL) : 0.0);
     if (!ln->ac) { /* module pool exhausted: the trial cannot go on */
         ln->rejected++;
         return;
@@ -466,6 +486,7 @@ void hrl_learner_states_lost(hrl_learner_t *ln, hrl_learner_out_t *out)
     st.trial = ln->trial;
     st.tick = ln->last_tick > 0 ? ln->last_tick : 0;
     if (ln->has_pending) st = ln->pending;
+    chain_resolve(ln, 0.0);
     if (ln->ac && !ln->begin_due) hrl_ac_end(ln->ac, 0.0, 0.0, 0); /* no update, like a stop */
     fill_event(ln, &st, HRL_LOWER_EVENT_T_KIND_ABORT, 0.0, out);
     end_trial(ln, out);

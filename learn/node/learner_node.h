@@ -84,6 +84,10 @@ typedef struct {
                            state is found lying still (the robot is placed by hand on hardware) */
     hrl_robot_state_t pending; /* a state that waits for the planner's answer */
     int has_pending;
+    /* [lower] chain_values: the module that reached its sub-goal, its update waiting for the next
+     * module's value at the arrival state (the next SUBGOAL), with its last reward and that state */
+    hrl_ac_t *chain_ac;
+    double chain_r, chain_x[6];
 
     /* counters and the last step, for status */
     int64_t steps;

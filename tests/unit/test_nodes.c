@@ -136,6 +136,62 @@ START_TEST(learner_reached_waits_then_answers_with_the_next_module)
 }
 END_TEST
 
+/* [lower] chain_values (ours): a module that reaches its sub-goal before any stand-up went through
+ * it is paid the next module's value at the arrival state, V_next(x), instead of 0, once the
+ * planner has named the next sub-goal. Oracle: the first module's new critic unit holds the TD
+ * target r dt + r_final (critic_init = target), so between a run with and one without chaining it
+ * differs by exactly V_next; after the first stand-up through the cell the velocity reward (20) is
+ * paid as before; a trial stopped between the arrival and the next sub-goal pays 0. */
+static double chained_unit(int chain, int stop_before_next, int after_success)
+{
+    hrl_learner_free(&ln);
+    if (chain) hrl_cfg_set(cfg, "lower.chain_values=true");
+    ck_assert_int_eq(hrl_learner_init(&ln, cfg, 3), 0);
+    hrl_ac_t *m7 = hrl_lower_module(ln.lower, 7);
+    double c[6] = {0}, v = 0.7, w[2] = {0, 0};
+    hrl_ingnet_add(hrl_ac_critic(m7), c, &v); /* V_7 = 0.7 everywhere */
+    hrl_ingnet_add(hrl_ac_actor(m7), c, w);
+    if (after_success) {
+        const int cells[1] = {11};
+        const double td[1][3] = {{0, -45 * D, 0}};
+        hrl_lower_on_success(ln.lower, 1, cells, td);
+    }
+    start(1);
+    const double goal[3] = {90, -50, 0}, next[3] = {90, -100, 0};
+    subgoal(1, 0, 11, goal, 0);
+    hrl_robot_state_t s = state(1, 0, 90, 0, 0);
+    hrl_learner_on_state(&ln, &s, &lo);
+    s = state(1, 10, 90, -45, 0);
+    hrl_learner_on_state(&ln, &s, &lo);
+    ck_assert_int_eq(lo.event.kind, HRL_LOWER_EVENT_T_KIND_REACHED);
+    hrl_ac_t *m11 = hrl_lower_find(ln.lower, 11);
+    if (stop_before_next) {
+        hrl_trial_t t;
+        memset(&t, 0, sizeof t);
+        t.trial = 1;
+        t.phase = HRL_TRIAL_T_PHASE_END;
+        hrl_learner_on_trial(&ln, &t, &lo);
+    } else {
+        subgoal(1, 1, 7, next, 0);
+        ck_assert_int_eq(lo.has_output, 1);
+    }
+    ck_assert_int_eq(hrl_ac_units(m11), 1);
+    ck_assert_int_eq(hrl_ac_updates(m11), 1);
+    return hrl_ingnet_weights_c(hrl_ac_critic(m11))[0];
+}
+
+START_TEST(learner_chain_values_pays_the_next_modules_value)
+{
+    double plain = chained_unit(0, 0, 0), chained = chained_unit(1, 0, 0);
+    ck_assert_msg(fabs(chained - plain - 0.7) < 1e-12, "chained %.15f, plain %.15f", chained, plain);
+    ck_assert_double_eq_tol(chained_unit(1, 1, 0), plain, 1e-15); /* stopped: 0 */
+    hrl_cfg_set(cfg, "lower.chain_values=false");
+    double plain_s = chained_unit(0, 0, 1);
+    ck_assert_msg(fabs(plain_s - plain) > 0.1, "the velocity reward was not paid: %g", plain_s);
+    ck_assert_double_eq_tol(chained_unit(1, 0, 1), plain_s, 1e-15); /* after a stand-up: (20) */
+}
+END_TEST
+
 START_TEST(learner_fall_after_leaving_the_ground)
 {
     start(1);
@@ -897,6 +953,7 @@ int main(void)
     tcase_add_test(l, learner_states_lost_aborts_the_trial);
     tcase_add_test(l, learner_waits_for_its_subgoal);
     tcase_add_test(l, learner_reached_waits_then_answers_with_the_next_module);
+    tcase_add_test(l, learner_chain_values_pays_the_next_modules_value);
     tcase_add_test(l, learner_fall_after_leaving_the_ground);
     tcase_add_test(l, learner_fall_by_head_ignores_the_hip);
     tcase_add_test(l, learner_timeout_at_2_T_plus_1);
