@@ -82,6 +82,7 @@ EXPERIMENTS="
 3.1-two-joint|3.1-two-joint.ini|scratch
 3.1-free|3.1-free.ini|scratch
 3.1-paper|3.1-paper.ini|scratch
+3.1-faithful|3.1-faithful.ini|scratch
 3.2-d25|3.2-one-joint-d25.ini ours.ini|scratch
 3.2-d30|3.2-one-joint-d30.ini ours.ini|scratch
 3.2-d50|3.2-one-joint-d50.ini ours.ini|scratch
