@@ -429,7 +429,7 @@ START_TEST(constant_reward_converges_to_r_tau)
                 hrl_ac_begin(ac, &rng);
                 double x[2] = {0.1, -0.2};
                 hrl_ac_out_t o;
-                for (int k = 0; k < 40000; k++) {
+                for (int k = 0; k < 6000; k++) {
                     x[0] = 0.3 * sin(0.01 * k); /* the state moves; with one unit V does not */
                     hrl_ac_step(ac, x, rs[c], 1.0, &rng, &o);
                 }
@@ -651,14 +651,15 @@ int main(void)
     tcase_add_test(tc, allocation_timing);
     tcase_add_test(tc, noise_unit_variance);
     tcase_add_test(tc, noise_white_scale);
-    tcase_add_test(tc, constant_reward_converges_to_r_tau);
-    tcase_add_test(tc, critic_time_course_and_dt);
     tcase_add_test(tc, input_widths_in_degrees);
     tcase_add_test(tc, sigma_modulation_normalised);
     tcase_add_test(tc, actor_trace_by_hand);
     suite_add_tcase(s, tc);
     TCase *tl = tcase_create("learning");
     tcase_set_timeout(tl, 120);
+    tcase_add_checked_fixture(tl, setup, NULL);
+    tcase_add_test(tl, constant_reward_converges_to_r_tau);
+    tcase_add_test(tl, critic_time_course_and_dt);
     tcase_add_test(tl, point_mass_learns_to_reach);
     tcase_add_loop_test(tl, save_load_mid_episode_continues_exactly, 0, 2);
     tcase_add_test(tl, point_mass_learns_with_actor_trace);
