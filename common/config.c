@@ -38,7 +38,7 @@ struct hrl_cfg {
 /* Every section any part of the stack reads; a section outside this list is a typo. */
 static const char *const known_sections[] = {
     "config", "robot", "sim", "sensors", "servo", "learner", "lower", "upper", "plain", "trial",
-    "run", "can", "motor0", "motor1", "pitch", "vrobot", "planner", "lcm", "report", "rt", NULL};
+    "run", "can", "motor0", "motor1", "pitch", "vrobot", "planner", "lcm", "report", "rt", "probe", NULL};
 
 static char *xstrdup(const char *s)
 {
@@ -48,6 +48,14 @@ static char *xstrdup(const char *s)
     return d;
 }
 
+/* An error is one line: control characters of the text it quotes (a --set with a newline) are
+ * shown as '?' (found by fuzz_config). */
+static void one_line(char *s)
+{
+    for (; *s; s++)
+        if ((unsigned char)*s < 0x20 || *s == 0x7f) *s = '?';
+}
+
 static void set_error(hrl_cfg_t *cfg, const char *fmt, ...)
 {
     if (cfg->err[0]) return; /* the first error is the one to fix */
@@ -55,6 +63,7 @@ static void set_error(hrl_cfg_t *cfg, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(cfg->err, sizeof cfg->err, fmt, ap);
     va_end(ap);
+    one_line(cfg->err);
 }
 
 void hrl_cfg_fail(hrl_cfg_t *cfg, const char *fmt, ...)
@@ -64,6 +73,7 @@ void hrl_cfg_fail(hrl_cfg_t *cfg, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(cfg->err, sizeof cfg->err, fmt, ap);
     va_end(ap);
+    one_line(cfg->err);
 }
 
 hrl_cfg_t *hrl_cfg_new(void) { return calloc(1, sizeof(hrl_cfg_t)); }
@@ -123,13 +133,49 @@ static int on_ini(void *user, const char *sec, const char *key, const char *val)
         return 0;
     }
     if (!strcmp(sec, "config") && !strcmp(key, "include")) {
-        /* relative to the including file */
+        /* relative to the including file; not there, in HRL_CONFIG_PATH's folders in order, then in
+         * the installed config folder beside this program's bin/ */
         char path[4096];
         const char *slash = strrchr(cfg->cur_file, '/');
         if (val[0] != '/' && slash)
             snprintf(path, sizeof path, "%.*s/%s", (int)(slash - cfg->cur_file), cfg->cur_file, val);
         else
             snprintf(path, sizeof path, "%s", val);
+        const char *search = getenv("HRL_CONFIG_PATH");
+        if (val[0] != '/' && access(path, F_OK) != 0) {
+            bool found = false;
+            for (const char *d = search; d && *d && !found;) {
+                size_t n = strcspn(d, ":");
+                char cand[4096];
+                if (n > 0) {
+                    snprintf(cand, sizeof cand, "%.*s/%s", (int)n, d, val);
+                    if (access(cand, F_OK) == 0) {
+                        snprintf(path, sizeof path, "%s", cand);
+                        found = true;
+                    }
+                }
+                d += n + (d[n] == ':');
+            }
+            if (!found) {
+                /* installed: PREFIX/bin/<program> finds PREFIX/share/hrl/config/ (make install) */
+                char exe[4096], cand[4096];
+                ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+                char *bin = n > 0 ? (exe[n] = 0, strrchr(exe, '/')) : NULL;
+                if (bin) {
+                    *bin = 0;
+                    snprintf(cand, sizeof cand, "%s/../share/hrl/config/%s", exe, val);
+                    if (access(cand, F_OK) == 0) {
+                        snprintf(path, sizeof path, "%s", cand);
+                        found = true;
+                    }
+                }
+            }
+            if (!found) {
+                set_error(cfg, "%s: include %s: not beside the file, in HRL_CONFIG_PATH (%s) nor in the "
+                          "installed PREFIX/share/hrl/config", origin, val, search && *search ? search : "unset");
+                return 0;
+            }
+        }
         if (cfg->depth > 8) {
             set_error(cfg, "%s: includes nested too deep", origin);
             return 0;
@@ -226,17 +272,17 @@ int hrl_cfg_load_file(hrl_cfg_t *cfg, const char *path)
     return cfg->err[0] ? -1 : 0;
 }
 
-int hrl_cfg_set(hrl_cfg_t *cfg, const char *a)
+static int set_from(hrl_cfg_t *cfg, const char *a, const char *option)
 {
     const char *dot = strchr(a, '.');
     const char *eq = strchr(a, '=');
     if (!dot || !eq || dot > eq || dot == a || eq == dot + 1) {
-        set_error(cfg, "--set %s: expected SECTION.KEY=VALUE", a);
+        set_error(cfg, "%s %s: expected SECTION.KEY=VALUE", option ? option : "--set", a);
         return -1;
     }
     char sec[128], key[128];
     if ((size_t)(dot - a) >= sizeof sec || (size_t)(eq - dot - 1) >= sizeof key) {
-        set_error(cfg, "--set %s: name too long", a);
+        set_error(cfg, "%s %s: name too long", option ? option : "--set", a);
         return -1;
     }
     memcpy(sec, a, dot - a);
@@ -244,8 +290,18 @@ int hrl_cfg_set(hrl_cfg_t *cfg, const char *a)
     memcpy(key, dot + 1, eq - dot - 1);
     key[eq - dot - 1] = 0;
     char origin[300];
-    snprintf(origin, sizeof origin, "--set %s.%s", sec, key);
+    if (option)
+        snprintf(origin, sizeof origin, "%s", option);
+    else
+        snprintf(origin, sizeof origin, "--set %s.%s", sec, key);
     return put(cfg, sec, key, eq + 1, origin);
+}
+
+int hrl_cfg_set(hrl_cfg_t *cfg, const char *a) { return set_from(cfg, a, NULL); }
+
+int hrl_cfg_set_as(hrl_cfg_t *cfg, const char *a, const char *option)
+{
+    return set_from(cfg, a, option);
 }
 
 static cfg_entry_t *use(hrl_cfg_t *cfg, const char *sec, const char *key)
@@ -459,24 +515,34 @@ int hrl_cfg_finish(hrl_cfg_t *cfg, const char *const *owned)
 
 const char *hrl_cfg_error(const hrl_cfg_t *cfg) { return cfg->err[0] ? cfg->err : NULL; }
 
+int hrl_cfg_print(const hrl_cfg_t *cfg, FILE *f)
+{
+    /* sections in the order of their first read, each once (inih would merge a repeated one, a
+     * reader's eye would not); within one, keys in the order read */
+    for (int ord = 1; ord <= cfg->reads; ord++) {
+        const cfg_entry_t *first = NULL;
+        for (int i = 0; i < cfg->n && !first; i++)
+            if (cfg->e[i].order == ord) first = &cfg->e[i];
+        if (!first) continue;
+        bool seen = false;
+        for (int i = 0; i < cfg->n && !seen; i++)
+            seen = cfg->e[i].order > 0 && cfg->e[i].order < ord && !strcmp(cfg->e[i].sec, first->sec);
+        if (seen) continue;
+        fprintf(f, "%s[%s]\n", ord > 1 ? "\n" : "", first->sec);
+        for (int o2 = ord; o2 <= cfg->reads; o2++)
+            for (int i = 0; i < cfg->n; i++)
+                if (cfg->e[i].order == o2 && !strcmp(cfg->e[i].sec, first->sec))
+                    fprintf(f, "%s = %s\n", cfg->e[i].key, cfg->e[i].val);
+    }
+    return ferror(f) ? -1 : 0;
+}
+
 int hrl_cfg_dump(const hrl_cfg_t *cfg, const char *path)
 {
     FILE *f = fopen(path, "w");
     if (!f) return -1;
-    /* group by section in order of first read */
-    const char *last = "";
-    for (int ord = 1; ord <= cfg->reads; ord++) {
-        for (int i = 0; i < cfg->n; i++) {
-            const cfg_entry_t *e = &cfg->e[i];
-            if (e->order != ord) continue;
-            if (strcmp(last, e->sec)) {
-                fprintf(f, "%s[%s]\n", ord > 1 ? "\n" : "", e->sec);
-                last = e->sec;
-            }
-            fprintf(f, "%s = %s\n", e->key, e->val);
-        }
-    }
-    return fclose(f) == 0 ? 0 : -1;
+    int rc = hrl_cfg_print(cfg, f);
+    return fclose(f) == 0 && rc == 0 ? 0 : -1;
 }
 
 int hrl_cfg_option(hrl_cfg_t *cfg, int opt, const char *arg)

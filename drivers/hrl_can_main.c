@@ -12,6 +12,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "common/cli.h"
 #include "common/config.h"
 #include "common/lcm_safe.h"
 #include "common/proc.h"
@@ -52,7 +53,7 @@ static void usage(FILE *f)
             "any time, is obeyed. docs/security.md says what this does and does not protect against.\n"
             "\n"
             "Options:\n"
-            "  -h, --help             this text\n" HRL_CFG_USAGE
+            "  -h, --help             this text\n" HRL_CLI_USAGE HRL_CFG_USAGE
             "      --lcm URL          LCM URL (default: [lcm] url, $LCM_DEFAULT_URL, %s)\n"
             "  -i, --interface IF     CAN interface, or unix:PATH for the virtual robot's socket\n"
             "                         (default: [can] interface, can0)\n"
@@ -66,8 +67,11 @@ static void usage(FILE *f)
             "Channels: reads JOINT_COMMAND, OPERATOR; writes ROBOT_STATE, CAN_STATUS (at [can]\n"
             "status_hz and at every state or watchdog change).\n"
             "Config sections: [can], [motor0] (hip), [motor1] (knee), [pitch]; see config/can.ini and\n"
-            "docs/can.md. SIGINT/SIGTERM: zero torque, then exit motor mode, then exit.\n"
-            "Exit status: 0 after a signal, 1 on bad input or a bus or LCM failure.\n",
+            "docs/can.md. [can] motors must be 2 (the robot's joints); [motorN] type = mit (the\n"
+            "actuator protocol, drivers/actuator.h), id 1..255. [pitch] rate_id: the rate in a frame\n"
+            "of its own. SIGINT/SIGTERM: zero torque, then exit motor mode, then exit.\n"
+            "Exit status: 0 after a signal, 1 on bad input or a bus or LCM failure,\n"
+            HRL_CLI_EXIT_USAGE ".\n",
             HRL_LCM_DEFAULT_URL, HRL_RT_PRIO_MAX);
 }
 
@@ -153,7 +157,7 @@ int main(int argc, char **argv)
 {
     enum { OPT_LCM = 2000, OPT_RT, OPT_PRIO, OPT_ARMED };
     static const struct option longopts[] = {
-        {"help", no_argument, NULL, 'h'},   HRL_CFG_LONG_OPTIONS,
+        {"help", no_argument, NULL, 'h'},   HRL_CFG_LONG_OPTIONS, HRL_CLI_LONG_OPTIONS,
         {"lcm", required_argument, NULL, OPT_LCM},
         {"interface", required_argument, NULL, 'i'},
         {"realtime", no_argument, NULL, OPT_RT},
@@ -164,8 +168,8 @@ int main(int argc, char **argv)
     hrl_cfg_t *cfg = hrl_cfg_new();
     if (!cfg) hrl_die(PROG, "out of memory");
     const char *lcm_cli = NULL, *if_cli = NULL, *prio_cli = NULL;
-    int realtime = 0, verbose = 0, armed = 0, opt;
-    while ((opt = getopt_long(argc, argv, "hc:i:v", longopts, NULL)) != -1) {
+    int realtime = 0, verbose = 0, armed = 0, print_config = 0, opt;
+    while ((opt = hrl_cli_getopt(PROG, argc, argv, "hc:i:v", longopts)) != -1) {
         int r = hrl_cfg_option(cfg, opt, optarg);
         if (r < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
         if (r > 0) continue;
@@ -174,59 +178,84 @@ int main(int argc, char **argv)
         case OPT_LCM: lcm_cli = optarg; break;
         case 'i': if_cli = optarg; break;
         case OPT_RT: realtime = 1; break;
-        case OPT_PRIO: prio_cli = optarg; break;
+        case OPT_PRIO:
+            hrl_cli_integer(PROG, "--priority", optarg, 1, HRL_RT_PRIO_MAX);
+            prio_cli = optarg;
+            break;
+        case HRL_CLI_OPT_PRINT_CONFIG: print_config = 1; break;
         case 'v': verbose = 1; break;
         case OPT_ARMED: armed = 1; break;
-        default: usage(stderr); return 1;
+        default: hrl_cli_usage_error(PROG, "option '%s' is not handled", argv[optind - 1]);
         }
     }
-    if (optind < argc) hrl_die(PROG, "unexpected argument '%s' (see -h)", argv[optind]);
+    if (optind < argc) hrl_cli_usage_error(PROG, "unexpected argument '%s'", argv[optind]);
     if (if_cli) {
         char a[200];
         snprintf(a, sizeof a, "can.interface=%s", if_cli);
-        if (hrl_cfg_set(cfg, a) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+        if (hrl_cfg_set_as(cfg, a, "--interface") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     }
-    if (armed && hrl_cfg_set(cfg, "can.armed=true") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
-    if (realtime && hrl_cfg_set(cfg, "rt.realtime=true") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+    if (armed && hrl_cfg_set_as(cfg, "can.armed=true", "--armed") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+    if (realtime && hrl_cfg_set_as(cfg, "rt.realtime=true", "--realtime") < 0)
+        hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     if (prio_cli) {
         char a[64];
         snprintf(a, sizeof a, "rt.priority=%s", prio_cli);
-        if (hrl_cfg_set(cfg, a) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+        if (hrl_cfg_set_as(cfg, a, "--priority") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     }
 
     hrl_can_cfg_t c;
     char err[512];
-    if (hrl_can_cfg_read(&c, cfg, err, sizeof err) < 0) hrl_die(PROG, "%s", err);
+    if (hrl_can_cfg_read(&c, cfg, err, sizeof err) < 0 || hrl_can_cfg_check_robot(&c, err, sizeof err) < 0)
+        hrl_die(PROG, "%s", err);
     double status_hz = hrl_cfg_double(cfg, "can", "status_hz", 10.0, 0.1, 1000.0);
     hrl_rt_opts_t rt;
     if (hrl_rt_opts_from_config(&rt, cfg) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
-    const char *url = hrl_lcm_url(lcm_cli, hrl_cfg_string(cfg, "lcm", "url", NULL));
-    static const char *const owned[] = {"can", "motor0", "motor1", "pitch", NULL};
+    const char *url = hrl_cli_lcm_url(PROG, cfg, lcm_cli);
+    char msec[HRL_CAN_MAX_MOTORS][16];
+    const char *owned[HRL_CAN_MAX_MOTORS + 4] = {"can", "pitch"};
+    for (int j = 0; j < c.motors; j++) {
+        snprintf(msec[j], sizeof msec[j], "motor%d", j);
+        owned[2 + j] = msec[j];
+    }
+    owned[2 + c.motors] = NULL;
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+    if (print_config) return hrl_cfg_print(cfg, stdout) == 0 && fflush(stdout) == 0 ? 0 : 1;
 
     app_t *a = &A;
-    /* the replies' ids ([can] reply_id): the master id, the motors' own, or both for auto */
-    int ids[2 + HRL_CAN_MOTORS], nids = 0;
-    if (c.reply_id != HRL_CAN_REPLY_MOTOR) ids[nids++] = c.master_id;
+    /* the ids to hear: each motor's replies (its actuator type says which: MIT, by [can] reply_id,
+     * the master id, the motor's own or both for auto) and the pitch sensor's frame(s) */
+    int ids[2 + HRL_CAN_MAX_MOTORS * 4], nids = 0;
+    for (int j = 0; j < c.motors; j++) {
+        int mine[4];
+        const hrl_actuator_ops_t *ops = hrl_actuator_ops(c.motor[j].type);
+        int n = ops->rx_ids(&c.motor[j], c.master_id, c.reply_id, mine, 4);
+        for (int i = 0; i < n; i++) {
+            bool have = false;
+            for (int k = 0; k < nids; k++) have = have || ids[k] == mine[i];
+            if (!have) ids[nids++] = mine[i];
+        }
+    }
     ids[nids++] = c.pitch.id;
-    for (int j = 0; j < HRL_CAN_MOTORS && c.reply_id != HRL_CAN_REPLY_MASTER; j++) ids[nids++] = c.motor[j].id;
+    if (c.pitch.rate_id) ids[nids++] = c.pitch.rate_id;
     unsigned errmask = CAN_ERR_TX_TIMEOUT | CAN_ERR_CRTL | CAN_ERR_PROT | CAN_ERR_TRX | CAN_ERR_ACK |
                        CAN_ERR_BUSOFF | CAN_ERR_BUSERROR | CAN_ERR_RESTARTED;
     if (hrl_can_tp_open_spec(&a->tp, c.ifname, ids, nids, errmask, err, sizeof err) < 0)
         hrl_die(PROG, "%s", err);
     a->lcm = lcm_create(url);
     if (!a->lcm) hrl_die(PROG, "cannot open LCM at %s", url);
-    hrl_joint_command_t_subscription_t *s_cmd =
-        hrl_joint_command_t_subscribe(a->lcm, "JOINT_COMMAND", on_command, a);
+    lcm_subscription_t *s_cmd =
+        hrl_subscribe_joint_command(a->lcm, "JOINT_COMMAND", on_command, a);
     lcm_subscription_t *s_op = hrl_subscribe_operator(a->lcm, "OPERATOR", on_operator, a);
     if (!s_cmd || !s_op) hrl_die(PROG, "LCM subscribe failed");
     /* only the latest command matters; an older one queued behind it is stale by definition */
-    hrl_joint_command_t_subscription_set_queue_capacity(s_cmd, 1);
+    lcm_subscription_set_queue_capacity(s_cmd, 1);
 
     char warn[256] = "";
     if (hrl_rt_setup(&rt, warn, sizeof warn) < 0) hrl_die(PROG, "%s", warn);
     if (warn[0]) hrl_warn(PROG, "%s", warn);
     hrl_proc_signals();
+    hrl_cli_banner(PROG);
+    hrl_cli_publish_version(a->lcm, PROG);
 
     const int64_t period = c.period_us;
     const int64_t status_every = (int64_t)(1e6 / status_hz);
@@ -243,13 +272,13 @@ int main(int argc, char **argv)
         hrl_warn(PROG, "[can] session is 0: any publisher of session-0 commands drives the motors "
                        "(scripts/run-robot.sh sets a random one; docs/security.md)");
 
-    int8_t said_reply[HRL_CAN_MOTORS] = {0};
+    int8_t said_reply[HRL_CAN_MAX_MOTORS] = {0};
     int64_t said_fault = 0, next_link = 0;
-    bool said_temp[HRL_CAN_MOTORS] = {false};
+    bool said_temp[HRL_CAN_MAX_MOTORS] = {false};
     while (hrl_running) {
         flush(a);
         now = hrl_now_us();
-        for (int j = 0; j < HRL_CAN_MOTORS; j++) /* which reply id each motor was found on */
+        for (int j = 0; j < c.motors; j++) /* which reply id each motor was found on */
             if (a->d.m[j].reply_id != said_reply[j] && a->d.m[j].answered) {
                 said_reply[j] = a->d.m[j].reply_id;
                 fprintf(stderr, "%s: motor%d (id %d) replies on %s (reply_id %s)\n", PROG, j,
@@ -258,7 +287,7 @@ int main(int argc, char **argv)
                                                              : "the master id (bgkatz firmware)",
                         c.reply_id == HRL_CAN_REPLY_AUTO ? "auto: learnt at the probe" : "as configured");
             }
-        for (int j = 0; j < HRL_CAN_MOTORS; j++)
+        for (int j = 0; j < c.motors; j++)
             if (a->d.m[j].temp_unmonitored && !said_temp[j]) {
                 said_temp[j] = true;
                 hrl_warn(PROG, "motor%d (id %d) replies in 6 bytes: its temperature and error code are "
@@ -341,7 +370,7 @@ int main(int argc, char **argv)
            (long long)a->d.tx_dropped, (long long)a->send_errors, (long long)s.lost_replies[0],
            (long long)s.lost_replies[1], a->send_errors ? ", last: " : "",
            a->send_errors ? strerror(a->last_errno) : "");
-    hrl_joint_command_t_unsubscribe(a->lcm, s_cmd);
+    lcm_unsubscribe(a->lcm, s_cmd);
     lcm_unsubscribe(a->lcm, s_op);
     lcm_destroy(a->lcm);
     hrl_can_tp_close(&a->tp);

@@ -1,8 +1,10 @@
 // INGnet with Eigen on preallocated storage: Eigen Maps over plain arrays, so the C side owns the
-// memory and the hot path never allocates (checked: Eigen asserts if it would, see below).
+// memory and the hot path never allocates (checked: Eigen asserts if it would, see below). No
+// activation is subnormal (hrl_ingnet_basis).
 #define EIGEN_RUNTIME_NO_MALLOC // Eigen asserts on any heap use inside the guarded sections
 #include <Eigen/Dense>
 
+#include <cfloat>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -41,6 +43,41 @@ bool params_ok(const hrl_ingnet_params_t *p)
     for (int i = 0; i < p->in_dim; i++)
         if (!(p->mu[i] > 0.0) || !std::isfinite(p->mu[i])) return false;
     return std::isfinite(p->e_max) && std::isfinite(p->a_min);
+}
+
+inline double normal_or_0(double v) { return v >= DBL_MIN ? v : 0.0; }
+
+// b[k] = exp(dmin - d[k]) or 0 below DBL_MIN, element for element what Eigen's `B = (dmin - D.array()).exp()` gives
+// (its packet exp on the packets of the aligned middle, std::exp on the elements before and after,
+// as Eigen's assignment loop splits them), except that a packet whose every exponent is below -709
+// is not computed: its values would be below DBL_MIN, which the caller makes 0 anyway. Most units
+// are that far from any one state, so most of the exp work goes.
+void far_exp(const double *d, double dmin, double *b, int K)
+{
+    using Packet = Eigen::internal::packet_traits<double>::type;
+    constexpr int PS = Eigen::internal::packet_traits<double>::size;
+    constexpr double FAR = -709.0; // exp(-709) = 1.2e-308 < DBL_MIN
+    const Eigen::Index n = K;
+    const Eigen::Index start =
+        PS > 1 ? Eigen::internal::first_aligned<PS * int(sizeof(double))>(b, n) : n;
+    const Eigen::Index end = start + ((n - start) / PS) * PS;
+    for (Eigen::Index k = 0; k < start; k++) b[k] = normal_or_0(std::exp(dmin - d[k]));
+    const Packet pm = Eigen::internal::pset1<Packet>(dmin);
+    for (Eigen::Index k = start; k < end; k += PS) {
+        Packet a = Eigen::internal::psub(pm, Eigen::internal::ploadu<Packet>(d + k));
+        double t[PS];
+        Eigen::internal::pstoreu(t, a);
+        bool far = true;
+        for (int i = 0; i < PS; i++) far = far && t[i] < FAR;
+        if (far) {
+            Eigen::internal::pstore(b + k, Eigen::internal::pset1<Packet>(0.0));
+        } else { // and below DBL_MIN: 0
+            Packet e = Eigen::internal::pexp(a);
+            Packet keep = Eigen::internal::pcmp_le(Eigen::internal::pset1<Packet>(DBL_MIN), e);
+            Eigen::internal::pstore(b + k, Eigen::internal::pand(e, keep));
+        }
+    }
+    for (Eigen::Index k = end; k < n; k++) b[k] = normal_or_0(std::exp(dmin - d[k]));
 }
 } // namespace
 
@@ -104,8 +141,13 @@ double hrl_ingnet_basis(hrl_ingnet_t *net, const double *x, double *b)
     D = ((C.rowwise() - X).array().rowwise() * M.array()).square().rowwise().sum();
     // relative to the nearest unit: the ratios are exact and nothing underflows far from all units
     const double dmin = D.minCoeff();
-    B = (dmin - D.array()).exp();
-    B /= B.sum();
+    // Beyond exp's normal range the activation is 0, not a subnormal (Eigen's vectorised exp never
+    // returns 0: 5.6e-309 for every far unit), and so after normalising: a subnormal costs ~100
+    // cycles in every sum, trace and update it reaches, and adds nothing to a sum of 1.
+    far_exp(net->d2, dmin, b, K);
+    const double sum = B.sum();
+    for (int k = 0; k < K; k++) // IEEE division, as B /= sum; 0 stays 0
+        if (b[k] != 0.0) b[k] = normal_or_0(b[k] / sum);
     return std::exp(-dmin);
 }
 
@@ -154,11 +196,16 @@ void hrl_ingnet_update(hrl_ingnet_t *net, const double *b, const double *c, doub
 {
     const int K = net->K, m = net->p.out_dim;
     if (K == 0) return;
-    NoMalloc guard;
-    Eigen::Map<RowMat> W(net->w, K, m);
-    Eigen::Map<const Vec> B(b, K);
-    SmallVec sc = scale * Eigen::Map<const Vec>(c, m); // bounded size: on the stack
-    W.noalias() += B * sc.transpose();
+    double sc[HRL_INGNET_MAX_OUT];
+    for (int j = 0; j < m; j++) sc[j] = scale * c[j];
+    // w += b_k sc, the rank-one update Eigen makes (a product, then a sum, per element); a unit
+    // with b_k = 0 (most: far from x) is left as it is, which adding 0 would leave it
+    for (int k = 0; k < K; k++) {
+        const double bk = b[k];
+        if (bk == 0.0) continue;
+        double *w = net->w + (size_t)k * m;
+        for (int j = 0; j < m; j++) w[j] += bk * sc[j];
+    }
 }
 
 void hrl_ingnet_write(const hrl_ingnet_t *net, hrl_wbuf_t *w)

@@ -8,7 +8,7 @@ ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 
 usage() {
     cat <<'EOF'
-Usage: scripts/paper-report.sh [-i RUNS] [-o REPORT.md] [--png-dir DIR] [--no-logs] [--title T] [--keep FILE]
+Usage: scripts/paper-report.sh [-i RUNS] [-o REPORT.md] [--png-dir DIR] [--no-logs] [--title T] [--keep FILE] [--gp-dir DIR]
 Reads RUNS/<experiment>/s<seed>/ (written by scripts/paper.sh) and writes REPORT.md with a table
 per experiment (runs reaching 10 successes, trials to the 10th success, simulated minutes,
 sub-goals per stand-up: ours beside the paper's), the paper's qualitative findings checked
@@ -21,12 +21,13 @@ Options:
       --no-logs       do not run hrl-report on the logged runs (no stick-figure/joint plots)
       --title T       first heading (default: "Results beside the paper's")
       --keep FILE     append FILE as "Earlier measurements" (earlier results kept, not re-run)
+      --gp-dir DIR    keep the gnuplot scripts and their data there (to redraw a plot)
   -h, --help          this text
 EOF
 }
 die() { echo "paper-report.sh: $*" >&2; exit 1; }
 
-RUNS="$ROOT/runs/paper" OUT="$ROOT/docs/results.md" PNG="" LOGS=1 TITLE="Results beside the paper's" KEEP=""
+RUNS="$ROOT/runs/paper" OUT="$ROOT/docs/results.md" PNG="" LOGS=1 TITLE="Results beside the paper's" KEEP="" GPDIR=""
 while [ $# -gt 0 ]; do
     case "$1" in
     -i|--runs) RUNS=${2:?-i needs a folder}; shift ;;
@@ -35,6 +36,7 @@ while [ $# -gt 0 ]; do
     --no-logs) LOGS=0 ;;
     --title) TITLE=${2:?--title needs a text}; shift ;;
     --keep) KEEP=${2:?--keep needs a file}; shift ;;
+    --gp-dir) GPDIR=${2:?--gp-dir needs a folder}; shift ;;
     -h|--help) usage; exit 0 ;;
     *) die "unknown argument '$1' (see -h)" ;;
     esac
@@ -48,8 +50,11 @@ mkdir -p "$PNG" "$(dirname "$OUT")"
 PNG=$(cd "$PNG" && pwd)
 PNGREL=$(realpath --relative-to="$(dirname "$(realpath -m "$OUT")")" "$PNG")
 REPORT_T0=$(date +%s.%N)
-TMP=$(mktemp -d)
-trap 'rm -rf "$TMP"' EXIT
+if [ -n "$GPDIR" ]; then
+    mkdir -p "$GPDIR"; TMP=$(cd "$GPDIR" && pwd)
+else
+    TMP=$(mktemp -d); trap 'rm -rf "$TMP"' EXIT
+fi
 
 # name | title | paper: runs ok | runs | trials to 10th | simulated min | sub-goals
 PAPER="
@@ -88,11 +93,22 @@ run_stats() {
 }
 
 # mean, sample spread and range of the numeric first column ("-" ignored): "mean sd min max n"
-stats() { awk '$1 != "-" { x[n++] = $1; s += $1 } END {
+# Numbers as numbers, never "2.5e+02": num(x, k) rounds to k significant digits and prints them in
+# fixed notation without trailing zeros (251.3 -> "251.3", 246 with k = 2 -> "250", 93.2 -> "93.2",
+# 0.01234 with k = 2 -> "0.012"). Means get 4 digits, spreads 2, the range 4 or, when whole (trial
+# counts), all of its digits.
+AWK_NUM='function num(x, k,   a, e, d, r, t) {
+    if (x == 0) return "0"
+    a = x < 0 ? -x : x; e = int(log(a) / log(10)); if (10 ^ e > a) e--; if (10 ^ (e + 1) <= a) e++
+    d = k - 1 - e; if (d < 0) { r = 10 ^ (-d); return sprintf("%d", int(x / r + (x < 0 ? -0.5 : 0.5)) * r) }
+    t = sprintf("%." d "f", x); if (t ~ /\./) { sub(/0+$/, "", t); sub(/\.$/, "", t) }; return t }
+function numr(x) { return x == int(x) ? sprintf("%d", x) : num(x, 4) }'
+stats() { awk "$AWK_NUM"'
+    $1 != "-" { x[n++] = $1; s += $1 } END {
     if (!n) { print "- - - - 0"; exit }
     m = s / n; v = 0; lo = hi = x[0]
     for (i = 0; i < n; i++) { v += (x[i] - m) ^ 2; if (x[i] < lo) lo = x[i]; if (x[i] > hi) hi = x[i] }
-    printf "%.4g %.2g %.4g %.4g %d\n", m, (n > 1) ? sqrt(v / (n - 1)) : 0, lo, hi, n }'; }
+    printf "%s %s %s %s %d\n", num(m, 4), num((n > 1) ? sqrt(v / (n - 1)) : 0, 2), numr(lo), numr(hi), n }'; }
 
 {
 echo "# $TITLE"
@@ -110,6 +126,20 @@ echo
 
 : >"$TMP/body.md" ; : >"$TMP/summary.tsv" ; : >"$TMP/bar.md" ; : >"$TMP/other.md"
 allwall=0
+# hrl-report on the first logged run of each experiment, all at once (one process per core): the
+# loop below only reads what they left ($d/report.rc)
+if [ "$LOGS" = 1 ]; then
+    while IFS='|' read -r name _; do
+        [ -n "$name" ] && [ -d "$RUNS/$name" ] || continue
+        for d in "$RUNS/$name"/s*; do
+            [[ "$d" == *.part ]] && continue
+            [ -f "$d/log.lcm" ] && [ -f "$d/summary.ini" ] || continue
+            printf '%s\0' "$d"
+            break
+        done
+    done <<<"$PAPER" | xargs -0 -r -P "$(nproc 2>/dev/null || echo 2)" -I{} sh -c \
+        '"$1" -i "$2/log.lcm" -o "$2/report" >"$2/report.log" 2>&1; echo $? >"$2/report.rc"' sh "$ROOT/build/bin/hrl-report" {}
+fi
 while IFS='|' read -r name title p_ok p_n p_t10 p_min p_sg; do
     [ -n "$name" ] || continue
     dir="$RUNS/$name"
@@ -193,10 +223,12 @@ while IFS='|' read -r name title p_ok p_n p_t10 p_min p_sg; do
     fi
 
     # plots: performance index per trial (a) and sub-goals per block of 50 trials (b), per seed
-    : >"$TMP/$name.perf"; : >"$TMP/$name.blocks"; : >"$TMP/$name.t10"
-    for d in "$dir"/s*; do
+    : >"$TMP/$name.perf"; : >"$TMP/$name.blocks"; : >"$TMP/$name.t10"; seeds=""
+    mapfile -t seed_dirs < <(printf '%s\n' "$dir"/s* | sort -V) # s1 s2 ... s10, the key in order
+    for d in "${seed_dirs[@]}"; do
         [[ "$d" == *.part ]] && continue
         [ -f "$d/summary.ini" ] || continue
+        seeds="$seeds ${d##*/s}"
         awk -F, 'NR > 1 { n++; print n, $4 }' "$d/trials.csv" >>"$TMP/$name.perf"
         printf '\n\n' >>"$TMP/$name.perf"
         awk -F, 'NR > 1 { n++; b = int((n - 1) / 50); s[b] += $5; c[b]++ }
@@ -205,16 +237,22 @@ while IFS='|' read -r name title p_ok p_n p_t10 p_min p_sg; do
         awk -F, 'NR > 1 { n++; if ($2 == "success" && ++s == 10) print n, $4 }' "$d/trials.csv" >>"$TMP/$name.t10"
     done
     [ -s "$TMP/$name.t10" ] || echo "NaN NaN" >"$TMP/$name.t10"
+    # (b)'s ranges given, never autoscaled: a smoke run's few trials (one block, the same mean)
+    # would make gnuplot warn of an empty range
+    b_range=$(awk 'NF == 2 { if ($1 > x) x = $1; if ($2 > y) y = $2 } END { printf "[0:%g] [0:%g]", x + 25, (y > 1 ? y : 1) * 1.1 }' "$TMP/$name.blocks")
+    # one colour per seed, the same in both panels, named in the key beside them
     cat >"$TMP/$name.gp" <<EOF
-set terminal pngcairo size 900,640 font ",10"
+set terminal pngcairo size 1000,640 font ",10"
 set output "$PNG/$name.png"
+seeds = "${seeds# }"
 set multiplot layout 2,1 title "$title: $nruns runs"
-set xlabel "trial"; set ylabel "performance index (m s)"; set key off; set grid
+set xlabel "trial"; set ylabel "performance index (m s)"; set grid
+set key outside right top vertical title "seed" box
 set title "(a) integral of the head height per trial; circles: 10th success"
-plot for [i=0:$((nruns - 1))] "$TMP/$name.perf" index i with lines lw 0.6, \
-     "$TMP/$name.t10" with points pt 6 ps 2 lc rgb "black"
-set xrange [0:*]; set ylabel "sub-goals reached"; set title "(b) mean sub-goals reached per block of 50 trials"
-plot for [i=0:$((nruns - 1))] "$TMP/$name.blocks" index i with linespoints pt 7 ps 0.5
+plot for [i=0:$((nruns - 1))] "$TMP/$name.perf" index i with lines lw 0.6 lc i + 1 title word(seeds, i + 1), \\
+     "$TMP/$name.t10" with points pt 6 ps 2 lc rgb "black" title "10th"
+set xrange ${b_range% *}; set yrange ${b_range#* }; set ylabel "sub-goals reached"; set title "(b) mean sub-goals reached per block of 50 trials"
+plot for [i=0:$((nruns - 1))] "$TMP/$name.blocks" index i with linespoints pt 7 ps 0.5 lc i + 1 title word(seeds, i + 1)
 unset multiplot
 EOF
     gnuplot "$TMP/$name.gp" || die "gnuplot failed on $name"
@@ -246,16 +284,22 @@ EOF
         for d in "$dir"/s*; do
             [[ "$d" == *.part ]] && continue
             [ -f "$d/log.lcm" ] && [ -f "$d/summary.ini" ] || continue
-            if "$ROOT/build/bin/hrl-report" -i "$d/log.lcm" -o "$d/report" >"$d/report.log" 2>&1; then
+            if [ "$(cat "$d/report.rc" 2>/dev/null)" = 0 ]; then
                 s=${d##*/s}
                 cp "$d/report/standup.png" "$PNG/$name-s$s-standup.png"
                 cp "$d/report/joints.png" "$PNG/$name-s$s-joints.png"
                 chosen=$(sed -n 's/^chosen trial: //p' "$d/report/summary.txt")
+                # the last successful stand-up, animated at real speed (hrl-report's standup_last.gif)
+                anim=$(sed -n 's/^animation standup_last.gif: \(trial [0-9]*, [0-9.]* s\),.*/\1/p' "$d/report/summary.txt")
+                rm -f "$PNG/$name-s$s-standup.gif"
+                [ -z "$anim" ] || cp "$d/report/standup_last.gif" "$PNG/$name-s$s-standup.gif"
                 {
                 echo "Seed $s, from its log, trial ${chosen:-?} (hrl-report): stick figures with the"
                 echo "sub-goal postures (as Fig. 5) and joint angles with the sub-goal switches (as Fig. 14)."
+                [ -z "$anim" ] || echo "Under the strip, the run's last successful stand-up ($anim) at real speed, its sub-goal in blue."
                 echo
                 echo "![$name seed $s stand-up]($PNGREL/$name-s$s-standup.png)"
+                [ -z "$anim" ] || echo "![$name seed $s stand-up, animated]($PNGREL/$name-s$s-standup.gif)"
                 echo "![$name seed $s joints]($PNGREL/$name-s$s-joints.png)"
                 echo
                 } >>"$TMP/body.md"
@@ -271,14 +315,15 @@ done <<<"$PAPER"
 # each run, else its last trial, which is said)
 fig8=0; : >"$TMP/fig8.gp"
 {
-echo "set terminal pngcairo size 1200,420 font \",10\""
+echo "set terminal pngcairo size 1500,460 font \",10\""
 echo "set output \"$PNG/fig8-subgoals.png\""
 echo "set multiplot layout 1,3 title \"Sub-goal sequences in (theta1, theta_m), one line per run\""
 echo "set xlabel \"theta1 (deg)\"; set ylabel \"theta_m (deg)\"; set xrange [-160:10]; set yrange [-5:95]; set grid; set key off"
 } >"$TMP/fig8.gp"
 for w in 25 30 50; do
-    dir="$RUNS/3.2-d$w"; : >"$TMP/fig8-$w.dat"; nsucc=0; nall=0
-    for d in "$dir"/s*; do
+    dir="$RUNS/3.2-d$w"; : >"$TMP/fig8-$w.dat"; nsucc=0; nall=0; fseeds=""
+    mapfile -t seed_dirs < <(printf '%s\n' "$dir"/s* | sort -V)
+    for d in "${seed_dirs[@]}"; do
         [[ "$d" == *.part ]] && continue
         [ -f "$d/summary.ini" ] || continue
         c=$d/config.ini
@@ -290,14 +335,15 @@ for w in 25 30 50; do
                   print 0 + 0, 90   # the start posture (theta1 0, theta_m 90)
                   k = split(s, c, " "); for (j = 1; j <= k; j++) print tlo + int(c[j] / n) * tst, mlo + (c[j] % n) * mst
                   printf "\n\n"; exit !any }' "$d/trials.csv" >>"$TMP/fig8-$w.dat" && nsucc=$((nsucc + 1)) || true
-        nall=$((nall + 1)); fig8=1
+        nall=$((nall + 1)); fig8=1; fseeds="$fseeds ${d##*/s}"
     done
     n=$(grep -c '^$' "$TMP/fig8-$w.dat" || true); n=$((n / 2))
     echo "set title \"dtheta1 = $w deg: $nsucc of $nall runs with a success\"" >>"$TMP/fig8.gp"
     if [ "$n" -gt 0 ]; then
-        echo "plot for [i=0:$((n - 1))] \"$TMP/fig8-$w.dat\" index i with linespoints pt 7" >>"$TMP/fig8.gp"
+        echo "seeds = \"${fseeds# }\"; set key outside right top title \"seed\" box" >>"$TMP/fig8.gp"
+        echo "plot for [i=0:$((n - 1))] \"$TMP/fig8-$w.dat\" index i with linespoints pt 7 title word(seeds, i + 1)" >>"$TMP/fig8.gp"
     else
-        echo "plot NaN" >>"$TMP/fig8.gp"
+        echo "set key off; plot NaN" >>"$TMP/fig8.gp"
     fi
 done
 echo "unset multiplot" >>"$TMP/fig8.gp"
@@ -360,7 +406,7 @@ if [ "$alls" = 0 ]; then
     echo "No run of any experiment made a single successful stand-up, so every experiment misses the"
     echo "paper's success rate (3.4 aside, where the paper has none either) and none of its findings"
     echo "can be tested yet (UNDECIDED above): the learning"
-    echo "does not work (why: docs/standup.md, docs/investigation-standup.md). The tables still show what"
+    echo "does not work (why: docs/notebook/standup.md, docs/notebook/investigation-standup.md). The tables still show what"
     echo "the runs reached (the sub-goals by theta_m), which is where the learning stops."
 else
     echo "Where ours meets or misses the paper, experiment by experiment: the bar table above;"
@@ -376,7 +422,7 @@ else
         echo
         echo "More sub-goals per stand-up means a longer chain of smaller steps: on this model the one-joint"
         echo "robot folds into a deep pike on the lying row and unfolds one grid step at a time"
-        echo "(docs/standup.md sections 7 and 8); more simulated minutes follow from the longer chains and"
+        echo "(docs/notebook/standup.md sections 7 and 8); more simulated minutes follow from the longer chains and"
         echo "from the runs' failed trials before the 10th success. The plain learner (3.3) needs fewer"
         echo "trials than the paper's but more minutes: the paper's 56 min over 1685 trials are 2.0 s a"
         echo "trial, and most of our plain trials run to the 6 s time limit instead of falling early."
@@ -385,7 +431,7 @@ fi
 echo
 echo "The robot model is ours where the paper is silent, and it decides whether the stand-up can be"
 echo "learnt at all: the robot lies face down (\`hip_sign = -1\`) on a foot 0.20 m long centred at the"
-echo "ankle and starts from its rest state there (docs/standup.md: with a 0.03 m heel the pike it stands"
+echo "ankle and starts from its rest state there (docs/notebook/standup.md: with a 0.03 m heel the pike it stands"
 echo "up through cannot unfold). Learning parameters: 3.1-two-joint uses alpha_a = alpha_c = 0.1,"
 echo "sigma1 = 1.0 and sigma2 = 0.2 (paper 0.02, 0.5 and 0.1), a sub-goal reached within 15 deg (paper 10)"
 echo "and \`[upper] moves = forward\` (theta_m falls a step at every choice, level moves only on the"
@@ -397,7 +443,7 @@ echo "stand-up folds along the lying row first) and \`beta_max = 15\` (beta = mi
 echo "never becomes fully greedy, so a chain that ends in a dead end is still left now and then) from"
 echo "config/experiments/ours.ini; 3.2-d25-free, -d30-free and -d50-free keep the alpha and the reach"
 echo "and undo the other two (the paper's choice of sub-goals, config/experiments/free-choice.ini). Why"
-echo "each: docs/standup.md."
+echo "each: docs/notebook/standup.md."
 echo
 echo "Deviations from the paper as printed, always in force (docs/learning.md): \`[upper] no_revisit = true\`"
 echo "(the upper level never chooses a cell it has visited in the trial: with the paper's free choice it"
@@ -417,6 +463,9 @@ if [ -f "$RUNS/wall.log" ]; then
     echo
     awk '{ for (i = 1; i <= NF; i++) if ($i ~ /^wall_s=/) s += substr($i, 8) } END {
         printf "Total of the invocations: %.0f s (%.1f min). ", s, s / 60 }' "$RUNS/wall.log"
+    # the last whole invocation (its "total" line: both phases, transfers included)
+    awk '$2 == "total" { for (i = 1; i <= NF; i++) if ($i ~ /^total_s=/) t = substr($i, 9); j = $0 }
+         END { if (t != "") printf "The last paper.sh invocation in all: %.0f s (%.1f min) (%s). ", t, t / 60, j }' "$RUNS/wall.log"
 fi
 echo "Sum of the runs' own wall times: $allwall s (one core each). This report: $(awk -v a="$REPORT_T0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }') s."
 echo

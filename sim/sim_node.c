@@ -31,9 +31,7 @@ static void fill(hrl_sim_node_t *n, hrl_robot_state_t *out)
     out->utime = n->sim_us;
     out->tick = n->tick;
     out->trial = n->trial;
-    hrl_sim_truth_t t;
-    hrl_sim_truth(n->sim, &t);
-    out->fault = (t.faulted || n->estop) ? 1 : 0;
+    out->fault = (hrl_sim_faulted(n->sim) || n->estop) ? 1 : 0;
 }
 
 static void reset(hrl_sim_node_t *n, const double th[3], const double thd[3], int32_t trial,
@@ -135,6 +133,7 @@ int hrl_sim_node_on_command(hrl_sim_node_t *n, const hrl_joint_command_t *c, hrl
 
 int hrl_sim_node_on_operator(hrl_sim_node_t *n, const hrl_operator_t *o)
 {
+    if (hrl_op_gate_check(&n->op_gate, o) != HRL_OP_ACT) return 0;
     if (o->command == HRL_OPERATOR_T_CMD_ESTOP) n->estop = true;
     if (o->command == HRL_OPERATOR_T_CMD_CLEAR) n->estop = false;
     return o->command == HRL_OPERATOR_T_CMD_QUIT ? 1 : 0;

@@ -19,6 +19,7 @@
 #include "hrl_sim_status_t.h"
 #include "hrl_subgoal_t.h"
 #include "hrl_trial_t.h"
+#include "hrl_version_t.h"
 
 static const char *const type_names[HRL_MSG_COUNT] = {
 #define NAME_(e, t, c) #t,
@@ -70,6 +71,33 @@ hrl_msg_type_t hrl_msg_type_of_channel(const char *channel)
     return HRL_MSG_UNKNOWN;
 }
 
+static uint64_t get_be(const uint8_t *p, int n)
+{
+    uint64_t v = 0;
+    for (int i = 0; i < n; i++) v = v << 8 | p[i];
+    return v;
+}
+
+int hrl_msg_stamp(hrl_msg_type_t t, const void *data, int len, int64_t *utime, int64_t *tick,
+                  int32_t *trial)
+{
+    /* fingerprint (8 bytes), int64 utime, int64 tick, int32 trial: all big-endian */
+    /* the types that have the layout, named (a new type without it, such as VERSION, must not be
+     * read as one: test_msg_stamp_layout checks every type either way) */
+    switch (t) {
+    case HRL_MSG_ROBOT_STATE: case HRL_MSG_JOINT_COMMAND: case HRL_MSG_ACTOR_OUTPUT:
+    case HRL_MSG_SUBGOAL: case HRL_MSG_LOWER_EVENT: case HRL_MSG_SERVO_STATUS:
+    case HRL_MSG_LEARNER_STATUS: case HRL_MSG_SIM_STATUS: case HRL_MSG_TRIAL: break;
+    default: return 0;
+    }
+    if (!data || len < 28) return 0;
+    const uint8_t *b = data;
+    if (utime) *utime = (int64_t)get_be(b + 8, 8);
+    if (tick) *tick = (int64_t)get_be(b + 16, 8);
+    if (trial) *trial = (int32_t)(uint32_t)get_be(b + 24, 4);
+    return 1;
+}
+
 static const char *const headers[HRL_MSG_COUNT] = {
     [HRL_MSG_ROBOT_STATE] =
         "utime[us],tick,trial,theta0[rad],theta1[rad],theta2[rad],theta_dot0[rad/s],"
@@ -101,6 +129,7 @@ static const char *const headers[HRL_MSG_COUNT] = {
         "cmd_age_us[us],rejected",
     [HRL_MSG_SIM_STATUS] = "utime[us],tick,trial,steps,resets,rejected,energy[J],"
                            "real_time_factor[1]",
+    [HRL_MSG_VERSION] = "utime[us],pid,program,version,commit",
 };
 
 const char *hrl_msg_csv_header(hrl_msg_type_t t)
@@ -152,6 +181,16 @@ static void adds(row_t *r, const char *s)
     tmp[k++] = '"';
     tmp[k] = 0;
     addf(r, "%s", tmp);
+}
+
+/* A fixed-size text field: up to its first NUL, never past its size. */
+static void addn(row_t *r, const int8_t *s, size_t n)
+{
+    char tmp[64];
+    size_t k = 0;
+    for (; k < n && k + 1 < sizeof tmp && s[k]; k++) tmp[k] = (char)s[k];
+    tmp[k] = 0;
+    adds(r, tmp);
 }
 
 int hrl_msg_csv_row(hrl_msg_type_t t, const void *data, int len, char *buf, size_t cap)
@@ -272,6 +311,14 @@ int hrl_msg_csv_row(hrl_msg_type_t t, const void *data, int len, char *buf, size
         addl(&r, m.resets), addl(&r, m.rejected), addd(&r, m.energy);
         addd(&r, m.real_time_factor);
         hrl_sim_status_t_decode_cleanup(&m);
+        break;
+    }
+    case HRL_MSG_VERSION: {
+        hrl_version_t m;
+        if (hrl_version_t_decode(data, 0, len, &m) < 0) return -1;
+        addl(&r, m.utime), addl(&r, m.pid);
+        addn(&r, m.program, sizeof m.program), addn(&r, m.version, sizeof m.version);
+        addn(&r, m.commit, sizeof m.commit);
         break;
     }
     default: return -1;

@@ -13,6 +13,7 @@
 #include "hrl_learner_status_t.h"
 #include "hrl_lower_event_t.h"
 #include "hrl_operator_t.h"
+#include "hrl_version_t.h"
 #include "hrl_robot_state_t.h"
 #include "hrl_servo_status_t.h"
 #include "hrl_sim_status_t.h"
@@ -85,7 +86,10 @@ long hrl_synth_write(const char *path, const hrl_synth_opts_t *o, const hrl_robo
 
     char origin[] = "synth:0";
     hrl_operator_t op = {w->now_us, 1, HRL_OPERATOR_T_CMD_START, origin};
-    PUT(w, operator_t, "OPERATOR", &op);
+    PUT(w, operator_t, "OPERATOR", &op); /* first: tools_java_decode.sh cuts the first event */
+    hrl_version_t ver = {.utime = w->now_us, .pid = 0};
+    memcpy(ver.program, "synth", 5), memcpy(ver.version, "0", 1), memcpy(ver.commit, "synth", 5);
+    PUT(w, version_t, "VERSION", &ver);
 
     const int tick_step = 1000 / o->state_hz, status_every = 1000 / o->status_hz;
     const int64_t nticks = (int64_t)(o->trial_s * 1000.0 + 0.5);
@@ -180,7 +184,10 @@ long hrl_synth_write(const char *path, const hrl_synth_opts_t *o, const hrl_robo
                                        .watchdog = HRL_CAN_STATUS_T_WD_OK,
                                        .frames_tx = (total_ticks + tick) * 2,
                                        .frames_rx = (total_ticks + tick) * 2, .motor_ok = {1, 1},
-                                       .motor_temp = {31.5, 32.0}, .cmd_age_us = 250};
+                                       .motor_temp = {31.5, 32.0}, .cmd_age_us = 250,
+                                       /* distinct values, so a view that mixes them up shows it */
+                                       .lost_replies = {4, 7}, .tx_dropped = 9,
+                                       .reply_id = {HRL_CAN_STATUS_T_REPLY_MASTER, HRL_CAN_STATUS_T_REPLY_MOTOR}};
                 PUT(w, can_status_t, "CAN_STATUS", &cs);
             }
 

@@ -287,6 +287,15 @@ void hrl_planner_on_event(hrl_planner_t *pl, const hrl_lower_event_t *ev, hrl_pl
 void hrl_planner_on_operator(hrl_planner_t *pl, const hrl_operator_t *op, hrl_planner_out_t *out)
 {
     memset(out, 0, sizeof *out);
+    int gate = hrl_op_gate_check(&pl->op_gate, op);
+    if (gate == HRL_OP_REPEAT) {
+        pl->operator_repeats++;
+        return;
+    }
+    if (gate == HRL_OP_STALE_CLEAR) {
+        out->refused = "a CLEAR older than the latest ESTOP: the e-stop stays latched (send clear again)";
+        return;
+    }
     switch (op->command) {
     case HRL_OPERATOR_T_CMD_START:
     case HRL_OPERATOR_T_CMD_RESUME:

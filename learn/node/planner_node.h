@@ -7,6 +7,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "common/op_gate.h"
 #include "hrl_lower_event_t.h"
 #include "hrl_operator_t.h"
 #include "hrl_subgoal_t.h"
@@ -28,9 +29,9 @@ typedef struct {
     int moves;               /* HRL_MOVES_*: [upper] moves = free (the paper) | no_backward (never a
                                 sub-goal with a larger theta_m than the current cell's, i.e. back
                                 toward lying) | forward (theta_m must fall by a step, except on
-                                the lowest theta_m row); deviations, docs/standup.md */
+                                the lowest theta_m row); deviations, docs/notebook/standup.md */
     double beta_max;         /* [upper] beta_max: beta = min(beta_scale M(T), beta_max); 0 = no cap
-                                (the paper); a deviation, docs/standup.md */
+                                (the paper); a deviation, docs/notebook/standup.md */
     int n_oracle;            /* [planner] oracle: a diagnostic, not a learner. The first n_oracle */
     int oracle[16];          /* choices of every trial are forced to these cells (when they are
                                 neighbours); Q(lambda) still learns from what happens */
@@ -65,6 +66,10 @@ typedef struct {
     size_t snap_len;
     unsigned char visited[256]; /* cells visited in this trial (no_revisit) */
     int estop;                  /* OPERATOR ESTOP seen, until CLEAR: no trial starts meanwhile */
+    /* which OPERATOR commands act (common/op_gate.h: repeats dropped, a CLEAR older than the
+     * newest ESTOP refused); not learned state: not in the checkpoint */
+    hrl_op_gate_t op_gate;
+    int64_t operator_repeats;   /* repeated OPERATOR commands dropped */
 } hrl_planner_t;
 
 typedef struct {
@@ -84,6 +89,13 @@ void hrl_planner_free(hrl_planner_t *pl);
 /* Start of the run: the first trial, unless trials wait for the operator. */
 void hrl_planner_begin(hrl_planner_t *pl, hrl_planner_out_t *out);
 void hrl_planner_on_event(hrl_planner_t *pl, const hrl_lower_event_t *ev, hrl_planner_out_t *out);
+/* An OPERATOR command. One with a non-empty origin acts once: a repeat of it, or an older one of
+ * the same origin (seq and utime both not newer than the last acted upon from it: a resend, a
+ * duplicate datagram, a replayed log), is dropped and counted in operator_repeats, with no answer
+ * and no refusal. A later hrl-ctl with the same origin (a reused pid) counts seq from 1 again but
+ * with a later utime, so it is obeyed. The last 8 origins are remembered. Commands without an
+ * origin carry no identity: each acts. A CLEAR older than the newest ESTOP is refused (out->refused
+ * says so). The rules are common/op_gate.h's, which hrl-servo, hrl-sim and hrl-can follow too. */
 void hrl_planner_on_operator(hrl_planner_t *pl, const hrl_operator_t *op, hrl_planner_out_t *out);
 
 /* A new run on top of a loaded learned state (the paper's Section 4: hardware learning from a

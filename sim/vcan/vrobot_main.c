@@ -14,6 +14,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "common/cli.h"
 #include "common/config.h"
 #include "common/lcm_safe.h"
 #include "common/proc.h"
@@ -38,7 +39,7 @@ static void usage(FILE *f)
             "otherwise). The ODE sim steps 1 ms when every motor in motor mode has a new command.\n"
             "\n"
             "Options:\n"
-            "  -h, --help             this text\n" HRL_CFG_USAGE
+            "  -h, --help             this text\n" HRL_CLI_USAGE HRL_CFG_USAGE
             "  -i, --interface IF     SocketCAN interface, or unix:PATH to listen on a seqpacket\n"
             "                         socket hrl-can connects to (default: [vrobot] interface, can1)\n"
             "      --truth CHANNEL    also publish the sim's exact state as robot_state_t on this LCM\n"
@@ -48,8 +49,11 @@ static void usage(FILE *f)
             "                         this FIFO (made if missing): 'motor J silent 0|1', 'motor J error\n"
             "                         CODE' (the 8-byte reply's error code, 0 clears), 'motor J short\n"
             "                         0|1' (5-byte replies), 'motor J drop N' (the next N\n"
-            "                         replies lost), 'motor J reset 1' (a brown-out), 'pitch silent 0|1', 'temp DEG_C'; J = 0 hip,\n"
-            "                         1 knee. Each applied line is echoed on stderr with its wall time.\n"
+            "                         replies lost), 'motor J reset 1' (a brown-out), 'pitch silent 0|1', 'rate silent 0|1'\n"
+            "                         ([pitch] rate_id: the rate's own frame), 'temp DEG_C'; J = 0 hip,\n"
+            "                         1 knee; 'turn J DEG' (the operator's hand turns joint J by DEG\n"
+            "                         over place_s and holds it there: hrl-can-probe measure's test).\n"
+            "                         Each applied line is echoed on stderr with its wall time.\n"
             "      --auto-place       the bench operator of an unattended run: after each trial's\n"
             "                         TRIAL END, wait [vrobot] place_delay_s, place the robot, let it\n"
             "                         settle_s, then publish OPERATOR START (origin hrl-vrobot:auto-\n"
@@ -76,7 +80,8 @@ static void usage(FILE *f)
             "temp_c, pitch_idle_us, place_s,\n"
             "place_delay_s, settle_s), the bus as hrl-can reads it ([can] master_id, [motor0],\n"
             "[motor1], [pitch]), and the sim's [robot], [sim], [sensors]; see config/vrobot.ini.\n"
-            "SIGINT/SIGTERM: exit. Exit status: 0 after a signal, 1 on bad input or a bus failure.\n",
+            "SIGINT/SIGTERM: exit.\n"
+            "Exit status: 0 after a signal, 1 on bad input or a bus failure, " HRL_CLI_EXIT_USAGE ".\n",
             HRL_LCM_DEFAULT_URL);
 }
 
@@ -88,7 +93,9 @@ typedef struct {
     size_t len;
 } control_t;
 
-static void control_read(control_t *c, hrl_vcan_t *v)
+static int turn_start(void *plant, const char *line, char *err, size_t errlen);
+
+static void control_read(control_t *c, hrl_vcan_t *v, void *plant)
 {
     char buf[256];
     ssize_t n = read(c->fd, buf, sizeof buf);
@@ -101,7 +108,8 @@ static void control_read(control_t *c, hrl_vcan_t *v)
         c->len = 0;
         char err[256];
         int64_t t = hrl_wall_us();
-        if (hrl_vcan_control(v, c->line, err, sizeof err) < 0)
+        int tr = turn_start(plant, c->line, err, sizeof err);
+        if (tr < 0 || (tr == 0 && hrl_vcan_control(v, c->line, err, sizeof err) < 0))
             hrl_warn(PROG, "%s", err);
         else
             fprintf(stderr, "%s: control at %lld.%06lld: %s\n", PROG, (long long)(t / 1000000),
@@ -120,6 +128,11 @@ typedef struct {
     double start[3];           /* rad: lying, start_deg */
     double from[3];            /* rad: where a placing began */
     int place_steps, place_left;
+    /* the operator's hand turning one joint (control 'turn J DEG'), in wall time: it moves the
+     * joint whether or not the motors step the plant (disabled motors do not) */
+    int turn_joint;            /* -1: none */
+    double turn_from[3], turn_by;
+    int64_t turn_t0;
 } plant_t;
 
 static void plant_cache(plant_t *p)
@@ -166,6 +179,44 @@ static int plant_place(void *c)
     memcpy(p->from, t.theta, sizeof p->from);
     p->place_left = p->place_steps;
     return 0;
+}
+
+/* 'turn J DEG': 1 started, 0 not a turn line, -1 a bad one (err). */
+static int turn_start(void *c, const char *line, char *err, size_t errlen)
+{
+    plant_t *p = c;
+    int j, n = 0;
+    double deg;
+    if (strncmp(line, "turn", 4)) return 0;
+    if (sscanf(line, "turn %d %lf %n", &j, &deg, &n) != 2 || line[n] || j < 0 || j > 1 || !isfinite(deg) ||
+        fabs(deg) > 360) {
+        snprintf(err, errlen, "control '%s': want 'turn J DEG' (J = 0 hip, 1 knee; |DEG| <= 360)", line);
+        return -1;
+    }
+    hrl_sim_truth_t t;
+    hrl_sim_truth(p->sim, &t);
+    memcpy(p->turn_from, t.theta, sizeof p->turn_from);
+    p->turn_joint = j;
+    p->turn_by = deg * HRL_DEG;
+    p->turn_t0 = hrl_now_us();
+    return 1;
+}
+
+/* Called every loop: the hand's smooth path (rest to rest over place_s), then held there. */
+static void turn_poll(plant_t *p, int64_t now)
+{
+    if (p->turn_joint < 0) return;
+    double f = (now - p->turn_t0) / (p->place_steps * 1000.0);
+    if (f > 1.0) f = 1.0;
+    double th[3], thd[3] = {0, 0, 0};
+    memcpy(th, p->turn_from, sizeof th);
+    th[1 + p->turn_joint] += p->turn_by * 0.5 * (1.0 - cos(M_PI * f));
+    hrl_sim_reset(p->sim, th, thd);
+    plant_cache(p);
+    if (f >= 1.0) { /* there; the plant goes on from rest */
+        fprintf(stderr, "%s: turn of joint %d by %.2f deg done\n", PROG, p->turn_joint, p->turn_by / HRL_DEG);
+        p->turn_joint = -1;
+    }
 }
 
 /* --auto-place: the bench operator of an unattended run. After each trial's END it waits
@@ -283,7 +334,7 @@ int main(int argc, char **argv)
 {
     enum { OPT_LCM = 2000, OPT_TRUTH, OPT_CONTROL, OPT_AUTO, OPT_CLEAR };
     static const struct option longopts[] = {
-        {"help", no_argument, NULL, 'h'}, HRL_CFG_LONG_OPTIONS,
+        {"help", no_argument, NULL, 'h'}, HRL_CFG_LONG_OPTIONS, HRL_CLI_LONG_OPTIONS,
         {"interface", required_argument, NULL, 'i'},
         {"truth", required_argument, NULL, OPT_TRUTH},
         {"lcm", required_argument, NULL, OPT_LCM},
@@ -295,8 +346,8 @@ int main(int argc, char **argv)
     hrl_cfg_t *cfg = hrl_cfg_new();
     if (!cfg) hrl_die(PROG, "out of memory");
     const char *if_cli = NULL, *truth = NULL, *lcm_cli = NULL, *control = NULL;
-    int verbose = 0, opt;
-    while ((opt = getopt_long(argc, argv, "hc:i:v", longopts, NULL)) != -1) {
+    int verbose = 0, print_config = 0, opt;
+    while ((opt = hrl_cli_getopt(PROG, argc, argv, "hc:i:v", longopts)) != -1) {
         int r = hrl_cfg_option(cfg, opt, optarg);
         if (r < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
         if (r > 0) continue;
@@ -309,16 +360,22 @@ int main(int argc, char **argv)
         case OPT_AUTO: AP.on = true; break;
         case OPT_CLEAR: AP.clear_faults = true; break;
         case 'v': verbose = 1; break;
-        default: usage(stderr); return 1;
+        case HRL_CLI_OPT_PRINT_CONFIG: print_config = 1; break;
+        default: hrl_cli_usage_error(PROG, "option '%s' is not handled", argv[optind - 1]);
         }
     }
-    if (optind < argc) hrl_die(PROG, "unexpected argument '%s' (see -h)", argv[optind]);
+    if (optind < argc) hrl_cli_usage_error(PROG, "unexpected argument '%s'", argv[optind]);
+    if (AP.clear_faults && !AP.on) hrl_cli_usage_error(PROG, "--auto-clear goes with --auto-place");
+    if (if_cli) {
+        char a[300];
+        snprintf(a, sizeof a, "vrobot.interface=%s", if_cli);
+        if (hrl_cfg_set_as(cfg, a, "--interface") < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+    }
 
     char err[512];
     hrl_vcan_params_t vp;
     if (hrl_vcan_params_read(&vp, cfg, err, sizeof err) < 0) hrl_die(PROG, "%s", err);
     const char *ifname = hrl_cfg_string(cfg, "vrobot", "interface", "can1");
-    if (if_cli) ifname = if_cli;
     hrl_sim_params_t sp;
     if (hrl_sim_params_from_config(&sp, cfg) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     /* lying, as every trial starts: the model's [robot] lying_deg, the planner's start posture */
@@ -329,11 +386,12 @@ int main(int argc, char **argv)
     double place_s = hrl_cfg_double(cfg, "vrobot", "place_s", 0.5, 0.001, 60.0);
     AP.delay_s = hrl_cfg_double(cfg, "vrobot", "place_delay_s", 0.5, 0.0, 60.0);
     AP.settle_s = hrl_cfg_double(cfg, "vrobot", "settle_s", 0.5, 0.0, 60.0);
-    const char *url = truth || AP.on ? hrl_lcm_url(lcm_cli, hrl_cfg_string(cfg, "lcm", "url", NULL)) : NULL;
+    const char *url = truth || AP.on ? hrl_cli_lcm_url(PROG, cfg, lcm_cli) : NULL;
     static const char *const owned[] = {"vrobot", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
+    if (print_config) return hrl_cfg_print(cfg, stdout) == 0 && fflush(stdout) == 0 ? 0 : 1;
 
-    plant_t plant = {.sim = hrl_sim_new(&sp), .place_steps = (int)lround(place_s * 1000)};
+    plant_t plant = {.sim = hrl_sim_new(&sp), .place_steps = (int)lround(place_s * 1000), .turn_joint = -1};
     if (!plant.sim) hrl_die(PROG, "cannot set up the ODE simulation");
     double zero[3] = {0, 0, 0};
     for (int i = 0; i < 3; i++) plant.start[i] = start_deg[i] * HRL_DEG;
@@ -342,12 +400,11 @@ int main(int argc, char **argv)
 
     lcm_t *lcm = NULL;
     if (url && !(lcm = lcm_create(url))) hrl_die(PROG, "cannot open LCM at %s", url);
-    if (AP.clear_faults && !AP.on) hrl_die(PROG, "--auto-clear goes with --auto-place");
     if (AP.on) {
         AP.lcm = lcm;
         if (!hrl_subscribe_trial(lcm, "TRIAL", ap_on_trial, NULL) ||
             !hrl_subscribe_operator(lcm, "OPERATOR", ap_on_operator, NULL) ||
-            !hrl_can_status_t_subscribe(lcm, "CAN_STATUS", ap_on_can, NULL))
+            !hrl_subscribe_can_status(lcm, "CAN_STATUS", ap_on_can, NULL))
             hrl_die(PROG, "LCM subscribe failed");
         AP.start_at = 1; /* the first trial: as soon as hrl-can is running */
     }
@@ -377,6 +434,8 @@ int main(int argc, char **argv)
         if (ctl.fd < 0) hrl_die(PROG, "--control %s: %s", control, strerror(errno));
     }
     hrl_proc_signals();
+    hrl_cli_banner(PROG);
+    if (lcm) hrl_cli_publish_version(lcm, PROG);
     hrl_vcan_init(&V, &vp, (hrl_vcan_plant_t){&plant, plant_step, plant_read, plant_place}, hrl_now_us());
     int64_t steps_seen = 0, send_fail = 0, seq = 0;
     int rc = 0;
@@ -400,13 +459,14 @@ int main(int argc, char **argv)
             break;
         }
         int64_t now = hrl_now_us();
-        if (ctl.fd >= 0 && r > 0 && (p[0].revents & POLLIN)) control_read(&ctl, &V);
+        if (ctl.fd >= 0 && r > 0 && (p[0].revents & POLLIN)) control_read(&ctl, &V, &plant);
         if (lcm_i >= 0 && r > 0 && (p[lcm_i].revents & POLLIN) && lcm_handle_timeout(lcm, 0) < 0) {
             hrl_warn(PROG, "LCM receive failed");
             rc = 1;
             break;
         }
         ap_poll(&V, &plant, now);
+        turn_poll(&plant, now);
         if (listen_fd >= 0 && tp.fd < 0) {
             if (hrl_can_tp_accept_unix(&tp, listen_fd) > 0 && verbose)
                 fprintf(stderr, "%s: a driver connected\n", PROG);
