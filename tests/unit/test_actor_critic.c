@@ -309,11 +309,14 @@ static int pm_episode(hrl_ac_t *ac, hrl_rng_t *rng, double sigma_s, int learn, i
     return PM_TIMEOUT;
 }
 
+static double pm_actor_kappa; /* the point mass's actor trace (0: the paper's one-step update) */
+
 static int pm_learn(int critic_init, uint64_t seed, int max_episodes, hrl_ac_t **out)
 {
     hrl_ac_params_t p;
     hrl_ac_params_default(&p);
     p.critic_init = critic_init;
+    p.actor_kappa = pm_actor_kappa;
     p.capacity = 500;
     hrl_ac_t *ac = hrl_ac_new(&p, 2, 1);
     hrl_rng_t rng;
@@ -356,6 +359,7 @@ static unsigned char *ac_bytes(const hrl_ac_t *ac, size_t *n)
 
 START_TEST(save_load_mid_episode_continues_exactly)
 {
+    pm_actor_kappa = _i ? 0.05 : 0.0; /* and with the actor's trace, which is state too */
     hrl_ac_t *ac;
     pm_learn(HRL_AC_INIT_TARGET, 7, 20, &ac);
     hrl_rng_t rng;
@@ -398,6 +402,240 @@ START_TEST(save_load_mid_episode_continues_exactly)
     free(b2);
     hrl_ac_free(copy);
     hrl_ac_free(ac);
+    pm_actor_kappa = 0.0;
+}
+END_TEST
+
+/* Analytic case 1: one unit (V constant over the state space) and a constant reward r. The TD error
+ * is delta = r - V / tau, so every rate, trace and step size has the fixed point V = r tau: the
+ * discounted integral of r over an infinite future, int_0^inf r exp(-s/tau) ds. Several r, tau,
+ * kappa and both rate readings, each from two starting values on either side. */
+START_TEST(constant_reward_converges_to_r_tau)
+{
+    const double rs[] = {-0.6, 0.25, -1.0};
+    const double taus[] = {0.5, 0.2, 1.0};
+    const double kappas[] = {0.1, 0.05, 0.3};
+    for (int c = 0; c < 3; c++)
+        for (int per = 0; per < 2; per++)
+            for (int s0 = 0; s0 < 2; s0++) {
+                P.tau = taus[c];
+                P.kappa = kappas[c];
+                P.rate_per_second = per;
+                P.alpha_c = per ? 5.0 : 0.05;
+                double target = rs[c] * taus[c];
+                hrl_ac_t *ac = one_unit(s0 ? 2.0 : -2.0, 0.0);
+                hrl_rng_t rng;
+                hrl_rng_seed(&rng, 11);
+                hrl_ac_begin(ac, &rng);
+                double x[2] = {0.1, -0.2};
+                hrl_ac_out_t o;
+                for (int k = 0; k < 6000; k++) {
+                    x[0] = 0.3 * sin(0.01 * k); /* the state moves; with one unit V does not */
+                    hrl_ac_step(ac, x, rs[c], 1.0, &rng, &o);
+                }
+                ck_assert_msg(fabs(o.V - target) < 1e-6, "r %g tau %g per %d: V %.9f, r tau %.9f",
+                              rs[c], taus[c], per, o.V, target);
+                ck_assert_msg(fabs(o.delta) < 1e-5, "delta %g at the fixed point", o.delta);
+                hrl_ac_free(ac);
+            }
+}
+END_TEST
+
+/* Analytic case 2: the critic's time course, and its independence of the learner step dt. With
+ * rates per second (rate_per = second), one unit, a constant reward r, V(0) = 0 and the trace
+ * starting at 0, the continuous equations (12)-(14) give
+ *   de/dt = -e/kappa + 1            ->  e(t) = kappa (1 - exp(-t/kappa))
+ *   dV/dt = alpha_c e(t) (r - V/tau) ->  r tau - V(t) = r tau exp(-(alpha_c/tau) E(t)),
+ *   E(t) = int_0^t e = kappa (t - kappa (1 - exp(-t/kappa))).
+ * The discretisation at dt = 0.01 s and at 0.005 s must both follow it: the stated tolerance is 1%
+ * of r tau for each against the closed form (the discrete steps lag by about one dt) and 0.5% between
+ * them, at every 0.5 s of a 6 s run. With rates per step (the paper's reading) halving dt doubles the
+ * learning per second: the same check shows the two step sizes apart. */
+static void critic_course(double dt, int per_second, double alpha, double *V, int nV)
+{
+    P.dt = dt;
+    P.rate_per_second = per_second;
+    P.alpha_c = alpha;
+    P.tau = 0.5;
+    P.kappa = 0.1;
+    hrl_ac_t *ac = one_unit(0.0, 0.0);
+    hrl_rng_t rng;
+    hrl_rng_seed(&rng, 3);
+    hrl_ac_begin(ac, &rng);
+    double x[2] = {0, 0};
+    hrl_ac_out_t o;
+    int per = (int)lround(0.5 / dt);
+    hrl_ac_step(ac, x, 0.0, 1.0, &rng, &o); /* t = 0: outputs only */
+    for (int k = 1, i = 0; i < nV; k++) {
+        hrl_ac_step(ac, x, -1.0, 1.0, &rng, &o);
+        if (k % per == 0) V[i++] = o.V;
+    }
+    hrl_ac_free(ac);
+}
+
+START_TEST(critic_time_course_and_dt)
+{
+    enum { N = 12 };
+    const double r = -1.0, tau = 0.5, kappa = 0.1, alpha = 2.0;
+    double a[N], b[N];
+    critic_course(0.01, 1, alpha, a, N);
+    critic_course(0.005, 1, alpha, b, N);
+    for (int i = 0; i < N; i++) {
+        double t = 0.5 * (i + 1);
+        double E = kappa * (t - kappa * (1.0 - exp(-t / kappa)));
+        double V = r * tau * (1.0 - exp(-(alpha / tau) * E));
+        ck_assert_msg(fabs(a[i] - V) < 0.01 * fabs(r * tau), "dt 0.01, t %g: V %.6f, closed form %.6f",
+                      t, a[i], V);
+        ck_assert_msg(fabs(b[i] - V) < 0.01 * fabs(r * tau), "dt 0.005, t %g: V %.6f, closed form %.6f",
+                      t, b[i], V);
+        ck_assert_msg(fabs(a[i] - b[i]) < 0.005 * fabs(r * tau), "t %g: dt 0.01 %.6f, dt 0.005 %.6f", t,
+                      a[i], b[i]);
+    }
+    /* per step: alpha 0.02 per step is 2 per second at dt 0.01 but 4 at dt 0.005 */
+    critic_course(0.01, 0, 0.02, a, N);
+    critic_course(0.005, 0, 0.02, b, N);
+    ck_assert_msg(fabs(a[0] - b[0]) > 0.05 * fabs(r * tau), "per step: %.6f and %.6f", a[0], b[0]);
+}
+END_TEST
+
+/* The input widths: mu is given per degree (angles) and seconds per degree (rates) and the nets take
+ * radians, so a unit at the origin has a = exp(-1) exactly one width 1/mu away along each input:
+ * 1/0.035 deg = 28.6 deg along an angle, 1/0.0087 deg/s = 114.9 deg/s along a rate. Two-joint (three
+ * angles, three rates) and one-joint (two and two); a swapped or missing conversion moves a by
+ * orders of magnitude. */
+START_TEST(input_widths_in_degrees)
+{
+    const int nxs[] = {6, 4};
+    for (int c = 0; c < 2; c++) {
+        int nx = nxs[c], nang = nx / 2;
+        P.a_min = 0.0;
+        P.mu_angle = 0.035;
+        P.mu_rate = 0.0087;
+        hrl_ac_t *ac = hrl_ac_new(&P, nx, 1);
+        ck_assert_ptr_nonnull(ac);
+        double zero[6] = {0}, w = 0.0;
+        hrl_ingnet_add(hrl_ac_critic(ac), zero, &w);
+        for (int i = 0; i < nx; i++) {
+            double x[6] = {0};
+            double width_deg = i < nang ? 1.0 / 0.035 : 1.0 / 0.0087; /* deg or deg/s */
+            x[i] = width_deg * (3.14159265358979323846 / 180.0);        /* rad or rad/s */
+            double b[8];
+            double a = hrl_ingnet_basis(hrl_ac_critic(ac), x, b);
+            ck_assert_msg(fabs(a - exp(-1.0)) < 1e-12, "nx %d input %d: a %.15f, exp(-1) %.15f", nx,
+                          i, a, exp(-1.0));
+            x[i] *= 2.0; /* and exp(-4) two widths away: the metric is quadratic */
+            a = hrl_ingnet_basis(hrl_ac_critic(ac), x, b);
+            ck_assert_double_eq_tol(a, exp(-4.0), 1e-12);
+        }
+        hrl_ac_free(ac);
+    }
+}
+END_TEST
+
+/* sigma_modulation = normalised (Doya 2000): sigma = sigma_s min(1, max(0, (V1 - V) / (V1 - V0))).
+ * Against the closed form over V from below V0 to above V1, for two (V0, V1); with V0 = V1 - 1 it is
+ * the paper's min(1, max(0, V1 - V)) exactly; V0 >= V1 is refused. */
+START_TEST(sigma_modulation_normalised)
+{
+    const double V0s[] = {-1.5, -0.5}, V1s[] = {0.5, 0.5};
+    for (int c = 0; c < 2; c++)
+        for (int i = 0; i <= 40; i++) {
+            double v = -2.5 + 0.1 * i;
+            P.sigma_modulate = 1;
+            P.sigma_normalised = 1;
+            P.V0 = V0s[c];
+            P.V1 = V1s[c];
+            hrl_ac_t *ac = one_unit(v, 0);
+            hrl_rng_t rng;
+            hrl_rng_seed(&rng, 1);
+            hrl_ac_begin(ac, &rng);
+            double x[2] = {0, 0};
+            hrl_ac_out_t o;
+            hrl_ac_step(ac, x, 0, 0.4, &rng, &o);
+            double want = 0.4 * fmin(1.0, fmax(0.0, (V1s[c] - v) / (V1s[c] - V0s[c])));
+            ck_assert_msg(fabs(o.sigma - want) < 1e-15, "V0 %g V %g: sigma %g, want %g", V0s[c], v,
+                          o.sigma, want);
+            if (c == 1) ck_assert_double_eq_tol(o.sigma, 0.4 * fmin(1.0, fmax(0.0, 0.5 - v)), 1e-15);
+            hrl_ac_free(ac);
+        }
+    P.V0 = 0.5;
+    ck_assert_ptr_null(hrl_ac_new(&P, 2, 1));
+}
+END_TEST
+
+/* actor_kappa > 0 (ours): the actor learns through its own eligibility trace,
+ *   z_j <- rho_a z_j + (1 - rho_a) sigma_{k-1} n_{j,k-1} b(x_{k-1}),  rho_a = exp(-dt/actor_kappa),
+ *   w_j += alpha_a delta_k z_j,
+ * instead of the last step's sigma n b alone: by hand over three steps and a terminal update; a
+ * vanishing actor_kappa is the one-step rule to rounding over a 300-step episode; begin clears z. */
+START_TEST(actor_trace_by_hand)
+{
+    P.actor_kappa = 0.05;
+    hrl_ac_t *ac = one_unit(0.2, 0.1);
+    hrl_rng_t rng, twin;
+    hrl_rng_seed(&rng, 5);
+    twin = rng;
+    hrl_ac_begin(ac, &rng);
+    double ra = exp(-0.01 / 0.05), rn = exp(-0.1);
+    double n0 = hrl_rng_gauss(&twin);
+    double x[2] = {0.3, -0.1};
+    hrl_ac_out_t o;
+    hrl_ac_step(ac, x, 0.0, 1.0, &rng, &o);
+    double s0 = o.sigma, w = 0.1, z = 0.0;
+    hrl_ac_step(ac, x, -0.5, 1.0, &rng, &o);
+    z = (1 - ra) * s0 * n0;
+    w += 0.02 * o.delta * z;
+    ck_assert_double_eq_tol(W(ac, 1, 0), w, 1e-15);
+    double n1 = rn * n0 + sqrt(1 - rn * rn) * hrl_rng_gauss(&twin), s1 = o.sigma;
+    hrl_ac_step(ac, x, -0.2, 1.0, &rng, &o);
+    z = ra * z + (1 - ra) * s1 * n1;
+    w += 0.02 * o.delta * z;
+    ck_assert_double_eq_tol(W(ac, 1, 0), w, 1e-15);
+    double n2 = rn * n1 + sqrt(1 - rn * rn) * hrl_rng_gauss(&twin), s2 = o.sigma;
+    double Vp = o.V;
+    hrl_ac_end(ac, -0.1, -1.5, 1); /* a fall: the whole trace takes the blame */
+    z = ra * z + (1 - ra) * s2 * n2;
+    w += 0.02 * (-0.1 + (-1.5 - Vp) / 0.01) * z;
+    ck_assert_double_eq_tol(W(ac, 1, 0), w, 1e-13);
+    /* begin clears the trace: the next first update uses (1 - rho_a) sigma n only */
+    twin = rng;
+    hrl_ac_begin(ac, &rng);
+    n0 = hrl_rng_gauss(&twin);
+    hrl_ac_step(ac, x, 0.0, 1.0, &rng, &o);
+    s0 = o.sigma;
+    double w0 = W(ac, 1, 0);
+    hrl_ac_step(ac, x, -0.5, 1.0, &rng, &o);
+    ck_assert_double_eq_tol(W(ac, 1, 0), w0 + 0.02 * o.delta * (1 - ra) * s0 * n0, 1e-15);
+    hrl_ac_free(ac);
+
+    /* actor_kappa -> 0: the paper's rule */
+    double wk[2];
+    for (int c = 0; c < 2; c++) {
+        P.actor_kappa = c ? 1e-6 : 0.0;
+        ac = one_unit(0.2, 0.1);
+        hrl_rng_seed(&rng, 8);
+        hrl_ac_begin(ac, &rng);
+        for (int k = 0; k < 300; k++) {
+            x[0] = 0.2 * sin(0.03 * k);
+            hrl_ac_step(ac, x, -0.3 + 0.2 * cos(0.05 * k), 1.0, &rng, &o);
+        }
+        wk[c] = W(ac, 1, 0);
+        hrl_ac_free(ac);
+    }
+    ck_assert_msg(fabs(wk[0] - wk[1]) < 1e-12, "one-step %.15f, trace 1e-6 s %.15f", wk[0], wk[1]);
+    ck_assert_msg(fabs(wk[0] - 0.1) > 1e-6, "the actor did not move: %.15f", wk[0]);
+}
+END_TEST
+
+START_TEST(point_mass_learns_with_actor_trace)
+{
+    pm_actor_kappa = 0.05;
+    hrl_ac_t *ac;
+    int first = pm_learn(HRL_AC_INIT_TARGET, 42, 400, &ac);
+    fprintf(stderr, "point mass (actor trace 0.05 s): reaches after %d episodes\n", first);
+    ck_assert_msg(first > 0 && first <= 400, "actor trace: not learnt in 400 episodes");
+    hrl_ac_free(ac);
+    pm_actor_kappa = 0.0;
 }
 END_TEST
 
@@ -413,11 +651,18 @@ int main(void)
     tcase_add_test(tc, allocation_timing);
     tcase_add_test(tc, noise_unit_variance);
     tcase_add_test(tc, noise_white_scale);
+    tcase_add_test(tc, input_widths_in_degrees);
+    tcase_add_test(tc, sigma_modulation_normalised);
+    tcase_add_test(tc, actor_trace_by_hand);
     suite_add_tcase(s, tc);
     TCase *tl = tcase_create("learning");
     tcase_set_timeout(tl, 120);
+    tcase_add_checked_fixture(tl, setup, NULL);
+    tcase_add_test(tl, constant_reward_converges_to_r_tau);
+    tcase_add_test(tl, critic_time_course_and_dt);
     tcase_add_test(tl, point_mass_learns_to_reach);
-    tcase_add_test(tl, save_load_mid_episode_continues_exactly);
+    tcase_add_loop_test(tl, save_load_mid_episode_continues_exactly, 0, 2);
+    tcase_add_test(tl, point_mass_learns_with_actor_trace);
     suite_add_tcase(s, tl);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_NORMAL);
