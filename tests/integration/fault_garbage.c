@@ -43,7 +43,10 @@ static void usage(FILE *f)
             "      --kinds MASK     bit mask of garbage kinds (default 0x3f, all): 1 wrong type,\n"
             "                       2 truncated, 4 random bytes, 8 NaN/Inf/huge fields, 16 stale ticks,\n"
             "                       32 a second JOINT_COMMAND publisher, 64 TRIAL/OPERATOR with an\n"
-            "                       oversized length field (not in the default: LCM 1.3.1 leaks on it)\n"
+            "                       oversized length field (not in the default: LCM 1.3.1 leaks on it),\n"
+            "                       128 valid messages the stack must refuse: an OPERATOR START with a\n"
+            "                       new seq (a trial runs already) and a TRIAL START of the next trial\n"
+            "                       with a NaN state (not in the default)\n"
             "Prints one line `commands=N bad=N forged=N servo_rejected=N sim_rejected=N sent=N ...`.\n"
             "Exit status: 0 if no servo JOINT_COMMAND was non-finite or beyond 24 N m, 2 if one was,\n"
             "1 on bad input.\n",
@@ -109,12 +112,12 @@ static double junk_double(hrl_rng_t *g)
 }
 
 typedef struct {
-    long long sent, wrong_type, truncated, random_bytes, nonfinite, stale, second_pub, oversized;
+    long long sent, wrong_type, truncated, random_bytes, nonfinite, stale, second_pub, oversized, valid;
 } sent_t;
 
 /* One garbage message on a random channel, of a random kind. The messages that the stack might act on
  * (stale states and outputs, a second command publisher) use the last tick and trial seen. */
-static unsigned kinds_mask = 0x3f; /* kind 6 (bit 64) is not in the default: see below */
+static unsigned kinds_mask = 0x3f; /* kinds 6 and 7 (bits 64, 128) are not in the default: see below */
 static void send_garbage(lcm_t *lcm, hrl_rng_t *g, const watch_t *w, sent_t *s)
 {
     static const char *const chans[] = {"ROBOT_STATE", "JOINT_COMMAND", "ACTOR_OUTPUT", "SUBGOAL", "TRIAL",
@@ -123,7 +126,7 @@ static void send_garbage(lcm_t *lcm, hrl_rng_t *g, const watch_t *w, sent_t *s)
     const int nch = sizeof chans / sizeof chans[0];
     uint8_t buf[512];
     int kind;
-    do kind = (int)(hrl_rng_u64(g) % 7);
+    do kind = (int)(hrl_rng_u64(g) % 8);
     while (!(kinds_mask & (1u << kind)));
     const char *ch = chans[hrl_rng_u64(g) % nch];
     hrl_robot_state_t st;
@@ -221,6 +224,27 @@ static void send_garbage(lcm_t *lcm, hrl_rng_t *g, const watch_t *w, sent_t *s)
         s->oversized += 2;
         break;
     }
+    case 7: { /* valid messages that the stack must refuse, each one new: an OPERATOR START with a
+               * seq never sent (not a repeat: the planner answers "a trial is running already")
+               * and a TRIAL START of the next trial with a NaN state (the sim ignores it) */
+        static int32_t seq;
+        hrl_operator_t op;
+        memset(&op, 0, sizeof op);
+        op.utime = hrl_now_us();
+        op.seq = ++seq;
+        op.command = HRL_OPERATOR_T_CMD_START;
+        op.origin = (char *)"fault_garbage:flood";
+        hrl_operator_t_publish(lcm, "OPERATOR", &op);
+        hrl_trial_t tr;
+        memset(&tr, 0, sizeof tr);
+        tr.utime = op.utime;
+        tr.trial = w->trial + 1;
+        tr.phase = HRL_TRIAL_T_PHASE_START;
+        tr.start_theta[0] = NAN;
+        hrl_trial_t_publish(lcm, "TRIAL", &tr);
+        s->valid += 2;
+        break;
+    }
     default: /* a second publisher of commands: a full-torque command for a past tick */
         jc.utime = FORGED_UTIME;
         jc.tick = w->tick > 0 ? w->tick - 1 : 0;
@@ -259,7 +283,7 @@ int main(int argc, char **argv)
         case 'r': rate = strtod(optarg, &end); break;
         case 's': seed = strtoull(optarg, &end, 0); break;
         case 'n': start_now = 1; break;
-        case 'k': kinds_mask = (unsigned)strtoul(optarg, &end, 0) & 0x7f; break;
+        case 'k': kinds_mask = (unsigned)strtoul(optarg, &end, 0) & 0xff; break;
         default: usage(stderr); return 1;
         }
         if (end && (*end || end == optarg)) hrl_die(PROG, "'%s': not a number", optarg);
@@ -299,10 +323,10 @@ int main(int argc, char **argv)
     while (lcm_handle_timeout(lcm, 50) > 0) {}
     printf("commands=%lld bad=%lld zero_mode=%lld forged_seen=%lld servo_rejected=%lld sim_rejected=%lld "
            "servo_status=%lld sim_status=%lld sent=%lld wrong_type=%lld truncated=%lld random=%lld "
-           "nonfinite=%lld stale=%lld second_pub=%lld oversized=%lld\n",
+           "nonfinite=%lld stale=%lld second_pub=%lld oversized=%lld valid=%lld\n",
            w.commands, w.bad, w.zero_mode, w.forged, w.servo_rejected, w.sim_rejected, w.servo_status,
            w.sim_status, s.sent, s.wrong_type, s.truncated, s.random_bytes, s.nonfinite, s.stale,
-           s.second_pub, s.oversized);
+           s.second_pub, s.oversized, s.valid);
     lcm_destroy(lcm);
     return w.bad ? 2 : 0;
 }
