@@ -12,6 +12,7 @@
 #include "common/cli.h"
 #include "common/config.h"
 #include "common/lcm_safe.h"
+#include "common/resend.h"
 #include "common/proc.h"
 #include "common/rt.h"
 #include "control/servo.h"
@@ -90,8 +91,9 @@ static void on_state(const lcm_recv_buf_t *rb, const char *ch, const hrl_robot_s
     int r = hrl_servo_on_state_at(&a->servo, msg, hrl_now_us(), &cmd);
     if (r == 1) {
         publish_cmd(a, &cmd);
-    } else if (r < 0 && !a->servo.p.clocked && a->have_last && msg->trial == a->last.trial &&
-               msg->tick == a->last.tick) {
+    } else if (r < 0 && !a->servo.p.clocked && a->have_last &&
+               hrl_resend_key_matches(&(hrl_resend_key_t){1, a->last.trial, a->last.tick}, msg->trial,
+                                      msg->tick)) {
         /* the plant resent a state we answered: our command was lost on the way */
         a->resends++;
         publish_cmd(a, &a->last);
@@ -346,6 +348,7 @@ int main(int argc, char **argv)
     lcm_unsubscribe(app.lcm, s_actor);
     lcm_unsubscribe(app.lcm, s_op);
     lcm_unsubscribe(app.lcm, s_trial);
+    hrl_lcm_safe_flush();
     lcm_destroy(app.lcm);
     hrl_cfg_free(cfg);
     return rc;

@@ -372,6 +372,7 @@ int main(int argc, char **argv)
            a->send_errors ? strerror(a->last_errno) : "");
     lcm_unsubscribe(a->lcm, s_cmd);
     lcm_unsubscribe(a->lcm, s_op);
+    hrl_lcm_safe_flush();
     lcm_destroy(a->lcm);
     hrl_can_tp_close(&a->tp);
     hrl_cfg_free(cfg);

@@ -14,6 +14,8 @@
 #include "common/config.h"
 #include "common/lcm_safe.h"
 #include "common/proc.h"
+#include "common/ratelimit.h"
+#include "common/resend.h"
 #include "sim/sim_node.h"
 
 static const char *PROG = "hrl-sim";
@@ -61,8 +63,8 @@ typedef struct {
     int publish_fail;
     hrl_robot_state_t last;  /* the last state published: resent while its command does not come */
     int have_last;
-    int64_t last_pub_us;
-    int64_t resends;
+    hrl_resend_timer_t resend; /* common/resend.h: the last state again after HRL_RESEND_US */
+    hrl_ratelimit_t nan_rl; /* the "non-finite state" lines: a flood of such STARTs prints few */
 } app_t;
 
 /* Encodes into a buffer of our own: no allocation per published state. */
@@ -72,7 +74,7 @@ static void publish_state(app_t *a, const hrl_robot_state_t *s)
         a->last = *s;
         a->have_last = 1;
     }
-    a->last_pub_us = hrl_now_us();
+    hrl_resend_timer_sent(&a->resend, hrl_now_us());
     if (hrl_test_drop("ROBOT_STATE")) return;
     int n = hrl_robot_state_t_encode(a->buf, 0, sizeof a->buf, s);
     if (n < 0 || lcm_publish(a->lcm, "ROBOT_STATE", a->buf, n) != 0) a->publish_fail++;
@@ -130,7 +132,11 @@ static void on_trial(const lcm_recv_buf_t *rb, const char *ch, const hrl_trial_t
     }
     int r = hrl_sim_node_on_trial(&a->node, msg, &s);
     if (r == 1) publish_state(a, &s);
-    if (r < 0) hrl_warn(PROG, "TRIAL %d start with a non-finite state: ignored", (int)msg->trial);
+    int64_t k;
+    if (r < 0 && hrl_ratelimit_allow(&a->nan_rl, hrl_now_us(), &k)) {
+        if (k > 0) hrl_warn(PROG, "%lld more TRIAL STARTs with a non-finite state not shown", (long long)k);
+        hrl_warn(PROG, "TRIAL %d start with a non-finite state: ignored", (int)msg->trial);
+    }
 }
 
 static void on_operator(const lcm_recv_buf_t *rb, const char *ch, const hrl_operator_t *msg, void *u)
@@ -167,6 +173,8 @@ int main(int argc, char **argv)
     if (optind < argc) hrl_cli_usage_error(PROG, "unexpected argument '%s'", argv[optind]);
 
     static app_t a; /* the encode buffer lives here, not on the stack */
+    hrl_resend_timer_init(&a.resend, HRL_RESEND_US);
+    hrl_ratelimit_init(&a.nan_rl, HRL_LCM_SAFE_BURST, (int64_t)HRL_LCM_SAFE_INTERVAL_S * 1000000);
     hrl_sim_params_t p;
     if (hrl_sim_params_from_config(&p, cfg) < 0) hrl_die(PROG, "%s", hrl_cfg_error(cfg));
     int64_t session = hrl_sim_node_session_from_config(cfg);
@@ -217,20 +225,21 @@ int main(int argc, char **argv)
             break;
         }
         /* lockstep over UDP: a state whose command does not come was perhaps lost on the way */
-        if (a.have_last && a.node.active && hrl_now_us() - a.last_pub_us >= HRL_RESEND_US) {
-            a.resends++;
+        if (hrl_resend_timer_due(&a.resend, hrl_now_us(), a.have_last && a.node.active))
             publish_state(&a, &a.last);
-        }
         /* idle (no commands): still say we are alive, once a second of wall time */
         if (hrl_now_us() - a.last_status_wall_us >= 1000000) publish_status(&a);
     }
     if (a.fatal) rc = 1;
     publish_status(&a);
+    int64_t nk = hrl_ratelimit_take(&a.nan_rl);
+    if (nk > 0) hrl_warn(PROG, "%lld more TRIAL STARTs with a non-finite state not shown", (long long)nk);
+    hrl_lcm_safe_flush();
     /* one line for the logs and the tests: what was refused, and how much of it was foreign */
     fprintf(stderr, "%s: commands rejected %lld, of another session %lld (session %s)\n", PROG,
             (long long)a.node.rejected, (long long)a.node.rejected_session, session ? "set" : "0, none");
-    if (a.resends) fprintf(stderr, "%s: %lld states resent (no command within %d ms)\n", PROG,
-                           (long long)a.resends, HRL_RESEND_US / 1000);
+    if (a.resend.count) fprintf(stderr, "%s: %lld states resent (no command within %d ms)\n", PROG,
+                           (long long)a.resend.count, HRL_RESEND_US / 1000);
     if (a.publish_fail) hrl_warn(PROG, "%d messages could not be published", a.publish_fail);
     if (a.fatal) hrl_warn(PROG, "%s", a.fatal_msg);
     lcm_destroy(a.lcm);

@@ -542,6 +542,7 @@ int main(int argc, char **argv)
 
     if (cmd == HRL_OPERATOR_T_CMD_ESTOP || cmd == HRL_OPERATOR_T_CMD_CLEAR) {
         int rc = confirmed_command(&snd, st, cmd, timeout_s);
+        hrl_lcm_safe_flush();
         lcm_destroy(snd.lcm);
         free(st);
         hrl_cfg_free(cfg);
@@ -550,6 +551,7 @@ int main(int argc, char **argv)
     if (cmd) {
         if (send_command(&snd, cmd)) hrl_die(prog, "cannot publish on OPERATOR at %s", url);
         printf("sent %s (seq %d, origin %s) on OPERATOR\n", command, snd.seq, snd.origin);
+        hrl_lcm_safe_flush();
         lcm_destroy(snd.lcm);
         free(st);
         hrl_cfg_free(cfg);
@@ -657,6 +659,7 @@ int main(int argc, char **argv)
             rc = 4;
         }
     }
+    hrl_lcm_safe_flush();
     lcm_destroy(snd.lcm);
     free(st);
     hrl_cfg_free(cfg);

@@ -12,6 +12,7 @@
 #include "common/atomic_file.h"
 #include "common/cli.h"
 #include "common/lcm_safe.h"
+#include "common/resend.h"
 #include "common/proc.h"
 #include "learn/node/ckpt.h"
 #include "learn/node/learner_node.h"
@@ -105,19 +106,20 @@ static void publish(app_t *a, const hrl_learner_out_t *o)
     }
 }
 
-/* A repeated state means the plant did not get its command: our answer may have been lost. */
-static int answer_again(app_t *a, const hrl_robot_state_t *m)
+/* A repeated state means the plant did not get its command: our answer may have been lost; or,
+ * stuck before a sub-goal that never came, the planner may not have had our last event
+ * (common/resend.h). 1: answered again. */
+static int answer_again(app_t *a, const hrl_robot_state_t *m, int repeat)
 {
-    int r = 0;
-    if (a->have_output && a->last_output.trial == m->trial && a->last_output.tick == m->tick) {
-        send_output(a, &a->last_output);
-        r = 1;
-    } else if (a->have_event && a->last_event.trial == m->trial && a->last_event.tick == m->tick) {
-        send_event(a, &a->last_event);
-        r = 1;
-    }
-    a->resends += r;
-    return r;
+    const hrl_resend_key_t out = {a->have_output, a->last_output.trial, a->last_output.tick};
+    const hrl_resend_key_t ev = {a->have_event, a->last_event.trial, a->last_event.tick};
+    int r = hrl_resend_learner_pick(&out, &ev, m->trial, m->tick, repeat,
+                                    a->ln.phase == HRL_LN_WAIT_SUBGOAL);
+    if (r == HRL_RESEND_NONE) return 0;
+    if (r == HRL_RESEND_OUTPUT) send_output(a, &a->last_output);
+    else send_event(a, &a->last_event);
+    a->resends++;
+    return 1;
 }
 
 static int write_ckpt(FILE *f, void *ctx) { return hrl_learner_save(ctx, f); }
@@ -154,13 +156,7 @@ static void on_state(const lcm_recv_buf_t *rb, const char *ch, const hrl_robot_s
     int repeat = m->trial == a->prev_trial && m->tick == a->prev_tick;
     a->prev_trial = m->trial;
     a->prev_tick = m->tick;
-    if (answer_again(a, m)) return;
-    if (repeat && a->ln.phase == HRL_LN_WAIT_SUBGOAL && a->have_event) {
-        /* stuck before a sub-goal that never came: the planner may not have had our last event */
-        a->resends++;
-        send_event(a, &a->last_event);
-        return;
-    }
+    if (answer_again(a, m, repeat)) return;
     hrl_learner_out_t o;
     hrl_learner_on_state(&a->ln, m, &o);
     publish(a, &o);
@@ -292,6 +288,7 @@ int main(int argc, char **argv)
     lcm_unsubscribe(a.lcm, s1);
     lcm_unsubscribe(a.lcm, s2);
     lcm_unsubscribe(a.lcm, s3);
+    hrl_lcm_safe_flush();
     lcm_destroy(a.lcm);
     hrl_learner_free(&a.ln);
     hrl_cfg_free(cfg);

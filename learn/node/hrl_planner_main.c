@@ -13,6 +13,8 @@
 #include "common/atomic_file.h"
 #include "common/lcm_safe.h"
 #include "common/proc.h"
+#include "common/ratelimit.h"
+#include "common/resend.h"
 #include "hrl_learner_status_t.h"
 #include "hrl_servo_status_t.h"
 #include "hrl_sim_status_t.h"
@@ -64,12 +66,14 @@ typedef struct {
     hrl_planner_out_t last_out;
     int32_t last_cells[HRL_PN_MAX_CELLS];
     int have_out;
-    int64_t last_heard_us; /* last LOWER_EVENT: a long silence may mean our last answer was lost */
+    hrl_resend_timer_t silence; /* since the last LOWER_EVENT (common/resend.h): a long silence may
+                                 * mean our last answer was lost */
     int64_t resends;
     int silent_resends;   /* resends since the last LOWER_EVENT (the operator's word resets it) */
     int32_t warned_trial; /* the trial of the last silence warning */
     int64_t first_start_us; /* when the run's first trial started (progress rate) */
     int ready;              /* every process --wait-for names has been heard */
+    hrl_ratelimit_t refuse_rl; /* the "start refused" lines: a flood of valid STARTs prints few */
 } app_t;
 
 
@@ -180,7 +184,7 @@ static void on_event(const lcm_recv_buf_t *rb, const char *ch, const hrl_lower_e
 {
     (void)rb, (void)ch;
     app_t *a = u;
-    a->last_heard_us = hrl_now_us();
+    hrl_resend_timer_sent(&a->silence, hrl_now_us());
     a->silent_resends = 0;
     if (a->have_ev && same_event(&a->last_ev, m)) {
         if (a->have_out) publish_again(a, &a->last_out);
@@ -212,14 +216,17 @@ static void on_operator(const lcm_recv_buf_t *rb, const char *ch, const hrl_oper
     } else {
         hrl_planner_on_operator(&a->pl, m, &o);
     }
-    if (o.refused)
+    int64_t k;
+    if (o.refused && hrl_ratelimit_allow(&a->refuse_rl, hrl_now_us(), &k)) {
+        if (k > 0) fprintf(stderr, "%s: %lld more refused starts not shown\n", prog, (long long)k);
         fprintf(stderr, "%s%s: %s refused (from %.64s): %s\n", a->tty && a->progress ? "\n" : "", prog,
                 m->command == HRL_OPERATOR_T_CMD_START ? "start" : "resume", m->origin ? m->origin : "?",
                 o.refused);
+    }
     /* the operator's trial start or abort is the last word now: a resend after a silence must
      * repeat it, not the answer to the event before it (an older trial's START would reset the sim) */
     remember(a, &o);
-    if (o.has_start || o.has_end) a->last_heard_us = hrl_now_us(), a->silent_resends = 0;
+    if (o.has_start || o.has_end) hrl_resend_timer_sent(&a->silence, hrl_now_us()), a->silent_resends = 0;
     publish(a, &o);
 }
 
@@ -257,6 +264,8 @@ int main(int argc, char **argv)
     if (!cfg) hrl_die(prog, "out of memory");
     static app_t a;
     a.seed = 1;
+    hrl_resend_timer_init(&a.silence, 2000001); /* more than 2 s */
+    hrl_ratelimit_init(&a.refuse_rl, HRL_LCM_SAFE_BURST, (int64_t)HRL_LCM_SAFE_INTERVAL_S * 1000000);
     const char *out_dir = NULL, *resume = NULL, *url = NULL, *wait_for = "sim,servo,learner";
     double wait_s = 30;
     int new_run = 0, print_config = 0;
@@ -341,6 +350,7 @@ int main(int argc, char **argv)
                     need_sim && !a.heard_sim ? " hrl-sim" : "",
                     need_servo && !a.heard_servo ? " hrl-servo" : "",
                     need_learner && !a.heard_learner ? " hrl-learner" : "");
+            hrl_lcm_safe_flush();
             return 1;
         }
         hrl_lcm_wait(a.lcm, 50);
@@ -358,7 +368,7 @@ int main(int argc, char **argv)
         remember(&a, &o);
         publish(&a, &o);
     }
-    a.last_heard_us = hrl_now_us();
+    hrl_resend_timer_sent(&a.silence, hrl_now_us());
     while (hrl_running && !a.done && !a.fatal) {
         if (hrl_lcm_wait(a.lcm, 100) < 0) {
             fprintf(stderr, "%s: LCM receive failed\n", prog);
@@ -366,9 +376,8 @@ int main(int argc, char **argv)
         }
         /* nothing heard for a while during a trial: our last word may have been lost (its
          * repetition is ignored by everyone who had it) */
-        if (a.have_out && a.pl.phase == HRL_PN_RUNNING && hrl_now_us() - a.last_heard_us > 2000000) {
+        if (hrl_resend_timer_due(&a.silence, hrl_now_us(), a.have_out && a.pl.phase == HRL_PN_RUNNING)) {
             publish_again(&a, &a.last_out);
-            a.last_heard_us = hrl_now_us();
             /* a long silence during a trial: say it once (not an error: a slow machine's long
              * trial is silent too; but a stack that stopped, e.g. after a forged TRIAL END, is
              * otherwise silent for ever) */
@@ -380,6 +389,9 @@ int main(int argc, char **argv)
         }
     }
     progress(&a, 1);
+    int64_t nr = hrl_ratelimit_take(&a.refuse_rl);
+    if (nr > 0) fprintf(stderr, "%s: %lld more refused starts not shown\n", prog, (long long)nr);
+    hrl_lcm_safe_flush();
     if (a.resends) fprintf(stderr, "%s: %lld answers resent\n", prog, (long long)a.resends);
     if (!a.done && !a.fatal) {
         /* interrupted: tell the others the run is over, so nothing waits on us */

@@ -528,6 +528,7 @@ int main(int argc, char **argv)
         close(listen_fd);
         unlink(ifname + 5);
     }
+    hrl_lcm_safe_flush();
     if (lcm) lcm_destroy(lcm);
     hrl_sim_free(plant.sim);
     hrl_cfg_free(cfg);
