@@ -18,6 +18,7 @@
 #include "common/lcm_safe.h"
 #include "common/msg_names.h"
 #include "common/proc.h"
+#include "tools/ctl_logic.h"
 #include "hrl_can_status_t.h"
 #include "hrl_learner_status_t.h"
 #include "hrl_lower_event_t.h"
@@ -118,169 +119,41 @@ static int send_command(sender_t *s, int8_t cmd)
     return 0;
 }
 
-/* ---- status ------------------------------------------------------------------------------------ */
+/* ---- status: the logic is tools/ctl_logic.c; here the LCM handlers around it ------------------ */
 
-typedef struct {
-    int64_t rx_us; /* monotonic time of the last message, 0: never */
-} seen_t;
+typedef hrl_ctl_seen_t seen_t;
+typedef hrl_ctl_status_t status_t;
+typedef hrl_ctl_confirm_t confirm_t;
 
-typedef struct {
-    hrl_trial_t trial_start, trial_end;
-    int have_start, have_end;
-    int64_t start_rx_us;
-    seen_t trial;
-    hrl_subgoal_t subgoal;
-    seen_t sg;
-    hrl_lower_event_t event;
-    seen_t ev;
-    hrl_servo_status_t servo;
-    seen_t sv;
-    hrl_learner_status_t learner;
-    seen_t ln;
-    hrl_can_status_t can;
-    seen_t cn;
-    hrl_sim_status_t sim;
-    seen_t sm;
-    long heard;
-    int32_t cur_trial; /* from the latest message that names one: the view may start mid-trial */
-    char last_sent[1024];
-} status_t;
-
-static void on_trial(const lcm_recv_buf_t *rb, const char *ch, const hrl_trial_t *m, void *u)
-{
-    (void)rb, (void)ch;
-    status_t *s = u;
-    s->trial.rx_us = hrl_now_us();
-    s->heard++;
-    hrl_trial_t *dst = m->phase == HRL_TRIAL_T_PHASE_END ? &s->trial_end : &s->trial_start;
-    /* the planner resends its last answer: only a new trial's START starts the clock */
-    if (m->phase == HRL_TRIAL_T_PHASE_START &&
-        !(s->have_start && s->trial_start.phase == HRL_TRIAL_T_PHASE_START && s->trial_start.trial == m->trial))
-        s->start_rx_us = s->trial.rx_us;
-    if (m->phase == HRL_TRIAL_T_PHASE_END) s->have_end = 1;
-    else s->have_start = 1;
-    if (m->trial > 0) s->cur_trial = m->trial;
-    /* only the fixed part is shown: drop the variable cells[] so the copy owns no memory */
-    *dst = *m;
-    dst->n_cells = 0;
-    dst->cells = NULL;
-}
-#define KEEP(fn, type, field, seen, trial_of)                                                     \
+#define ON(fn, type, kind)                                                                        \
     static void fn(const lcm_recv_buf_t *rb, const char *ch, const type *m, void *u)             \
     {                                                                                             \
         (void)rb, (void)ch;                                                                       \
-        status_t *s = u;                                                                          \
-        s->field = *m;                                                                            \
-        s->seen.rx_us = hrl_now_us();                                                             \
-        s->heard++;                                                                               \
-        if ((trial_of) > 0) s->cur_trial = (trial_of);                                            \
+        hrl_ctl_on_##kind(u, m, hrl_now_us());                                                    \
     }
-KEEP(on_subgoal, hrl_subgoal_t, subgoal, sg, m->trial)
-KEEP(on_event, hrl_lower_event_t, event, ev, m->trial)
-KEEP(on_servo, hrl_servo_status_t, servo, sv, m->trial)
-KEEP(on_learner, hrl_learner_status_t, learner, ln, m->trial)
-KEEP(on_can, hrl_can_status_t, can, cn, 0)
-KEEP(on_sim, hrl_sim_status_t, sim, sm, m->trial)
+ON(on_trial, hrl_trial_t, trial)
+ON(on_subgoal, hrl_subgoal_t, subgoal)
+ON(on_event, hrl_lower_event_t, event)
+ON(on_servo, hrl_servo_status_t, servo)
+ON(on_learner, hrl_learner_status_t, learner)
+ON(on_can, hrl_can_status_t, can)
+ON(on_sim, hrl_sim_status_t, sim)
 
 /* ---- confirming estop and clear ---------------------------------------------------------------- */
 
-#define RESEND_US 30000 /* estop/clear resend period */
-#define MIN_SENDS 3     /* even when a status confirms at once: it may predate our command */
-
-typedef struct {
-    int8_t cmd;           /* 0: nothing pending */
-    int64_t t0, deadline, next_send;
-    int sends;
-    int servo_ok, can_ok; /* a report of the wanted latch state heard after t0 */
-    int8_t servo_safety, servo_mode, can_state;
-    int servo_heard, can_heard, sim_heard; /* after t0 */
-} confirm_t;
-
-static int latch_wanted(const confirm_t *c) { return c->cmd == HRL_OPERATOR_T_CMD_ESTOP; }
-
-/* Takes in what the status channels said since the command was first sent. */
-static void confirm_update(confirm_t *c, const status_t *s)
-{
-    if (!c->cmd) return;
-    int want = latch_wanted(c);
-    if (s->sv.rx_us > c->t0) {
-        c->servo_heard = 1;
-        c->servo_safety = s->servo.safety;
-        c->servo_mode = s->servo.mode;
-        if ((s->servo.safety == HRL_SERVO_STATUS_T_SAFE_ESTOP) == want) c->servo_ok = 1;
-    }
-    if (s->cn.rx_us > c->t0) {
-        c->can_heard = 1;
-        c->can_state = s->can.state;
-        if ((s->can.state == HRL_CAN_STATUS_T_STATE_ESTOP) == want) c->can_ok = 1;
-    }
-    if (s->sm.rx_us > c->t0) c->sim_heard = 1;
-}
-
-/* Whether the servo's report is needed: for a clear, a lockstep servo cannot give it (its safety
- * is that of its last state, and a stopped lockstep has none after the clear). */
-static int servo_needed(const confirm_t *c)
-{
-    return latch_wanted(c) || !c->servo_heard || c->servo_mode != HRL_SERVO_STATUS_T_MODE_LOCKSTEP;
-}
-
-/* 1 when everything that can confirm has. */
-static int confirm_done(const confirm_t *c)
-{
-    if (c->sends < MIN_SENDS) return 0;
-    int servo = c->servo_ok || (!servo_needed(c) && c->servo_heard);
-    int plant = c->can_heard ? c->can_ok : c->sim_heard;
-    return servo && plant;
-}
-
-/* What confirmed (ok) or what is missing (!ok), as one line. */
-static void confirm_say(const confirm_t *c, int ok, char *buf, size_t cap)
-{
-    int want = latch_wanted(c);
-    const char *name = want ? "estop" : "clear";
-    size_t n = 0;
-#define SAY(...) (n += (size_t)snprintf(buf + n, n < cap ? cap - n : 0, __VA_ARGS__))
-    if (ok && !c->servo_ok && !c->can_ok) /* a clear in simulation: nobody can report it */
-        SAY("%s sent %d times, nothing here can confirm it:", name, c->sends);
-    else if (ok) SAY("%s confirmed (seq sent %d times):", name, c->sends);
-    else SAY("%s NOT confirmed within %.1f s (%d sends):", name, (c->deadline - c->t0) * 1e-6, c->sends);
-    if (c->servo_ok)
-        SAY(" hrl-servo reports %s;", want ? "safety ESTOP" : "the latch lifted");
-    else if (!c->servo_heard)
-        SAY(" hrl-servo: no SERVO_STATUS heard;");
-    else if (!servo_needed(c))
-        SAY(" hrl-servo (lockstep) still reports ESTOP: it keeps its last state's safety until the "
-            "next trial's first state;");
-    else
-        SAY(" hrl-servo reports safety %d, not %s;", c->servo_safety, want ? "ESTOP" : "lifted");
-    if (c->can_heard) {
-        if (c->can_ok) SAY(" hrl-can reports %s", want ? "state ESTOP" : "the latch lifted");
-        else SAY(" hrl-can reports state %d, %s", c->can_state, want ? "not ESTOP" : "still ESTOP");
-    } else if (c->sim_heard) {
-        SAY(" hrl-sim reports no e-stop latch (SIM_STATUS has no such field): the servo's report "
-            "stands for it");
-    } else {
-        SAY(" the plant: no CAN_STATUS or SIM_STATUS heard");
-    }
-#undef SAY
-}
+#define confirm_update hrl_ctl_confirm_update
+#define confirm_done hrl_ctl_confirm_done
+#define confirm_say hrl_ctl_confirm_say
 
 static void confirm_start(confirm_t *c, int8_t cmd, double timeout_s)
 {
-    memset(c, 0, sizeof *c);
-    c->cmd = cmd;
-    c->t0 = hrl_now_us();
-    c->deadline = c->t0 + (int64_t)(timeout_s * 1e6);
-    c->next_send = c->t0;
+    hrl_ctl_confirm_start(c, cmd, timeout_s, hrl_now_us());
 }
 
 /* Sends when due. -1 when publishing failed. */
 static int confirm_send(confirm_t *c, sender_t *snd, const hrl_operator_t *m)
 {
-    int64_t now = hrl_now_us();
-    if (now < c->next_send) return 0;
-    c->sends++;
-    c->next_send = now + RESEND_US;
+    if (!hrl_ctl_confirm_due(c, hrl_now_us())) return 0;
     return hrl_operator_t_publish(snd->lcm, "OPERATOR", m) != 0 ? -1 : 0;
 }
 

@@ -13,7 +13,7 @@ test_report_SRCS := tests/unit/test_report.c
 test_report_DEPS := report common lcmtypes
 
 BINS += hrl-ctl
-hrl-ctl_SRCS := tools/hrl_ctl.c
+hrl-ctl_SRCS := tools/hrl_ctl.c tools/ctl_logic.c
 hrl-ctl_DEPS := common lcmtypes
 
 INTEGRATION_TESTS += tests/integration/tools_replay.sh tests/integration/tools_ctl.sh \
