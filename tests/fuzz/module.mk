@@ -8,7 +8,7 @@ $(FAULT_GARBAGE): $(FAULT_GARBAGE_OBJ) $(call libfiles,common lcmtypes)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
 unit-tests: $(FAULT_GARBAGE)
-INTEGRATION_TESTS += tests/integration/fault_garbage.sh
+INTEGRATION_TESTS += tests/integration/fault_garbage.sh tests/integration/fault_flood.sh
 INTEGRATION_TESTS += tests/integration/fault_kill.sh tests/integration/fault_disk.sh
 INTEGRATION_TESTS += tests/integration/fault_net.sh tests/integration/security.sh tests/integration/operator_resume.sh
 
@@ -23,8 +23,8 @@ FZ := build/fuzz
 FUZZ_SAN := -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
 FUZZ_FLAGS := -O1 -g $(FUZZ_SAN) -fsanitize=fuzzer-no-link -Wall -Wno-unused-parameter
 FUZZ_LIB_SRCS := $(common_SRCS) $(learn_SRCS) $(learnnode_SRCS) $(control_SRCS) $(sim_SRCS) \
-                 $(drivers_SRCS) $(vcan_SRCS) $(wildcard tools/report_*.c)
-FUZZ_TARGETS := fuzz_config fuzz_ckpt fuzz_nodes fuzz_can fuzz_lcm fuzz_report
+                 $(drivers_SRCS) $(vcan_SRCS) $(wildcard tools/report_*.c) tools/ctl_logic.c
+FUZZ_TARGETS := fuzz_config fuzz_ckpt fuzz_nodes fuzz_can fuzz_lcm fuzz_report fuzz_resend fuzz_ctl
 fz_obj = $(patsubst %.cpp,$(FZ)/obj/%.o,$(patsubst %.c,$(FZ)/obj/%.o,$(1)))
 FUZZ_LIB_OBJS := $(call fz_obj,$(FUZZ_LIB_SRCS) $(LCMTYPES_C))
 $(FZ)/obj/%.o: %.c | $(GEN)/.stamp
