@@ -49,5 +49,6 @@ for pk in "planner:start refused|refused starts not shown" "sim:non-finite state
   grep -qiE "more .*not shown" "$work/run/$p.log" 2>/dev/null ||
     { echo "FAIL: hrl-$p did not say at exit how many lines it did not show"; fail=1; }
 done
+[ $fail -eq 0 ] || for p in sim planner; do echo "--- hrl-$p.log (last 4 lines)"; tail -n 4 "$work/run/$p.log" 2>/dev/null; done
 [ $fail -eq 0 ] && echo "1 passed, 0 failed" || echo "0 passed, 1 failed"
 exit $fail
