@@ -31,7 +31,8 @@ int hrl_op_gate_check(hrl_op_gate_t *g, const hrl_operator_t *op)
         }
     }
     int verdict = HRL_OP_ACT;
-    if (op->command == HRL_OPERATOR_T_CMD_CLEAR && g->have_estop && op->utime < g->estop_utime) {
+    if (op->command == HRL_OPERATOR_T_CMD_CLEAR && g->have_estop && op->utime < g->estop_utime &&
+        g->estop_utime - op->utime <= HRL_OP_GATE_STALE_WINDOW_US) {
         g->stale_clears++;
         verdict = HRL_OP_STALE_CLEAR;
     }

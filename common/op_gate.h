@@ -6,10 +6,14 @@
  *   reported; a duplicated datagram; a replayed log). The last 8 origins are remembered; commands
  *   without an origin or with seq <= 0 (hrl-ctl counts from 1) carry no identity: never repeats.
  * - An ESTOP that is not a repeat always acts, however old (re-latching is the safe direction).
- * - A CLEAR older (utime) than the newest ESTOP acted upon is refused: a CLEAR still in flight, or
- *   resent by an hrl-ctl that has not yet seen its confirmation, must not lift an e-stop that was
- *   pressed after it. An equal utime is not older (tests and tools that send utime 0). A refused
- *   CLEAR is remembered like an acted one, so its resends are dropped as repeats.
+ * - A CLEAR older (utime) than the newest ESTOP acted upon, by at most HRL_OP_GATE_STALE_WINDOW_US,
+ *   is refused: a CLEAR still in flight, or resent by an hrl-ctl that has not yet seen its
+ *   confirmation (it resends one message for at most --timeout, 60 s at most), must not lift an
+ *   e-stop that was pressed after it. An equal utime is not older (tests and tools that send
+ *   utime 0). A CLEAR older than that window cannot be such a copy: it is a clock stepped back
+ *   (NTP) or a replay, and is obeyed as a new one (a replay of a known origin is a repeat anyway),
+ *   so a stepped clock holds the e-stop for at most the window, never for good. A refused CLEAR
+ *   is remembered like an acted one, so its resends are dropped as repeats.
  * Consequence (tests/unit/test_op_gate.c checks it over random interleavings): when the newest
  * ESTOP or CLEAR delivered is an ESTOP, the latch is on, whatever order the copies came in.
  * The utimes of different hosts are compared: a CLEAR from a host whose clock is behind the
@@ -23,6 +27,9 @@
 #include "hrl_operator_t.h"
 
 #define HRL_OP_GATE_ORIGINS 8
+/* hrl-ctl's longest resend (--timeout 60) and a second: a CLEAR this much older than the newest
+ * ESTOP can be no copy of one sent before it */
+#define HRL_OP_GATE_STALE_WINDOW_US 61000000LL
 
 typedef struct {
     struct {

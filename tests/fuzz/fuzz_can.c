@@ -67,6 +67,7 @@ typedef struct {
     int32_t trial;
     int64_t tick;
     int estop;         /* an ESTOP given, no CLEAR since */
+    int32_t op_seq;    /* the operator's seq, counted from 1 as hrl-ctl does (common/op_gate.h) */
     int shut;          /* hrl_can_shutdown called */
     int drop_robot;    /* the robot's next frames lost */
     int corrupt_robot; /* the robot's next frames get a byte flipped */
@@ -179,7 +180,12 @@ static int servo_command(int mode, double t0, double t1)
 
 static void operator(int8_t cmd)
 {
-    hrl_operator_t op = {.utime = R.now, .seq = 1, .command = cmd, .origin = (char *)"fuzz"};
+    /* each command a new seq, as hrl-ctl sends them: with one seq for all, a CLEAR in the same
+     * period as the ESTOP before it is that ESTOP's repeat to common/op_gate.c, and dropped */
+    /* and its own clock: case 8 steps the driver's clock, not the operator's host's */
+    R.op_seq++;
+    hrl_operator_t op = {.utime = 1000000 + 1000 * (int64_t)R.op_seq, .seq = R.op_seq, .command = cmd,
+                         .origin = (char *)"fuzz"};
     hrl_can_on_operator(&R.d, &op, R.now);
     if (cmd == HRL_OPERATOR_T_CMD_ESTOP) R.estop = 1;
     if (cmd == HRL_OPERATOR_T_CMD_CLEAR) R.estop = 0;

@@ -45,6 +45,14 @@ static void op_scenario_fixed(void *node, op_send_fn send, op_latched_fn latched
     ck_assert_msg(latched(node) == 0, "a CLEAR made after the e-stop did not lift it");
     op_scn_send(node, send, "hostB:20", 1, 2000, HRL_OPERATOR_T_CMD_ESTOP); /* B's resend, late */
     ck_assert_msg(latched(node) == 0, "a repeated ESTOP copy latched again after its CLEAR");
+    /* a clock stepped back: within hrl-ctl's longest resend a CLEAR older than the e-stop is
+     * refused; beyond it, it is no copy of an earlier one and lifts the e-stop (fuzz_can's clock
+     * steps found a latch held for good before the window) */
+    op_scn_send(node, send, "hostE:50", 1, 200000000, HRL_OPERATOR_T_CMD_ESTOP);
+    op_scn_send(node, send, "hostF:60", 1, 200000000 - 30000000, HRL_OPERATOR_T_CMD_CLEAR);
+    ck_assert_msg(latched(node) == 1, "a CLEAR 30 s older than the e-stop lifted it");
+    op_scn_send(node, send, "hostF:60", 2, 200000000 - 90000000, HRL_OPERATOR_T_CMD_CLEAR);
+    ck_assert_msg(latched(node) == 0, "a CLEAR 90 s older than the e-stop (a stepped clock) held it");
 }
 
 /* Random interleavings: a few operators each press ESTOP or CLEAR (increasing utimes overall, each
