@@ -178,20 +178,7 @@ static void deliver(int t, const slot_t *s, const lcm_recv_buf_t *rb, const char
 static void on_raw(const lcm_recv_buf_t *rb, const char *ch, void *u)
 {
     const slot_t *s = u;
-    union {
-        hrl_actor_output_t ao;
-        hrl_can_status_t cs;
-        hrl_joint_command_t jc;
-        hrl_learner_status_t ls;
-        hrl_lower_event_t ev;
-        hrl_operator_t op;
-        hrl_robot_state_t st;
-        hrl_servo_status_t sv;
-        hrl_sim_status_t sm;
-        hrl_subgoal_t sg;
-        hrl_trial_t tr;
-        unsigned char max[HRL_LCM_SAFE_MSG_MAX];
-    } m;
+    hrl_lcm_any_t m;
     memset(&m, 0, sizeof m);
     int len = rb->data_size > (uint32_t)INT32_MAX ? -1 : (int)rb->data_size;
     if (hrl_lcm_safe_decode(s->type, rb->data, len, &m) < 0) {

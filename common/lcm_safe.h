@@ -88,6 +88,21 @@ void hrl_lcm_safe_flush(void);
  * hrl_lcm_safe_cleanup), -1 when refused (nothing to clean up). */
 #define HRL_LCM_SAFE_NTYPES 11
 #define HRL_LCM_SAFE_MSG_MAX 512
+/* A buffer any of the types decodes into (the msg of hrl_lcm_safe_decode). */
+typedef union {
+    hrl_actor_output_t ao;
+    hrl_can_status_t cs;
+    hrl_joint_command_t jc;
+    hrl_learner_status_t ls;
+    hrl_lower_event_t ev;
+    hrl_operator_t op;
+    hrl_robot_state_t st;
+    hrl_servo_status_t sv;
+    hrl_sim_status_t sm;
+    hrl_subgoal_t sg;
+    hrl_trial_t tr;
+    unsigned char max[HRL_LCM_SAFE_MSG_MAX];
+} hrl_lcm_any_t;
 const char *hrl_lcm_safe_type_name(int type);
 int hrl_lcm_safe_decode(int type, const uint8_t *data, int len, void *msg);
 void hrl_lcm_safe_cleanup(int type, void *msg);

@@ -38,20 +38,7 @@ static void fail(const char *what, int type, size_t n)
     abort();
 }
 
-typedef union {
-    hrl_actor_output_t ao;
-    hrl_can_status_t cs;
-    hrl_joint_command_t jc;
-    hrl_learner_status_t ls;
-    hrl_lower_event_t ev;
-    hrl_operator_t op;
-    hrl_robot_state_t st;
-    hrl_servo_status_t sv;
-    hrl_sim_status_t sm;
-    hrl_subgoal_t sg;
-    hrl_trial_t tr;
-    unsigned char max[HRL_LCM_SAFE_MSG_MAX];
-} any_t;
+typedef hrl_lcm_any_t any_t;
 
 /* encode by type index (the order of lcm_safe's table: hrl_lcm_safe_type_name) */
 static int encode(int t, uint8_t *b, int cap, const any_t *m)
