@@ -13,25 +13,9 @@ here=$(cd "$(dirname "$0")/../.." && pwd)
 gs=${GARBAGE_S:-6}
 rate=${RATE:-2000}
 work=$(mktemp -d)
-export LCM_URL=udpm://239.255.76.67:7667?ttl=0
 trap 'rm -rf "$work"' EXIT
-tool=$here/build/tests/fault_garbage
-[ -x "$tool" ] || { echo "FAIL: $tool missing (make unit-tests)"; exit 1; }
-"$tool" --watch 600 --garbage "$gs" --rate "$rate" --kinds 128 >"$work/watch.out" 2>"$work/watch.err" &
-wpid=$!
-t0=$(date +%s)
-set +e
-timeout 300 "$here/scripts/run-sim.sh" -s 3 -o "$work/run" --set run.max_trials=4 --no-report \
-  >"$work/stack.out" 2>&1
-rc=$?
-set -e
-elapsed=$(($(date +%s) - t0 + 1))
-sleep 0.5
-kill -TERM $wpid 2>/dev/null || true
-set +e; wait $wpid; wrc=$?; set -e
-line=$(cat "$work/watch.out")
-echo "stack exit $rc; $line"
-get() { sed -n "s/.* $1=\([0-9]*\).*/\1/p" <<<" $line"; }
+source "$here/tests/integration/fault_lib.sh"
+fault_run 4 --garbage "$gs" --rate "$rate" --kinds 128
 fail=0
 [ $rc -eq 124 ] && { echo "FAIL: the stack hung (timeout)"; tail -n 5 "$work/stack.out"; fail=1; }
 [ $wrc -ne 0 ] && { echo "FAIL: the watcher failed (exit $wrc)"; head -n 5 "$work/watch.err"; fail=1; }

@@ -12,27 +12,9 @@ trials=${TRIALS:-8}
 gs=${GARBAGE_S:-8}
 rate=${RATE:-2000}
 work=$(mktemp -d)
-# the stack on the shared default URL, where the garbage tool talks (run-sim.sh would
-# otherwise give it its own, derived from its session)
-export LCM_URL=udpm://239.255.76.67:7667?ttl=0
 trap 'rm -rf "$work"' EXIT
-tool=$here/build/tests/fault_garbage
-[ -x "$tool" ] || { echo "FAIL: $tool missing (make unit-tests)"; exit 1; }
-"$tool" --watch 600 --garbage "$gs" --rate "$rate" >"$work/watch.out" 2>"$work/watch.err" &
-wpid=$!
-t0=$(date +%s)
-set +e
-timeout 300 "$here/scripts/run-sim.sh" -s 3 -o "$work/run" --set run.max_trials="$trials" --no-report \
-  >"$work/stack.out" 2>&1
-rc=$?
-set -e
-elapsed=$(($(date +%s) - t0 + 1))
-sleep 0.5
-kill -TERM $wpid 2>/dev/null || true
-set +e; wait $wpid; wrc=$?; set -e
-line=$(cat "$work/watch.out")
-echo "stack exit $rc; $line"
-get() { sed -n "s/.* $1=\([0-9]*\).*/\1/p" <<<" $line"; }
+source "$here/tests/integration/fault_lib.sh"
+fault_run "$trials" --garbage "$gs" --rate "$rate"
 fail=0
 [ $rc -eq 124 ] && { echo "FAIL: the stack hung (timeout)"; tail -n 5 "$work/stack.out"; fail=1; }
 [ $rc -ne 0 ] && [ $rc -ne 124 ] && { echo "NOTE: the stack stopped with exit $rc:"; tail -n 3 "$work/stack.out"; }
