@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Every command the reference docs give for the project's own programs names options that exist:
 # in README.md and docs/*.md (not docs/notebook/, dated history, nor docs/results.md, generated),
-# each command line of a code block and each `inline command` whose first word is one of the
-# programs (build/bin/hrl-*, the installed launchers hrl-run-sim, hrl-run-robot, hrl-spy,
-# hrl-netns-run, scripts/*.sh, tools/spy.sh) has its program built or present, and every long
-# option after it (--name, --name=VALUE) appears in that program's -h. The oracle is the program's
-# own usage, so an option renamed or removed in the code, or misspelt in a doc, fails here, by file
-# and line; the check is first run on a page of known answers. Runs nothing but -h.
+# each command of a code block (fenced or indented) and of an `inline span` names a program that
+# is built or present (build/bin/hrl-*, the installed launchers hrl-run-sim, hrl-run-robot,
+# hrl-spy, hrl-netns-run, scripts/*.sh, tools/spy.sh, the test tools of build/tests/ the docs
+# name), and every long option after it (--name, --name=VALUE) appears in that program's -h; an
+# inline span that starts with an option (`--repeat N`) needs it in some program's -h. The oracle
+# is the programs' own usage, so an option renamed or removed in the code, or misspelt in a doc,
+# fails here, by file and line; the check is first run on a page of known answers. Runs nothing
+# but -h.
 # HRL_DOC_OPTIONS_FILES checks other pages instead (HRL_DOC_OPTIONS_DEBUG=1 lists every use found).
 # Inside scripts/netns-run.sh.
 set -euo pipefail
@@ -26,6 +28,9 @@ bad() { echo "not ok - $1"; fail=$((fail + 1)); }
   echo "hrl-run-sim scripts/run-sim.sh"; echo "hrl-run-robot scripts/run-robot.sh"
   echo "hrl-spy tools/spy.sh"; echo "hrl-netns-run scripts/netns-run.sh"
   for s in scripts/*.sh tools/spy.sh; do [ -x "$s" ] && echo "$s $s"; done
+  for t in fault_garbage forge_once can_tap can_vmtool servo_peer probe_tap; do # test tools the docs name
+    [ -x "$here/build/tests/$t" ] && echo "$t $here/build/tests/$t"
+  done
 } >"$work/programs"
 [ -s "$work/programs" ] && grep -q '^hrl-train ' "$work/programs" || { echo "not ok - no programs in $BIN (make first)"; exit 1; }
 
@@ -37,10 +42,13 @@ uses() {
 for f in "$@"; do
   awk -v f="$f" -v progs="$work/programs" '
     BEGIN { while ((getline l < progs) > 0) { split(l, a, " "); prog[a[1]] = a[2] } }
-    function cmd(text, where,   n, w, k, cur, o) {
+    function cmd(text, where, inl,   n, w, k, cur, o) {
       gsub(/&&|\|\||[|;&()'"'"'"]/, " ; ", text)
-      n = split(text, w, /[ \t]+/); cur = ""
+      n = split(text, w, /[ \t]+/); cur = ""; first = 1
       for (k = 1; k <= n; k++) {
+        if (w[k] == "") continue
+        if (inl && first && w[k] ~ /^--[a-z]/) cur = "any"   # an inline span that starts with an option: of some program
+        first = 0
         if (w[k] == ";") { cur = ""; continue }
         if (w[k] in prog) { cur = w[k]; continue }
         b = w[k]; sub(/^.*\//, "", b)
@@ -56,14 +64,16 @@ for f in "$@"; do
       s = text
       while ((i = index(s, "`")) > 0) {
         s = substr(s, i + 1); j = index(s, "`"); if (!j) break
-        cmd(substr(s, 1, j - 1), f ":" line); s = substr(s, j + 1)
+        cmd(substr(s, 1, j - 1), f ":" line, 1); s = substr(s, j + 1)
       }
     }
     function flush() { if (buf != "") spans(buf, start); buf = "" }
     /^[ \t]*```/ { flush(); fence = !fence; next }
-    fence { t = $0; sub(/[ \t]#.*$/, "", t); cmd(t, f ":" NR); next }
-    /^[ \t]*$/ { flush(); next }
-    { if (buf == "") start = NR; buf = buf " " $0 }
+    fence { t = $0; sub(/[ \t]#.*$/, "", t); cmd(t, f ":" NR, 0); next }
+    /^[ \t]*$/ { flush(); blank = 1; next }
+    # an indented code block: four spaces after a blank line (or after such a line)
+    /^    [^ ]/ && (blank || code) && buf == "" { t = $0; sub(/[ \t]#.*$/, "", t); cmd(t, f ":" NR, 0); code = 1; next }
+    { code = 0; blank = 0; if (buf == "") start = NR; buf = buf " " $0 }
     END { flush() }' "$f"
 done
 }
@@ -73,9 +83,14 @@ checked=0
 check() {
 while IFS=$'\t' read -r where name opt; do
   if [ -z "$opt" ]; then bad "$where: $name: no such program"; continue; fi
-  p=$(awk -v n="$name" '$1 == n { print $2 }' "$work/programs")
-  key=${p//\//_}
-  [ -f "$work/h$key" ] || "$p" -h >"$work/h$key" 2>&1 || true
+  if [ "$name" = any ]; then
+    p="any program"; key=any
+    [ -f "$work/hany" ] || awk '{ print $2 }' "$work/programs" | sort -u | while read -r q; do "$q" -h 2>&1 || true; done >"$work/hany"
+  else
+    p=$(awk -v n="$name" '$1 == n { print $2 }' "$work/programs")
+    key=${p//\//_}
+    [ -f "$work/h$key" ] || "$p" -h >"$work/h$key" 2>&1 || true
+  fi
   checked=$((checked + 1))
   if grep -qE -- "(^|[^a-z0-9-])${opt}([^a-z0-9-]|$)" "$work/h$key"; then ok
   else bad "$where: $name $opt: not in '$p -h'"; fi
@@ -86,7 +101,9 @@ done
 # found, right ones (inline, wrapped, in a block, behind netns-run.sh) are not
 cat >"$work/known.md" <<'EOF'
 Run `build/bin/hrl-train -c FILE --no-log
---bogus-option` or `hrl-report --info LOG`.
+--bogus-option` or `hrl-report --info LOG`; `--no-log` alone, `--bogus-alone` alone, `git --bogus`.
+
+    scripts/paper.sh --seeds 3 --bogus-indented
 
 ```
 scripts/netns-run.sh bash -c 'build/bin/hrl-report --live --idle-exit 2 & build/bin/hrl-ctl --nonesuch'   # --commented
@@ -95,10 +112,10 @@ build/bin/hrl-nonesuch --x
 EOF
 uses "$work/known.md" >"$work/known.uses"
 got=$(check <"$work/known.uses" | sed 's/^not ok - //' | sort | tr '\n' '|')
-want="$work/known.md:1: hrl-train --bogus-option: not in '$BIN/hrl-train -h'|$work/known.md:5: hrl-ctl --nonesuch: not in '$BIN/hrl-ctl -h'|$work/known.md:6: build/bin/hrl-nonesuch: no such program|"
+want="$work/known.md:1: any --bogus-alone: not in 'any program -h'|$work/known.md:1: hrl-train --bogus-option: not in '$BIN/hrl-train -h'|$work/known.md:4: scripts/paper.sh --bogus-indented: not in 'scripts/paper.sh -h'|$work/known.md:7: hrl-ctl --nonesuch: not in '$BIN/hrl-ctl -h'|$work/known.md:8: build/bin/hrl-nonesuch: no such program|"
 pass=0 fail=0 checked=0
 if [ "$got" = "$want" ]; then ok; else bad "the check on a page of known answers found '$got', not '$want'"; fi
-[ $(wc -l <"$work/known.uses") = 7 ] && ok || bad "known page: $(wc -l <"$work/known.uses") uses, not 7: $(tr '\n\t' '| ' <"$work/known.uses")"
+[ $(wc -l <"$work/known.uses") = 11 ] && ok || bad "known page: $(wc -l <"$work/known.uses") uses, not 11: $(tr '\n\t' '| ' <"$work/known.uses")"
 
 uses "${DOCS[@]}" >"$work/uses"
 [ -n "${HRL_DOC_OPTIONS_DEBUG:-}" ] && cat "$work/uses" >&2
