@@ -4,8 +4,8 @@
 # each command of a code block (fenced or indented) and of an `inline span` names a program that
 # is built or present (build/bin/hrl-*, the installed launchers hrl-run-sim, hrl-run-robot,
 # hrl-spy, hrl-netns-run, scripts/*.sh, tools/spy.sh, the test tools of build/tests/ the docs
-# name), and every long option after it (--name, --name=VALUE) appears in that program's -h; an
-# inline span that starts with an option (`--repeat N`) needs it in some program's -h. The oracle
+# name), and every long option after it (--name, --name=VALUE) appears in that program's -h. An
+# option alone (`--repeat N`) is not checked: prose names other tools' options too. The oracle
 # is the programs' own usage, so an option renamed or removed in the code, or misspelt in a doc,
 # fails here, by file and line; the check is first run on a page of known answers. Runs nothing
 # but -h.
@@ -42,13 +42,11 @@ uses() {
 for f in "$@"; do
   awk -v f="$f" -v progs="$work/programs" '
     BEGIN { while ((getline l < progs) > 0) { split(l, a, " "); prog[a[1]] = a[2] } }
-    function cmd(text, where, inl,   n, w, k, cur, o) {
+    function cmd(text, where,   n, w, k, cur, o) {
       gsub(/&&|\|\||[|;&()'"'"'"]/, " ; ", text)
-      n = split(text, w, /[ \t]+/); cur = ""; first = 1
+      n = split(text, w, /[ \t]+/); cur = ""
       for (k = 1; k <= n; k++) {
         if (w[k] == "") continue
-        if (inl && first && w[k] ~ /^--[a-z]/) cur = "any"   # an inline span that starts with an option: of some program
-        first = 0
         if (w[k] == ";") { cur = ""; continue }
         if (w[k] in prog) { cur = w[k]; continue }
         b = w[k]; sub(/^.*\//, "", b)
@@ -64,15 +62,15 @@ for f in "$@"; do
       s = text
       while ((i = index(s, "`")) > 0) {
         s = substr(s, i + 1); j = index(s, "`"); if (!j) break
-        cmd(substr(s, 1, j - 1), f ":" line, 1); s = substr(s, j + 1)
+        cmd(substr(s, 1, j - 1), f ":" line); s = substr(s, j + 1)
       }
     }
     function flush() { if (buf != "") spans(buf, start); buf = "" }
     /^[ \t]*```/ { flush(); fence = !fence; next }
-    fence { t = $0; sub(/[ \t]#.*$/, "", t); cmd(t, f ":" NR, 0); next }
+    fence { t = $0; sub(/[ \t]#.*$/, "", t); cmd(t, f ":" NR); next }
     /^[ \t]*$/ { flush(); blank = 1; next }
     # an indented code block: four spaces after a blank line (or after such a line)
-    /^    [^ ]/ && (blank || code) && buf == "" { t = $0; sub(/[ \t]#.*$/, "", t); cmd(t, f ":" NR, 0); code = 1; next }
+    /^    [^ ]/ && (blank || code) && buf == "" { t = $0; sub(/[ \t]#.*$/, "", t); cmd(t, f ":" NR); code = 1; next }
     { code = 0; blank = 0; if (buf == "") start = NR; buf = buf " " $0 }
     END { flush() }' "$f"
 done
@@ -83,14 +81,9 @@ checked=0
 check() {
 while IFS=$'\t' read -r where name opt; do
   if [ -z "$opt" ]; then bad "$where: $name: no such program"; continue; fi
-  if [ "$name" = any ]; then
-    p="any program"; key=any
-    [ -f "$work/hany" ] || awk '{ print $2 }' "$work/programs" | sort -u | while read -r q; do "$q" -h 2>&1 || true; done >"$work/hany"
-  else
-    p=$(awk -v n="$name" '$1 == n { print $2 }' "$work/programs")
-    key=${p//\//_}
-    [ -f "$work/h$key" ] || "$p" -h >"$work/h$key" 2>&1 || true
-  fi
+  p=$(awk -v n="$name" '$1 == n { print $2 }' "$work/programs")
+  key=${p//\//_}
+  [ -f "$work/h$key" ] || "$p" -h >"$work/h$key" 2>&1 || true
   checked=$((checked + 1))
   if grep -qE -- "(^|[^a-z0-9-])${opt}([^a-z0-9-]|$)" "$work/h$key"; then ok
   else bad "$where: $name $opt: not in '$p -h'"; fi
@@ -101,7 +94,9 @@ done
 # found, right ones (inline, wrapped, in a block, behind netns-run.sh) are not
 cat >"$work/known.md" <<'EOF'
 Run `build/bin/hrl-train -c FILE --no-log
---bogus-option` or `hrl-report --info LOG`; `--no-log` alone, `--bogus-alone` alone, `git --bogus`.
+--bogus-option` or `hrl-report --info LOG`; `--extract OUT` alone, `--bogus-alone` alone, `git --bogus`.
+
+`--time` of another tool.
 
     scripts/paper.sh --seeds 3 --bogus-indented
 
@@ -111,11 +106,11 @@ build/bin/hrl-nonesuch --x
 ```
 EOF
 uses "$work/known.md" >"$work/known.uses"
-got=$(check <"$work/known.uses" | sed 's/^not ok - //' | sort | tr '\n' '|')
-want="$work/known.md:1: any --bogus-alone: not in 'any program -h'|$work/known.md:1: hrl-train --bogus-option: not in '$BIN/hrl-train -h'|$work/known.md:4: scripts/paper.sh --bogus-indented: not in 'scripts/paper.sh -h'|$work/known.md:7: hrl-ctl --nonesuch: not in '$BIN/hrl-ctl -h'|$work/known.md:8: build/bin/hrl-nonesuch: no such program|"
+got=$(check <"$work/known.uses" | sed 's/^not ok - //' | LC_ALL=C sort | tr '\n' '|')
+want="$work/known.md:10: build/bin/hrl-nonesuch: no such program|$work/known.md:1: hrl-train --bogus-option: not in '$BIN/hrl-train -h'|$work/known.md:6: scripts/paper.sh --bogus-indented: not in 'scripts/paper.sh -h'|$work/known.md:9: hrl-ctl --nonesuch: not in '$BIN/hrl-ctl -h'|"
 pass=0 fail=0 checked=0
 if [ "$got" = "$want" ]; then ok; else bad "the check on a page of known answers found '$got', not '$want'"; fi
-[ $(wc -l <"$work/known.uses") = 11 ] && ok || bad "known page: $(wc -l <"$work/known.uses") uses, not 11: $(tr '\n\t' '| ' <"$work/known.uses")"
+[ $(wc -l <"$work/known.uses") = 9 ] && ok || bad "known page: $(wc -l <"$work/known.uses") uses, not 9: $(tr '\n\t' '| ' <"$work/known.uses")"
 
 uses "${DOCS[@]}" >"$work/uses"
 [ -n "${HRL_DOC_OPTIONS_DEBUG:-}" ] && cat "$work/uses" >&2
