@@ -36,6 +36,8 @@ Options:
       --list           print the runs of --phase, one "EXPERIMENT SEED" a line, and exit
       --phase 1|2      with --list or --run-index (default: both, in order)
       --run-index K    run only the K-th line (1-based) of --list --phase P (a Slurm array task)
+      --pack N         with --run-index: task K runs lines (K-1)*N+1 .. K*N of the list, one
+                       after the other (default 1; ceil(runs / N) tasks cover the list)
       --run-one E S    run experiment E with seed S (what the parallel workers call)
   -h, --help           this text
 Exit status: 0 when every run ended with exit 0 (or was done already), 1 otherwise.
@@ -46,7 +48,7 @@ die() { echo "paper.sh: $*" >&2; exit 1; }
 
 ARGS_GIVEN="$*"
 OUT="" JOBS=$(nproc 2>/dev/null || echo 2) SEEDS=10 TRIALS="" ONLY="" LOG_SEEDS=1 QUICK=0
-BIN="$ROOT/build/bin/hrl-train" LIST=0 PHASE="" RUN_INDEX="" RUN_ONE=()
+BIN="$ROOT/build/bin/hrl-train" LIST=0 PHASE="" RUN_INDEX="" PACK=1 RUN_ONE=()
 while [ $# -gt 0 ]; do
     case "$1" in
     -o|--out) OUT=${2:?-o needs a folder}; shift ;;
@@ -60,6 +62,7 @@ while [ $# -gt 0 ]; do
     --list) LIST=1 ;;
     --phase) PHASE=${2:?--phase needs 1 or 2}; shift ;;
     --run-index) RUN_INDEX=${2:?--run-index needs a number}; shift ;;
+    --pack) PACK=${2:?--pack needs a number}; shift ;;
     --run-one) RUN_ONE=("${2:?--run-one needs E S}" "${3:?--run-one needs E S}"); shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) die "unknown argument '$1' (see -h)" ;;
@@ -70,6 +73,7 @@ num() { [[ "$2" =~ ^[1-9][0-9]*$ ]] || die "$1 $2: not a positive integer"; }
 num -j "$JOBS"; num --seeds "$SEEDS"
 [ -z "$TRIALS" ] || num --trials "$TRIALS"
 [ -z "$RUN_INDEX" ] || num --run-index "$RUN_INDEX"
+num --pack "$PACK"
 [ -z "$PHASE" ] || [ "$PHASE" = 1 ] || [ "$PHASE" = 2 ] || die "--phase $PHASE: must be 1 or 2"
 if [ "$QUICK" = 1 ]; then
     SEEDS=2
@@ -231,10 +235,17 @@ if [ "$LIST" = 1 ]; then
     exit 0
 fi
 if [ -n "$RUN_INDEX" ]; then
-    line=$(list_runs "${PHASE:-1}" | sed -n "${RUN_INDEX}p")
-    [ -n "$line" ] || die "--run-index $RUN_INDEX: phase ${PHASE:-1} has $(list_runs "${PHASE:-1}" | wc -l) runs"
-    run_one $line
-    exit
+    # task K of --pack N: the list's lines (K-1)*N+1 .. K*N, one after the other; each is tried,
+    # and the task fails when any of them did
+    runs=$(list_runs "${PHASE:-1}" | sed -n "$(( (RUN_INDEX - 1) * PACK + 1 )),$(( RUN_INDEX * PACK ))p")
+    if [ -z "$runs" ]; then
+        n=$(list_runs "${PHASE:-1}" | wc -l)
+        [ "$PACK" = 1 ] && die "--run-index $RUN_INDEX: phase ${PHASE:-1} has $n runs"
+        die "--run-index $RUN_INDEX: phase ${PHASE:-1} has $n runs, $(( (n + PACK - 1) / PACK )) tasks of --pack $PACK"
+    fi
+    st=0
+    while read -r e s; do run_one "$e" "$s" </dev/null || st=1; done <<<"$runs"
+    exit $st
 fi
 
 # The workers run in their own process group (job control), so a stop ends exactly them: TERM,

@@ -3,7 +3,8 @@
 # once; in a full invocation each seed's 4-transfer starts as soon as its 3.1 run has finished, not
 # after the whole of phase 1; the total wall time is written to wall.log. The runs are made by a
 # stand-in for hrl-train (--bin) that records when each one starts and claims 10 successes: this
-# tests the scheduling only (paper_quick.sh runs the real program).
+# tests the scheduling only (paper_quick.sh runs the real program). Slurm array tasks packing
+# several runs each (--pack N --run-index K) make every run exactly once.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/../.." && pwd)
 P=${PAPER_SH:-$here/scripts/paper.sh}
@@ -52,5 +53,24 @@ fi
 grep -q ' total .*total_s=[0-9.]*' "$FAKE_ROOT/wall.log" && grep -q 'paper.sh: total ' "$work/out" \
   && ok "wall.log and the output give the total ($(grep -o 'total_s=[0-9.]*' "$FAKE_ROOT/wall.log"))" \
   || bad "no total in wall.log: $(tail -n 2 "$FAKE_ROOT/wall.log" 2>/dev/null)"
+# 4. Slurm array tasks with several runs each (--pack N): tasks 1..ceil(runs/N) together make
+# every listed run exactly once, in the list's order; a task past the end is refused in one line
+pk=$work/pk
+FAKE_ROOT=$pk; mkdir -p "$pk"
+"$P" -o "$pk" --seeds 2 --list --phase 1 | sed 's|^\([^ ]*\) \(.*\)$|\1/s\2|' >"$work/pk.want"
+n=$(wc -l <"$work/pk.want"); tasks=$(( (n + 3) / 4 )); st=0
+for k in $(seq 1 "$tasks"); do
+    "$P" -o "$pk" --seeds 2 --bin "$work/fake-train" --phase 1 --pack 4 --run-index "$k" >"$work/pk.$k" 2>&1 || st=1
+done
+pk_first=$(grep -c '^start ' "$work/pk.1" || true); pk_last=$(grep -c '^start ' "$work/pk.$tasks" || true)
+if [ $st = 0 ] && cmp -s "$pk/order" "$work/pk.want" && [ "$pk_first" = 4 ] && [ "$pk_last" = $((n - 4 * (tasks - 1))) ]; then
+    ok "--pack 4: $tasks tasks made the $n runs of phase 1 once each, in order (task 1: 4 runs, task $tasks: $pk_last)"
+else
+    bad "--pack 4: exit $st, task 1 $pk_first runs, task $tasks $pk_last runs, order vs list: $(diff "$pk/order" "$work/pk.want" 2>&1 | head -n 3 | tr '\n' ' ')"
+fi
+set +e; msg=$("$P" -o "$pk" --seeds 2 --bin "$work/fake-train" --phase 1 --pack 4 --run-index $((tasks + 1)) 2>&1); rc=$?; set -e
+[ $rc = 1 ] && [ "$(wc -l <<<"$msg")" = 1 ] && grep -q "run-index $((tasks + 1))" <<<"$msg" \
+  && ok "--pack 4 --run-index $((tasks + 1)) (past the last task) refused in one line: $msg" \
+  || bad "--run-index past the last task: exit $rc: $msg"
 echo "paper_schedule.sh: $pass passed, $fail failed"
 [ $fail -eq 0 ]
