@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # Installs every Debian package the project needs, idempotently, and says what it installed.
-# Usage: scripts/install-deps.sh [--check] [--no-vm] [-h]
+# Usage: scripts/install-deps.sh [--check] [--no-vm] [--with-slurm] [-h]
 #   --check    only report what is missing (exit 1 if anything is), install nothing
 #   --no-vm    leave out the packages of the SocketCAN VM test (qemu, busybox, cpio), which are
 #              otherwise installed too
+#   --with-slurm  add Slurm and munge (slurm-wlm, munge) for make test-slurm's one-node cluster;
+#              not installed otherwise. On a machine whose init starts services (systemd), the
+#              packages' own munge and slurmd services may start; make test-slurm never uses them.
 #   Installing needs root or sudo; an unknown option is refused (exit 2).
 set -euo pipefail
 
@@ -21,17 +24,22 @@ BENCH_PKGS=(rt-tests stress-ng valgrind time) # time: /usr/bin/time in bench/tra
 # hrl-view GTK 3 and cairo (tools/view/, tests/integration/view_screenshot.sh); systemd-analyze the
 # robot's units (deploy/, tests/integration/install_tree.sh)
 TOOLS_PKGS=(default-jre libjchart2d-java xvfb x11-apps x11-utils xdotool imagemagick libgtk-3-dev systemd)
+# make test-slurm (tests/slurm/test_slurm.sh): a one-node cluster of its own, only with --with-slurm
+SLURM_PKGS=(slurm-wlm munge)
 
-check_only=0
-want=("${BUILD_PKGS[@]}" "${VM_PKGS[@]}" "${BENCH_PKGS[@]}" "${TOOLS_PKGS[@]}")
+check_only=0 vm=1 slurm=0
 for a in "$@"; do
   case "$a" in
     --check) check_only=1 ;;
-    --no-vm) want=("${BUILD_PKGS[@]}" "${BENCH_PKGS[@]}" "${TOOLS_PKGS[@]}") ;;
+    --no-vm) vm=0 ;;
+    --with-slurm) slurm=1 ;;
     -h|--help) awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "$0"; exit 0 ;;
     *) echo "install-deps: unknown option '$a' (see -h)" >&2; exit 2 ;;
   esac
 done
+want=("${BUILD_PKGS[@]}" "${BENCH_PKGS[@]}" "${TOOLS_PKGS[@]}")
+[ $vm -eq 0 ] || want+=("${VM_PKGS[@]}")
+[ $slurm -eq 0 ] || want+=("${SLURM_PKGS[@]}")
 
 missing=()
 for p in "${want[@]}"; do
