@@ -137,6 +137,16 @@ test:
 	$(MAKE) --no-print-directory fuzz-short
 	@echo "make test: all suites passed"
 
+# make test-slurm: the cluster path of docs/experiments.md on a one-node Slurm cluster of its own
+# (slurm-wlm and munge, installed by install-deps.sh --with-slurm; every file in build/slurm-test/),
+# the cluster's tables against the same runs made locally. Not in make test. SLURM_TEST_ARGS: e.g.
+# --break (a different local run: must fail), --trials N, --pack N.
+.PHONY: test-slurm
+test-slurm:
+	scripts/install-deps.sh --with-slurm
+	$(MAKE) --no-print-directory all
+	scripts/netns-run.sh tests/slurm/test_slurm.sh $(SLURM_TEST_ARGS)
+
 bench: all $(BENCH_FILES)
 	@for b in $(BENCH_FILES); do echo "== $$b"; $$b || exit 1; done
 	@for s in $(BENCH_SCRIPTS); do echo "== $$s"; scripts/netns-run.sh $$s || exit 1; done
@@ -202,6 +212,7 @@ help:
 	  'make fuzz-long        each fuzz target for FUZZ_SECONDS (default 600)' \
 	  'make fuzz             the same as make fuzz-long' \
 	  'make test-can-vm      the real SocketCAN path in a qemu VM' \
+	  'make test-slurm       the Slurm recipe on a one-node cluster of its own vs the same runs locally' \
 	  'make can-vm-kernel    fetch the VM test kernel (before the tests, which have no network)' \
 	  'make install          PREFIX=/usr/local DESTDIR=: programs, launchers (hrl-run-sim, hrl-run-robot,' \
 	  '                      hrl-spy, hrl-netns-run), config, jar, systemd units (docs/operating.md 8)' \
