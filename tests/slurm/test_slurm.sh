@@ -103,6 +103,7 @@ done
 ip addr add 127.0.1.1/32 dev lo || die "cannot add 127.0.1.1 to this namespace's lo"
 
 S=$here/build/slurm-test
+[[ "$S" != *[[:space:]]* ]] || die "$S: the recipe's commands need a path without spaces"
 CONF=$S/etc/slurm.conf
 export SLURM_CONF=$CONF
 rm -rf "$S"
@@ -210,29 +211,28 @@ LOCAL=$S/runs/local
 P=scripts/paper.sh
 R=scripts/paper-report.sh
 printf '# Earlier measurements\n\n(kept by --keep: a stand-in of docs/results/earlier.md)\n' >"$S/earlier.md"
-mkdir -p "$OUT/.bin"
-bin=$OUT/.bin/hrl-train-$(sha256sum build/bin/hrl-train | cut -c1-12)
-cp build/bin/hrl-train "$bin"   # one fixed copy for every task, whatever is rebuilt meanwhile
-args=(-o "$OUT" --quick --trials "$TRIALS" --log-seeds none --bin "$bin")
-n1=$("$P" "${args[@]}" --list --phase 1 | wc -l)
-t1=$(( (n1 + PACK - 1) / PACK ))
-q=$(printf '%q ' "$P" "${args[@]}")
-j1=$(sbatch --parsable --job-name=paper-p1 --array=1-$t1 --cpus-per-task=1 --time=00:30:00 \
-        --output="$S/out/p1-%a.out" \
-        --wrap "$q --phase 1 --pack $PACK --run-index \$SLURM_ARRAY_TASK_ID")
-j2=$(sbatch --parsable --job-name=paper-p2 --dependency=afterok:$j1 --kill-on-invalid-dep=yes \
-        --cpus-per-task=2 --time=00:30:00 --output="$S/out/p2.out" \
-        --wrap "$q --phase 2 -j \$SLURM_CPUS_PER_TASK")
-j3=$(sbatch --parsable --job-name=paper-report --dependency=afterany:$j2 --cpus-per-task=1 --time=00:30:00 \
-        --output="$S/out/report.out" \
-        --wrap "$(printf '%q ' "$R" -i "$OUT" -o "$OUT/report/results.md" --no-logs --keep "$S/earlier.md")")
+# as written in docs/experiments.md, with the quick arguments added to $a and the output files
+out=$OUT pack=$PACK
+mkdir -p $out/.bin
+bin=$out/.bin/hrl-train-$(sha256sum build/bin/hrl-train | cut -c1-12)
+cp build/bin/hrl-train $bin        # one fixed copy for every task, whatever is rebuilt meanwhile
+a="-o $out --bin $bin --quick --trials $TRIALS --log-seeds none"
+n1=$(scripts/paper.sh $a --list --phase 1 | wc -l)
+j1=$(sbatch --parsable --array=1-$(( (n1 + pack - 1) / pack )) --cpus-per-task=1 --time=02:00:00 \
+     --output=$S/out/p1-%a.out \
+     --wrap "scripts/paper.sh $a --phase 1 --pack $pack --run-index \$SLURM_ARRAY_TASK_ID")
+j2=$(sbatch --parsable --dependency=afterok:$j1 --kill-on-invalid-dep=yes --cpus-per-task=2 \
+     --time=01:00:00 --output=$S/out/p2.out --wrap "scripts/paper.sh $a --phase 2 -j \$SLURM_CPUS_PER_TASK")
+j3=$(sbatch --parsable --dependency=afterany:$j2 --cpus-per-task=2 --time=01:00:00 --output=$S/out/report.out \
+     --wrap "scripts/paper-report.sh -i $out -o $out/report/results.md --no-logs --keep $S/earlier.md")
+t1=$(( (n1 + pack - 1) / pack ))
 JOBS="$j1 $j2 $j3"
 ok "submitted: phase 1 as job $j1 (array 1-$t1, $n1 runs, $PACK a task), phase 2 as $j2 (afterok:$j1), the report as $j3 (afterany:$j2)"
 
 # the same runs locally, while the cluster works (both share the 2 cores: only the order of
 # the runs differs, and each run is deterministic for its seed)
-largs=(-o "$LOCAL" --quick --trials "$TRIALS" --log-seeds none --bin "$bin")
-[ "$BREAK" = 0 ] || largs=(-o "$LOCAL" --quick --trials $((TRIALS + 1)) --log-seeds none --bin "$bin")
+largs=(-o "$LOCAL" --bin "$bin" --quick --trials "$TRIALS" --log-seeds none)
+[ "$BREAK" = 0 ] || largs=(-o "$LOCAL" --bin "$bin" --quick --trials $((TRIALS + 1)) --log-seeds none)
 st=0
 "$P" "${largs[@]}" -j 2 >"$S/out/local.out" 2>&1 || st=1
 "$R" -i "$LOCAL" -o "$LOCAL/report/results.md" --no-logs --keep "$S/earlier.md" >"$S/out/local-report.out" 2>&1 || st=1
@@ -268,10 +268,10 @@ p2_start=$(jobinfo "$j2" | field StartTime)
     ok "phase 2 started at $p2_start, after phase 1's last task ended ($last_end)" ||
     bad "phase 2 started at '${p2_start:-?}', phase 1 ended at '${last_end:-?}'"
 # the packing: each task made its share, together every listed run exactly once
-"$P" "${args[@]}" --list --phase 1 | sort >"$S/out/list1"
+"$P" $a --list --phase 1 | sort >"$S/out/list1"
 cat "$S/out"/p1-*.out 2>/dev/null | awk '/^(done|skip) / { print $2, $4 }' | sed 's/:$//' | sort >"$S/out/made1"
-per=$(for f in "$S/out"/p1-*.out; do grep -c '^done ' "$f" || true; done | sort -n | uniq -c | awk '{ printf "%s%s tasks of %s", s, $1, $2; s = ", " }')
-cmp -s "$S/out/list1" "$S/out/made1" && ok "the array made each of the $n1 phase-1 runs once ($per runs)" ||
+per=$(for f in "$S/out"/p1-*.out; do grep -c '^done ' "$f" || true; done | sort -n | uniq -c | awk '{ printf "%s%s in %s task(s)", s, $2, $1; s = ", " }')
+cmp -s "$S/out/list1" "$S/out/made1" && ok "the array made each of the $n1 phase-1 runs once (runs per task: $per)" ||
     bad "the array's runs differ from the list: $(diff "$S/out/list1" "$S/out/made1" | grep '^[<>]' | head -n 4 | tr '\n' ' ')"
 n2=$(grep -c '^done ' "$S/out/p2.out" || true)
 [ "$n2" -gt 0 ] && ok "phase 2 made $n2 transfers from phase 1's 3.1 runs" || bad "phase 2 made no transfer: $(tail -n 2 "$S/out/p2.out" 2>/dev/null)"
