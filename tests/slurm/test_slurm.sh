@@ -116,9 +116,10 @@ if [ ${#SOCKDIR} -gt 80 ]; then TMPSOCK=$(mktemp -d /tmp/hrl-munge.XXXXXX); SOCK
 SOCK=$SOCKDIR/munge.socket
 
 netns=$(readlink /proc/$$/ns/net)
-JOBS=""
+JOBS="" LP=""
 cleanup() {
     set +e
+    if [ -n "$LP" ]; then kill -TERM "$LP" 2>/dev/null; wait "$LP" 2>/dev/null; fi # paper.sh stops its runs
     if [ -n "$JOBS" ]; then # (without a controller squeue retries for a minute)
         scancel $JOBS 2>/dev/null
         for i in $(seq 1 20); do [ -z "$(timeout 5 squeue -h -o %i 2>/dev/null)" ] && break; sleep 0.5; done
@@ -233,9 +234,13 @@ ok "submitted: phase 1 as job $j1 (array 1-$t1, $n1 runs, $PACK a task), phase 2
 # the runs differs, and each run is deterministic for its seed)
 largs=(-o "$LOCAL" --bin "$bin" --quick --trials "$TRIALS" --log-seeds none)
 [ "$BREAK" = 0 ] || largs=(-o "$LOCAL" --bin "$bin" --quick --trials $((TRIALS + 1)) --log-seeds none)
+# (in the background and waited for, so that a SIGINT/SIGTERM stops them at once: cleanup)
 st=0
-"$P" "${largs[@]}" -j 2 >"$S/out/local.out" 2>&1 || st=1
-"$R" -i "$LOCAL" -o "$LOCAL/report/results.md" --no-logs --keep "$S/earlier.md" >"$S/out/local-report.out" 2>&1 || st=1
+"$P" "${largs[@]}" -j 2 >"$S/out/local.out" 2>&1 & LP=$!
+wait $LP || st=1
+"$R" -i "$LOCAL" -o "$LOCAL/report/results.md" --no-logs --keep "$S/earlier.md" >"$S/out/local-report.out" 2>&1 & LP=$!
+wait $LP || st=1
+LP=""
 [ $st = 0 ] && ok "the same runs made locally (paper.sh -j 2, paper-report.sh)$([ "$BREAK" = 0 ] || echo ", --break: with --trials $((TRIALS + 1))")" ||
     bad "the local runs or their report failed: $(tail -n 2 "$S/out/local.out" "$S/out/local-report.out" | tr '\n' ' ')"
 
