@@ -57,11 +57,12 @@ tables() {
 }
 # compare A B: the runs of A and of B are the same runs, and their reports' tables are equal
 compare() {
-    local a=$1 b=$2 ra rb r f n=0 before=$fail
+    local a=$1 b=$2 ra rb r f n=0 fail0=$fail
+    fail=0
     ra=$(cd "$a" && find . -name summary.ini -not -path './.*' | sort)
     rb=$(cd "$b" && find . -name summary.ini -not -path './.*' | sort)
     [ -n "$ra" ] && [ "$ra" = "$rb" ] || bad "the finished runs differ: $(diff <(echo "$ra") <(echo "$rb") | grep '^[<>]' | head -n 4 | tr '\n' ' ')"
-    for r in $ra; do
+    for r in $(comm -12 <(echo "$ra") <(echo "$rb")); do
         r=${r%/summary.ini}
         for f in trials.csv config.ini BINARY checkpoints/learner.ckpt checkpoints/planner.ckpt SOURCE; do
             [ -e "$a/$r/$f" ] || [ -e "$b/$r/$f" ] || continue
@@ -75,7 +76,7 @@ compare() {
                <(grep -Ev '^(wall_s|real_time_factor) =' "$b/$r/summary.ini") || bad "$r/summary.ini differs (wall times aside)"
         n=$((n + 1))
     done
-    [ $fail = "$before" ] && ok "$n runs the same in both: trials.csv, checkpoints, config.ini, BINARY, SOURCE, summary.ini (wall times aside)"
+    [ $fail = 0 ] && ok "$n runs the same in both: trials.csv, checkpoints, config.ini, BINARY, SOURCE, summary.ini (wall times aside)"
     local d
     d=$(diff <(tables "$a/report/results.md") <(tables "$b/report/results.md")) || true
     if [ -z "$d" ] && [ "$(tables "$a/report/results.md" | grep -c '^|')" -gt 100 ]; then
@@ -83,6 +84,7 @@ compare() {
     else
         bad "the reports' tables differ: $(grep '^[<>]' <<<"$d" | head -n 4 | tr '\n' ' ')"
     fi
+    [ $fail0 = 0 ] || fail=1
 }
 if [ ${#COMPARE[@]} -eq 2 ]; then
     compare "${COMPARE[@]}"
@@ -144,6 +146,7 @@ cleanup() {
         done
     fi
     [ -z "$TMPSOCK" ] || rm -rf "$TMPSOCK"
+    rm -f "$S/etc/munge.key"
 }
 trap cleanup EXIT
 trap 'exit 130' INT TERM
@@ -212,7 +215,9 @@ LOCAL=$S/runs/local
 P=scripts/paper.sh
 R=scripts/paper-report.sh
 printf '# Earlier measurements\n\n(kept by --keep: a stand-in of docs/results/earlier.md)\n' >"$S/earlier.md"
-# as written in docs/experiments.md, with the quick arguments added to $a and the output files
+# as written in docs/experiments.md, with the quick arguments added to $a, the output files, and
+# phase 1 submitted held (--hold) until phase 2's dependency has been seen to hold it back: on
+# the idle node a phase 2 without it would start at once, find no 3.1 run and skip the transfer
 out=$OUT pack=$PACK
 mkdir -p $out/.bin
 bin=$out/.bin/hrl-train-$(sha256sum build/bin/hrl-train | cut -c1-12)
@@ -220,7 +225,7 @@ cp build/bin/hrl-train $bin        # one fixed copy for every task, whatever is 
 a="-o $out --bin $bin --quick --trials $TRIALS --log-seeds none"
 n1=$(scripts/paper.sh $a --list --phase 1 | wc -l)
 j1=$(sbatch --parsable --array=1-$(( (n1 + pack - 1) / pack )) --cpus-per-task=1 --time=02:00:00 \
-     --output=$S/out/p1-%a.out \
+     --output=$S/out/p1-%a.out --hold \
      --wrap "scripts/paper.sh $a --phase 1 --pack $pack --run-index \$SLURM_ARRAY_TASK_ID")
 j2=$(sbatch --parsable --dependency=afterok:$j1 --kill-on-invalid-dep=yes --cpus-per-task=2 \
      --time=01:00:00 --output=$S/out/p2.out --wrap "scripts/paper.sh $a --phase 2 -j \$SLURM_CPUS_PER_TASK")
@@ -228,6 +233,19 @@ j3=$(sbatch --parsable --dependency=afterany:$j2 --cpus-per-task=2 --time=01:00:
      --wrap "scripts/paper-report.sh -i $out -o $out/report/results.md --no-logs --keep $S/earlier.md")
 t1=$(( (n1 + pack - 1) / pack ))
 JOBS="$j1 $j2 $j3"
+# phase 2 waits for phase 1 (its dependency) while the node is idle: seen PENDING for reason
+# Dependency (at most 10 s for the scheduler to start it otherwise), then phase 1 released
+p2=""
+for i in $(seq 1 20); do
+    p2=$(timeout 5 squeue -h -j "$j2" -o '%T %r' 2>/dev/null || true)
+    [ "$p2" = "PENDING Dependency" ] || break
+    sleep 0.5
+done
+dep=$(timeout 5 scontrol -o show job "$j2" | grep -o ' Dependency=[^ ]*' || true)
+[ "$p2" = "PENDING Dependency" ] && [[ "$dep" == *"afterok:${j1}_"* ]] &&
+    ok "phase 2 held back by its dependency while phase 1 was held and the node idle (${dep# })" ||
+    bad "phase 2 not held back by a dependency on phase 1: squeue '$p2',${dep:- no Dependency}"
+scontrol release "$j1"
 ok "submitted: phase 1 as job $j1 (array 1-$t1, $n1 runs, $PACK a task), phase 2 as $j2 (afterok:$j1), the report as $j3 (afterany:$j2)"
 
 # the same runs locally, while the cluster works (both share the 2 cores: only the order of
