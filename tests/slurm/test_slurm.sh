@@ -9,7 +9,8 @@
 # phase-2 job (4-transfer) with --dependency=afterok on it, and the report as a job after that.
 # The same runs are made locally (paper.sh and paper-report.sh, as make paper does), and the two
 # must agree: every run's trials.csv, checkpoints, config.ini and summary.ini (all but its wall
-# times), and the report's tables (all but the wall-time rows and columns). Also checked: every
+# times), and the report's tables (all but the wall-time rows and columns). Also checked: phase 2
+# held back by its dependency while phase 1 is held (--hold, then released) on the idle node, every
 # job completed with exit 0, phase 2 started after the last phase-1 task ended, the array had
 # ceil(runs / pack) tasks and made each run once. On exit, pass or fail: the jobs cancelled, the
 # daemons stopped (slurmd, slurmctld, munged, from their pid files), then any process left that
