@@ -230,7 +230,7 @@ void hrl_ac_step(hrl_ac_t *ac, const double *x, double r, double sigma_s, hrl_rn
         out->updated = 1;
         if (learn(ac, delta, Vprev)) {
             out->allocated = 1;
-            amax = hrl_ingnet_basis(ac->critic, x, ac->b_cur); /* the new unit reshapes b(x_k) */
+            amax = hrl_ingnet_basis_added(ac->critic, x, ac->b_cur); /* the new unit reshapes b(x_k) */
             K++;
         }
         for (int j = 0; j < ac->nu; j++)

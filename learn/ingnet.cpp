@@ -6,8 +6,13 @@
 
 #include <cfloat>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#define HRL_INGNET_HAVE_AVX2 1
+#endif
 
 #include "learn/ingnet.h"
 
@@ -22,9 +27,13 @@ struct hrl_ingnet {
     int K;
     long refused;
     double *c;  // [capacity][in_dim]
+    double *cs; // the same centres structure of arrays: [in_dim][capacity] (the kernels' layout)
     double *w;  // [capacity][out_dim]
     double *d2; // scratch: squared scaled distances
     double *bs; // scratch: activations when the caller passes none
+    // d2[0..d2_units-1] are the distances of x = d2_x (hrl_ingnet_basis_added reuses them)
+    int d2_units;
+    double d2_x[HRL_INGNET_MAX_IN];
 };
 
 namespace {
@@ -79,6 +88,195 @@ void far_exp(const double *d, double dmin, double *b, int K)
     }
     for (Eigen::Index k = end; k < n; k++) b[k] = normal_or_0(std::exp(dmin - d[k]));
 }
+
+// ---- the kernels (issue 19). Every kernel gives the bits of the Eigen path above, element for
+// element: the same IEEE operations in the same order on each unit, only more units at a time.
+
+// d[k] = sum_i ((c_ik - x_i) mu_i)^2, summed i = 0, 1, ... as Eigen's scalar row sum does
+void dist_plain(const double *cs, int cap, const double *x, const double *mu, int n, int K,
+                double *d)
+{
+    for (int k = 0; k < K; k++) {
+        double z = (cs[k] - x[0]) * mu[0];
+        d[k] = z * z;
+    }
+    for (int i = 1; i < n; i++) {
+        const double *ci = cs + (size_t)i * cap;
+        for (int k = 0; k < K; k++) {
+            double z = (ci[k] - x[i]) * mu[i];
+            d[k] = d[k] + z * z;
+        }
+    }
+}
+
+// b[k] != 0: normal_or_0(b[k] / sum); 0 stays 0
+void norm_plain(double *b, int K, double sum)
+{
+    for (int k = 0; k < K; k++)
+        if (b[k] != 0.0) b[k] = normal_or_0(b[k] / sum);
+}
+
+void update_plain(double *wt, int K, int m, const double *b, const double *sc)
+{
+    for (int k = 0; k < K; k++) {
+        const double bk = b[k];
+        if (bk == 0.0) continue;
+        double *w = wt + (size_t)k * m;
+        for (int j = 0; j < m; j++) w[j] += bk * sc[j];
+    }
+}
+
+#ifdef HRL_INGNET_HAVE_AVX2
+// No FMA anywhere here: a fused multiply-add rounds once where Eigen's SSE2 path rounds twice.
+#define AVX2 __attribute__((target("avx2")))
+
+AVX2 void dist_avx2(const double *cs, int cap, const double *x, const double *mu, int n, int K,
+                    double *d)
+{
+    int k = 0;
+    for (; k + 4 <= K; k += 4) {
+        __m256d z = _mm256_mul_pd(_mm256_sub_pd(_mm256_loadu_pd(cs + k), _mm256_set1_pd(x[0])),
+                                  _mm256_set1_pd(mu[0]));
+        __m256d acc = _mm256_mul_pd(z, z);
+        for (int i = 1; i < n; i++) {
+            z = _mm256_mul_pd(
+                _mm256_sub_pd(_mm256_loadu_pd(cs + (size_t)i * cap + k), _mm256_set1_pd(x[i])),
+                _mm256_set1_pd(mu[i]));
+            acc = _mm256_add_pd(acc, _mm256_mul_pd(z, z));
+        }
+        _mm256_storeu_pd(d + k, acc);
+    }
+    for (; k < K; k++) {
+        double z = (cs[k] - x[0]) * mu[0], s = z * z;
+        for (int i = 1; i < n; i++) {
+            z = (cs[(size_t)i * cap + k] - x[i]) * mu[i];
+            s = s + z * z;
+        }
+        d[k] = s;
+    }
+}
+
+// Eigen 3.4's pexp_double with its SSE2 pldexp, four lanes at a time: the same operations, so the
+// same bits as Eigen's Packet2d pexp (checked bit for bit in tests/unit/test_ingnet.c)
+AVX2 inline __m256d pexp4(__m256d x0)
+{
+    __m256d x = _mm256_max_pd(_mm256_min_pd(x0, _mm256_set1_pd(709.784)), _mm256_set1_pd(-709.784));
+    __m256d fx = _mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(1.4426950408889634073599), x),
+                               _mm256_set1_pd(0.5));
+    fx = _mm256_floor_pd(fx);
+    __m256d tmp = _mm256_mul_pd(fx, _mm256_set1_pd(0.693145751953125));
+    __m256d z = _mm256_mul_pd(fx, _mm256_set1_pd(1.42860682030941723212e-6));
+    x = _mm256_sub_pd(x, tmp);
+    x = _mm256_sub_pd(x, z);
+    __m256d x2 = _mm256_mul_pd(x, x);
+    __m256d px = _mm256_set1_pd(1.26177193074810590878e-4);
+    px = _mm256_add_pd(_mm256_mul_pd(px, x2), _mm256_set1_pd(3.02994407707441961300e-2));
+    px = _mm256_add_pd(_mm256_mul_pd(px, x2), _mm256_set1_pd(9.99999999999999999910e-1));
+    px = _mm256_mul_pd(px, x);
+    __m256d qx = _mm256_set1_pd(3.00198505138664455042e-6);
+    qx = _mm256_add_pd(_mm256_mul_pd(qx, x2), _mm256_set1_pd(2.52448340349684104192e-3));
+    qx = _mm256_add_pd(_mm256_mul_pd(qx, x2), _mm256_set1_pd(2.27265548208155028766e-1));
+    qx = _mm256_add_pd(_mm256_mul_pd(qx, x2), _mm256_set1_pd(2.00000000000000000009e0));
+    x = _mm256_div_pd(px, _mm256_sub_pd(qx, px));
+    x = _mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(2.0), x), _mm256_set1_pd(1.0));
+    // pldexp: e clamped to +-2099, 2^e as 2^b 2^b 2^b 2^(e - 3b), b = e >> 2
+    __m256d e = _mm256_min_pd(_mm256_max_pd(fx, _mm256_set1_pd(-2099.0)), _mm256_set1_pd(2099.0));
+    __m128i ei = _mm256_cvtpd_epi32(e);
+    __m128i b = _mm_srai_epi32(ei, 2);
+    const __m256i bias = _mm256_set1_epi64x(1023);
+    __m256d c = _mm256_castsi256_pd(
+        _mm256_slli_epi64(_mm256_add_epi64(_mm256_cvtepi32_epi64(b), bias), 52));
+    __m256d out = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(x, c), c), c);
+    b = _mm_sub_epi32(_mm_sub_epi32(_mm_sub_epi32(ei, b), b), b);
+    c = _mm256_castsi256_pd(
+        _mm256_slli_epi64(_mm256_add_epi64(_mm256_cvtepi32_epi64(b), bias), 52));
+    out = _mm256_mul_pd(out, c);
+    return _mm256_max_pd(x0, out); // Eigen's pmax(out, x0) is _mm_max_pd(x0, out)
+}
+
+// far_exp's result with four lanes at a time: lanes [start, end) as Eigen's packets (a lane whose
+// exponent is below -709 gives a value below DBL_MIN, made 0, whether computed or skipped), the
+// elements before and after with std::exp, as Eigen splits them
+AVX2 void far_exp_avx2(const double *d, double dmin, double *b, int K)
+{
+    constexpr double FAR = -709.0;
+    const Eigen::Index n = K;
+    const Eigen::Index start = Eigen::internal::first_aligned<16>(b, n);
+    const Eigen::Index end = start + ((n - start) / 2) * 2;
+    for (Eigen::Index k = 0; k < start; k++) b[k] = normal_or_0(std::exp(dmin - d[k]));
+    const __m256d pm = _mm256_set1_pd(dmin), far = _mm256_set1_pd(FAR),
+                  lo = _mm256_set1_pd(DBL_MIN);
+    Eigen::Index k = start;
+    for (; k + 4 <= end; k += 4) {
+        __m256d a = _mm256_sub_pd(pm, _mm256_loadu_pd(d + k));
+        if (_mm256_movemask_pd(_mm256_cmp_pd(a, far, _CMP_LT_OQ)) == 0xf) {
+            _mm256_storeu_pd(b + k, _mm256_setzero_pd());
+            continue;
+        }
+        __m256d e = pexp4(a);
+        _mm256_storeu_pd(b + k, _mm256_and_pd(e, _mm256_cmp_pd(lo, e, _CMP_LE_OQ)));
+    }
+    if (k < end) { // one packet of two left
+        __m256d a = _mm256_sub_pd(pm, _mm256_castpd128_pd256(_mm_loadu_pd(d + k)));
+        __m256d e = pexp4(a);
+        e = _mm256_and_pd(e, _mm256_cmp_pd(lo, e, _CMP_LE_OQ));
+        _mm_storeu_pd(b + k, _mm256_castpd256_pd128(e));
+    }
+    for (k = end; k < n; k++) b[k] = normal_or_0(std::exp(dmin - d[k]));
+}
+
+AVX2 void norm_avx2(double *b, int K, double sum)
+{
+    const __m256d s = _mm256_set1_pd(sum), lo = _mm256_set1_pd(DBL_MIN);
+    int k = 0;
+    for (; k + 4 <= K; k += 4) {
+        __m256d q = _mm256_div_pd(_mm256_loadu_pd(b + k), s);
+        _mm256_storeu_pd(b + k, _mm256_and_pd(q, _mm256_cmp_pd(lo, q, _CMP_LE_OQ)));
+    }
+    norm_plain(b + k, K - k, sum);
+}
+
+// w += b_k sc, a product then a sum per element; a unit with b_k = 0 keeps its weights as they are
+AVX2 void update_avx2(double *wt, int K, int m, const double *b, const double *sc)
+{
+    const __m256d zero = _mm256_setzero_pd();
+    int k = 0;
+    if (m == 1) {
+        const __m256d s = _mm256_set1_pd(sc[0]);
+        for (; k + 4 <= K; k += 4) {
+            __m256d bk = _mm256_loadu_pd(b + k), w = _mm256_loadu_pd(wt + k);
+            __m256d u = _mm256_add_pd(w, _mm256_mul_pd(bk, s));
+            _mm256_storeu_pd(wt + k, _mm256_blendv_pd(u, w, _mm256_cmp_pd(bk, zero, _CMP_EQ_OQ)));
+        }
+    } else if (m == 2) {
+        const __m256d s = _mm256_setr_pd(sc[0], sc[1], sc[0], sc[1]);
+        for (; k + 2 <= K; k += 2) {
+            __m256d bk = _mm256_setr_pd(b[k], b[k], b[k + 1], b[k + 1]);
+            __m256d w = _mm256_loadu_pd(wt + (size_t)k * 2);
+            __m256d u = _mm256_add_pd(w, _mm256_mul_pd(bk, s));
+            _mm256_storeu_pd(wt + (size_t)k * 2,
+                             _mm256_blendv_pd(u, w, _mm256_cmp_pd(bk, zero, _CMP_EQ_OQ)));
+        }
+    }
+    update_plain(wt + (size_t)k * m, K - k, m, b + k, sc);
+}
+#undef AVX2
+#endif
+
+// HRL_INGNET_KERNEL_*: which one hrl_ingnet_basis and hrl_ingnet_update use
+int g_kernel = -1; // not chosen yet
+
+int kernel_now()
+{
+    if (g_kernel < 0) {
+        int k = HRL_INGNET_KERNEL_PLAIN;
+#ifdef HRL_INGNET_HAVE_AVX2
+        if (__builtin_cpu_supports("avx2")) k = HRL_INGNET_KERNEL_AVX2;
+#endif
+        g_kernel = k;
+    }
+    return g_kernel;
+}
 } // namespace
 
 extern "C" {
@@ -92,10 +290,11 @@ hrl_ingnet_t *hrl_ingnet_new(const hrl_ingnet_params_t *p)
     for (int i = p->in_dim; i < HRL_INGNET_MAX_IN; i++) net->p.mu[i] = 0.0;
     size_t cap = (size_t)p->capacity;
     net->c = static_cast<double *>(std::calloc(cap * p->in_dim, sizeof(double)));
+    net->cs = static_cast<double *>(std::calloc(cap * p->in_dim, sizeof(double)));
     net->w = static_cast<double *>(std::calloc(cap * p->out_dim, sizeof(double)));
     net->d2 = static_cast<double *>(std::calloc(cap, sizeof(double)));
     net->bs = static_cast<double *>(std::calloc(cap, sizeof(double)));
-    if (!net->c || !net->w || !net->d2 || !net->bs) {
+    if (!net->c || !net->cs || !net->w || !net->d2 || !net->bs) {
         hrl_ingnet_free(net);
         return nullptr;
     }
@@ -106,6 +305,7 @@ void hrl_ingnet_free(hrl_ingnet_t *net)
 {
     if (!net) return;
     std::free(net->c);
+    std::free(net->cs);
     std::free(net->w);
     std::free(net->d2);
     std::free(net->bs);
@@ -119,6 +319,7 @@ hrl_ingnet_t *hrl_ingnet_clone(const hrl_ingnet_t *src)
     net->K = src->K;
     net->refused = src->refused;
     std::memcpy(net->c, src->c, sizeof(double) * (size_t)src->K * src->p.in_dim);
+    std::memcpy(net->cs, src->cs, sizeof(double) * (size_t)src->p.capacity * src->p.in_dim);
     std::memcpy(net->w, src->w, sizeof(double) * (size_t)src->K * src->p.out_dim);
     return net;
 }
@@ -130,25 +331,92 @@ double *hrl_ingnet_weights(hrl_ingnet_t *net) { return net->w; }
 const double *hrl_ingnet_weights_c(const hrl_ingnet_t *net) { return net->w; }
 const double *hrl_ingnet_centers(const hrl_ingnet_t *net) { return net->c; }
 
-double hrl_ingnet_basis(hrl_ingnet_t *net, const double *x, double *b)
+// The distances of units [from, K) to x into d2 (those below `from` are d2's already), then b.
+static double basis_from(hrl_ingnet_t *net, const double *x, double *b, int from)
 {
-    const int K = net->K, n = net->p.in_dim;
+    const int K = net->K, n = net->p.in_dim, cap = net->p.capacity;
     if (K == 0) return 0.0;
+    const int kern = kernel_now();
     NoMalloc guard;
-    Eigen::Map<const RowMat> C(net->c, K, n);
-    Eigen::Map<const RowVec> X(x, n), M(net->p.mu, n);
     Eigen::Map<Vec> D(net->d2, K), B(b, K);
-    D = ((C.rowwise() - X).array().rowwise() * M.array()).square().rowwise().sum();
+    if (kern == HRL_INGNET_KERNEL_EIGEN) { // the reference: Eigen's expressions on the row-major centres
+        Eigen::Map<const RowMat> C(net->c, K, n);
+        Eigen::Map<const RowVec> X(x, n), M(net->p.mu, n);
+        D = ((C.rowwise() - X).array().rowwise() * M.array()).square().rowwise().sum();
+    } else if (from < K) {
+#ifdef HRL_INGNET_HAVE_AVX2
+        if (kern == HRL_INGNET_KERNEL_AVX2)
+            dist_avx2(net->cs + from, cap, x, net->p.mu, n, K - from, net->d2 + from);
+        else
+#endif
+            dist_plain(net->cs + from, cap, x, net->p.mu, n, K - from, net->d2 + from);
+    }
+    net->d2_units = K;
+    std::memcpy(net->d2_x, x, sizeof(double) * n);
     // relative to the nearest unit: the ratios are exact and nothing underflows far from all units
-    const double dmin = D.minCoeff();
+    double dmin = net->d2[0];
+    for (int k = 1; k < K; k++) dmin = net->d2[k] < dmin ? net->d2[k] : dmin;
     // Beyond exp's normal range the activation is 0, not a subnormal (Eigen's vectorised exp never
     // returns 0: 5.6e-309 for every far unit), and so after normalising: a subnormal costs ~100
     // cycles in every sum, trace and update it reaches, and adds nothing to a sum of 1.
-    far_exp(net->d2, dmin, b, K);
-    const double sum = B.sum();
-    for (int k = 0; k < K; k++) // IEEE division, as B /= sum; 0 stays 0
-        if (b[k] != 0.0) b[k] = normal_or_0(b[k] / sum);
+#ifdef HRL_INGNET_HAVE_AVX2
+    if (kern == HRL_INGNET_KERNEL_AVX2) far_exp_avx2(net->d2, dmin, b, K);
+    else
+#endif
+        far_exp(net->d2, dmin, b, K);
+    const double sum = B.sum(); // Eigen's order of the sum, whatever the kernel
+#ifdef HRL_INGNET_HAVE_AVX2
+    if (kern == HRL_INGNET_KERNEL_AVX2) norm_avx2(b, K, sum);
+    else
+#endif
+        norm_plain(b, K, sum); // IEEE division, as B /= sum; 0 stays 0
     return std::exp(-dmin);
+}
+
+double hrl_ingnet_basis(hrl_ingnet_t *net, const double *x, double *b)
+{
+    return basis_from(net, x, b, 0);
+}
+
+double hrl_ingnet_basis_added(hrl_ingnet_t *net, const double *x, double *b)
+{
+    const int n = net->p.in_dim;
+    int from = 0;
+    if (net->K >= 1 && net->d2_units == net->K - 1 &&
+        std::memcmp(net->d2_x, x, sizeof(double) * n) == 0)
+        from = net->K - 1; // only the new unit's distance is new
+    return basis_from(net, x, b, from);
+}
+
+int hrl_ingnet_set_kernel(int kernel)
+{
+    if (kernel == HRL_INGNET_KERNEL_AUTO) {
+        g_kernel = -1;
+        kernel_now();
+        return 0;
+    }
+    if (kernel != HRL_INGNET_KERNEL_PLAIN && kernel != HRL_INGNET_KERNEL_EIGEN &&
+        kernel != HRL_INGNET_KERNEL_AVX2)
+        return -1;
+#ifdef HRL_INGNET_HAVE_AVX2
+    if (kernel == HRL_INGNET_KERNEL_AVX2 && !__builtin_cpu_supports("avx2")) return -1;
+#else
+    if (kernel == HRL_INGNET_KERNEL_AVX2) return -1;
+#endif
+    g_kernel = kernel;
+    return 0;
+}
+
+int hrl_ingnet_kernel(void) { return kernel_now(); }
+
+const char *hrl_ingnet_kernel_name(int kernel)
+{
+    switch (kernel) {
+    case HRL_INGNET_KERNEL_PLAIN: return "plain";
+    case HRL_INGNET_KERNEL_AVX2: return "avx2";
+    case HRL_INGNET_KERNEL_EIGEN: return "eigen";
+    default: return "auto";
+    }
 }
 
 void hrl_ingnet_output(const hrl_ingnet_t *net, const double *b, double *y)
@@ -181,6 +449,7 @@ int hrl_ingnet_add(hrl_ingnet_t *net, const double *x, const double *w)
     }
     const int k = net->K++;
     std::memcpy(net->c + (size_t)k * net->p.in_dim, x, sizeof(double) * net->p.in_dim);
+    for (int i = 0; i < net->p.in_dim; i++) net->cs[(size_t)i * net->p.capacity + k] = x[i];
     std::memcpy(net->w + (size_t)k * net->p.out_dim, w, sizeof(double) * net->p.out_dim);
     return 0;
 }
@@ -200,12 +469,13 @@ void hrl_ingnet_update(hrl_ingnet_t *net, const double *b, const double *c, doub
     for (int j = 0; j < m; j++) sc[j] = scale * c[j];
     // w += b_k sc, the rank-one update Eigen makes (a product, then a sum, per element); a unit
     // with b_k = 0 (most: far from x) is left as it is, which adding 0 would leave it
-    for (int k = 0; k < K; k++) {
-        const double bk = b[k];
-        if (bk == 0.0) continue;
-        double *w = net->w + (size_t)k * m;
-        for (int j = 0; j < m; j++) w[j] += bk * sc[j];
+#ifdef HRL_INGNET_HAVE_AVX2
+    if (kernel_now() == HRL_INGNET_KERNEL_AVX2) {
+        update_avx2(net->w, K, m, b, sc);
+        return;
     }
+#endif
+    update_plain(net->w, K, m, b, sc);
 }
 
 void hrl_ingnet_write(const hrl_ingnet_t *net, hrl_wbuf_t *w)
@@ -267,6 +537,9 @@ hrl_ingnet_t *hrl_ingnet_read(hrl_rbuf_t *r, char *err, size_t errlen)
     r->at.field = "weights";
     hrl_rbuf_f64s(r, net->w, (size_t)K * p.out_dim);
     r->at.field = nullptr;
+    for (int k = 0; k < K; k++)
+        for (int i = 0; i < p.in_dim; i++)
+            net->cs[(size_t)i * p.capacity + k] = net->c[(size_t)k * p.in_dim + i];
     if (r->err || r->bad[0]) {
         hrl_ingnet_free(net);
         if (r->err) std::snprintf(err, errlen, "INGnet record truncated");

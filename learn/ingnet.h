@@ -39,6 +39,23 @@ long hrl_ingnet_refused(const hrl_ingnet_t *net); /* allocations refused at capa
  * Returns max_k a_k(x), or 0 when there are no units (then nothing is written). b has room for
  * `capacity` values. */
 double hrl_ingnet_basis(hrl_ingnet_t *net, const double *x, double *b);
+/* hrl_ingnet_basis right after one hrl_ingnet_add at the same x as the last hrl_ingnet_basis call
+ * on this net (the allocation of hrl_ac_step): only the new unit's distance is computed, the rest of
+ * the last call's are reused; the same bits as hrl_ingnet_basis (which it falls back to when the
+ * last call was at another x or with other units). */
+double hrl_ingnet_basis_added(hrl_ingnet_t *net, const double *x, double *b);
+
+/* The kernels of hrl_ingnet_basis and hrl_ingnet_update, process-wide; all give the same bits
+ * (tests/unit/test_ingnet.c): PLAIN (C loops over a structure of arrays, Eigen's SSE2 exp), AVX2
+ * (four units at a time, no FMA; chosen by AUTO where the CPU has AVX2), EIGEN (the Eigen
+ * expressions of issue 19's start, kept as the reference). */
+enum { HRL_INGNET_KERNEL_AUTO = 0, HRL_INGNET_KERNEL_PLAIN, HRL_INGNET_KERNEL_AVX2,
+       HRL_INGNET_KERNEL_EIGEN };
+/* 0, or -1 for an unknown kernel or AVX2 on a CPU without it (the kernel then stays). */
+int hrl_ingnet_set_kernel(int kernel);
+int hrl_ingnet_kernel(void); /* the one in use (never AUTO) */
+const char *hrl_ingnet_kernel_name(int kernel);
+
 /* y[out_dim] = sum_k w_k b_k for b from hrl_ingnet_basis of a net with the same units. */
 void hrl_ingnet_output(const hrl_ingnet_t *net, const double *b, double *y);
 /* Both: y = f(x); b may be NULL (then an internal buffer is used). Returns max_k a_k(x). */

@@ -323,6 +323,103 @@ static hrl_ingnet_t *load_bytes(const unsigned char *p, size_t len, char *err, s
     return net;
 }
 
+/* A random net for the kernel checks: n inputs, K units spread so that some are far beyond exp's
+ * range from x (activation 0), some close; x near one of them. */
+static hrl_ingnet_t *kernel_net(hrl_rng_t *r, int n, int m, int K, double *x)
+{
+    hrl_ingnet_params_t p;
+    memset(&p, 0, sizeof p);
+    p.in_dim = n;
+    p.out_dim = m;
+    p.capacity = K + 8;
+    p.a_min = 0.4;
+    for (int i = 0; i < n; i++) p.mu[i] = 0.2 + 3.0 * hrl_rng_uniform(r);
+    hrl_ingnet_t *net = hrl_ingnet_new(&p);
+    double spread = hrl_rng_uniform(r) < 0.5 ? 3.0 : 40.0; /* 40: many units beyond exp's range */
+    for (int k = 0; k < K; k++) {
+        double c[HRL_INGNET_MAX_IN], w[HRL_INGNET_MAX_OUT];
+        for (int i = 0; i < n; i++) c[i] = spread * (2.0 * hrl_rng_uniform(r) - 1.0);
+        for (int j = 0; j < m; j++) w[j] = hrl_rng_gauss(r);
+        hrl_ingnet_add(net, c, w);
+    }
+    const double *c0 = hrl_ingnet_centers(net) + (size_t)(K / 2) * n;
+    for (int i = 0; i < n; i++) x[i] = c0[i] + 0.5 * hrl_rng_gauss(r) / p.mu[i];
+    return net;
+}
+
+/* Every kernel gives the Eigen reference's bits: activations, max activation and the update, over
+ * random nets of 1-150 units, both alignments of the caller's buffer (which decide which elements
+ * Eigen computes with std::exp), near and far units, zeros in b. */
+START_TEST(kernels_bit_for_bit)
+{
+    static const int kernels[2] = {HRL_INGNET_KERNEL_PLAIN, HRL_INGNET_KERNEL_AVX2};
+    hrl_rng_t r;
+    hrl_rng_seed(&r, 19);
+    double *bref0 = calloc(161, sizeof(double)), *bk = calloc(161, sizeof(double));
+    long compared = 0;
+    for (int ki = 0; ki < 2; ki++) {
+        if (hrl_ingnet_set_kernel(kernels[ki]) < 0) continue; /* no AVX2 here */
+        for (int trial = 0; trial < 3000; trial++) {
+            int n = 1 + trial % 6, m = 1 + trial % 2, K = 1 + (int)(hrl_rng_uniform(&r) * 150);
+            double x[HRL_INGNET_MAX_IN];
+            hrl_ingnet_t *net = kernel_net(&r, n, m, K, x), *net2 = hrl_ingnet_clone(net);
+            /* 16-byte aligned or not, both the same way (Eigen's bits depend on it) */
+            double *b = bk + (trial & 1), *bref = bref0 + (trial & 1);
+            ck_assert_int_eq(hrl_ingnet_set_kernel(HRL_INGNET_KERNEL_EIGEN), 0);
+            double aref = hrl_ingnet_basis(net, x, bref);
+            ck_assert_int_eq(hrl_ingnet_set_kernel(kernels[ki]), 0);
+            double a = hrl_ingnet_basis(net, x, b);
+            ck_assert_msg(memcmp(&a, &aref, sizeof a) == 0, "amax differs");
+            for (int k = 0; k < K; k++)
+                ck_assert_msg(memcmp(&b[k], &bref[k], sizeof(double)) == 0,
+                              "kernel %s: b[%d] of %d = %.17g, eigen %.17g",
+                              hrl_ingnet_kernel_name(kernels[ki]), k, K, b[k], bref[k]);
+            /* the update, with the activations (zeros among them) and a random gradient */
+            double g[HRL_INGNET_MAX_OUT] = {hrl_rng_gauss(&r), hrl_rng_gauss(&r)};
+            ck_assert_int_eq(hrl_ingnet_set_kernel(HRL_INGNET_KERNEL_EIGEN), 0);
+            hrl_ingnet_update(net, bref, g, 0.37);
+            ck_assert_int_eq(hrl_ingnet_set_kernel(kernels[ki]), 0);
+            hrl_ingnet_update(net2, b, g, 0.37);
+            ck_assert(memcmp(hrl_ingnet_weights_c(net), hrl_ingnet_weights_c(net2),
+                             sizeof(double) * (size_t)K * m) == 0);
+            compared += K;
+            hrl_ingnet_free(net);
+            hrl_ingnet_free(net2);
+        }
+    }
+    ck_assert_int_gt(compared, 0);
+    hrl_ingnet_set_kernel(HRL_INGNET_KERNEL_AUTO);
+    free(bref0);
+    free(bk);
+}
+END_TEST
+
+/* After an allocation at the last basis call's x, hrl_ingnet_basis_added reuses the other units'
+ * distances and gives the bits of a fresh hrl_ingnet_basis; at another x it is the full call. */
+START_TEST(basis_after_add_bit_for_bit)
+{
+    hrl_rng_t r;
+    hrl_rng_seed(&r, 7);
+    double b1[200], b2[200];
+    for (int trial = 0; trial < 500; trial++) {
+        int n = 2 + trial % 5, K = 1 + trial % 120;
+        double x[HRL_INGNET_MAX_IN], c[HRL_INGNET_MAX_IN], w[HRL_INGNET_MAX_OUT] = {0.5, -0.5};
+        hrl_ingnet_t *net = kernel_net(&r, n, 2, K, x);
+        hrl_ingnet_basis(net, x, b1);
+        for (int i = 0; i < n; i++) c[i] = x[i] + 0.1 * hrl_rng_gauss(&r); /* x_{k-1} near x_k */
+        ck_assert_int_eq(hrl_ingnet_add(net, c, w), 0);
+        if (trial % 3 == 0) x[0] += 1e-3; /* not the last call's x: a full computation */
+        double a1 = hrl_ingnet_basis_added(net, x, b1);
+        hrl_ingnet_t *fresh = hrl_ingnet_clone(net);
+        double a2 = hrl_ingnet_basis(fresh, x, b2);
+        ck_assert(memcmp(&a1, &a2, sizeof a1) == 0);
+        ck_assert(memcmp(b1, b2, sizeof(double) * (size_t)(K + 1)) == 0);
+        hrl_ingnet_free(fresh);
+        hrl_ingnet_free(net);
+    }
+}
+END_TEST
+
 START_TEST(save_load_bit_for_bit)
 {
     hrl_ingnet_t *net = random_net(50, 6, 2, 21);
@@ -399,6 +496,8 @@ int main(void)
     tcase_add_test(tc, no_subnormal_traces);
     tcase_add_test(tc, update_form);
     tcase_add_test(tc, eigen_matches_plain_c);
+    tcase_add_test(tc, kernels_bit_for_bit);
+    tcase_add_test(tc, basis_after_add_bit_for_bit);
     tcase_add_test(tc, save_load_bit_for_bit);
     tcase_add_test(tc, bad_params_refused);
     suite_add_tcase(s, tc);
