@@ -49,6 +49,7 @@ same=0 diff=0 missing=0 lsame=0
 for d in "$out"/*/s*/; do
     [ -f "$d/summary.ini" ] || continue
     rel=${d#"$out"/}; rel=${rel%/}
+    case $rel in *.part) continue ;; esac
     r="$ref/$rel"
     if [ ! -f "$r/trials.csv" ]; then echo "no-ref  $rel"; missing=$((missing + 1)); continue; fi
     t=same p=same l=differs
