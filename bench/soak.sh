@@ -66,7 +66,20 @@ if has train; then
 fi
 
 # ---- the lockstep stack for stack_trials trials ---------------------------------------------------
-# Samples go to stack-samples.csv: wall s, trials, learner.ckpt bytes, then RSS kB and fds of each
+# learner.ckpt with the module files its newest form names: the stack's learner writes its modules to
+# files of their own (learn/node/ckpt.h), so the learned state on disk is learner.ckpt and the module
+# files of the newest trial of each module (a module rewritten keeps its file of the trial before,
+# named by learner.prev.ckpt, until the next)
+learner_bytes() {
+  local d=$1 n=0 f
+  n=$(fsize "$d/learner.ckpt")
+  od -An -c -j 36 -N 4 "$d/learner.ckpt" 2>/dev/null | grep -q 'H   R   L   K' || { echo "$n"; return; }
+  for f in $(ls "$d" 2>/dev/null | sed -n 's/^learner-c\([0-9]*\)-t\([0-9]*\)-p[0-9]*\.ckpt$/\1 \2 &/p' | sort -k1,1n -k2,2nr | awk '!seen[$1]++ { print $3 }'); do
+    n=$((n + $(fsize "$d/$f")))
+  done
+  echo "$n"
+}
+# Samples go to stack-samples.csv: wall s, trials, learner.ckpt bytes (with its module files), then RSS kB and fds of each
 # process. The learner's RSS follows its INGnet units (the pool's pages are touched as units are
 # used, learner.ckpt grows with them); the other processes allocate nothing per trial.
 if has stack; then
@@ -87,7 +100,7 @@ if has stack; then
   echo "$hdr" >"$work/stack-samples.csv"
   sample() { # one line of the CSV; also keeps the first and the largest values
     local line n r f
-    line="$(($(date +%s) - t0)),$(ntrials "$work/stack/trials.csv"),$(fsize "$work/stack/checkpoints/learner.ckpt")"
+    line="$(($(date +%s) - t0)),$(ntrials "$work/stack/trials.csv"),$(learner_bytes "$work/stack/checkpoints")"
     for n in "${procs[@]}"; do
       r=$(rss "${p[$n]}"); f=$(fds "${p[$n]}")
       line="$line,$r,$f"

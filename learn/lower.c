@@ -10,6 +10,7 @@
 #include "learn/serial.h"
 
 #define LOWER_MAGIC "HRLL"
+#define LOWER_SPLIT_MAGIC "HRLK" /* the same record with references in place of the modules */
 #define LOWER_VERSION 4 /* 2: noise_scale; 3: sigma_schedule and the modules' uses; 4: the
                            * stand-up schedule and the modules' stand-ups */
 
@@ -314,7 +315,9 @@ static void read_params(hrl_lower_params_t *p, hrl_rbuf_t *r)
     p->chain_values = hrl_rbuf_flag(r);
 }
 
-int hrl_lower_save(const hrl_lower_t *l, FILE *f)
+/* Every field; each module through put (inline: its whole record; split: a reference). */
+static int lower_save(const hrl_lower_t *l, FILE *f, const char *magic, hrl_lower_put_fn put,
+                      void *ctx)
 {
     hrl_wbuf_t w;
     hrl_wbuf_init(&w);
@@ -326,26 +329,36 @@ int hrl_lower_save(const hrl_lower_t *l, FILE *f)
     hrl_wbuf_i64(&w, l->successes);
     hrl_wbuf_i64(&w, l->pool_refused);
     hrl_wbuf_i32(&w, l->nmod);
-    for (int i = 0; i < l->nmod; i++) {
+    int rc = 0;
+    for (int i = 0; i < l->nmod && rc == 0; i++) {
         hrl_ser_at(&w.at, i, "sub-goal", "rate");
         hrl_wbuf_i32(&w, l->cell[i]);
         hrl_wbuf_i32(&w, l->has_hat[i]);
         hrl_wbuf_f64s(&w, l->hat[i], 3);
         hrl_wbuf_i64(&w, l->uses[i]);
         hrl_wbuf_i64(&w, l->standups[i]);
-        hrl_ac_write(l->pool[i], &w);
+        if (put) rc = put(ctx, i, l->cell[i], l->pool[i], &w);
+        else hrl_ac_write(l->pool[i], &w);
     }
     hrl_ser_at(&w.at, -1, NULL, NULL);
-    int rc = hrl_ser_write_block(f, LOWER_MAGIC, LOWER_VERSION, &w);
+    if (rc == 0) rc = hrl_ser_write_block(f, magic, LOWER_VERSION, &w);
     hrl_wbuf_free(&w);
     return rc;
 }
 
-hrl_lower_t *hrl_lower_load(FILE *f, char *err, size_t errlen)
+int hrl_lower_save(const hrl_lower_t *l, FILE *f) { return lower_save(l, f, LOWER_MAGIC, NULL, NULL); }
+
+int hrl_lower_save_split(const hrl_lower_t *l, FILE *f, hrl_lower_put_fn put, void *ctx)
+{
+    return lower_save(l, f, LOWER_SPLIT_MAGIC, put, ctx);
+}
+
+static hrl_lower_t *lower_load(FILE *f, const char *magic, hrl_lower_get_fn get, void *ctx,
+                              char *err, size_t errlen)
 {
     uint8_t *buf;
     size_t len;
-    if (hrl_ser_read_block(f, LOWER_MAGIC, LOWER_VERSION, &buf, &len, err, errlen) != 0)
+    if (hrl_ser_read_block(f, magic, LOWER_VERSION, &buf, &len, err, errlen) != 0)
         return NULL;
     hrl_rbuf_t r;
     hrl_rbuf_init(&r, buf, len);
@@ -382,7 +395,9 @@ hrl_lower_t *hrl_lower_load(FILE *f, char *err, size_t errlen)
         hrl_rbuf_f64s(&r, l->hat[i], 3);
         l->uses[i] = (long)hrl_rbuf_i64(&r);
         l->standups[i] = (long)hrl_rbuf_i64(&r);
-        if (!(l->pool[i] = hrl_ac_read(&r, err, errlen))) goto bad;
+        if (!(l->pool[i] = get ? get(ctx, i, l->cell[i], &r, err, errlen)
+                               : hrl_ac_read(&r, err, errlen)))
+            goto bad;
         if (hrl_ac_nx(l->pool[i]) != nx || hrl_ac_nu(l->pool[i]) != nu) {
             snprintf(err, errlen, "lower-level checkpoint damaged (module %d dimensions)", i);
             goto bad;
@@ -408,6 +423,17 @@ bad:
 out:
     free(buf);
     return l;
+}
+
+hrl_lower_t *hrl_lower_load(FILE *f, char *err, size_t errlen)
+{
+    return lower_load(f, LOWER_MAGIC, NULL, NULL, err, errlen);
+}
+
+hrl_lower_t *hrl_lower_load_split(FILE *f, hrl_lower_get_fn get, void *ctx, char *err,
+                                  size_t errlen)
+{
+    return lower_load(f, LOWER_SPLIT_MAGIC, get, ctx, err, errlen);
 }
 
 void hrl_lower_set_params(hrl_lower_t *l, const hrl_lower_params_t *p)

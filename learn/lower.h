@@ -11,6 +11,7 @@
 #include "common/config.h"
 #include "common/rng.h"
 #include "learn/actor_critic.h"
+#include "learn/serial.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -100,6 +101,16 @@ void hrl_lower_set_params(hrl_lower_t *l, const hrl_lower_params_t *p);
 /* Whole state: params, every module (nets, traces, noise), thetadot_hat, RNG, counters. */
 int hrl_lower_save(const hrl_lower_t *l, FILE *f);
 hrl_lower_t *hrl_lower_load(FILE *f, char *err, size_t errlen);
+
+/* The same record with each module replaced by what put writes (the stack's checkpoint: a reference
+ * to the module's own file, learn/node/ckpt.h); put returns 0 or -1 (then nothing is written).
+ * get reads that back and returns the module (NULL with err). Magic "HRLK" instead of "HRLL". */
+typedef int (*hrl_lower_put_fn)(void *ctx, int i, int cell, const hrl_ac_t *ac, hrl_wbuf_t *w);
+typedef hrl_ac_t *(*hrl_lower_get_fn)(void *ctx, int i, int cell, hrl_rbuf_t *r, char *err,
+                                      size_t errlen);
+int hrl_lower_save_split(const hrl_lower_t *l, FILE *f, hrl_lower_put_fn put, void *ctx);
+hrl_lower_t *hrl_lower_load_split(FILE *f, hrl_lower_get_fn get, void *ctx, char *err,
+                                  size_t errlen);
 
 #ifdef __cplusplus
 }

@@ -9,6 +9,8 @@
 #include <stddef.h>
 #include <stdio.h>
 
+#include "learn/node/learner_node.h"
+
 /* Writes DIR/NAME.ckpt (keeping DIR/NAME.prev.ckpt) with write(f, ctx). 0 or -1 (err). */
 int hrl_ckpt_write(const char *dir, const char *name, int (*write)(FILE *f, void *ctx), void *ctx,
                    char *err, size_t errlen);
@@ -32,5 +34,30 @@ typedef struct {
     size_t n;
 } hrl_ckpt_bytes_t;
 int hrl_ckpt_write_bytes(FILE *f, void *ctx);
+
+/* The stack learner's checkpoint (hrl-learner, at every trial's end): DIR/learner.ckpt holds the
+ * learner's header and the lower level with, for each module, a reference (file name, length, CRC)
+ * to its own file DIR/learner-c<cell>-t<trial>-p<pid>.ckpt; a module's file is written only when
+ * its bytes changed since the last checkpoint (the modules a trial used), before learner.ckpt, so
+ * that learner.ckpt and learner.prev.ckpt always find their modules' files complete. A module file
+ * no longer named by either is removed. At a clean exit between trials hrl_ckpt_learner_full
+ * rewrites learner.ckpt with the same state whole, the form hrl-train writes. */
+typedef struct hrl_ckpt_split hrl_ckpt_split_t;
+hrl_ckpt_split_t *hrl_ckpt_split_new(void);
+void hrl_ckpt_split_free(hrl_ckpt_split_t *s);
+/* Writes the split checkpoint of ln into dir (durable: fsync'd). 0 or -1 (err). The number of
+ * module files written this time goes to *written (may be NULL). */
+int hrl_ckpt_learner_split(const char *dir, const hrl_learner_t *ln, hrl_ckpt_split_t *s,
+                           int durable, int *written, char *err, size_t errlen);
+/* The whole state into DIR/learner.ckpt (as hrl-train), in its place (learner.prev.ckpt is kept):
+ * only for the state learner.ckpt already holds (the stack's learner, exiting between trials). s
+ * (may be NULL) then removes the module files learner.prev.ckpt does not name. */
+int hrl_ckpt_learner_full(const char *dir, const hrl_learner_t *ln, hrl_ckpt_split_t *s,
+                          int durable, char *err, size_t errlen);
+/* Loads a learner checkpoint of either form from f, opened from `path` (a split one's module files
+ * are next to it); s (may be NULL) remembers the modules' files, so the next split checkpoint
+ * rewrites only what changed. transfer as hrl_learner_load_transfer. 0 or -1 (err). */
+int hrl_ckpt_learner_load(hrl_learner_t *ln, FILE *f, const char *path, int transfer,
+                          hrl_ckpt_split_t *s, char *err, size_t errlen);
 
 #endif

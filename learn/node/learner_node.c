@@ -517,7 +517,7 @@ void hrl_learner_status(const hrl_learner_t *ln, hrl_learner_status_t *s)
 #define LN_MAGIC "HRLN"
 #define LN_VERSION 2 /* 2: no transport counters (rejected) in the learned state */
 
-int hrl_learner_save(const hrl_learner_t *ln, FILE *f)
+static int write_header(const hrl_learner_t *ln, FILE *f)
 {
     hrl_wbuf_t w;
     hrl_wbuf_init(&w);
@@ -526,25 +526,42 @@ int hrl_learner_save(const hrl_learner_t *ln, FILE *f)
     hrl_wbuf_i64(&w, ln->steps);
     int rc = hrl_ser_write_block(f, LN_MAGIC, LN_VERSION, &w);
     hrl_wbuf_free(&w);
-    if (rc < 0) return -1;
+    return rc;
+}
+
+int hrl_learner_save(const hrl_learner_t *ln, FILE *f)
+{
+    if (write_header(ln, f) < 0) return -1;
     return ln->lower ? hrl_lower_save(ln->lower, f) : hrl_plain_save(ln->plain, f);
+}
+
+int hrl_learner_save_split(const hrl_learner_t *ln, FILE *f, hrl_lower_put_fn put, void *ctx)
+{
+    if (!ln->lower) return hrl_learner_save(ln, f);
+    if (write_header(ln, f) < 0) return -1;
+    return hrl_lower_save_split(ln->lower, f, put, ctx);
 }
 
 int hrl_learner_load_transfer(hrl_learner_t *ln, FILE *f, char *err, size_t errlen)
 {
-    hrl_lower_params_t lp;
-    hrl_plain_params_t pp;
-    if (ln->lower) lp = *hrl_lower_params(ln->lower);
-    if (ln->plain) pp = *hrl_plain_params(ln->plain);
-    if (hrl_learner_load(ln, f, err, errlen) < 0) return -1;
-    if (ln->lower) hrl_lower_set_params(ln->lower, &lp);
-    if (ln->plain) hrl_plain_set_params(ln->plain, &pp);
-    ln->steps = 0;
-    ln->trial = 0; /* a new run: LEARNER_STATUS says trial 0 until its first START, not the old count */
-    return 0;
+    return hrl_learner_load_with(ln, f, 1, NULL, NULL, err, errlen);
 }
 
 int hrl_learner_load(hrl_learner_t *ln, FILE *f, char *err, size_t errlen)
+{
+    return hrl_learner_load_with(ln, f, 0, NULL, NULL, err, errlen);
+}
+
+/* The magic of the next block of f, the position left as it was. 0, or -1. */
+static int peek_magic(FILE *f, char magic[4])
+{
+    long at = ftell(f);
+    if (at < 0 || fread(magic, 1, 4, f) != 4) return -1;
+    return fseek(f, at, SEEK_SET) == 0 ? 0 : -1;
+}
+
+static int load_state(hrl_learner_t *ln, FILE *f, hrl_lower_get_fn get, void *ctx, char *err,
+                      size_t errlen)
 {
     uint8_t *buf;
     size_t len;
@@ -566,7 +583,15 @@ int hrl_learner_load(hrl_learner_t *ln, FILE *f, char *err, size_t errlen)
         return -1;
     }
     if (ln->lower) {
-        hrl_lower_t *l = hrl_lower_load(f, err, errlen);
+        char magic[4];
+        int split = peek_magic(f, magic) == 0 && memcmp(magic, "HRLK", 4) == 0;
+        if (split && !get) {
+            snprintf(err, errlen, "learner checkpoint: its modules are in files of their own (the "
+                                  "stack's checkpoint): open it by its path");
+            return -1;
+        }
+        hrl_lower_t *l = split ? hrl_lower_load_split(f, get, ctx, err, errlen)
+                               : hrl_lower_load(f, err, errlen);
         if (!l) return -1;
         if (hrl_ser_expect_end(f, "learner", err, errlen) < 0) {
             hrl_lower_free(l);
@@ -587,6 +612,24 @@ int hrl_learner_load(hrl_learner_t *ln, FILE *f, char *err, size_t errlen)
     ln->trial = trial;
     ln->steps = steps;
     ln->phase = HRL_LN_IDLE;
+    return 0;
+}
+
+int hrl_learner_load_with(hrl_learner_t *ln, FILE *f, int transfer, hrl_lower_get_fn get,
+                          void *ctx, char *err, size_t errlen)
+{
+    hrl_lower_params_t lp;
+    hrl_plain_params_t pp;
+    if (transfer) {
+        if (ln->lower) lp = *hrl_lower_params(ln->lower);
+        if (ln->plain) pp = *hrl_plain_params(ln->plain);
+    }
+    if (load_state(ln, f, get, ctx, err, errlen) < 0) return -1;
+    if (!transfer) return 0;
+    if (ln->lower) hrl_lower_set_params(ln->lower, &lp);
+    if (ln->plain) hrl_plain_set_params(ln->plain, &pp);
+    ln->steps = 0;
+    ln->trial = 0; /* a new run: LEARNER_STATUS says trial 0 until its first START, not the old count */
     return 0;
 }
 

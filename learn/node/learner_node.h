@@ -124,6 +124,13 @@ int hrl_learner_save(const hrl_learner_t *ln, FILE *f);
 int hrl_learner_load(hrl_learner_t *ln, FILE *f, char *err, size_t errlen);
 /* The same for a transfer (the paper's Section 4): the learned state from the file, every learning
  * parameter (rates, noise schedule, rewards) from the configuration this learner was made with. */
+/* The stack's form (learn/node/ckpt.h): the header and the lower level with each module written by
+ * put (a reference to its own file); the plain variant as hrl_learner_save. */
+int hrl_learner_save_split(const hrl_learner_t *ln, FILE *f, hrl_lower_put_fn put, void *ctx);
+/* Either form: a split one needs get (which reads a module's reference and its file); transfer as
+ * hrl_learner_load_transfer. hrl_learner_load and _transfer refuse the split form. */
+int hrl_learner_load_with(hrl_learner_t *ln, FILE *f, int transfer, hrl_lower_get_fn get,
+                          void *ctx, char *err, size_t errlen);
 /* The trial number a learner checkpoint was saved at, or -1. */
 int hrl_learner_ckpt_trial(FILE *f);
 int hrl_learner_load_transfer(hrl_learner_t *ln, FILE *f, char *err, size_t errlen);

@@ -17,3 +17,7 @@ test_nodes_DEPS := learnnode learn common lcmtypes
 UNIT_TESTS += test_serial
 test_serial_SRCS := tests/unit/test_serial.c
 test_serial_DEPS := learnnode learn common lcmtypes
+
+UNIT_TESTS += test_ckpt_split
+test_ckpt_split_SRCS := tests/unit/test_ckpt_split.c
+test_ckpt_split_DEPS := learnnode learn common lcmtypes

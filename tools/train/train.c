@@ -297,8 +297,7 @@ static int load_one(const char *path, hrl_train_t *t, int planner, int transfer)
         return -1;
     }
     int rc = planner    ? hrl_planner_load(&t->pl, f, err, sizeof err)
-             : transfer ? hrl_learner_load_transfer(&t->ln, f, err, sizeof err)
-                        : hrl_learner_load(&t->ln, f, err, sizeof err);
+             : hrl_ckpt_learner_load(&t->ln, f, path, transfer, NULL, err, sizeof err);
     fclose(f);
     if (rc < 0) snprintf(t->err, sizeof t->err, "%s: %s", path, err);
     return rc;
