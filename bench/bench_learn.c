@@ -169,8 +169,9 @@ int main(void)
     printf("budget: a 100 Hz step has 10000 us; at 800 units the step uses %.2f%% of it\n",
            step_us[2] / 100.0);
 
-    printf("\nINGnet, 6 inputs: Eigen (ingnet.cpp) beside plain C loops (ingnet_ref.c)\n");
-    printf("%-7s %12s %12s %14s %14s\n", "units", "eval Eigen", "eval C", "update Eigen",
+    printf("\nINGnet, 6 inputs: ingnet.cpp (kernel %s) beside plain C loops (ingnet_ref.c)\n",
+           hrl_ingnet_kernel_name(hrl_ingnet_kernel()));
+    printf("%-7s %12s %12s %14s %14s\n", "units", "eval lib", "eval C", "update lib",
            "update C");
     for (int i = 0; i < 3; i++) {
         const int K = Ks[i], m = 2;
@@ -211,6 +212,54 @@ int main(void)
         free(w);
         hrl_ac_free(ac);
     }
+
+    /* the kernels of hrl_ingnet_basis and hrl_ingnet_update (issue 19): all give the same bits
+     * (test_ingnet); here their cost, interleaved rep by rep, as ratios to the Eigen reference */
+    printf("\nINGnet kernels, 6 inputs, 2 outputs: us per basis+output and per update; ratio to "
+           "eigen in the same run (in use: %s)\n", hrl_ingnet_kernel_name(hrl_ingnet_kernel()));
+    static const int kern[3] = {HRL_INGNET_KERNEL_EIGEN, HRL_INGNET_KERNEL_PLAIN,
+                                HRL_INGNET_KERNEL_AVX2};
+    printf("%-7s %-6s %12s %8s %12s %8s\n", "units", "kernel", "eval", "/eigen", "update",
+           "/eigen");
+    for (int i = 0; i < 3; i++) {
+        const int K = Ks[i];
+        hrl_ac_t *ac = module_with(K, 0.0, K, &r);
+        hrl_ingnet_t *net = hrl_ac_actor(ac);
+        double *b = malloc(sizeof(double) * K), x[6], y[2], g[2] = {0.1, -0.1};
+        const int N = 40000 / (1 + K / 100);
+        double te[3][REPS], tu[3][REPS];
+        int have[3];
+        for (int k = 0; k < 3; k++) have[k] = hrl_ingnet_set_kernel(kern[k]) == 0;
+        for (int rep = 0; rep < REPS; rep++)
+            for (int k = 0; k < 3; k++) {
+                if (!have[k]) continue;
+                hrl_ingnet_set_kernel(kern[k]);
+                random_state(&r, x);
+                double t0 = now_s();
+                for (int n = 0; n < N; n++) {
+                    x[n % 6] += 1e-3;
+                    hrl_ingnet_eval(net, x, y, b);
+                    sink = y[0];
+                }
+                te[k][rep] = (now_s() - t0) / N * 1e6;
+                t0 = now_s();
+                for (int n = 0; n < N; n++) hrl_ingnet_update(net, b, g, 1e-9);
+                tu[k][rep] = (now_s() - t0) / N * 1e6;
+            }
+        double e0 = median(te[0]), u0 = median(tu[0]);
+        for (int k = 0; k < 3; k++) {
+            if (!have[k]) {
+                printf("%-7d %-6s %12s (not on this CPU)\n", K, hrl_ingnet_kernel_name(kern[k]), "-");
+                continue;
+            }
+            double e = median(te[k]), u = median(tu[k]);
+            printf("%-7d %-6s %10.2fus %8.2f %10.3fus %8.2f\n", K, hrl_ingnet_kernel_name(kern[k]),
+                   e, e / e0, u, u / u0);
+        }
+        free(b);
+        hrl_ac_free(ac);
+    }
+    hrl_ingnet_set_kernel(HRL_INGNET_KERNEL_AUTO);
 
     printf("\npoint mass, episodes to learn (seeds 1..10; -1: not within 1000)\n");
     static const struct { int init, per_s; const char *name; } v[3] = {
