@@ -5,3 +5,4 @@ diag_reach_SRCS := bench/diag_reach.c
 diag_reach_DEPS := control sim common lcmtypes
 diag_feasible_SRCS := bench/diag_feasible.c
 diag_feasible_DEPS := control sim common lcmtypes
+BENCH_SCRIPTS += bench/paper_bound.sh
