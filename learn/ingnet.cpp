@@ -1,5 +1,6 @@
-// INGnet with Eigen on preallocated storage: Eigen Maps over plain arrays, so the C side owns the
-// memory and the hot path never allocates (checked: Eigen asserts if it would, see below). No
+// INGnet on preallocated storage: plain arrays (Eigen Maps over them where Eigen is used), so the C
+// side owns the memory and the hot path never allocates (checked: Eigen asserts if it would, see
+// below). The basis and the update run one of three kernels with the same bits (issue 19). No
 // activation is subnormal (hrl_ingnet_basis).
 #define EIGEN_RUNTIME_NO_MALLOC // Eigen asserts on any heap use inside the guarded sections
 #include <Eigen/Dense>

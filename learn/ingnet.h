@@ -1,6 +1,7 @@
-/* Incremental normalised Gaussian network (INGnet, the paper's Appendix A): C interface over an
- * Eigen implementation (ingnet.cpp), plus the same maths in plain C loops (ingnet_ref.c) for the
- * benchmark and as a cross-check. Storage is preallocated at `capacity`: nothing allocates after new. */
+/* Incremental normalised Gaussian network (INGnet, the paper's Appendix A): C interface over
+ * ingnet.cpp (kernels chosen at run time, AVX2 or plain C, all with the bits of the Eigen reference
+ * kept there), plus the same maths in plain C loops (ingnet_ref.c) for the benchmark and as a
+ * cross-check. Storage is preallocated at `capacity`: nothing allocates after new. */
 #ifndef HRL_LEARN_INGNET_H
 #define HRL_LEARN_INGNET_H
 
