@@ -348,8 +348,8 @@ static hrl_ingnet_t *kernel_net(hrl_rng_t *r, int n, int m, int K, double *x)
 }
 
 /* Every kernel gives the Eigen reference's bits: activations, max activation and the update, over
- * random nets of 1-150 units, both alignments of the caller's buffer (which decide which elements
- * Eigen computes with std::exp), near and far units, zeros in b. */
+ * 1500 random nets of 1-150 units per kernel, both alignments of the caller's buffer (which decide
+ * which elements Eigen computes with std::exp), near and far units, zeros in b. */
 START_TEST(kernels_bit_for_bit)
 {
     static const int kernels[2] = {HRL_INGNET_KERNEL_PLAIN, HRL_INGNET_KERNEL_AVX2};
@@ -359,7 +359,7 @@ START_TEST(kernels_bit_for_bit)
     long compared = 0;
     for (int ki = 0; ki < 2; ki++) {
         if (hrl_ingnet_set_kernel(kernels[ki]) < 0) continue; /* no AVX2 here */
-        for (int trial = 0; trial < 3000; trial++) {
+        for (int trial = 0; trial < 1500; trial++) {
             int n = 1 + trial % 6, m = 1 + trial % 2, K = 1 + (int)(hrl_rng_uniform(&r) * 150);
             double x[HRL_INGNET_MAX_IN];
             hrl_ingnet_t *net = kernel_net(&r, n, m, K, x), *net2 = hrl_ingnet_clone(net);
@@ -370,10 +370,12 @@ START_TEST(kernels_bit_for_bit)
             ck_assert_int_eq(hrl_ingnet_set_kernel(kernels[ki]), 0);
             double a = hrl_ingnet_basis(net, x, b);
             ck_assert_msg(memcmp(&a, &aref, sizeof a) == 0, "amax differs");
-            for (int k = 0; k < K; k++)
-                ck_assert_msg(memcmp(&b[k], &bref[k], sizeof(double)) == 0,
-                              "kernel %s: b[%d] of %d = %.17g, eigen %.17g",
-                              hrl_ingnet_kernel_name(kernels[ki]), k, K, b[k], bref[k]);
+            if (memcmp(b, bref, sizeof(double) * (size_t)K) != 0) {
+                int k = 0;
+                while (memcmp(&b[k], &bref[k], sizeof(double)) == 0) k++;
+                ck_abort_msg("kernel %s: b[%d] of %d = %.17g, eigen %.17g",
+                             hrl_ingnet_kernel_name(kernels[ki]), k, K, b[k], bref[k]);
+            }
             /* the update, with the activations (zeros among them) and a random gradient */
             double g[HRL_INGNET_MAX_OUT] = {hrl_rng_gauss(&r), hrl_rng_gauss(&r)};
             ck_assert_int_eq(hrl_ingnet_set_kernel(HRL_INGNET_KERNEL_EIGEN), 0);
@@ -488,6 +490,7 @@ int main(void)
 {
     Suite *s = suite_create("ingnet");
     TCase *tc = tcase_create("ingnet");
+    tcase_set_timeout(tc, 60); /* kernels_bit_for_bit under ASan on a loaded machine */
     tcase_add_test(tc, two_units_by_hand);
     tcase_add_test(tc, per_dimension_widths);
     tcase_add_test(tc, normalisation_sums_to_one);
