@@ -33,9 +33,9 @@ sim=$(get "$work/run/summary.ini" simulated_s)
 trials=$(get "$work/run/summary.ini" trials)
 load1=$(cut -d' ' -f1 /proc/loadavg)
 awk -v sim="$sim" -v tw="$tw" -v tu="$tu" -v ts="$ts" -v b1c="$b1c" -v b1w="$b1w" -v b2c="$b2c" -v b2w="$b2w" \
-    -v n="$trials" -v seed="$seed" -v l0="$load0" -v l1="$load1" -v base="$base" 'BEGIN {
+    -v n="$trials" -v seed="$seed" -v l0="$load0" -v l1="$load1" -v base="$base" -v cfgname="$(basename "$cfg")" 'BEGIN {
   bc = (b1c + b2c) / 2; bw = (b1w + b2w) / 2; tc = sim / (tu + ts); tww = sim / tw
-  printf "hrl-train, whole Section 3.1 run (seed %d: %d trials, %.1f s simulated), load average %s -> %s:\n", seed, n, sim, l0, l1
+  printf "hrl-train, whole run of %s (seed %d: %d trials, %.1f s simulated), load average %s -> %s:\n", cfgname, seed, n, sim, l0, l1
   printf "  bare ODE (bench_sim direct)  : real-time factor %7.1f (CPU) %7.1f (wall)  [before %.1f/%.1f, after %.1f/%.1f]\n", bc, bw, b1c, b1w, b2c, b2w
   printf "  hrl-train                    : real-time factor %7.1f (CPU) %7.1f (wall)  [%.2f s wall, %.2f s user, %.2f s sys]\n", tc, tww, tw, tu, ts
   printf "  hrl-train / bare ODE         : %.2f (CPU)  %.2f (wall)\n", tc / bc, tww / bw
