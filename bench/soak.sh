@@ -74,7 +74,7 @@ learner_bytes() {
   local d=$1 n=0 f
   n=$(fsize "$d/learner.ckpt")
   od -An -c -j 36 -N 4 "$d/learner.ckpt" 2>/dev/null | grep -q 'H   R   L   K' || { echo "$n"; return; }
-  for f in $(ls "$d" 2>/dev/null | sed -n 's/^learner-c\([0-9]*\)-t\([0-9]*\)-p[0-9]*\.ckpt$/\1 \2 &/p' | sort -k1,1n -k2,2nr | awk '!seen[$1]++ { print $3 }'); do
+  for f in $(ls "$d" 2>/dev/null | sed -n 's/^learner-c\([0-9]*\)-t\([0-9]*\)-p[0-9]*-s\([0-9]*\)\.ckpt$/\1 \2 \3 &/p' | sort -k1,1n -k2,2nr -k3,3nr | awk '!seen[$1]++ { print $4 }'); do
     n=$((n + $(fsize "$d/$f")))
   done
   echo "$n"

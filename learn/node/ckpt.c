@@ -145,7 +145,8 @@ struct hrl_ckpt_split {
     split_mod_t *m;
     int n, cap;
     const char *dir;
-    int durable, written, trial, failed;
+    int durable, written, trial;
+    long saves; /* checkpoints written through this state */
     char *err;
     size_t errlen;
 };
@@ -230,7 +231,10 @@ static int put_module(void *ctx, int i, int cell, const hrl_ac_t *ac, hrl_wbuf_t
         put_ref(w, m->cur, m->len, m->crc);
         return 0;
     }
-    snprintf(m->next, sizeof m->next, "learner-c%d-t%d-p%ld.ckpt", cell, s->trial, (long)getpid());
+    /* a new name every time (the save's count in this process too: two checkpoints of one trial
+     * never share a name), so no file a checkpoint names is ever overwritten */
+    snprintf(m->next, sizeof m->next, "learner-c%d-t%d-p%ld-s%ld.ckpt", cell, s->trial,
+             (long)getpid(), s->saves);
     char path[4200];
     snprintf(path, sizeof path, "%s/%s", s->dir, m->next);
     hrl_ckpt_bytes_t b = {p, n};
@@ -283,6 +287,7 @@ int hrl_ckpt_learner_split(const char *dir, const hrl_learner_t *ln, hrl_ckpt_sp
                            int durable, int *written, char *err, size_t errlen)
 {
     s->dir = dir;
+    s->saves++;
     s->durable = durable;
     s->written = 0;
     s->trial = ln->trial;
@@ -293,8 +298,14 @@ int hrl_ckpt_learner_split(const char *dir, const hrl_learner_t *ln, hrl_ckpt_sp
     /* a module's record refused (non-finite) says so through put_module's err */
     int rc = hrl_ckpt_write_opt(dir, "learner", durable, write_manifest, &c, err, errlen);
     if (written) *written = s->written;
-    if (rc < 0) {
-        for (int i = 0; i < s->n; i++) s->m[i].next[0] = 0; /* learner.ckpt is the old one */
+    if (rc < 0) { /* learner.ckpt is the old one: the bytes remembered may be newer than the
+                   * files it names, so every module is written again next time */
+        for (int i = 0; i < s->n; i++) {
+            s->m[i].next[0] = 0;
+            free(s->m[i].bytes);
+            s->m[i].bytes = NULL;
+            s->m[i].len = 0;
+        }
         return -1;
     }
     rotate(s, dir);

@@ -37,7 +37,7 @@ int hrl_ckpt_write_bytes(FILE *f, void *ctx);
 
 /* The stack learner's checkpoint (hrl-learner, at every trial's end): DIR/learner.ckpt holds the
  * learner's header and the lower level with, for each module, a reference (file name, length, CRC)
- * to its own file DIR/learner-c<cell>-t<trial>-p<pid>.ckpt; a module's file is written only when
+ * to its own file DIR/learner-c<cell>-t<trial>-p<pid>-s<n>.ckpt; a module's file is written only when
  * its bytes changed since the last checkpoint (the modules a trial used), before learner.ckpt, so
  * that learner.ckpt and learner.prev.ckpt always find their modules' files complete. A module file
  * no longer named by either is removed. At a clean exit between trials hrl_ckpt_learner_full
