@@ -14,7 +14,9 @@ get() { sed -n "s/^$2 = //p" "$1"; }
 load0=$(cut -d' ' -f1 /proc/loadavg)
 # bare ODE first and last, hrl-train between: a load that changes shows as the two bare figures
 bare() { "$here/build/bench/bench_sim" "${TRAIN_BENCH_STEPS:-100000}" | sed -n 's/.*direct .*real-time factor \([0-9.]*\) (CPU) \/ \([0-9.]*\) (wall).*/\1 \2/p'; }
+[ -x "$here/build/bench/bench_sim" ] || { echo "train_speed.sh: $here/build/bench/bench_sim not built (make bench builds it)" >&2; exit 1; }
 read -r b1c b1w <<<"$(bare)"
+[ -n "$b1c" ] || { echo "train_speed.sh: bench_sim printed no real-time factor" >&2; exit 1; }
 /usr/bin/time -f "%e %U %S" -o "$work/time" "${TRAIN_BIN:-$here/build/bin/hrl-train}" -q --no-log -c "$cfg" -s "$seed" -o "$work/run" "$@"
 # TRAIN_BIN_BASE: another hrl-train (an older build) on the same run right after, its CPU time as a
 # ratio to this one's in the same benchmark run (both must give the same trials)
