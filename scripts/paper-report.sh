@@ -62,6 +62,7 @@ PAPER="
 3.1-free|3.1 two-joint robot, the paper's free choice of sub-goals, sigma2 and reach|7|10|749|30|4.3
 3.1-paper|3.1 two-joint robot, the paper's printed learning parameters|7|10|749|30|4.3
 3.1-faithful|3.1 two-joint robot, every printed value with the white-noise reading of sigma, moves = forward|7|10|749|30|4.3
+3.1-trace-norm|3.1 two-joint robot, ours with the actor trace and the normalised modulation (docs/learning-speed.md)|7|10|749|30|4.3
 3.2-d25|3.2 one-joint robot, dtheta1 = 25 deg|9|10|408|19|6.3
 3.2-d30|3.2 one-joint robot, dtheta1 = 30 deg|10|10|375|16|4.5
 3.2-d50|3.2 one-joint robot, dtheta1 = 50 deg|2|10|463|16|4

@@ -20,8 +20,8 @@ transfer starts as soon as its 3.1 run has finished, in phase 1. Runs already do
 are skipped. The total wall time goes to OUT/wall.log.
 
 Experiments (config/experiments/):
-  3.1-two-joint  3.1-free  3.1-paper  3.2-d25  3.2-d30  3.2-d50  3.2-d25-free  3.2-d30-free
-  3.2-d50-free  3.3-plain  3.4-no-rsub  4-scratch  4-transfer
+  3.1-two-joint  3.1-free  3.1-paper  3.1-faithful  3.1-trace-norm  3.2-d25  3.2-d30  3.2-d50
+  3.2-d25-free  3.2-d30-free  3.2-d50-free  3.3-plain  3.4-no-rsub  4-scratch  4-transfer
 
 Options:
   -o, --out DIR        output folder (default: runs/paper)
@@ -89,6 +89,7 @@ EXPERIMENTS="
 3.1-free|3.1-free.ini|scratch
 3.1-paper|3.1-paper.ini|scratch
 3.1-faithful|3.1-faithful.ini|scratch
+3.1-trace-norm|3.1-two-joint.ini trace-normalised.ini|scratch
 3.2-d25|3.2-one-joint-d25.ini ours.ini|scratch
 3.2-d30|3.2-one-joint-d30.ini ours.ini|scratch
 3.2-d50|3.2-one-joint-d50.ini ours.ini|scratch

@@ -32,8 +32,8 @@ chmod +x "$work/fake-train"
 "$P" -o "$work/l" --seeds 2 --list --phase 1 >"$work/list"
 first=$(head -n 1 "$work/list")
 n=$(wc -l <"$work/list"); u=$(sort -u "$work/list" | wc -l)
-[ "$first" = "3.3-plain 1" ] && [ "$n" = 26 ] && [ "$u" = 26 ] \
-  && ok "phase 1 starts with the longest experiment (3.3-plain) and lists each of 13 x 2 runs once" \
+[ "$first" = "3.3-plain 1" ] && [ "$n" = 28 ] && [ "$u" = 28 ] \
+  && ok "phase 1 starts with the longest experiment (3.3-plain) and lists each of 14 x 2 runs once" \
   || bad "phase 1 list: first '$first', $n lines, $u distinct"
 
 # 2. a full invocation: 4-transfer s1 starts while phase 1 still has runs to start
@@ -44,7 +44,7 @@ tr=$(grep -n '^4-transfer/s1$' "$FAKE_ROOT/order" | cut -d: -f1)
 src=$(grep -n '^3.1-two-joint/s1$' "$FAKE_ROOT/order" | cut -d: -f1)
 last1=$(grep -vn '^4-transfer/' "$FAKE_ROOT/order" | tail -n 1 | cut -d: -f1)
 total=$(grep -c . "$FAKE_ROOT/order")
-if [ -n "$tr" ] && [ -n "$src" ] && [ "$tr" -gt "$src" ] && [ "$tr" -lt "$last1" ] && [ "$total" = 28 ]; then
+if [ -n "$tr" ] && [ -n "$src" ] && [ "$tr" -gt "$src" ] && [ "$tr" -lt "$last1" ] && [ "$total" = 30 ]; then
     ok "4-transfer s1 started ${tr}th of $total, after its 3.1 run ($src) and before phase 1's last (${last1}th)"
 else
     bad "order: 3.1-two-joint/s1 at ${src:-?}, 4-transfer/s1 at ${tr:-?}, phase 1's last at ${last1:-?}, $total runs"
