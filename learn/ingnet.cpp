@@ -354,6 +354,16 @@ static double basis_from(hrl_ingnet_t *net, const double *x, double *b, int from
     }
     net->d2_units = K;
     std::memcpy(net->d2_x, x, sizeof(double) * n);
+    if (kern == HRL_INGNET_KERNEL_EIGEN) {
+        // every unit's exp (Eigen's packet exp: the zeroing is a separate pass, so it stays
+        // vectorised), then the rule of no subnormal activations, the one step Eigen does not make
+        const double dmin = D.minCoeff();
+        B = (dmin - D.array()).exp();
+        B = B.unaryExpr(&normal_or_0);
+        B /= B.sum();
+        B = B.unaryExpr(&normal_or_0);
+        return std::exp(-dmin);
+    }
     // relative to the nearest unit: the ratios are exact and nothing underflows far from all units
     double dmin = net->d2[0];
     for (int k = 1; k < K; k++) dmin = net->d2[k] < dmin ? net->d2[k] : dmin;
@@ -466,6 +476,14 @@ void hrl_ingnet_update(hrl_ingnet_t *net, const double *b, const double *c, doub
 {
     const int K = net->K, m = net->p.out_dim;
     if (K == 0) return;
+    if (kernel_now() == HRL_INGNET_KERNEL_EIGEN) { // the reference: Eigen's rank-one update
+        NoMalloc guard;
+        Eigen::Map<RowMat> W(net->w, K, m);
+        Eigen::Map<const Vec> B(b, K);
+        SmallVec s = scale * Eigen::Map<const Vec>(c, m); // bounded size: on the stack
+        W.noalias() += B * s.transpose();
+        return;
+    }
     double sc[HRL_INGNET_MAX_OUT];
     for (int j = 0; j < m; j++) sc[j] = scale * c[j];
     // w += b_k sc, the rank-one update Eigen makes (a product, then a sum, per element); a unit
