@@ -25,7 +25,8 @@ for f in "${files[@]}"; do
     n=$((n + 1))
 done
 total=""
-[ -f "$dir/wall.log" ] && total=$(sed -n 's/.*total[^0-9]*\([0-9.]*\) s.*/\1/p' "$dir/wall.log" | tail -n 1)
+# the last "total" line's total_s= (scripts/paper.sh writes it; paper-report.sh reads it the same way)
+[ -f "$dir/wall.log" ] && total=$(awk '$2 == "total" { for (i = 3; i <= NF; i++) if ($i ~ /^total_s=/) t = substr($i, 9) } END { print t }' "$dir/wall.log")
 load0=$(cut -d' ' -f1 /proc/loadavg)
 bare() { "$here/build/bench/bench_sim" "${PAPER_BOUND_STEPS:-100000}" | sed -n 's/.*direct .*real-time factor \([0-9.]*\) (CPU) \/ \([0-9.]*\) (wall).*/\1 \2/p'; }
 read -r b1c b1w <<<"$(bare)"
