@@ -2,7 +2,7 @@
 # Bit-identity check of make paper's experiments (issue 19): runs every experiment of scripts/paper.sh
 # for seeds 1..N with this tree's hrl-train (through paper.sh itself, so with the same config
 # composition and the same transfers), then compares each run's trials.csv and
-# checkpoints/planner.ckpt byte for byte with a reference make paper (default /work/main/runs/paper,
+# checkpoints/planner.ckpt byte for byte with a reference make paper (default runs/paper of this tree,
 # read only). Learner checkpoints are compared too but only reported (issue 19 allows them to differ
 # where a subnormal became 0, or in their layout). Minutes of runs: not part of make test.
 # Exit 0 when every compared run is the same, 1 when one differs or is missing.
@@ -11,7 +11,7 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 usage() {
     cat <<'USAGE'
 Usage: bench/paper_bits.sh [options]
-  -r, --ref DIR     reference make paper folder (default /work/main/runs/paper)
+  -r, --ref DIR     reference make paper folder (default runs/paper of this tree)
   -o, --out DIR     where the runs go (default: a new folder under /tmp, kept)
       --seeds N     seeds 1..N (default 2)
   -j, --jobs N      runs at a time (default 2)
@@ -22,7 +22,7 @@ Usage: bench/paper_bits.sh [options]
 USAGE
 }
 die() { echo "paper_bits.sh: $*" >&2; exit 2; }
-ref=/work/main/runs/paper out="" seeds=2 jobs=2 only="" bin="$here/build/bin/hrl-train" cmp_only=0
+ref=$here/runs/paper out="" seeds=2 jobs=2 only="" bin="$here/build/bin/hrl-train" cmp_only=0
 while [ $# -gt 0 ]; do
     case "$1" in
     -r|--ref) ref=${2:?}; shift ;;
