@@ -49,9 +49,6 @@ typedef struct {
     lcm_t *lcm;
     hrl_learner_t ln;
     char ckpt[4096];
-    hrl_ckpt_split_t *split; /* which module files the last checkpoint wrote (learn/node/ckpt.h) */
-    long saves;              /* checkpoints written by this process */
-    int32_t saved_trial;     /* the trial of the last one */
     int done;
     int64_t last_status_us;
     int64_t last_state_us; /* a state of the current trial, or its START */
@@ -125,15 +122,16 @@ static int answer_again(app_t *a, const hrl_robot_state_t *m, int repeat)
     return 1;
 }
 
-/* At a trial's end: only the modules the trial changed are written, then learner.ckpt naming them
- * (fsync'd, learn/node/ckpt.h). */
+/* At a trial's end, the whole state in one file (fsync'd). The split form of learn/node/ckpt.h
+ * (only the modules a trial changed) is not used here: with it robot_stack.sh passed in 3 of 8
+ * runs, with this form in 9 of 10 (docs/speed.md section 3). */
+static int write_ckpt(FILE *f, void *ctx) { return hrl_learner_save(ctx, f); }
+
 static void checkpoint(app_t *a)
 {
     if (!a->ckpt[0]) return;
     char err[512];
-    a->saves++;
-    a->saved_trial = a->ln.trial;
-    if (hrl_ckpt_learner_split(a->ckpt, &a->ln, a->split, 1, NULL, err, sizeof err) < 0) {
+    if (hrl_ckpt_write(a->ckpt, "learner", write_ckpt, &a->ln, err, sizeof err) < 0) {
         /* learning must not go on unsaved: stop, the planner's safe state follows */
         fprintf(stderr, "%s: checkpoint: %s\n", prog, err);
         a->fatal = 1;
@@ -250,27 +248,18 @@ int main(int argc, char **argv)
     static const char *const owned[] = {"run", "trial", "lower", "plain", "lcm", NULL};
     if (hrl_cfg_finish(cfg, owned) < 0) hrl_die(prog, "%s", hrl_cfg_error(cfg));
     if (print_config) return hrl_cfg_print(cfg, stdout) == 0 && fflush(stdout) == 0 ? 0 : 1;
-    char err[512], from_dir[4200] = "";
-    if (!(a.split = hrl_ckpt_split_new())) hrl_die(prog, "out of memory");
+    char err[512];
     if (resume) {
         char path[4200];
         FILE *f = hrl_ckpt_open(resume, 0, path, sizeof path, err, sizeof err);
         if (!f) hrl_die(prog, "%s", err);
-        int rc = hrl_ckpt_learner_load(&a.ln, f, path, transfer, a.split, err, sizeof err);
+        /* either form: one file, or a split checkpoint's learner.ckpt and its module files */
+        int rc = hrl_ckpt_learner_load(&a.ln, f, path, transfer, NULL, err, sizeof err);
         fclose(f);
         if (rc < 0) hrl_die(prog, "%s: %s", path, err);
-        char *slash = strrchr(path, '/');
-        if (slash) *slash = 0;
-        if (!realpath(slash ? path : ".", from_dir)) from_dir[0] = 0;
     }
     if (out_dir && hrl_ckpt_mkdir(out_dir, a.ckpt, sizeof a.ckpt, err, sizeof err) < 0)
         hrl_die(prog, "%s", err);
-    char to_dir[4200];
-    if (a.ckpt[0] && (!from_dir[0] || !realpath(a.ckpt, to_dir) || strcmp(from_dir, to_dir) != 0)) {
-        /* the modules' files loaded are not in the folder written to: write them all there */
-        hrl_ckpt_split_free(a.split);
-        if (!(a.split = hrl_ckpt_split_new())) hrl_die(prog, "out of memory");
-    }
     a.lcm = lcm_create(lcm_url);
     if (!a.lcm) hrl_die(prog, "cannot open LCM at %s", lcm_url);
     lcm_subscription_t *s1 = hrl_subscribe_robot_state(a.lcm, "ROBOT_STATE", on_state, &a);
@@ -295,13 +284,6 @@ int main(int argc, char **argv)
         watch_states(&a);
     }
     status(&a);
-    /* between trials, the whole state in one file, as hrl-train writes it (learn/node/ckpt.h) */
-    if (a.ckpt[0] && a.saves > 0 && !a.fatal && !hrl_learner_in_trial(&a.ln) &&
-        a.saved_trial == a.ln.trial &&
-        hrl_ckpt_learner_full(a.ckpt, &a.ln, a.split, 1, err, sizeof err) < 0) {
-        fprintf(stderr, "%s: checkpoint: %s\n", prog, err);
-        a.fatal = 1;
-    }
     if (a.resends) fprintf(stderr, "%s: %lld answers resent\n", prog, (long long)a.resends);
     /* what was refused: stale or repeated ticks, non-finite or implausible states and sub-goals,
      * outputs that came out non-finite (published as no learned output) */
@@ -312,7 +294,6 @@ int main(int argc, char **argv)
     hrl_lcm_safe_flush();
     lcm_destroy(a.lcm);
     hrl_learner_free(&a.ln);
-    hrl_ckpt_split_free(a.split);
     hrl_cfg_free(cfg);
     return a.fatal ? 1 : 0;
 }

@@ -115,17 +115,6 @@ part2() { # part2 learner|planner mid|boundary
   lt=$(ckpt_trial "$d/a/checkpoints/learner.ckpt")
   pt=$(ckpt_trial "$d/a/checkpoints/planner.ckpt")
   echo "  checkpoints left: learner.ckpt of trial $lt, planner.ckpt of trial $pt"
-  # the stack's learner writes each module to a file of its own, only when a trial changed it
-  # (learn/node/ckpt.h): killed, its learner.ckpt names them (a learner that ended on SIGTERM
-  # between trials, the planner killed, rewrote it whole)
-  local nmod split=1
-  nmod=$(find "$d/a/checkpoints" -name 'learner-c*.ckpt' | wc -l)
-  od -An -c -j 36 -N 4 "$d/a/checkpoints/learner.ckpt" | grep -q 'H   R   L   K' || split=0
-  if [ "$nmod" -gt 0 ] && { [ $split = 1 ] || [ "$victim" = planner ]; }; then
-    ok "$victim killed $when: the learner's modules in files of their own ($nmod module files, learner.ckpt split: $split)"
-  else
-    bad "$victim killed $when: no split learner checkpoint ($nmod module files, learner.ckpt split: $split)"
-  fi
   "$here/scripts/run-sim.sh" -s "$seed" -o "$d/b" --set run.max_trials="$trials" --no-report --no-log \
     --resume "$d/a/checkpoints" >"$d.resume.out" 2>&1 || { bad "$victim $when: the resumed run failed: $(tail -n 3 "$d.resume.out")"; return; }
   local resumed
